@@ -1,0 +1,21 @@
+"""The ``copterlab`` command line. Thin: each command lives in its own module of this
+package, parses options, calls the library and prints; heavy imports (numba, pandas,
+matplotlib) happen inside the command functions so that start-up stays fast.
+"""
+
+import typer
+
+app = typer.Typer(
+    name="copterlab",
+    help="Design delivery multicopters: propulsion search, flight simulation, onboard control.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+# Each command module registers itself on ``app`` when imported (one line per module).
+from copterlab.cli import catalog as _catalog  # noqa: E402,F401  # COMMANDS
+
+def main() -> None:
+    """Entry point of the ``copterlab`` script."""
+    app()

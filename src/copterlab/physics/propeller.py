@@ -1,0 +1,102 @@
+"""Propeller coefficients, thrust and torque (thesis eqs 3.3-3.5).
+
+The coefficients follow the thesis convention with the rotational speed in revolutions
+per second n = ω/2π: thrust T = C_T·ρ·n²·D⁴, torque M = C_M·ρ·n²·D⁵ (so C_M = C_P/2π in
+the UIUC convention). Speeds enter and leave these functions in rad/s.
+"""
+
+import numpy as np
+
+from copterlab.physics.constants import PropellerConstants
+
+_THESIS = PropellerConstants()
+TWO_PI = 2.0 * np.pi
+
+
+def _effective_angle_rad(diameter_m, pitch_m, downwash_correction, zero_lift_angle_rad):
+    """Effective angle of attack a = ε·atan(H/(π·D)) − α0 [rad] (eq 3.3)."""
+    return downwash_correction * np.arctan(pitch_m / (np.pi * diameter_m)) - zero_lift_angle_rad
+
+
+def thrust_coefficient(diameter_m, pitch_m, blades, constants: PropellerConstants = _THESIS):
+    """Thrust coefficient C_T of eq 3.3.
+
+    C_T = 0.25·π³·λ·ξ²·B·K0·a / (π·A + K0),  a = ε·atan(H/(π·D)) − α0
+
+    Parameters
+    ----------
+    diameter_m, pitch_m : float or array
+        Propeller diameter D and pitch H [m].
+    blades : int or array
+        Number of blades B [-].
+    constants : PropellerConstants
+        Model constants (Table 2).
+
+    Returns
+    -------
+    float or array
+        C_T [-], with T = C_T·ρ·n²·D⁴, n in rev/s.
+    """
+    c = constants
+    a = _effective_angle_rad(diameter_m, pitch_m, c.downwash_correction, c.zero_lift_angle_rad)
+    return (0.25 * np.pi**3 * c.chord_ratio * c.span_fraction**2 * blades * c.lift_slope * a
+            / (np.pi * c.aspect_ratio + c.lift_slope))
+
+
+def blade_drag_coefficient(diameter_m, pitch_m, constants: PropellerConstants = _THESIS):
+    """Blade drag coefficient C_d of eq 3.4 (profile drag plus induced drag).
+
+    C_d = C_fd + π·A·K0²/e · a²/(π·A + K0)²
+
+    Returns
+    -------
+    float or array
+        C_d [-].
+    """
+    c = constants
+    a = _effective_angle_rad(diameter_m, pitch_m, c.downwash_correction, c.zero_lift_angle_rad)
+    return (c.zero_lift_drag + np.pi * c.aspect_ratio * c.lift_slope**2 / c.oswald_efficiency
+            * a**2 / (np.pi * c.aspect_ratio + c.lift_slope) ** 2)
+
+
+def torque_coefficient(diameter_m, pitch_m, blades, constants: PropellerConstants = _THESIS):
+    """Torque coefficient C_M of eq 3.5.
+
+    C_M = π²·C_d·ξ²·λ·B² / (8·A)
+
+    Returns
+    -------
+    float or array
+        C_M [-], with M = C_M·ρ·n²·D⁵, n in rev/s.
+    """
+    c = constants
+    drag = blade_drag_coefficient(diameter_m, pitch_m, constants)
+    return np.pi**2 * drag * c.span_fraction**2 * c.chord_ratio * blades**2 / (8.0 * c.aspect_ratio)
+
+
+def thrust(thrust_coeff, air_density_kg_m3, speed_rad_s, diameter_m):
+    """Thrust of one propeller, eq 3.5: T = C_T·ρ·(ω/2π)²·D⁴ [N]."""
+    rev_s = speed_rad_s / TWO_PI
+    return thrust_coeff * air_density_kg_m3 * rev_s * rev_s * diameter_m**4
+
+
+def torque(torque_coeff, air_density_kg_m3, speed_rad_s, diameter_m):
+    """Drag torque of one propeller, eq 3.5: M = C_M·ρ·(ω/2π)²·D⁵ [N·m]."""
+    rev_s = speed_rad_s / TWO_PI
+    return torque_coeff * air_density_kg_m3 * rev_s * rev_s * diameter_m**5
+
+
+def speed_for_thrust(thrust_n, thrust_coeff, air_density_kg_m3, diameter_m):
+    """Rotor speed that produces a thrust, inverse of :func:`thrust` [rad/s].
+
+    ω = 2π·sqrt(T / (ρ·D⁴·C_T))   (the thesis's N = 60·sqrt(T/(ρ·D⁴·C_T)) in rpm)
+    """
+    return TWO_PI * np.sqrt(thrust_n / (air_density_kg_m3 * diameter_m**4 * thrust_coeff))
+
+
+def torque_for_thrust(thrust_n, thrust_coeff, torque_coeff, diameter_m):
+    """Torque of a propeller while it produces a thrust: M = T·C_M·D / C_T [N·m].
+
+    Same as :func:`torque` at :func:`speed_for_thrust`, without the square root.
+    """
+    return thrust_n * torque_coeff * diameter_m / thrust_coeff
