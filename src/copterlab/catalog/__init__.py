@@ -1,35 +1,67 @@
 """Component catalogs: the thesis catalog shipped with the package, and user catalogs.
 
-Provisional minimal loader (no validation yet); the catalog issue replaces it, keeping
-``load_catalog`` and the :class:`Catalog` fields.
+A catalog is four tables — ``propellers``, ``motors``, ``escs``, ``batteries`` — indexed
+by a positive integer ``id``, SI units in the column names (schema:
+:mod:`copterlab.catalog.schema`, docs/catalog.md). They load from a folder of CSV, Excel
+(.xlsx) or Parquet files, or from one .xlsx workbook with a sheet per table, and are
+validated on load: every problem is reported with its file, row and column.
+
+>>> from copterlab.catalog import load_catalog
+>>> catalog = load_catalog()            # the thesis catalog
+>>> catalog.counts
+{'propellers': 43, 'motors': 50, 'escs': 38, 'batteries': 36}
 """
 
-from dataclasses import dataclass
-from importlib import resources
-from pathlib import Path
+from copterlab.catalog.arrays import (
+    BatteryArrays,
+    CatalogArrays,
+    EscArrays,
+    MotorArrays,
+    PropellerArrays,
+)
+from copterlab.catalog.designation import (
+    DesignationError,
+    PropellerSize,
+    format_propeller_designation,
+    parse_propeller_designation,
+)
+from copterlab.catalog.loader import (
+    Catalog,
+    CatalogInspection,
+    catalog_from_tables,
+    inspect_catalog,
+    load_catalog,
+    save_catalog,
+    thesis_catalog_dir,
+    validate_catalog,
+)
+from copterlab.catalog.problems import CatalogProblem, CatalogValidationError
+from copterlab.catalog.schema import SCHEMAS, TABLES, Column, TableSchema
+from copterlab.errors import CatalogError
 
-import pandas as pd
-
-
-@dataclass(frozen=True)
-class Catalog:
-    """Four component tables indexed by 1-based id, SI units in the column names."""
-
-    propellers: pd.DataFrame
-    motors: pd.DataFrame
-    escs: pd.DataFrame
-    batteries: pd.DataFrame
-    source: str
-
-
-def thesis_catalog_dir() -> Path:
-    """Folder of the thesis catalog shipped inside the package."""
-    return Path(str(resources.files("copterlab.catalog") / "data"))
-
-
-def load_catalog(directory=None) -> Catalog:
-    """Load a catalog folder (``None``: the built-in thesis catalog)."""
-    folder = Path(directory) if directory is not None else thesis_catalog_dir()
-    tables = {name: pd.read_csv(folder / f"{name}.csv", index_col="id")
-              for name in ("propellers", "motors", "escs", "batteries")}
-    return Catalog(**tables, source=str(folder))
+__all__ = [
+    "BatteryArrays",
+    "Catalog",
+    "CatalogArrays",
+    "CatalogError",
+    "CatalogInspection",
+    "CatalogProblem",
+    "CatalogValidationError",
+    "Column",
+    "DesignationError",
+    "EscArrays",
+    "MotorArrays",
+    "PropellerArrays",
+    "PropellerSize",
+    "SCHEMAS",
+    "TABLES",
+    "TableSchema",
+    "catalog_from_tables",
+    "format_propeller_designation",
+    "inspect_catalog",
+    "load_catalog",
+    "parse_propeller_designation",
+    "save_catalog",
+    "thesis_catalog_dir",
+    "validate_catalog",
+]

@@ -1,0 +1,262 @@
+"""Loading, validating and saving catalogs."""
+
+import os
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import pandas as pd
+
+from copterlab.catalog.arrays import CatalogArrays, table_arrays
+from copterlab.catalog.problems import CatalogProblem, CatalogValidationError
+from copterlab.catalog.readers import FORMATS, locate_tables, read_frame, read_table
+from copterlab.catalog.schema import TABLES
+from copterlab.catalog.validation import ValidatedTable, validate_table
+from copterlab.errors import CatalogError
+
+
+@dataclass(frozen=True, eq=False)
+class Catalog:
+    """Four component tables indexed by 1-based int ``id``, SI units in the column names.
+
+    Rows are in ascending id order (the search's tie-break order). Numeric columns are
+    float64 except ``blades`` (int64); optional text columns (``name``, ``note``,
+    ``designation``) appear when the source has them. Schema: docs/catalog.md.
+
+    Attributes
+    ----------
+    propellers, motors, escs, batteries : pandas.DataFrame
+        The validated tables.
+    source : str
+        Where the catalog came from (folder or workbook path, or ``"<memory>"``).
+    """
+
+    propellers: pd.DataFrame
+    motors: pd.DataFrame
+    escs: pd.DataFrame
+    batteries: pd.DataFrame
+    source: str
+
+    def table(self, name: str) -> pd.DataFrame:
+        """The table called ``name`` (``"propellers"``, ``"motors"``, ``"escs"``,
+        ``"batteries"``)."""
+        if name not in TABLES:
+            raise KeyError(f"no table {name!r}; the tables are {', '.join(TABLES)}")
+        return getattr(self, name)
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Number of components per table."""
+        return {name: len(self.table(name)) for name in TABLES}
+
+    @property
+    def set_count(self) -> int:
+        """Number of (battery, ESC, motor, propeller) sets: the product of the counts."""
+        n = 1
+        for count in self.counts.values():
+            n *= count
+        return n
+
+    def arrays(self) -> CatalogArrays:
+        """Every table as float64 numpy arrays in ascending id order (see
+        :mod:`copterlab.catalog.arrays`); fresh copies on each call."""
+        return CatalogArrays(**{name: table_arrays(name, self.table(name)) for name in TABLES})
+
+
+@dataclass(frozen=True)
+class CatalogInspection:
+    """Everything found when reading a catalog, valid or not (what ``copterlab catalog``
+    shows).
+
+    Attributes
+    ----------
+    source : str
+        The folder or workbook read.
+    tables : dict of str to ValidatedTable
+        The tables that could be found and read (valid rows, rows read, problems).
+    problems : tuple of CatalogProblem
+        Every problem: missing or duplicated table files first, then table by table.
+    """
+
+    source: str
+    tables: dict[str, ValidatedTable]
+    problems: tuple[CatalogProblem, ...]
+
+    @property
+    def ok(self) -> bool:
+        """True when the catalog has no problem at all."""
+        return not self.problems
+
+    @property
+    def rows_read(self) -> dict[str, int]:
+        """Non-empty rows read per table (0 for a table not found)."""
+        return {name: (self.tables[name].rows_read if name in self.tables else 0)
+                for name in TABLES}
+
+    def to_catalog(self) -> Catalog:
+        """The catalog; raises :class:`CatalogValidationError` listing every problem."""
+        if self.problems:
+            raise CatalogValidationError(self.source, self.problems)
+        return Catalog(**{name: self.tables[name].frame for name in TABLES},
+                       source=self.source)
+
+
+def thesis_catalog_dir() -> Path:
+    """Folder of the thesis catalog shipped inside the package (appendices A-D)."""
+    return Path(str(resources.files("copterlab.catalog") / "data"))
+
+
+def inspect_catalog(directory=None) -> CatalogInspection:
+    """Read and check a catalog without raising on its problems.
+
+    Parameters
+    ----------
+    directory : str or Path, optional
+        A folder with ``propellers``, ``motors``, ``escs`` and ``batteries`` tables (each
+        ``.csv``, ``.xlsx`` or ``.parquet``) or one ``.xlsx`` workbook with a sheet per
+        table. None: the built-in thesis catalog.
+    """
+    path = Path(directory) if directory is not None else thesis_catalog_dir()
+    sources, problems = locate_tables(path)
+    tables: dict[str, ValidatedTable] = {}
+    for source in sources:
+        checked = validate_table(read_table(source))
+        tables[source.name] = checked
+        problems.extend(checked.problems)
+    return CatalogInspection(str(path), tables, tuple(problems))
+
+
+def validate_catalog(directory=None) -> list[CatalogProblem]:
+    """Every problem of a catalog (empty list: the catalog is valid).
+
+    Parameters
+    ----------
+    directory : str or Path, optional
+        Catalog folder or workbook as for :func:`load_catalog`; None: the thesis catalog.
+    """
+    return list(inspect_catalog(directory).problems)
+
+
+def load_catalog(directory=None) -> Catalog:
+    """Load and validate a catalog.
+
+    Parameters
+    ----------
+    directory : str or Path, optional
+        A folder with ``propellers``, ``motors``, ``escs`` and ``batteries`` tables (each
+        ``.csv``, ``.xlsx`` or ``.parquet``) or one ``.xlsx`` workbook with a sheet per
+        table. None: the built-in thesis catalog (43 propellers, 50 motors, 38 ESCs,
+        36 batteries).
+
+    Returns
+    -------
+    Catalog
+
+    Raises
+    ------
+    CatalogValidationError
+        (a :class:`~copterlab.errors.CatalogError`) listing every problem, each naming the
+        file, row (id, and line) and column.
+    """
+    return inspect_catalog(directory).to_catalog()
+
+
+def catalog_from_tables(tables: Mapping[str, pd.DataFrame], source: str = "<memory>"
+                        ) -> Catalog:
+    """Validate in-memory DataFrames as a catalog (same rules as files).
+
+    Parameters
+    ----------
+    tables : mapping of str to DataFrame
+        The four tables by name; ``id`` either a column or the index name.
+    source : str
+        Name used in messages and as ``Catalog.source``.
+    """
+    problems: list[CatalogProblem] = []
+    checked: dict[str, ValidatedTable] = {}
+    for name in TABLES:
+        if name not in tables:
+            problems.append(CatalogProblem(name, None, None, None, f"no {name} table given"))
+            continue
+        result = validate_table(read_frame(name, tables[name], name))
+        checked[name] = result
+        problems.extend(result.problems)
+    unknown = sorted(set(tables) - set(TABLES))
+    for name in unknown:
+        problems.append(CatalogProblem(name, None, None, None,
+                                       f"unknown table; the tables are {', '.join(TABLES)}"))
+    return CatalogInspection(source, checked, tuple(problems)).to_catalog()
+
+
+def save_catalog(catalog: Catalog, path, format: str = "csv") -> Path:
+    """Write a catalog atomically (temp file, then rename), readable by :func:`load_catalog`.
+
+    Parameters
+    ----------
+    catalog : Catalog
+    path : str or Path
+        Target folder (created if needed) for ``"csv"``, ``"xlsx"`` and ``"parquet"``;
+        the workbook file for ``"workbook"`` (one ``.xlsx`` with a sheet per table).
+    format : {"csv", "xlsx", "parquet", "workbook"}
+
+    Returns
+    -------
+    Path
+        The folder or workbook written.
+
+    Raises
+    ------
+    CatalogError
+        For an unknown format, or a folder that already holds a table in another format
+        (the result would not load).
+    """
+    path = Path(path)
+    if format == "workbook":
+        if path.suffix.lower() != ".xlsx":
+            raise CatalogError(f"{path}: a workbook must end in .xlsx")
+        path.parent.mkdir(parents=True, exist_ok=True)
+
+        def write_workbook(tmp: Path) -> None:
+            with pd.ExcelWriter(tmp, engine="openpyxl") as writer:
+                for name in TABLES:
+                    catalog.table(name).reset_index().to_excel(writer, sheet_name=name,
+                                                               index=False)
+
+        _atomic(path, write_workbook)
+        return path
+    suffix = f".{format}"
+    if suffix not in FORMATS:
+        raise CatalogError(f"unknown catalog format {format!r}; use csv, xlsx, parquet or "
+                           "workbook")
+    path.mkdir(parents=True, exist_ok=True)
+    for name in TABLES:
+        for other in FORMATS:
+            clash = path / f"{name}{other}"
+            if other != suffix and clash.exists():
+                raise CatalogError(f"{clash}: already there; a folder holds each table in "
+                                   "one format only")
+    for name in TABLES:
+        frame = catalog.table(name).reset_index()
+        writer = {
+            ".csv": lambda tmp, f=frame: f.to_csv(tmp, index=False),
+            ".xlsx": lambda tmp, f=frame, n=name: f.to_excel(tmp, sheet_name=n, index=False,
+                                                            engine="openpyxl"),
+            ".parquet": lambda tmp, f=frame: f.to_parquet(tmp, index=False),
+        }[suffix]
+        _atomic(path / f"{name}{suffix}", writer)
+    return path
+
+
+def _atomic(target: Path, write) -> None:
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix,
+                                    dir=target.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        write(tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise

@@ -1,0 +1,333 @@
+"""Checking and converting a raw table against its schema, collecting every problem.
+
+The rules are those of :mod:`copterlab.catalog.schema` (documented in docs/catalog.md):
+missing column, empty cell, value that is not a number, not finite, not whole (id,
+blades), outside its rule (> 0, >= 0, >= 2 blades), duplicate id, a propeller designation
+that cannot be read or disagrees with the dimensions, and two cross-column rules of the
+motor model (eq 3.12). No row is dropped silently: a row with a problem is reported and
+left out of the table only for display purposes; :func:`load_catalog` refuses the catalog.
+"""
+
+import difflib
+import math
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from copterlab.catalog.designation import PropellerSize, parse_propeller_designation
+from copterlab.catalog.problems import CatalogProblem
+from copterlab.catalog.readers import RawTable, is_empty
+from copterlab.catalog.schema import (
+    DESIGNATION_TOLERANCE_M,
+    MIN_BLADES,
+    SCHEMAS,
+    Column,
+    TableSchema,
+)
+
+_DIMENSIONS = ("diameter_m", "pitch_m", "blades")
+
+
+@dataclass(frozen=True)
+class ValidatedTable:
+    """A table after validation.
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        The valid rows, indexed by int ``id``, sorted by id; numeric columns float64
+        (``blades`` int64). Equals the whole table when ``problems`` is empty.
+    rows_read : int
+        Number of non-empty rows in the file.
+    problems : tuple of CatalogProblem
+        Every problem of the table, in file order.
+    """
+
+    frame: pd.DataFrame
+    rows_read: int
+    problems: tuple[CatalogProblem, ...]
+
+
+def show(cell) -> str:
+    """A cell as shown in messages: text quoted, numbers plain."""
+    if isinstance(cell, str):
+        return f'"{cell}"'
+    return str(cell)
+
+
+def _empty(cell) -> str:
+    return "empty cell (NaN)" if isinstance(cell, float) else "empty cell"
+
+
+def _number(cell) -> tuple[float | None, str | None]:
+    """Parse a numeric cell: (value, None) or (None, what is wrong)."""
+    if is_empty(cell):
+        return None, _empty(cell)
+    if isinstance(cell, bool):
+        return None, f"value {show(cell)} is not a number"
+    if isinstance(cell, numbers.Real):
+        value = float(cell)
+    elif isinstance(cell, str):
+        text = cell.strip()
+        if "_" in text:
+            return None, f"value {show(cell)} is not a number"
+        try:
+            value = float(text)
+        except ValueError:
+            if text.count(",") == 1 and text.replace(",", "", 1).lstrip("+-").isdigit():
+                return None, f"value {show(cell)} is not a number (decimal comma? use a point)"
+            return None, f"value {show(cell)} is not a number"
+    else:
+        return None, f"value {show(cell)} ({type(cell).__name__}) is not a number"
+    if not math.isfinite(value):
+        return None, f"value {show(cell)} is not finite"
+    return value, None
+
+
+def _check_rule(column: Column, value: float, cell) -> str | None:
+    if column.kind in ("int", "id") and value != round(value):
+        return f"value {show(cell)} is not a whole number"
+    if column.rule == "positive" and not value > 0:
+        return f"value {show(cell)} must be > 0"
+    if column.rule == "non-negative" and not value >= 0:
+        return f"value {show(cell)} must be >= 0"
+    if column.rule == "blades" and value < MIN_BLADES:
+        return f"value {show(cell)} must be a whole number >= {MIN_BLADES}"
+    if column.rule == "id" and value < 1:
+        return f"id {show(cell)} must be a positive integer"
+    return None
+
+
+def _text(cell) -> str | float:
+    if is_empty(cell):
+        return np.nan
+    if isinstance(cell, float) and cell == round(cell):
+        return str(int(cell))
+    return str(cell).strip()
+
+
+def _text_series(values: list, index: pd.Index) -> pd.Series:
+    """A text column with NaN for missing values, as pandas' CSV reader makes it."""
+    try:
+        dtype = pd.StringDtype(na_value=np.nan)
+    except TypeError:  # pandas < 2.3: no NaN-backed string dtype
+        dtype = object
+    return pd.Series(values, index=index, dtype=dtype)
+
+
+def validate_table(raw: RawTable, schema: TableSchema | None = None) -> ValidatedTable:
+    """Check a raw table against its schema and convert it.
+
+    Parameters
+    ----------
+    raw : RawTable
+        The table as read by :mod:`copterlab.catalog.readers`.
+    schema : TableSchema, optional
+        Defaults to the schema of ``raw.name``.
+
+    Returns
+    -------
+    ValidatedTable
+        The valid rows as a DataFrame and every problem found (reading problems included).
+    """
+    schema = schema if schema is not None else SCHEMAS[raw.name]
+    problems: list[CatalogProblem] = list(raw.problems)
+    position = {name: j for j, name in enumerate(raw.header) if name and name not in
+                raw.header[:j]}
+
+    def problem(row_id, line, column, message):
+        problems.append(CatalogProblem(raw.file, row_id, line, column, message, raw.line_kind))
+
+    if not raw.readable:
+        return ValidatedTable(_frame([], schema, []), 0, tuple(problems))
+    has_designation = schema.name == "propellers" and "designation" in position
+    for column in schema.columns:
+        needed = column.required or (column.name in _DIMENSIONS and not has_designation
+                                     and schema.name == "propellers")
+        if needed and column.name not in position:
+            problem(None, None, column.name, _missing_message(column.name, raw.header, schema))
+    if not raw.rows and not raw.problems:
+        problem(None, None, None, "the table has no components (no rows below the header)")
+
+    ragged_lines = {p.line for p in raw.problems if p.line is not None}
+    ids: list[int | None] = []
+    records: list[dict] = []
+    valid: list[bool] = []
+    for cells, line in zip(raw.rows, raw.lines, strict=True):
+        before = len(problems)
+        row_id = _row_id(cells, position, schema, line, problem)
+        record: dict = {"id": row_id}
+        for column in schema.columns[1:]:
+            j = position.get(column.name)
+            cell = cells[j] if j is not None else None
+            if column.kind == "text":
+                record[column.name] = _text(cell)
+                continue
+            if j is None:
+                record[column.name] = None  # missing column: reported above (or designation)
+                continue
+            if is_empty(cell):
+                if column.name in _DIMENSIONS and has_designation:
+                    record[column.name] = None  # may come from the designation
+                    continue
+                problem(row_id, line, column.name, _empty(cell))
+                record[column.name] = None
+                continue
+            value, error = _number(cell)
+            if error is None:
+                error = _check_rule(column, value, cell)
+            if error is not None:
+                problem(row_id, line, column.name, error)
+                record[column.name] = np.nan  # marks "bad", distinct from "absent"
+                continue
+            record[column.name] = value
+        if schema.name == "propellers":
+            _propeller_dimensions(record, has_designation, row_id, line, problem)
+        elif schema.name == "motors":
+            _motor_cross_rules(record, row_id, line, problem)
+        for j, name in enumerate(raw.header):
+            if name and name not in record and name not in raw.header[:j]:
+                record[name] = cells[j]  # extra column: passed through as read
+        ids.append(row_id)
+        records.append(record)
+        valid.append(len(problems) == before and row_id is not None
+                     and line not in ragged_lines)
+
+    _duplicates(ids, raw.lines, valid, problem, raw.line_kind)
+    frame = _frame([r for r, ok in zip(records, valid, strict=True) if ok], schema, raw.header)
+    return ValidatedTable(frame, len(raw.rows), tuple(problems))
+
+
+def _missing_message(name: str, header: list[str], schema: TableSchema) -> str:
+    message = "missing column"
+    unknown = [h for h in header if h and h not in schema.names]
+    close = difflib.get_close_matches(name, unknown, n=1, cutoff=0.75)
+    if close:
+        message += f' (is "{close[0]}" a misspelling of it?)'
+    if name in _DIMENSIONS:
+        message += " (or give a designation column such as 10x4.5)"
+    return message
+
+
+def _row_id(cells, position, schema, line, problem) -> int | None:
+    j = position.get("id")
+    if j is None:
+        return None
+    cell = cells[j]
+    if is_empty(cell):
+        problem(None, line, "id", _empty(cell).replace("cell", "id cell"))
+        return None
+    value, error = _number(cell)
+    if error is not None:
+        problem(None, line, "id", error.replace("value", "id", 1))
+        return None
+    error = _check_rule(schema.column("id"), value, cell)
+    if error is not None:
+        problem(None, line, "id", error.replace("value", "id", 1))
+        return None
+    return int(value)
+
+
+def _propeller_dimensions(record, has_designation, row_id, line, problem) -> None:
+    size: PropellerSize | None = None
+    designation = record.get("designation")
+    if has_designation and isinstance(designation, str):
+        try:
+            size = parse_propeller_designation(designation)
+        except ValueError as e:
+            problem(row_id, line, "designation", str(e))
+            for name in _DIMENSIONS:
+                if record[name] is None:
+                    record[name] = np.nan  # unknown because the designation is broken
+            return
+    for name, from_designation in (("diameter_m", size and size.diameter_m),
+                                   ("pitch_m", size and size.pitch_m)):
+        value = record[name]
+        if value is None:
+            if size is None:
+                if has_designation:
+                    problem(row_id, line, name, "empty cell and no designation")
+                record[name] = np.nan
+            else:
+                record[name] = from_designation
+        elif size is not None and not np.isnan(value) and (
+                abs(value - from_designation) > DESIGNATION_TOLERANCE_M):
+            problem(row_id, line, name,
+                    f"value {value:g} m disagrees with designation \"{designation}\" "
+                    f"({from_designation:.5g} m) by more than "
+                    f"{DESIGNATION_TOLERANCE_M * 1e3:g} mm")
+    blades = record["blades"]
+    if blades is None:
+        if size is not None and size.blades is not None:
+            if size.blades < MIN_BLADES:
+                problem(row_id, line, "blades",
+                        f"designation \"{designation}\" gives {size.blades} blade(s); "
+                        f"at least {MIN_BLADES} are required")
+                record["blades"] = np.nan
+            else:
+                record["blades"] = float(size.blades)
+        else:
+            if has_designation:
+                hint = (f'designation "{designation}" gives no blade count (write e.g. '
+                        f'"{designation}x2")' if size is not None else "no designation")
+                problem(row_id, line, "blades", f"empty cell and {hint}")
+            record["blades"] = np.nan
+    elif size is not None and size.blades is not None and not np.isnan(blades) and (
+            blades != size.blades):
+        problem(row_id, line, "blades",
+                f"value {blades:g} disagrees with designation \"{designation}\" "
+                f"({size.blades} blades)")
+
+
+def _ok(*values) -> bool:
+    return all(v is not None and not (isinstance(v, float) and math.isnan(v)) for v in values)
+
+
+def _motor_cross_rules(record, row_id, line, problem) -> None:
+    u0, i0 = record["no_load_voltage_v"], record["no_load_current_a"]
+    r, imax = record["resistance_ohm"], record["max_current_a"]
+    if _ok(u0, i0, r) and not u0 > i0 * r:
+        problem(row_id, line, "no_load_voltage_v",
+                f"value {u0:g} V must exceed no_load_current_a x resistance_ohm = "
+                f"{i0 * r:g} V, else the back-EMF constant (eq 3.12) is not positive")
+    if _ok(i0, imax) and not i0 < imax:
+        problem(row_id, line, "no_load_current_a",
+                f"value {i0:g} A must be below max_current_a = {imax:g} A")
+
+
+def _duplicates(ids, lines, valid, problem, line_kind) -> None:
+    first: dict[int, int] = {}
+    for k, (row_id, line) in enumerate(zip(ids, lines, strict=True)):
+        if row_id is None:
+            continue
+        if row_id in first:
+            j = first[row_id]
+            problem(row_id, line, "id",
+                    f"duplicate id {row_id} (also on {line_kind} {lines[j]})")
+            valid[k] = False
+            valid[j] = False
+        else:
+            first[row_id] = k
+
+
+def _frame(records: list[dict], schema: TableSchema, header: list[str]) -> pd.DataFrame:
+    records = sorted(records, key=lambda r: r["id"])
+    index = pd.Index(np.array([r["id"] for r in records], dtype=np.int64), name="id")
+    data: dict[str, pd.Series] = {}
+    for column in schema.columns[1:]:
+        if column.kind == "text":
+            if column.name not in header:
+                continue
+            data[column.name] = _text_series([r[column.name] for r in records], index)
+        else:
+            values = np.array([r[column.name] for r in records], dtype=np.float64)
+            if column.kind == "int" and np.isfinite(values).all():
+                values = values.astype(np.int64)  # else a missing column: keep NaN, float
+            data[column.name] = pd.Series(values, index=index)
+    extras = [h for j, h in enumerate(header) if h and h not in schema.names
+              and h not in header[:j]]
+    for name in extras:
+        data[name] = pd.Series([r[name] for r in records], index=index)
+    return pd.DataFrame(data, index=index)

@@ -1,0 +1,129 @@
+"""``copterlab catalog [DIR]``: list a catalog's components and report every problem in it."""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from copterlab.cli import app
+
+
+@app.command()
+def catalog(
+    directory: Annotated[Path | None, typer.Argument(
+        help="Catalog folder (propellers/motors/escs/batteries as .csv, .xlsx or .parquet) "
+             "or one .xlsx workbook. Default: the built-in thesis catalog.")] = None,
+    json_path: Annotated[Path | None, typer.Option(
+        "--json", help="Also write counts and problems as JSON to this file.")] = None,
+    notes: Annotated[bool, typer.Option(
+        "--notes", help="Also list the note of every component that has one.")] = False,
+) -> None:
+    """List a catalog's components and report every problem in it (exit code 2 if any)."""
+    from copterlab.catalog import inspect_catalog
+    from copterlab.errors import CopterlabError
+
+    try:
+        inspection = inspect_catalog(directory)
+    except CopterlabError as e:
+        typer.echo(str(e), err=True)
+        raise typer.Exit(2) from None
+    _print_tables(inspection, notes)
+    problems = inspection.problems
+    if problems:
+        typer.echo(f"\n{len(problems)} problem{'s' if len(problems) != 1 else ''} in "
+                   f"{inspection.source}:")
+        for p in problems:
+            typer.echo(f"  {p}")
+    else:
+        typer.echo(f"\nno problems in {inspection.source}")
+    if json_path is not None:
+        _write_json(json_path, inspection)
+    if problems:
+        raise typer.Exit(2)
+
+
+def _print_tables(inspection, notes: bool) -> None:
+    from rich import box
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    from copterlab.catalog import SCHEMAS, TABLES
+
+    console = Console(highlight=False)
+    if not inspection.tables:
+        return  # nothing could be read: the problems say why
+    for name in TABLES:
+        checked = inspection.tables.get(name)
+        if checked is None:
+            console.print(f"{name}: not found", markup=False)
+            continue
+        frame = checked.frame
+        valid, read = len(frame), checked.rows_read
+        title = f"{name}: {valid} components" if valid == read else (
+            f"{name}: {valid} valid of {read} rows")
+        schema = SCHEMAS[name]
+        shown = ["id"] + [c.name for c in schema.columns[1:]
+                          if c.name in frame.columns and c.name != "note"]
+        shown += [c for c in frame.columns if c not in schema.names]
+        table = Table(title=escape(title), title_justify="left", box=box.SIMPLE_HEAD,
+                      caption=escape("columns: " + ", ".join(shown)), caption_justify="left")
+        for column in shown:
+            header = _header(column)
+            table.add_column(escape(header), min_width=max(map(len, header.split())),
+                             justify="left" if column in ("name", "designation") else "right")
+        for row_id, row in frame.iterrows():
+            cells = [str(row_id)] + [_cell(row[c]) for c in shown[1:]]
+            table.add_row(*(escape(c) for c in cells))
+        console.print(table)
+        if notes and "note" in frame.columns:
+            for row_id, note in frame["note"].dropna().items():
+                console.print(f"  {name} id={row_id}: {note}", markup=False, soft_wrap=True)
+        console.print()
+
+
+_LABELS = {
+    "diameter_m": "D [m]", "pitch_m": "H [m]", "blades": "B", "mass_kg": "mass [kg]",
+    "cost_usd": "cost [USD]", "kv_rpm_per_v": "KV [rpm/V]", "max_current_a": "I max [A]",
+    "no_load_current_a": "I0 [A]", "no_load_voltage_v": "U0 [V]", "resistance_ohm": "R [ohm]",
+    "max_speed_rpm": "N max [rpm]", "capacity_mah": "C [mAh]", "voltage_v": "U [V]",
+    "max_discharge_c": "K [C]",
+}
+"""Short column headers (thesis symbols with units); the caption names the columns."""
+
+
+def _header(name: str) -> str:
+    return _LABELS.get(name, name)
+
+
+def _cell(value) -> str:
+    import math
+
+    if isinstance(value, float):
+        return "" if math.isnan(value) else f"{value:.6g}"
+    return str(value)
+
+
+def _write_json(path: Path, inspection) -> None:
+    import json
+    import os
+    import tempfile
+
+    payload = {
+        "source": inspection.source,
+        "ok": inspection.ok,
+        "rows_read": inspection.rows_read,
+        "valid_rows": {name: len(t.frame) for name, t in inspection.tables.items()},
+        "problem_count": len(inspection.problems),
+        "problems": [p.to_dict() for p in inspection.problems],
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(payload, f, indent=2)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

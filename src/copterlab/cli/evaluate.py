@@ -1,0 +1,176 @@
+"""``copterlab evaluate``: performance and feasibility of one build, as a table and JSON."""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from copterlab.cli import app
+
+PAYLOAD_PNG = "endurance_vs_payload.png"
+BATTERIES_PNG = "endurance_vs_batteries.png"
+
+
+def _write_json_atomic(path: Path, data: dict) -> None:
+    import json
+    import os
+    import tempfile
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            json.dump(data, handle, indent=2, allow_nan=False)
+            handle.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _component_table(catalog, perf):
+    from rich.table import Table
+
+    from copterlab.units import INCH
+
+    b = catalog.batteries.loc[perf.battery]
+    e = catalog.escs.loc[perf.esc]
+    m = catalog.motors.loc[perf.motor]
+    p = catalog.propellers.loc[perf.propeller]
+    table = Table(title=f"Build: {perf.rotors} rotors", title_justify="left")
+    table.add_column("component")
+    table.add_column("id", justify="right")
+    table.add_column("key specifications")
+    table.add_column("mass [g]", justify="right", min_width=8)
+    table.add_column("cost [USD]", justify="right", min_width=10)
+    table.add_row("battery", str(perf.battery),
+                  f"{b.capacity_mah:g} mAh, {b.voltage_v:g} V, {b.max_discharge_c:g} C, "
+                  f"{b.resistance_ohm:g} Ω", f"{1000 * b.mass_kg:.1f}", f"{b.cost_usd:.2f}")
+    table.add_row("ESC", str(perf.esc),
+                  f"{e.max_current_a:g} A max, {e.resistance_ohm:g} Ω",
+                  f"{1000 * e.mass_kg:.1f}", f"{e.cost_usd:.2f}")
+    table.add_row("motor", str(perf.motor),
+                  f"{m.kv_rpm_per_v:g} rpm/V, {m.max_current_a:g} A max, "
+                  f"{m.max_speed_rpm:,.0f} rpm max, I0 {m.no_load_current_a:g} A, "
+                  f"{m.resistance_ohm:g} Ω", f"{1000 * m.mass_kg:.1f}", f"{m.cost_usd:.2f}")
+    table.add_row("propeller", str(perf.propeller),
+                  f"{p.diameter_m / INCH:g}×{p.pitch_m / INCH:g} in "
+                  f"({p.diameter_m:.4f}×{p.pitch_m:.4f} m), {p.blades:g} blades",
+                  f"{1000 * p.mass_kg:.1f}", f"{p.cost_usd:.2f}")
+    return table
+
+
+def _metric_table(perf):
+    from rich.table import Table
+
+    from copterlab.units import DEG
+
+    rows = [
+        ("hover", "endurance", f"{perf.hover_endurance_min:.2f}", "min"),
+        ("", "rotor speed", f"{perf.hover_speed_rpm:,.0f}", "rpm"),
+        ("", "torque per rotor", f"{perf.hover_torque_nm:.4f}", "N·m"),
+        ("", "battery current", f"{perf.hover_current_a:.2f}", "A"),
+        ("", "motor current", f"{perf.hover_motor_current_a:.2f}", "A"),
+        ("", "throttle", f"{100 * perf.hover_throttle:.1f}", "%"),
+        ("full throttle", "rotor speed", f"{perf.full_throttle_speed_rpm:,.0f}", "rpm"),
+        ("", "thrust per rotor", f"{perf.max_thrust_per_rotor_n:.2f}", "N"),
+        ("", "efficiency", f"{100 * perf.efficiency:.2f}", "%"),
+        ("", "battery current", f"{perf.full_throttle_current_a:.2f}", "A"),
+        ("", "motor current", f"{perf.full_throttle_motor_current_a:.2f}", "A"),
+        ("flight", "payload", f"{perf.payload_kg:.3f}", "kg"),
+        ("", "maximum pitch", f"{perf.max_pitch_rad:.4f} ({perf.max_pitch_deg:.2f}°)", "rad"),
+        ("", "maximum forward speed", f"{perf.max_speed_m_s:.2f}", "m/s"),
+        ("", "maximum flight distance", f"{perf.max_distance_m:,.1f}", "m"),
+        ("", "pitch of max distance",
+         f"{perf.max_distance_pitch_rad:.2f} ({perf.max_distance_pitch_rad / DEG:.2f}°)",
+         "rad"),
+        ("build", "mass (no payload)", f"{perf.mass_kg:.4f}", "kg"),
+        ("", "airframe mass", f"{perf.airframe_mass_kg:.4f}", "kg"),
+        ("", "frontal area", f"{perf.frontal_area_m2:.4f}", "m²"),
+        ("", "cost", f"{perf.cost_usd:.2f}", "USD"),
+        ("air", "density", f"{perf.air_density_kg_m3:.5f}", "kg/m³"),
+    ]
+    table = Table(title="Performance", title_justify="left")
+    table.add_column("")
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    table.add_column("unit")
+    for row in rows:
+        table.add_row(*row)
+    return table
+
+
+@app.command()
+def evaluate(
+    rotors: Annotated[int, typer.Option("--rotors", help="Number of rotors n (≥ 3).")] = 4,
+    battery: Annotated[int, typer.Option("--battery", help="Battery id (1-based).")] = 32,
+    esc: Annotated[int, typer.Option("--esc", help="ESC id.")] = 1,
+    motor: Annotated[int, typer.Option("--motor", help="Motor id.")] = 37,
+    propeller: Annotated[int, typer.Option("--propeller", help="Propeller id.")] = 20,
+    catalog: Annotated[Path | None, typer.Option(
+        "--catalog", help="Catalog folder (default: the thesis catalog).")] = None,
+    mode: Annotated[str, typer.Option(
+        "--mode", help="thesis: exactly the thesis program; default: also reject builds "
+        "that cannot hover.")] = "default",
+    mass_model: Annotated[str, typer.Option(
+        "--mass-model", help="program: m_af + 1.25·(m_b + n·(m_p+m_m+m_e)); eq3.19: the "
+        "battery outside the 1.25 factor.")] = "program",
+    altitude_m: Annotated[float, typer.Option("--altitude-m", help="Design altitude h \\[m].")
+                          ] = 200.0,
+    temperature_c: Annotated[float, typer.Option(
+        "--temperature-c", help="Air temperature [°C].")] = 40.0,
+    bmcf: Annotated[float, typer.Option(
+        "--bmcf", help="Battery minimum-charge fraction BMCF [-].")] = 0.20,
+    other_current_a: Annotated[float, typer.Option(
+        "--other-current-a", help="Avionics and other current I_other [A].")] = 1.0,
+    json_path: Annotated[Path | None, typer.Option(
+        "--json", help="Write the result as JSON to this file.")] = None,
+    plots: Annotated[Path | None, typer.Option(
+        "--plots", help="Folder for the endurance-vs-payload and -batteries PNGs.")] = None,
+    max_batteries: Annotated[int, typer.Option(
+        "--max-batteries", help="Largest number of parallel batteries in the curve.")] = 50,
+) -> None:
+    """Evaluate one build: hover, full throttle, payload, speed, distance, mass, cost and
+    every feasibility check."""
+    from rich.console import Console
+
+    from copterlab.catalog import load_catalog
+    from copterlab.design.evaluate import evaluate_build
+    from copterlab.design.options import DesignOptions
+    from copterlab.errors import CopterlabError
+
+    console = Console()
+    try:
+        options = DesignOptions(mode=mode, mass_model=mass_model, altitude_m=altitude_m,
+                                temperature_c=temperature_c, min_charge_fraction=bmcf,
+                                other_current_a=other_current_a)
+        cat = load_catalog(catalog)
+        perf = evaluate_build(cat, battery=battery, esc=esc, motor=motor, propeller=propeller,
+                              rotors=rotors, options=options)
+        console.print(_component_table(cat, perf))
+        console.print(_metric_table(perf))
+        console.print(f"options: mode {options.mode}, mass model {options.mass_model}, "
+                      f"h = {options.altitude_m:g} m, T = {options.temperature_c:g} °C, "
+                      f"BMCF = {options.min_charge_fraction:g}, "
+                      f"I_other = {options.other_current_a:g} A")
+        if perf.feasible:
+            console.print("[bold green]feasible[/]: every check passes")
+        else:
+            console.print(f"[bold red]infeasible[/]: {len(perf.failed_checks)} failed check(s)")
+            for check in perf.failed_checks:
+                console.print(f"  - {check.name}: {check.message}", highlight=False)
+        if json_path is not None:
+            _write_json_atomic(json_path, perf.to_dict())
+            console.print(f"wrote {json_path}")
+        if plots is not None:
+            from copterlab.design.curves import endurance_vs_batteries, endurance_vs_payload
+
+            payload_png = endurance_vs_payload(cat, perf).plot(plots / PAYLOAD_PNG)
+            batteries_png = endurance_vs_batteries(
+                cat, perf, max_batteries=max_batteries).plot(plots / BATTERIES_PNG)
+            console.print(f"wrote {payload_png} and {batteries_png}")
+    except CopterlabError as e:
+        typer.echo(str(e), err=True)
+        raise typer.Exit(2) from None

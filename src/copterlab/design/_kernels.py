@@ -1,0 +1,424 @@
+"""numba kernels of the design search (:mod:`copterlab.design.search`).
+
+The kernels call the shared physics functions of :mod:`copterlab.physics`, compiled with
+``numba.njit(inline="always")`` (one model, one place: no formula is re-typed here). A
+physics function that calls another physics function (``forward_speed`` calls
+``drag_coefficient``) is compiled from its own code object with its global names bound to
+the compiled versions of its callees.
+
+Layout of a metric row (``METRIC_NAMES`` of :mod:`copterlab.design.evaluate`, same order):
+0 hover_endurance_min, 1 hover_speed_rpm, 2 hover_torque_nm, 3 hover_current_a,
+4 hover_throttle, 5 full_throttle_speed_rpm, 6 full_throttle_current_a, 7 efficiency,
+8 max_thrust_per_rotor_n, 9 payload_kg, 10 max_pitch_rad, 11 max_speed_m_s,
+12 max_distance_m, 13 max_distance_pitch_rad, 14 mass_kg, 15 cost_usd.
+"""
+
+from __future__ import annotations
+
+import math
+import types
+
+import numba
+import numpy as np
+
+from copterlab.physics import airframe as _airframe
+from copterlab.physics import battery as _battery
+from copterlab.physics import drag as _drag
+from copterlab.physics import esc as _esc
+from copterlab.physics import motor as _motor
+from copterlab.physics import powertrain as _powertrain
+from copterlab.physics import propeller as _propeller
+from copterlab.units import MINUTE, RPM
+
+
+def _inline(fn, **callees):
+    """``fn`` compiled for inlining, its global names ``callees`` bound to compiled callees."""
+    if callees:
+        glb = dict(fn.__globals__)
+        glb.update(callees)
+        fn = types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
+    return numba.njit(inline="always")(fn)
+
+
+speed_for_thrust = _inline(_propeller.speed_for_thrust)
+torque_for_thrust = _inline(_propeller.torque_for_thrust)
+thrust = _inline(_propeller.thrust)
+torque = _inline(_propeller.torque)
+motor_current = _inline(_motor.motor_current)
+motor_voltage = _inline(_motor.motor_voltage)
+esc_input_voltage = _inline(_esc.esc_input_voltage)
+throttle = _inline(_esc.throttle)
+esc_input_current = _inline(_esc.esc_input_current)
+battery_current = _inline(_battery.battery_current)
+endurance = _inline(_battery.endurance)
+total_mass = _inline(_airframe.total_mass)
+drag_coefficient = _inline(_drag.drag_coefficient)
+forward_speed = _inline(_drag.forward_speed, drag_coefficient=drag_coefficient)
+full_throttle_speed = _inline(_powertrain.full_throttle_speed)
+
+N_METRICS = 16
+N_CHECKS = 11
+N_OBJECTIVES = 13
+
+# Option vector layout (float64 array `opt`).
+OPT_RHO, OPT_G, OPT_BMCF, OPT_IOTHER, OPT_STEP, OPT_MASS_FACTOR, OPT_CD1, OPT_CD2 = range(8)
+N_OPT = 8
+
+# Constraint operators.
+OP_GE, OP_LE, OP_GT, OP_LT = 0, 1, 2, 3
+
+# Theta search methods.
+THETA_FAST, THETA_SCAN = 0, 1
+
+
+@numba.njit(inline="always")
+def _hover_chain_current(thrust_n, thrust_coeff, torque_coeff, diameter_m, rho, ke, im0, rm,
+                         re, ub, rotors, other_current_a):
+    """Speed, ESC current and battery current of one rotor producing ``thrust_n`` (step 1)."""
+    w = speed_for_thrust(thrust_n, thrust_coeff, rho, diameter_m)
+    m = torque_for_thrust(thrust_n, thrust_coeff, torque_coeff, diameter_m)
+    im = motor_current(m, ke, im0)
+    um = motor_voltage(w, im, ke, rm)
+    ue0 = esc_input_voltage(um, im, re)
+    sig = throttle(ue0, ub)
+    ie = esc_input_current(sig, im)
+    ib = battery_current(ie, rotors, other_current_a)
+    return w, m, im, sig, ie, ib
+
+
+@numba.njit(inline="always")
+def _distance_at(k, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho, area,
+                 ke, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2):
+    """Flight distance Z(θ_k) = V(θ_k)·t(θ_k) [m] with the shared physics (step 4)."""
+    theta = k * step
+    t_rotor = mass * g / (rotors * math.cos(theta))
+    w, m, im, sig, ie, ib = _hover_chain_current(t_rotor, thrust_coeff, torque_coeff,
+                                                 diameter_m, rho, ke, im0, rm, re, ub, rotors,
+                                                 other_current_a)
+    v = forward_speed(theta, mass, rho, area, g, cd1, cd2)
+    return v * endurance(cb, ib, bmcf)
+
+
+@numba.njit(inline="always")
+def _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, re, ub, rotors,
+                       other_current_a):
+    """Battery current at θ_k from the hover state by the exact scaling T ∝ sec θ.
+
+    The hover chain of step 1 at thrust T_h·sec θ_k: ω = ω_h·sqrt(sec θ_k) and
+    M = M_h·sec θ_k (eqs 3.5: T ∝ ω², M ∝ ω²), then the shared motor/ESC/battery functions.
+    """
+    w = w_h * sqrt_sec[k]
+    m = torque_h * sec[k]
+    im = motor_current(m, ke, im0)
+    um = motor_voltage(w, im, ke, rm)
+    ue0 = esc_input_voltage(um, im, re)
+    sig = throttle(ue0, ub)
+    ie = esc_input_current(sig, im)
+    return battery_current(ie, rotors, other_current_a)
+
+
+@numba.njit(inline="always")
+def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, re, ub,
+                 rotors, other_current_a):
+    """First maximiser of Z over k = 0..kmax by bisection on the sign of Z(k+1) − Z(k).
+
+    Z(θ_k) = V(θ_k)·t(θ_k) ∝ u_k / I_b(θ_k) for one set, u_k = forward_speed(θ_k, 1, 1, 1, 1)
+    (``speed_shape``; V(θ) = sqrt(m·g/(ρ·S))·u(θ), eq 3.33) and t ∝ 1/I_b (eq 3.18). Z is
+    strictly increasing up to its first maximiser and non-increasing after it (unimodal,
+    tested against :func:`_argmax_scan` on every thesis set), so the first k with
+    Z(k) ≥ Z(k+1) is the first maximiser. Compares u_k·I_b(k+1) ≥ u_{k+1}·I_b(k) (no division).
+    """
+    lo = 0
+    hi = kmax
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        i0 = _surrogate_current(mid, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, re, ub,
+                                rotors, other_current_a)
+        i1 = _surrogate_current(mid + 1, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, re, ub,
+                                      rotors, other_current_a)
+        if speed_shape[mid] * i1 >= speed_shape[mid + 1] * i0:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@numba.njit(inline="always")
+def _argmax_scan(kmax, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho,
+                 area, ke, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2):
+    """Reference: first maximiser of Z over k = 0..kmax by a linear scan (shared physics)."""
+    best_k = 0
+    best_z = -1.0
+    for k in range(kmax + 1):
+        z = _distance_at(k, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho,
+                         area, ke, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2)
+        if z > best_z:
+            best_z = z
+            best_k = k
+    return best_k
+
+
+@numba.njit(inline="always")
+def grid_last_index(theta_max, step):
+    """K = floor(θ_max/step) computed robustly (semantics step 4)."""
+    if theta_max <= 0.0:
+        return 0
+    kk = int(math.floor(theta_max / step + 1e-12))
+    while kk > 0 and kk * step > theta_max:
+        kk -= 1
+    return kk
+
+
+@numba.njit(cache=True)
+def search_blocks(
+    rotors, thesis_mode, battery_in_factor, theta_method, opt,
+    p_d, p_ct, p_cm, p_mass, p_cost, p_af_mass, p_area,
+    m_ke, m_im0, m_rm, m_mass, m_cost, m_wmax,
+    e_re, e_imax, e_mass, e_cost,
+    b_cb, b_ub, b_ibmax, b_mass, b_cost,
+    pair_start, pair_motor,
+    speed_shape, sec, sqrt_sec,
+    cons_metric, cons_op, cons_value,
+    block_start, block_stop,
+    counts, best_value, best_index, best_rows,
+    rows, row_index,
+):
+    """Evaluate every set of the (battery, ESC) blocks ``block_start ≤ b < block_stop``.
+
+    Block b is battery ``b // n_esc``, ESC ``b % n_esc`` (0-based); inside a block the motors
+    k with a surviving ESC/motor pair (``pair_motor[pair_start[j]:pair_start[j+1]]``) and
+    every propeller are visited in ascending order, so sets are visited in ascending linear
+    index ((i·n_esc + j)·n_motor + k)·n_prop + r.
+
+    Updates in place: ``counts`` (int64[12]: sets rejected by each check 0-10 in order, then
+    feasible sets), ``best_value``/``best_index``/``best_rows`` (13 objectives, larger is
+    better, with the metric row of the best set; strictly better replaces, so the first set
+    in loop order wins ties), and writes each feasible set
+    that meets the constraints to ``rows``/``row_index``.
+
+    Returns
+    -------
+    (next_block, n_rows) : the first block not processed (the call stops early when the row
+    buffer could overflow in the next block) and the number of rows written.
+    """
+    n_esc = e_re.shape[0]
+    n_motor = m_ke.shape[0]
+    n_prop = p_d.shape[0]
+    cap = rows.shape[0]
+    rho = opt[OPT_RHO]
+    g = opt[OPT_G]
+    bmcf = opt[OPT_BMCF]
+    i_other = opt[OPT_IOTHER]
+    step = opt[OPT_STEP]
+    mass_factor = opt[OPT_MASS_FACTOR]
+    cd1 = opt[OPT_CD1]
+    cd2 = opt[OPT_CD2]
+    n = float(rotors)
+    n_cons = cons_metric.shape[0]
+    kmax_table = speed_shape.shape[0] - 2
+    metric = np.empty(N_METRICS)
+    obj = np.empty(N_OBJECTIVES)
+    written = 0
+    b = block_start
+    while b < block_stop:
+        i = b // n_esc
+        j = b % n_esc
+        q0 = pair_start[j]
+        q1 = pair_start[j + 1]
+        if written + (q1 - q0) * n_prop > cap:
+            break
+        counts[0] += (n_motor - (q1 - q0)) * n_prop
+        cb = b_cb[i]
+        ub = b_ub[i]
+        ibmax = b_ibmax[i]
+        mb = b_mass[i]
+        re = e_re[j]
+        iemax = e_imax[j]
+        me = e_mass[j]
+        base_cost = b_cost[i] + n * e_cost[j]
+        for q in range(q0, q1):
+            k = pair_motor[q]
+            ke = m_ke[k]
+            im0 = m_im0[k]
+            rm = m_rm[k]
+            wmax = m_wmax[k]
+            mm = m_mass[k]
+            set_cost_km = base_cost + n * m_cost[k]
+            index_base = ((i * n_esc + j) * n_motor + k) * n_prop
+            for r in range(n_prop):
+                d = p_d[r]
+                ct = p_ct[r]
+                cm = p_cm[r]
+                mass = total_mass(p_af_mass[r], mb, p_mass[r], mm, me, n, battery_in_factor,
+                                  mass_factor)
+                t_h = mass * g / n
+                w_h = speed_for_thrust(t_h, ct, rho, d)
+                if w_h > wmax:
+                    counts[1] += 1
+                    continue
+                m_h = torque_for_thrust(t_h, ct, cm, d)
+                im_h = motor_current(m_h, ke, im0)
+                um_h = motor_voltage(w_h, im_h, ke, rm)
+                sig_h = throttle(esc_input_voltage(um_h, im_h, re), ub)
+                ie_h = esc_input_current(sig_h, im_h)
+                if ie_h > iemax:
+                    counts[2] += 1
+                    continue
+                ib_h = battery_current(ie_h, n, i_other)
+                if ib_h > ibmax:
+                    counts[3] += 1
+                    continue
+                w_f = full_throttle_speed(ub, cm, rho, d, ke, ke, im0, rm, re)
+                if w_f > wmax:
+                    counts[4] += 1
+                    continue
+                m_f = torque(cm, rho, w_f, d)
+                im_f = motor_current(m_f, ke, im0)
+                if im_f > iemax:
+                    counts[5] += 1
+                    continue
+                ib_f = battery_current(im_f, n, i_other)
+                if ib_f > ibmax:
+                    counts[6] += 1
+                    continue
+                t_max = thrust(ct, rho, w_f, d)
+                lift_ratio = n * t_max / (mass * g)
+                area = p_area[r]
+                if lift_ratio > 1.0:
+                    payload = n * t_max / g - mass
+                    theta_max = math.acos(1.0 / lift_ratio)
+                    v_max = forward_speed(theta_max, mass, rho, area, g, cd1, cd2)
+                else:
+                    if not thesis_mode:
+                        counts[7] += 1
+                        continue
+                    payload = 0.0
+                    theta_max = 0.0
+                    v_max = 0.0
+                # Flight distance over the pitch grid.
+                if theta_max > 0.0:
+                    kmax = grid_last_index(theta_max, step)
+                    if theta_method == THETA_SCAN or kmax > kmax_table:
+                        kz = _argmax_scan(kmax, step, mass, g, n, ct, cm, d, rho, area, ke,
+                                          im0, rm, re, ub, cb, bmcf, i_other, cd1, cd2)
+                    else:
+                        kz = _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, m_h, ke, im0,
+                                          rm, re, ub, n, i_other)
+                    theta_z = kz * step
+                    t_z = mass * g / (n * math.cos(theta_z))
+                    w_z, m_z, im_z, sig_z, ie_z, ib_z = _hover_chain_current(
+                        t_z, ct, cm, d, rho, ke, im0, rm, re, ub, n, i_other)
+                    if w_z > wmax:
+                        counts[8] += 1
+                        continue
+                    if ie_z > iemax:
+                        counts[9] += 1
+                        continue
+                    if ib_z > ibmax:
+                        counts[10] += 1
+                        continue
+                    z_max = forward_speed(theta_z, mass, rho, area, g, cd1, cd2) * endurance(
+                        cb, ib_z, bmcf)
+                else:
+                    # Grid {0}: the distance checks are the hover checks, already passed.
+                    theta_z = 0.0
+                    z_max = 0.0
+                counts[11] += 1
+                t_hover_min = endurance(cb, ib_h, bmcf) / MINUTE
+                cost = set_cost_km + n * p_cost[r]
+                metric[0] = t_hover_min
+                metric[1] = w_h / RPM
+                metric[2] = m_h
+                metric[3] = ib_h
+                metric[4] = sig_h
+                metric[5] = w_f / RPM
+                metric[6] = ib_f
+                metric[7] = n * m_f * w_f / (ub * ib_f)
+                metric[8] = t_max
+                metric[9] = payload
+                metric[10] = theta_max
+                metric[11] = v_max
+                metric[12] = z_max
+                metric[13] = theta_z
+                metric[14] = mass
+                metric[15] = cost
+                ok = True
+                for c in range(n_cons):
+                    x = metric[cons_metric[c]]
+                    op = cons_op[c]
+                    lim = cons_value[c]
+                    if op == OP_GE:
+                        ok = x >= lim
+                    elif op == OP_LE:
+                        ok = x <= lim
+                    elif op == OP_GT:
+                        ok = x > lim
+                    else:
+                        ok = x < lim
+                    if not ok:
+                        break
+                if not ok:
+                    continue
+                index = index_base + r
+                obj[0] = t_hover_min
+                obj[1] = -cost
+                obj[2] = t_hover_min / cost
+                obj[3] = metric[7]
+                obj[4] = metric[7] / cost
+                obj[5] = t_max
+                obj[6] = payload
+                obj[7] = payload / cost
+                obj[8] = theta_max
+                obj[9] = v_max
+                obj[10] = z_max
+                obj[11] = z_max / cost
+                obj[12] = -mass
+                for o in range(N_OBJECTIVES):
+                    if obj[o] > best_value[o]:
+                        best_value[o] = obj[o]
+                        best_index[o] = index
+                        for c in range(N_METRICS):
+                            best_rows[o, c] = metric[c]
+                for c in range(N_METRICS):
+                    rows[written, c] = metric[c]
+                row_index[written] = index
+                written += 1
+        b += 1
+    return b, written
+
+
+@numba.njit(cache=True)
+def pareto_mask(values, order):
+    """Non-dominated rows of ``values`` (n, d), every column to be maximised.
+
+    A row is dominated when another row is ≥ in every column and > in at least one; equal
+    rows do not dominate each other (all copies stay). ``order`` visits the rows in
+    lexicographically descending order, so a dominating row always comes before the rows it
+    dominates and each row need only be compared with the front found so far (dominance is
+    transitive). O(n·f) with f the front size.
+    """
+    n, d = values.shape
+    front = np.empty(n, dtype=np.int64)
+    nf = 0
+    keep = np.zeros(n, dtype=np.bool_)
+    for a in range(n):
+        p = order[a]
+        dominated = False
+        for f in range(nf):
+            q = front[f]
+            ge = True
+            gt = False
+            for c in range(d):
+                if values[q, c] < values[p, c]:
+                    ge = False
+                    break
+                if values[q, c] > values[p, c]:
+                    gt = True
+            if ge and gt:
+                dominated = True
+                break
+        if not dominated:
+            front[nf] = p
+            nf += 1
+            keep[p] = True
+    return keep

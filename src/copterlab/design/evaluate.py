@@ -1,0 +1,989 @@
+"""Performance and feasibility of one component set, or of many at once (thesis ch. 3).
+
+A *set* (or build) is a battery, an ESC, a motor and a propeller from a catalog plus the
+number of rotors n. The model chain follows ``docs/design-model.md`` exactly (it is the
+contract shared with the search of :mod:`copterlab.design.search`):
+
+1. hover at T = m·g/n through propeller, motor, ESC and battery (eqs 3.3-3.18),
+2. full throttle σ = 1 (quadratic in the rotor speed), efficiency and maximum thrust,
+3. payload, maximum pitch and maximum forward speed (eqs 3.26-3.33),
+4. maximum flight distance over the pitch grid 0, 0.01, …, θ_max rad,
+5. eleven feasibility checks in a canonical order.
+
+Every step is a small function of numpy arrays built from :mod:`copterlab.physics`, so the
+same code evaluates one set (:func:`evaluate_build`) or a broadcast batch
+(:func:`evaluate_sets`, :func:`evaluate_arrays`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import numbers
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from copterlab.design.options import DesignOptions
+from copterlab.errors import CatalogError, CopterlabError
+from copterlab.physics import airframe as _airframe
+from copterlab.physics import battery as _battery
+from copterlab.physics import drag as _drag
+from copterlab.physics import esc as _esc
+from copterlab.physics import motor as _motor
+from copterlab.physics import propeller as _propeller
+from copterlab.physics.powertrain import full_throttle_speed
+from copterlab.units import DEG, MINUTE, RPM
+
+# Columns of the catalog tables the model reads (SI units in the names).
+PROPELLER_COLUMNS = ("diameter_m", "pitch_m", "blades", "mass_kg", "cost_usd")
+MOTOR_COLUMNS = ("kv_rpm_per_v", "max_current_a", "no_load_current_a", "no_load_voltage_v",
+                 "resistance_ohm", "mass_kg", "cost_usd", "max_speed_rpm")
+ESC_COLUMNS = ("max_current_a", "resistance_ohm", "mass_kg", "cost_usd")
+BATTERY_COLUMNS = ("capacity_mah", "resistance_ohm", "voltage_v", "max_discharge_c", "mass_kg",
+                   "cost_usd")
+
+CHECK_NAMES = (
+    "esc_motor_current_margin",
+    "hover_speed",
+    "hover_esc_current",
+    "hover_battery_current",
+    "full_throttle_speed",
+    "full_throttle_esc_current",
+    "full_throttle_battery_current",
+    "cannot_hover",
+    "distance_speed",
+    "distance_esc_current",
+    "distance_battery_current",
+)
+"""Feasibility checks in their canonical order (the search counts a rejected set under the
+first failing one)."""
+
+METRIC_NAMES = (
+    "hover_endurance_min",
+    "hover_speed_rpm",
+    "hover_torque_nm",
+    "hover_current_a",
+    "hover_throttle",
+    "full_throttle_speed_rpm",
+    "full_throttle_current_a",
+    "efficiency",
+    "max_thrust_per_rotor_n",
+    "payload_kg",
+    "max_pitch_rad",
+    "max_speed_m_s",
+    "max_distance_m",
+    "max_distance_pitch_rad",
+    "mass_kg",
+    "cost_usd",
+)
+"""Metrics of a set, names as in the JSON output and the search results."""
+
+
+# --------------------------------------------------------------------------------------
+# Parameters of a batch of sets
+
+
+@dataclass(frozen=True)
+class PowertrainParameters:
+    """Everything the model needs about a batch of sets, as SI arrays of one shape.
+
+    Built by :meth:`from_tables`; every field is a float array of the batch shape (the
+    rotor count too). Derived per-component quantities (C_T, C_M, K_E, airframe) are
+    computed once here.
+
+    Attributes
+    ----------
+    rotors : ndarray
+        n [-].
+    diameter_m, pitch_m, blades : ndarray
+        Propeller D [m], H [m], B [-].
+    thrust_coeff, torque_coeff : ndarray
+        C_T, C_M of eqs 3.3-3.5 [-] (thrust C_T·ρ·(ω/2π)²·D⁴).
+    back_emf_constant_v_s_rad, torque_constant_nm_a : ndarray
+        K_E [V·s/rad] and K_T [N·m/A] (eq 3.12; equal in SI).
+    no_load_current_a, motor_resistance_ohm : ndarray
+        I_m0 [A], R_m [Ω].
+    motor_max_current_a, motor_max_speed_rad_s : ndarray
+        I_mMAX [A], N_max [rad/s].
+    esc_resistance_ohm, esc_max_current_a : ndarray
+        R_e [Ω], I_eMAX [A].
+    battery_voltage_v, battery_resistance_ohm, capacity_mah, max_discharge_c : ndarray
+        U_b [V], R_b [Ω], C_b [mAh], K_b [1/h].
+    battery_max_current_a : ndarray
+        I_bmax = C_b·K_b/1000 [A].
+    airframe_mass_kg, frontal_area_m2 : ndarray
+        m_af [kg] (eqs 3.6-3.9), S [m²] (eqs 3.10-3.11).
+    mass_kg : ndarray
+        Take-off mass m without payload [kg] (program model or eq 3.19).
+    cost_usd : ndarray
+        n·(c_p + c_m + c_e) + c_b [USD].
+    air_density_kg_m3 : float
+        ρ (eq 3.2) [kg/m³].
+    """
+
+    rotors: np.ndarray
+    diameter_m: np.ndarray
+    pitch_m: np.ndarray
+    blades: np.ndarray
+    thrust_coeff: np.ndarray
+    torque_coeff: np.ndarray
+    back_emf_constant_v_s_rad: np.ndarray
+    torque_constant_nm_a: np.ndarray
+    no_load_current_a: np.ndarray
+    motor_resistance_ohm: np.ndarray
+    motor_max_current_a: np.ndarray
+    motor_max_speed_rad_s: np.ndarray
+    esc_resistance_ohm: np.ndarray
+    esc_max_current_a: np.ndarray
+    battery_voltage_v: np.ndarray
+    battery_resistance_ohm: np.ndarray
+    capacity_mah: np.ndarray
+    max_discharge_c: np.ndarray
+    battery_max_current_a: np.ndarray
+    airframe_mass_kg: np.ndarray
+    frontal_area_m2: np.ndarray
+    mass_kg: np.ndarray
+    cost_usd: np.ndarray
+    air_density_kg_m3: float
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Shape of the batch."""
+        return self.mass_kg.shape
+
+    @classmethod
+    def from_tables(cls, propeller: Mapping, motor: Mapping, esc: Mapping, battery: Mapping,
+                    rotors, options: DesignOptions) -> PowertrainParameters:
+        """Parameters from component columns that broadcast against each other.
+
+        Parameters
+        ----------
+        propeller, motor, esc, battery : mapping of column name → scalar or array
+            Catalog rows (a ``pandas.DataFrame`` or ``Series`` indexed by the column names
+            of :data:`PROPELLER_COLUMNS`, :data:`MOTOR_COLUMNS`, :data:`ESC_COLUMNS`,
+            :data:`BATTERY_COLUMNS`, or a dict of arrays).
+        rotors : int or array
+            n ≥ 3.
+        options : DesignOptions
+            Atmosphere, mass model and constants.
+        """
+        p = _columns(propeller, PROPELLER_COLUMNS, "propellers")
+        m = _columns(motor, MOTOR_COLUMNS, "motors")
+        e = _columns(esc, ESC_COLUMNS, "escs")
+        b = _columns(battery, BATTERY_COLUMNS, "batteries")
+        n = np.asarray(rotors, dtype=float)
+        arrays = np.broadcast_arrays(n, *p.values(), *m.values(), *e.values(), *b.values())
+        n = arrays[0]
+        split = iter(arrays[1:])
+        p = {k: next(split) for k in p}
+        m = {k: next(split) for k in m}
+        e = {k: next(split) for k in e}
+        b = {k: next(split) for k in b}
+
+        pc = options.propeller_constants
+        ac = options.airframe_constants
+        thrust_coeff = _propeller.thrust_coefficient(p["diameter_m"], p["pitch_m"], p["blades"], pc)
+        torque_coeff = _propeller.torque_coefficient(p["diameter_m"], p["pitch_m"], p["blades"], pc)
+        ke = _motor.back_emf_constant(m["kv_rpm_per_v"], m["no_load_current_a"],
+                                      m["no_load_voltage_v"], m["resistance_ohm"])
+        kt = _motor.torque_constant(ke)
+        frame = _airframe.airframe_mass(p["diameter_m"], n, ac)
+        area = _airframe.frontal_area(p["diameter_m"], n)
+        mass = _airframe.total_mass(frame, b["mass_kg"], p["mass_kg"], m["mass_kg"], e["mass_kg"],
+                                    n, battery_in_factor=options.battery_in_factor,
+                                    mass_factor=ac.mass_factor)
+        cost = n * (p["cost_usd"] + m["cost_usd"] + e["cost_usd"]) + b["cost_usd"]
+        return cls(
+            rotors=n,
+            diameter_m=p["diameter_m"],
+            pitch_m=p["pitch_m"],
+            blades=p["blades"],
+            thrust_coeff=np.asarray(thrust_coeff, dtype=float),
+            torque_coeff=np.asarray(torque_coeff, dtype=float),
+            back_emf_constant_v_s_rad=np.asarray(ke, dtype=float),
+            torque_constant_nm_a=np.asarray(kt, dtype=float),
+            no_load_current_a=m["no_load_current_a"],
+            motor_resistance_ohm=m["resistance_ohm"],
+            motor_max_current_a=m["max_current_a"],
+            motor_max_speed_rad_s=m["max_speed_rpm"] * RPM,
+            esc_resistance_ohm=e["resistance_ohm"],
+            esc_max_current_a=e["max_current_a"],
+            battery_voltage_v=b["voltage_v"],
+            battery_resistance_ohm=b["resistance_ohm"],
+            capacity_mah=b["capacity_mah"],
+            max_discharge_c=b["max_discharge_c"],
+            battery_max_current_a=np.asarray(
+                _battery.max_battery_current(b["capacity_mah"], b["max_discharge_c"]), dtype=float),
+            airframe_mass_kg=np.asarray(frame, dtype=float),
+            frontal_area_m2=np.asarray(area, dtype=float),
+            mass_kg=np.asarray(mass, dtype=float),
+            cost_usd=np.asarray(cost, dtype=float),
+            air_density_kg_m3=options.air_density_kg_m3,
+        )
+
+
+def _columns(table: Mapping, names: tuple[str, ...], table_name: str) -> dict[str, np.ndarray]:
+    out = {}
+    for name in names:
+        try:
+            column = table[name]
+        except (KeyError, IndexError):
+            raise CatalogError(f"{table_name} table: missing column {name!r}") from None
+        out[name] = np.asarray(column, dtype=float)
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# The chain, as small array functions
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """The powertrain of every rotor at one steady thrust (arrays of the batch shape).
+
+    Attributes
+    ----------
+    thrust_n : ndarray
+        Thrust per rotor T [N].
+    speed_rad_s : ndarray
+        Rotor speed ω [rad/s] (eq 3.5 inverted).
+    torque_nm : ndarray
+        Shaft torque M [N·m].
+    motor_current_a, motor_voltage_v : ndarray
+        I_m [A], U_m [V] (eq 3.12).
+    throttle : ndarray
+        σ = U_e0/U_b [-] (eqs 3.13-3.14).
+    esc_current_a : ndarray
+        I_e = σ·I_m [A] (eq 3.15).
+    battery_current_a : ndarray
+        I_b = n·I_e + I_other [A] (eq 3.16).
+    endurance_s : ndarray
+        Time to the minimum charge at that current [s] (eq 3.18).
+    """
+
+    thrust_n: np.ndarray
+    speed_rad_s: np.ndarray
+    torque_nm: np.ndarray
+    motor_current_a: np.ndarray
+    motor_voltage_v: np.ndarray
+    throttle: np.ndarray
+    esc_current_a: np.ndarray
+    battery_current_a: np.ndarray
+    endurance_s: np.ndarray
+
+
+def operating_point(params: PowertrainParameters, thrust_n, options: DesignOptions
+                    ) -> OperatingPoint:
+    """The hover chain of step 1 at a thrust per rotor (eqs 3.5, 3.12-3.18).
+
+    Parameters
+    ----------
+    params : PowertrainParameters
+        The batch.
+    thrust_n : float or array
+        Thrust per rotor [N], broadcasting against the batch.
+    options : DesignOptions
+        I_other and BMCF.
+    """
+    p = params
+    rho = p.air_density_kg_m3
+    speed = _propeller.speed_for_thrust(thrust_n, p.thrust_coeff, rho, p.diameter_m)
+    torque = _propeller.torque_for_thrust(thrust_n, p.thrust_coeff, p.torque_coeff, p.diameter_m)
+    current = _motor.motor_current(torque, p.torque_constant_nm_a, p.no_load_current_a)
+    voltage = _motor.motor_voltage(speed, current, p.back_emf_constant_v_s_rad,
+                                   p.motor_resistance_ohm)
+    esc_voltage = _esc.esc_input_voltage(voltage, current, p.esc_resistance_ohm)
+    sigma = _esc.throttle(esc_voltage, p.battery_voltage_v)
+    esc_current = _esc.esc_input_current(sigma, current)
+    battery_current = _battery.battery_current(esc_current, p.rotors, options.other_current_a)
+    endurance = _battery.endurance(p.capacity_mah, battery_current, options.min_charge_fraction)
+    return OperatingPoint(
+        thrust_n=np.broadcast_to(np.asarray(thrust_n, dtype=float), speed.shape),
+        speed_rad_s=speed, torque_nm=torque, motor_current_a=current, motor_voltage_v=voltage,
+        throttle=sigma, esc_current_a=esc_current, battery_current_a=battery_current,
+        endurance_s=endurance)
+
+
+@dataclass(frozen=True)
+class FullThrottle:
+    """The powertrain at σ = 1 (step 2; arrays of the batch shape).
+
+    Attributes
+    ----------
+    speed_rad_s : ndarray
+        ω_f, positive root of U_b = U_m + I_m·R_e [rad/s].
+    torque_nm : ndarray
+        M(ω_f) [N·m].
+    motor_current_a : ndarray
+        I_mf = I_ef [A].
+    battery_current_a : ndarray
+        I_bf = n·I_mf + I_other [A].
+    efficiency : ndarray
+        η = n·M·ω/(U_b·I_bf) [-] (a fraction).
+    thrust_n : ndarray
+        T_max per rotor [N].
+    """
+
+    speed_rad_s: np.ndarray
+    torque_nm: np.ndarray
+    motor_current_a: np.ndarray
+    battery_current_a: np.ndarray
+    efficiency: np.ndarray
+    thrust_n: np.ndarray
+
+
+def full_throttle(params: PowertrainParameters, options: DesignOptions) -> FullThrottle:
+    """The full-throttle chain of step 2."""
+    p = params
+    rho = p.air_density_kg_m3
+    speed = full_throttle_speed(p.battery_voltage_v, p.torque_coeff, rho, p.diameter_m,
+                                p.back_emf_constant_v_s_rad, p.torque_constant_nm_a,
+                                p.no_load_current_a, p.motor_resistance_ohm,
+                                p.esc_resistance_ohm)
+    torque = _propeller.torque(p.torque_coeff, rho, speed, p.diameter_m)
+    current = _motor.motor_current(torque, p.torque_constant_nm_a, p.no_load_current_a)
+    battery_current = _battery.battery_current(current, p.rotors, options.other_current_a)
+    power_in = p.battery_voltage_v * battery_current
+    shaft = p.rotors * torque * speed
+    efficiency = np.divide(shaft, power_in, out=np.zeros_like(shaft), where=power_in > 0)
+    thrust = _propeller.thrust(p.thrust_coeff, rho, speed, p.diameter_m)
+    return FullThrottle(speed_rad_s=speed, torque_nm=torque, motor_current_a=current,
+                        battery_current_a=battery_current, efficiency=efficiency,
+                        thrust_n=thrust)
+
+
+@dataclass(frozen=True)
+class Manoeuvre:
+    """Payload, maximum pitch and maximum speed of step 3 (arrays of the batch shape).
+
+    Attributes
+    ----------
+    lift_ratio : ndarray
+        n·T_max/(m·g) [-].
+    payload_kg : ndarray
+        n·T_max/g − m where the lift ratio exceeds 1, else 0 [kg] (eq 3.26).
+    max_pitch_rad : ndarray
+        θ_max = acos(1/lift_ratio), else 0 [rad].
+    max_speed_m_s : ndarray
+        V(θ_max) of eq 3.33, else 0 [m/s].
+    """
+
+    lift_ratio: np.ndarray
+    payload_kg: np.ndarray
+    max_pitch_rad: np.ndarray
+    max_speed_m_s: np.ndarray
+
+
+def manoeuvre(params: PowertrainParameters, max_thrust_n, options: DesignOptions) -> Manoeuvre:
+    """Payload, θ_max and V_max from the maximum thrust per rotor (eqs 3.26-3.33)."""
+    p = params
+    g = options.gravity_m_s2
+    lift = p.rotors * max_thrust_n
+    ratio = lift / (p.mass_kg * g)
+    can = ratio > 1.0
+    payload = np.where(can, lift / g - p.mass_kg, 0.0)
+    safe_ratio = np.where(can, ratio, 1.0)
+    pitch = np.where(can, np.arccos(1.0 / safe_ratio), 0.0)
+    speed = _speed(params, pitch, options)
+    speed = np.where(can, speed, 0.0)
+    return Manoeuvre(lift_ratio=ratio, payload_kg=payload, max_pitch_rad=pitch,
+                     max_speed_m_s=speed)
+
+
+def _speed(params: PowertrainParameters, pitch_rad, options: DesignOptions):
+    dc = options.drag_constants
+    return _drag.forward_speed(pitch_rad, params.mass_kg, params.air_density_kg_m3,
+                               params.frontal_area_m2, options.gravity_m_s2, dc.level, dc.tilted)
+
+
+def pitch_grid_count(max_pitch_rad, step_rad):
+    """Index K of the last grid angle K·step ≤ θ_max (step 4), robust to rounding [-].
+
+    K = floor(θ_max/step + 1e-12), decreased while K·step > θ_max.
+    """
+    theta = np.asarray(max_pitch_rad, dtype=float)
+    count = np.floor(theta / step_rad + 1e-12).astype(np.int64)
+    while True:
+        over = count * step_rad > theta
+        if not np.any(over):
+            return count
+        count = np.where(over, count - 1, count)
+
+
+@dataclass(frozen=True)
+class Distance:
+    """The flight-distance search of step 4 (arrays of the batch shape).
+
+    Attributes
+    ----------
+    max_distance_m : ndarray
+        Z_max = max over the grid of V(θ)·t(θ) [m].
+    pitch_rad : ndarray
+        θ_Z, the first grid angle attaining Z_max [rad].
+    speed_rad_s, esc_current_a, battery_current_a : ndarray
+        Rotor speed [rad/s], ESC input current [A] and battery current [A] at θ_Z.
+    """
+
+    max_distance_m: np.ndarray
+    pitch_rad: np.ndarray
+    speed_rad_s: np.ndarray
+    esc_current_a: np.ndarray
+    battery_current_a: np.ndarray
+
+
+def distance_at_pitch(params: PowertrainParameters, pitch_rad, options: DesignOptions):
+    """Flight distance Z(θ) = V(θ)·t(θ) of step 4 at a pitch, with its operating point.
+
+    Returns
+    -------
+    (ndarray, OperatingPoint)
+        Z [m] and the powertrain at thrust m·g/(n·cosθ) per rotor.
+    """
+    p = params
+    thrust = p.mass_kg * options.gravity_m_s2 / (p.rotors * np.cos(pitch_rad))
+    point = operating_point(params, thrust, options)
+    return _speed(params, pitch_rad, options) * point.endurance_s, point
+
+
+def distance_search(params: PowertrainParameters, max_pitch_rad, options: DesignOptions
+                    ) -> Distance:
+    """Best flight distance over θ_k = k·step, k = 0 … K (step 4); the first maximum wins."""
+    step = options.pitch_step_rad
+    count = pitch_grid_count(max_pitch_rad, step)
+    best, point = distance_at_pitch(params, np.zeros(params.shape), options)
+    best = np.array(best, dtype=float)
+    best_k = np.zeros(params.shape, dtype=np.int64)
+    speed = np.array(point.speed_rad_s, dtype=float)
+    esc_current = np.array(point.esc_current_a, dtype=float)
+    battery_current = np.array(point.battery_current_a, dtype=float)
+    for k in range(1, int(count.max(initial=0)) + 1):
+        active = count >= k
+        theta = np.where(active, k * step, 0.0)
+        z, point = distance_at_pitch(params, theta, options)
+        better = active & (z > best)
+        best = np.where(better, z, best)
+        best_k = np.where(better, k, best_k)
+        speed = np.where(better, point.speed_rad_s, speed)
+        esc_current = np.where(better, point.esc_current_a, esc_current)
+        battery_current = np.where(better, point.battery_current_a, battery_current)
+    return Distance(max_distance_m=best, pitch_rad=best_k * step, speed_rad_s=speed,
+                    esc_current_a=esc_current, battery_current_a=battery_current)
+
+
+# --------------------------------------------------------------------------------------
+# The batch result
+
+
+@dataclass(frozen=True)
+class BuildArrays:
+    """Metrics and checks of a batch of sets (every field an array of the batch shape).
+
+    ``checks`` maps each name of :data:`CHECK_NAMES` to ``(value, limit, passed)`` arrays in
+    SI units. ``feasible`` honours the mode of ``options``. Metrics are the computed values
+    for every set, feasible or not (the search's ranking convention of zero metrics and
+    infinite mass and cost for infeasible sets is applied by :meth:`ranking_metrics`).
+    """
+
+    params: PowertrainParameters
+    options: DesignOptions
+    hover: OperatingPoint
+    full: FullThrottle
+    manoeuvre: Manoeuvre
+    distance: Distance
+    checks: dict = field(repr=False)
+    feasible: np.ndarray
+
+    def metrics(self) -> dict[str, np.ndarray]:
+        """The metrics of :data:`METRIC_NAMES` as arrays (computed values)."""
+        h, f, m, d, p = self.hover, self.full, self.manoeuvre, self.distance, self.params
+        return {
+            "hover_endurance_min": h.endurance_s / MINUTE,
+            "hover_speed_rpm": h.speed_rad_s / RPM,
+            "hover_torque_nm": h.torque_nm,
+            "hover_current_a": h.battery_current_a,
+            "hover_throttle": h.throttle,
+            "full_throttle_speed_rpm": f.speed_rad_s / RPM,
+            "full_throttle_current_a": f.battery_current_a,
+            "efficiency": f.efficiency,
+            "max_thrust_per_rotor_n": f.thrust_n,
+            "payload_kg": m.payload_kg,
+            "max_pitch_rad": m.max_pitch_rad,
+            "max_speed_m_s": m.max_speed_m_s,
+            "max_distance_m": d.max_distance_m,
+            "max_distance_pitch_rad": d.pitch_rad,
+            "mass_kg": p.mass_kg,
+            "cost_usd": p.cost_usd,
+        }
+
+    def ranking_metrics(self) -> dict[str, np.ndarray]:
+        """Metrics with the thesis's convention for infeasible sets (Table 5): every metric
+        0, mass and cost +inf."""
+        out = {}
+        for name, value in self.metrics().items():
+            bad = np.inf if name in ("mass_kg", "cost_usd") else 0.0
+            out[name] = np.where(self.feasible, value, bad)
+        return out
+
+    def first_failed_check(self) -> np.ndarray:
+        """Index into :data:`CHECK_NAMES` of the first failing check, −1 if feasible."""
+        first = np.full(self.feasible.shape, -1, dtype=np.int64)
+        for index in reversed(range(len(CHECK_NAMES))):
+            name = CHECK_NAMES[index]
+            if name == "cannot_hover" and self.options.thesis_mode:
+                continue
+            first = np.where(~self.checks[name][2], index, first)
+        return first
+
+    def to_dataframe(self):
+        """One row per set (flattened), the metrics and ``feasible``."""
+        import pandas as pd
+
+        data = {name: np.ravel(value) for name, value in self.metrics().items()}
+        data["feasible"] = np.ravel(self.feasible)
+        return pd.DataFrame(data)
+
+
+def _check_table(params: PowertrainParameters, hover: OperatingPoint, full: FullThrottle,
+                 man: Manoeuvre, dist: Distance, options: DesignOptions) -> dict:
+    p = params
+    n_max, e_max, b_max = p.motor_max_speed_rad_s, p.esc_max_current_a, p.battery_max_current_a
+    margin_limit = options.esc_current_margin * p.motor_max_current_a
+    table = {
+        "esc_motor_current_margin": (p.esc_max_current_a, margin_limit,
+                                     p.esc_max_current_a >= margin_limit),
+        "hover_speed": (hover.speed_rad_s, n_max, hover.speed_rad_s <= n_max),
+        "hover_esc_current": (hover.esc_current_a, e_max, hover.esc_current_a <= e_max),
+        "hover_battery_current": (hover.battery_current_a, b_max,
+                                  hover.battery_current_a <= b_max),
+        "full_throttle_speed": (full.speed_rad_s, n_max, full.speed_rad_s <= n_max),
+        "full_throttle_esc_current": (full.motor_current_a, e_max, full.motor_current_a <= e_max),
+        "full_throttle_battery_current": (full.battery_current_a, b_max,
+                                          full.battery_current_a <= b_max),
+        "cannot_hover": (man.lift_ratio, np.ones_like(man.lift_ratio), man.lift_ratio > 1.0),
+        "distance_speed": (dist.speed_rad_s, n_max, dist.speed_rad_s <= n_max),
+        "distance_esc_current": (dist.esc_current_a, e_max, dist.esc_current_a <= e_max),
+        "distance_battery_current": (dist.battery_current_a, b_max,
+                                     dist.battery_current_a <= b_max),
+    }
+    return {name: tuple(np.broadcast_to(np.asarray(x), p.shape) for x in table[name])
+            for name in CHECK_NAMES}
+
+
+def evaluate_arrays(params: PowertrainParameters, options: DesignOptions) -> BuildArrays:
+    """The whole model of ``docs/design-model.md`` on a batch of sets.
+
+    Parameters
+    ----------
+    params : PowertrainParameters
+        The batch (see :meth:`PowertrainParameters.from_tables`).
+    options : DesignOptions
+        Mode, mass model, atmosphere and constants (the mass model and atmosphere must be
+        those ``params`` was built with).
+
+    Returns
+    -------
+    BuildArrays
+    """
+    g = options.gravity_m_s2
+    hover = operating_point(params, params.mass_kg * g / params.rotors, options)
+    full = full_throttle(params, options)
+    man = manoeuvre(params, full.thrust_n, options)
+    dist = distance_search(params, man.max_pitch_rad, options)
+    checks = _check_table(params, hover, full, man, dist, options)
+    feasible = np.ones(params.shape, dtype=bool)
+    for name in CHECK_NAMES:
+        if name == "cannot_hover" and options.thesis_mode:
+            continue
+        feasible = feasible & checks[name][2]
+    return BuildArrays(params=params, options=options, hover=hover, full=full, manoeuvre=man,
+                       distance=dist, checks=checks, feasible=feasible)
+
+
+# --------------------------------------------------------------------------------------
+# Catalog look-ups
+
+
+_TABLES = {"battery": "batteries", "esc": "escs", "motor": "motors", "propeller": "propellers"}
+
+
+def _check_options(options) -> DesignOptions:
+    if not isinstance(options, DesignOptions):
+        raise CopterlabError(f"options must be DesignOptions, got {type(options).__name__}")
+    return options
+
+
+def _check_rotors(rotors):
+    values = np.asarray(rotors)
+    if values.dtype == bool or not np.issubdtype(values.dtype, np.integer):
+        if not (np.issubdtype(values.dtype, np.floating) and np.all(np.isfinite(values))
+                and np.all(values == np.round(values))):
+            raise CopterlabError(f"number of rotors must be an integer >= 3, got {rotors!r}")
+    if np.any(values < 3):
+        raise CopterlabError(f"number of rotors must be an integer >= 3, got {rotors!r}")
+    return values.astype(np.int64)
+
+
+def _rows(catalog, kind: str, ids):
+    table_name = _TABLES[kind]
+    table = getattr(catalog, table_name)
+    values = np.asarray(ids)
+    if values.dtype == bool or not np.issubdtype(values.dtype, np.integer):
+        if not (np.issubdtype(values.dtype, np.floating) and np.all(np.isfinite(values))
+                and np.all(values == np.round(values))):
+            raise CopterlabError(f"{kind} id must be an integer, got {ids!r}")
+        values = values.astype(np.int64)
+    flat = values.ravel()
+    missing = sorted(set(flat.tolist()) - set(table.index.tolist()))
+    if missing:
+        shown = ", ".join(str(i) for i in missing[:5])
+        raise CopterlabError(
+            f"{kind} id {shown} is not in the {table_name} table of the catalog "
+            f"{getattr(catalog, 'source', '')!s} (ids {table.index.min()}-{table.index.max()})")
+    columns = {
+        "propeller": PROPELLER_COLUMNS, "motor": MOTOR_COLUMNS, "esc": ESC_COLUMNS,
+        "battery": BATTERY_COLUMNS}[kind]
+    out = {}
+    for name in columns:
+        if name not in table.columns:
+            raise CatalogError(f"{table_name} table of {catalog.source}: missing column {name!r}")
+        column = table[name].to_numpy(dtype=float)
+        positions = table.index.get_indexer(flat)
+        out[name] = column[positions].reshape(values.shape)
+    return out
+
+
+def evaluate_sets(catalog, battery, esc, motor, propeller, rotors,
+                  options: DesignOptions | None = None) -> BuildArrays:
+    """Evaluate sets given by catalog ids that broadcast against each other.
+
+    Parameters
+    ----------
+    catalog : Catalog
+        Component tables indexed by 1-based id.
+    battery, esc, motor, propeller : int or array of int
+        Catalog ids.
+    rotors : int or array of int
+        n ≥ 3.
+    options : DesignOptions, optional
+        Defaults to ``DesignOptions()``.
+
+    Raises
+    ------
+    CopterlabError
+        An id not in its table (the message names the table and the id), n < 3.
+    """
+    options = _check_options(options if options is not None else DesignOptions())
+    n = _check_rotors(rotors)
+    params = PowertrainParameters.from_tables(
+        _rows(catalog, "propeller", propeller), _rows(catalog, "motor", motor),
+        _rows(catalog, "esc", esc), _rows(catalog, "battery", battery), n, options)
+    return evaluate_arrays(params, options)
+
+
+# --------------------------------------------------------------------------------------
+# One build
+
+
+@dataclass(frozen=True)
+class FailedCheck:
+    """A feasibility check that a set fails.
+
+    Attributes
+    ----------
+    name : str
+        One of :data:`CHECK_NAMES`.
+    message : str
+        Readable sentence with the numbers and units, e.g.
+        ``"hover motor speed 41,200 rpm > motor limit 40,800 rpm"``.
+    value, limit : float
+        The compared numbers in ``unit``.
+    unit : str
+        Unit of ``value`` and ``limit`` in the message ("rpm", "A" or "-").
+    """
+
+    name: str
+    message: str
+    value: float
+    limit: float
+    unit: str
+
+
+@dataclass(frozen=True)
+class BuildPerformance:
+    """Performance and feasibility of one set (see ``docs/design-model.md``).
+
+    Metrics are the computed values whether or not the set is feasible.
+
+    Attributes
+    ----------
+    rotors, battery, esc, motor, propeller : int
+        The set (1-based catalog ids).
+    feasible : bool
+        All checks pass (``cannot_hover`` only in default mode).
+    failed_checks : tuple of FailedCheck
+        Every failing check, canonical order.
+    hover_endurance_min : float
+        Hover endurance t_hover [min].
+    hover_speed_rpm : float
+        Rotor speed at hover [rpm].
+    hover_torque_nm : float
+        Shaft torque at hover [N·m].
+    hover_current_a : float
+        Battery current at hover I_b [A].
+    hover_throttle : float
+        σ at hover [-].
+    hover_motor_current_a, hover_esc_current_a : float
+        I_m and I_e at hover [A].
+    full_throttle_speed_rpm : float
+        Rotor speed at full throttle [rpm].
+    full_throttle_current_a : float
+        Battery current at full throttle [A].
+    full_throttle_motor_current_a : float
+        Motor (= ESC) current at full throttle [A].
+    efficiency : float
+        Powertrain efficiency at full throttle [-] (fraction).
+    max_thrust_per_rotor_n : float
+        T_max [N].
+    lift_ratio : float
+        n·T_max/(m·g) [-].
+    payload_kg : float
+        Maximum payload [kg].
+    max_pitch_rad : float
+        θ_max [rad].
+    max_speed_m_s : float
+        V_max [m/s].
+    max_distance_m : float
+        Z_max [m].
+    max_distance_pitch_rad : float
+        θ_Z [rad].
+    mass_kg : float
+        Take-off mass without payload [kg].
+    airframe_mass_kg : float
+        m_af [kg].
+    frontal_area_m2 : float
+        S [m²].
+    cost_usd : float
+        n·(c_p + c_m + c_e) + c_b [USD].
+    air_density_kg_m3 : float
+        ρ [kg/m³].
+    options : DesignOptions
+        The options used.
+    """
+
+    rotors: int
+    battery: int
+    esc: int
+    motor: int
+    propeller: int
+    feasible: bool
+    failed_checks: tuple[FailedCheck, ...]
+    hover_endurance_min: float
+    hover_speed_rpm: float
+    hover_torque_nm: float
+    hover_current_a: float
+    hover_throttle: float
+    hover_motor_current_a: float
+    hover_esc_current_a: float
+    full_throttle_speed_rpm: float
+    full_throttle_current_a: float
+    full_throttle_motor_current_a: float
+    efficiency: float
+    max_thrust_per_rotor_n: float
+    lift_ratio: float
+    payload_kg: float
+    max_pitch_rad: float
+    max_speed_m_s: float
+    max_distance_m: float
+    max_distance_pitch_rad: float
+    mass_kg: float
+    airframe_mass_kg: float
+    frontal_area_m2: float
+    cost_usd: float
+    air_density_kg_m3: float
+    options: DesignOptions = field(repr=False)
+
+    @property
+    def set(self) -> dict[str, int]:
+        """The set as a dict of rotors and ids."""
+        return {"rotors": self.rotors, "battery": self.battery, "esc": self.esc,
+                "motor": self.motor, "propeller": self.propeller}
+
+    @property
+    def max_pitch_deg(self) -> float:
+        """θ_max [deg]."""
+        return self.max_pitch_rad / DEG
+
+    def metrics_dict(self) -> dict[str, float]:
+        """The metrics of :data:`METRIC_NAMES` (units in the names; efficiency a fraction)."""
+        return {name: float(getattr(self, name)) for name in METRIC_NAMES}
+
+    def details_dict(self) -> dict[str, float]:
+        """Intermediate values beyond the metrics."""
+        return {name: float(getattr(self, name)) for name in (
+            "hover_motor_current_a", "hover_esc_current_a", "full_throttle_motor_current_a",
+            "lift_ratio", "airframe_mass_kg", "frontal_area_m2", "air_density_kg_m3")}
+
+    def to_dict(self) -> dict:
+        """JSON-ready: ``{"set", "feasible", "failed_checks", "metrics", "details",
+        "options"}`` (failed checks as their messages)."""
+        o = self.options
+        return {
+            "set": self.set,
+            "feasible": bool(self.feasible),
+            "failed_checks": [c.message for c in self.failed_checks],
+            "failed_check_names": [c.name for c in self.failed_checks],
+            "metrics": self.metrics_dict(),
+            "details": self.details_dict(),
+            "options": {
+                "mode": o.mode, "mass_model": o.mass_model, "altitude_m": o.altitude_m,
+                "temperature_c": o.temperature_c, "min_charge_fraction": o.min_charge_fraction,
+                "other_current_a": o.other_current_a, "gravity_m_s2": o.gravity_m_s2,
+                "pitch_step_rad": o.pitch_step_rad,
+                "esc_current_margin": o.esc_current_margin,
+            },
+        }
+
+    def to_dataframe(self):
+        """One-row ``pandas.DataFrame``: the set, ``feasible``, the failed check names and
+        every metric."""
+        import pandas as pd
+
+        row = dict(self.set)
+        row["feasible"] = bool(self.feasible)
+        row["failed_checks"] = ";".join(c.name for c in self.failed_checks)
+        row.update(self.metrics_dict())
+        row.update(self.details_dict())
+        return pd.DataFrame([row])
+
+
+def _pair(value: float, limit: float, decimals: int, thousands: bool = False) -> tuple[str, str]:
+    """Format a value and a limit so that they read differently when they differ."""
+    sep = "," if thousands else ""
+    for d in range(decimals, decimals + 7):
+        a, b = f"{value:{sep}.{d}f}", f"{limit:{sep}.{d}f}"
+        if a != b or value == limit:
+            return a, b
+    return a, b
+
+
+def _failed_check(name: str, value: float, limit: float, arrays: BuildArrays) -> FailedCheck:
+    p, o = arrays.params, arrays.options
+    where = {"hover": "hover", "full_throttle": "full-throttle",
+             "distance": f"at the distance-optimal pitch {_one(arrays.distance.pitch_rad):.2f} "
+                         "rad,"}
+    if name == "esc_motor_current_margin":
+        v, lim = _pair(value, limit, 1)
+        message = (f"ESC max current {v} A < {o.esc_current_margin:g} × motor max current "
+                   f"{_one(p.motor_max_current_a):g} A = {lim} A")
+        return FailedCheck(name, message, value, limit, "A")
+    if name == "cannot_hover":
+        lift = _one(p.rotors) * _one(arrays.full.thrust_n)
+        weight = _one(p.mass_kg) * o.gravity_m_s2
+        a, b = _pair(lift, weight, 2)
+        message = (f"cannot hover: full-throttle lift {a} N <= weight {b} N "
+                   f"(lift ratio {value:.3f})")
+        return FailedCheck(name, message, value, limit, "-")
+    if name.endswith("_speed"):
+        phase = name[: -len("_speed")]
+        value_rpm, limit_rpm = value / RPM, limit / RPM
+        v, lim = _pair(value_rpm, limit_rpm, 0, thousands=True)
+        message = f"{where[phase]} motor speed {v} rpm > motor limit {lim} rpm"
+        return FailedCheck(name, message, value_rpm, limit_rpm, "rpm")
+    v, lim = _pair(value, limit, 1)
+    if name.endswith("_esc_current"):
+        phase = name[: -len("_esc_current")]
+        what = "motor current" if phase == "full_throttle" else "ESC input current"
+        message = f"{where[phase]} {what} {v} A > ESC limit {lim} A"
+    else:
+        phase = name[: -len("_battery_current")]
+        message = (f"{where[phase]} battery current {v} A > battery limit {lim} A "
+                   f"({_one(p.capacity_mah):g} mAh × {_one(p.max_discharge_c):g} C)")
+    return FailedCheck(name, message, value, limit, "A")
+
+
+def _one(value) -> float:
+    return float(np.asarray(value).reshape(-1)[0])
+
+
+def _build_from_arrays(arrays: BuildArrays, ids: dict[str, int]) -> BuildPerformance:
+    o, p = arrays.options, arrays.params
+    failed = []
+    for name in CHECK_NAMES:
+        if name == "cannot_hover" and o.thesis_mode:
+            continue
+        value, limit, passed = (_one(x) for x in arrays.checks[name])
+        if not passed:
+            failed.append(_failed_check(name, value, limit, arrays))
+    metrics = {name: _one(v) for name, v in arrays.metrics().items()}
+    return BuildPerformance(
+        **ids,
+        feasible=bool(_one(arrays.feasible)),
+        failed_checks=tuple(failed),
+        hover_motor_current_a=_one(arrays.hover.motor_current_a),
+        hover_esc_current_a=_one(arrays.hover.esc_current_a),
+        full_throttle_motor_current_a=_one(arrays.full.motor_current_a),
+        lift_ratio=_one(arrays.manoeuvre.lift_ratio),
+        airframe_mass_kg=_one(p.airframe_mass_kg),
+        frontal_area_m2=_one(p.frontal_area_m2),
+        air_density_kg_m3=float(p.air_density_kg_m3),
+        options=o,
+        **metrics,
+    )
+
+
+def _scalar_id(kind: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        if isinstance(value, numbers.Real) and float(value).is_integer():
+            return int(value)
+        raise CopterlabError(f"{kind} must be an integer, got {value!r}")
+    return int(value)
+
+
+def evaluate_build(catalog, battery: int, esc: int, motor: int, propeller: int, rotors: int,
+                   options: DesignOptions | None = None) -> BuildPerformance:
+    """Performance and feasibility of one set (battery i, ESC j, motor k, propeller r, n).
+
+    Parameters
+    ----------
+    catalog : Catalog
+        Component tables indexed by 1-based id (:func:`copterlab.catalog.load_catalog`).
+    battery, esc, motor, propeller : int
+        Catalog ids.
+    rotors : int
+        Number of rotors n ≥ 3.
+    options : DesignOptions, optional
+        Defaults to ``DesignOptions()`` (default mode, program mass model, Table 1 air).
+
+    Returns
+    -------
+    BuildPerformance
+
+    Raises
+    ------
+    CopterlabError
+        Unknown id (names the table and the id), n < 3, bad options.
+    """
+    ids = {"rotors": _scalar_id("number of rotors", rotors),
+           "battery": _scalar_id("battery id", battery), "esc": _scalar_id("esc id", esc),
+           "motor": _scalar_id("motor id", motor),
+           "propeller": _scalar_id("propeller id", propeller)}
+    arrays = evaluate_sets(catalog, ids["battery"], ids["esc"], ids["motor"], ids["propeller"],
+                           ids["rotors"], options)
+    return _build_from_arrays(arrays, ids)
+
+
+def build_parameters(catalog, battery: int, esc: int, motor: int, propeller: int, rotors: int,
+                     options: DesignOptions) -> PowertrainParameters:
+    """:class:`PowertrainParameters` of one set (0-d arrays), e.g. to vary it in curves."""
+    n = _check_rotors(_scalar_id("number of rotors", rotors))
+    return PowertrainParameters.from_tables(
+        _rows(catalog, "propeller", _scalar_id("propeller id", propeller)),
+        _rows(catalog, "motor", _scalar_id("motor id", motor)),
+        _rows(catalog, "esc", _scalar_id("esc id", esc)),
+        _rows(catalog, "battery", _scalar_id("battery id", battery)), n, options)
+
+
+def replace_parameters(params: PowertrainParameters, **changes) -> PowertrainParameters:
+    """A copy of ``params`` with some fields replaced (arrays broadcast to the new shape)."""
+    return dataclasses.replace(params, **changes)

@@ -1,0 +1,165 @@
+"""Options of the design model shared by one-build evaluation and the search.
+
+The exact semantics are fixed in ``docs/design-model.md``; one-build evaluation
+(:mod:`copterlab.design.evaluate`) and the search (:mod:`copterlab.design.search`) both read
+these options, so that they compute the same numbers.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass, field, fields
+
+from copterlab.errors import CopterlabError
+from copterlab.physics.atmosphere import air_density, air_pressure, check_atmosphere
+from copterlab.physics.constants import (
+    GRAVITY,
+    AirframeConstants,
+    BodyDragConstants,
+    PropellerConstants,
+)
+
+MODES = ("thesis", "default")
+"""Feasibility semantics: ``"thesis"`` keeps sets that cannot hover (zero payload, pitch,
+speed and distance) as the thesis program did; ``"default"`` rejects them."""
+
+MASS_MODELS = ("program", "eq3.19")
+"""Total-mass models: ``"program"`` m = m_af + 1.25·(m_b + n·(m_p + m_m + m_e)) as the
+thesis program computed it; ``"eq3.19"`` m = m_af + m_b + 1.25·n·(m_p + m_m + m_e) as the
+equation prints it."""
+
+
+def _is_number(value) -> bool:
+    """A finite real number (not a bool)."""
+    return (isinstance(value, numbers.Real) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
+def _positive_finite(name: str, value: float) -> None:
+    if not (_is_number(value) and value > 0):
+        raise CopterlabError(f"design option {name} must be a finite number > 0, got {value!r}")
+
+
+def _check_constants(name: str, constants) -> None:
+    for f in fields(constants):
+        value = getattr(constants, f.name)
+        if not _is_number(value):
+            raise CopterlabError(
+                f"design option {name}.{f.name} must be a finite number, got {value!r}")
+
+
+@dataclass(frozen=True)
+class DesignOptions:
+    """Options of the propulsion design model (thesis chapter 3); validated on creation.
+
+    Attributes
+    ----------
+    mode : str
+        ``"default"`` (default) or ``"thesis"``. Thesis mode is exactly what the thesis
+        program computed: a set that cannot hover at full throttle (n·T_max < m·g) stays
+        feasible with zero payload, pitch, speed and distance. Default mode additionally
+        rejects such a set (check ``cannot_hover``).
+    mass_model : str
+        ``"program"`` (default): m = m_af + 1.25·(m_b + n·(m_p + m_m + m_e));
+        ``"eq3.19"``: m = m_af + m_b + 1.25·n·(m_p + m_m + m_e) [kg].
+    altitude_m : float
+        Design altitude h [m] (Table 1: 200 m).
+    temperature_c : float
+        Design air temperature T_t [°C] (Table 1: 40 °C).
+    min_charge_fraction : float
+        BMCF, the fraction of the capacity never used, C_min = BMCF·C_b, in [0, 1) [-].
+    other_current_a : float
+        I_other, current of avionics and losses, ≥ 0 [A].
+    gravity_m_s2 : float
+        g [m/s²] (the thesis's 9.81).
+    pitch_step_rad : float
+        Step of the pitch grid of the flight-distance search [rad] (0.01).
+    esc_current_margin : float
+        Required ratio of ESC to motor maximum current, I_eMAX ≥ margin·I_mMAX [-] (1.2).
+    propeller_constants : PropellerConstants
+        Blade-element constants of eqs 3.3-3.5 (Table 2).
+    airframe_constants : AirframeConstants
+        Airframe geometry and the 1.25 mass factor (eqs 3.6-3.9, 3.19).
+    drag_constants : BodyDragConstants
+        Body drag fit C_D1, C_D2 (eq 3.32).
+    """
+
+    mode: str = "default"
+    mass_model: str = "program"
+    altitude_m: float = 200.0
+    temperature_c: float = 40.0
+    min_charge_fraction: float = 0.20
+    other_current_a: float = 1.0
+    gravity_m_s2: float = GRAVITY
+    pitch_step_rad: float = 0.01
+    esc_current_margin: float = 1.2
+    propeller_constants: PropellerConstants = field(default_factory=PropellerConstants)
+    airframe_constants: AirframeConstants = field(default_factory=AirframeConstants)
+    drag_constants: BodyDragConstants = field(default_factory=BodyDragConstants)
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise CopterlabError(
+                f"design option mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if self.mass_model not in MASS_MODELS:
+            raise CopterlabError(
+                f"design option mass_model must be one of {', '.join(MASS_MODELS)}, "
+                f"got {self.mass_model!r}")
+        for name in ("altitude_m", "temperature_c"):
+            value = getattr(self, name)
+            if not _is_number(value):
+                raise CopterlabError(f"design option {name} must be a finite number, "
+                                     f"got {value!r}")
+        try:
+            check_atmosphere(self.altitude_m, self.temperature_c)
+        except ValueError as e:
+            raise CopterlabError(
+                f"design options altitude_m={self.altitude_m} m, temperature_c="
+                f"{self.temperature_c} °C: {e}") from None
+        bmcf = self.min_charge_fraction
+        if not (_is_number(bmcf) and 0.0 <= bmcf < 1.0):
+            raise CopterlabError(
+                f"design option min_charge_fraction (BMCF) must be in [0, 1), got {bmcf!r}")
+        current = self.other_current_a
+        if not (_is_number(current) and current >= 0):
+            raise CopterlabError(
+                f"design option other_current_a (I_other) must be a finite number >= 0 A, "
+                f"got {current!r}")
+        _positive_finite("gravity_m_s2", self.gravity_m_s2)
+        _positive_finite("pitch_step_rad", self.pitch_step_rad)
+        _positive_finite("esc_current_margin", self.esc_current_margin)
+        if not isinstance(self.propeller_constants, PropellerConstants):
+            raise CopterlabError("design option propeller_constants must be PropellerConstants")
+        if not isinstance(self.airframe_constants, AirframeConstants):
+            raise CopterlabError("design option airframe_constants must be AirframeConstants")
+        if not isinstance(self.drag_constants, BodyDragConstants):
+            raise CopterlabError("design option drag_constants must be BodyDragConstants")
+        _check_constants("propeller_constants", self.propeller_constants)
+        _check_constants("airframe_constants", self.airframe_constants)
+        _check_constants("drag_constants", self.drag_constants)
+
+    @property
+    def thesis_mode(self) -> bool:
+        """True in thesis mode (sets that cannot hover stay feasible)."""
+        return self.mode == "thesis"
+
+    @property
+    def battery_in_factor(self) -> bool:
+        """Whether the 1.25 mass factor applies to the battery (``mass_model == "program"``)."""
+        return self.mass_model == "program"
+
+    @property
+    def air_density_kg_m3(self) -> float:
+        """ρ at the design altitude and temperature, eq 3.2 [kg/m³]."""
+        return float(air_density(self.altitude_m, self.temperature_c))
+
+    @property
+    def air_pressure_pa(self) -> float:
+        """P_a at the design altitude and temperature, eq 3.1 [Pa]."""
+        return float(air_pressure(self.altitude_m, self.temperature_c))
+
+    @classmethod
+    def thesis(cls, **overrides) -> DesignOptions:
+        """Options of the thesis program (``mode="thesis"``), with optional overrides."""
+        return cls(mode="thesis", **overrides)

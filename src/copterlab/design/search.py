@@ -1,0 +1,906 @@
+"""The component search of the thesis (spec "The search"), streaming over any catalog.
+
+Every (battery, ESC, motor, propeller) set of a catalog is evaluated for each requested
+rotor count with the model of ``docs/design-model.md`` (the numba kernel of
+:mod:`copterlab.design._kernels` calls the same :mod:`copterlab.physics` functions as
+:mod:`copterlab.design.evaluate`). The work is cut into chunks of (battery, ESC) blocks, so
+memory stays bounded whatever the catalog size; a progress callback runs after every chunk
+and a ``KeyboardInterrupt`` (Ctrl-C, or raised by the callback) stops the search cleanly
+with the results of the chunks done (``complete=False``).
+
+Per rotor count the result holds the set counts (total, feasible, rejected by the first
+failing check), the best set for each of the 13 objectives, the best set by the decision
+criterion P (eq 3.46), the Pareto front over chosen objectives, and optionally the top k
+sets by an objective; every feasible set can be streamed to a Parquet file.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tempfile
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from copterlab.design.evaluate import CHECK_NAMES, METRIC_NAMES
+from copterlab.design.options import DesignOptions
+from copterlab.errors import CatalogError, CopterlabError
+from copterlab.units import RPM
+
+METRIC_UNITS = {
+    "hover_endurance_min": "min", "hover_speed_rpm": "rpm", "hover_torque_nm": "N·m",
+    "hover_current_a": "A", "hover_throttle": "-", "full_throttle_speed_rpm": "rpm",
+    "full_throttle_current_a": "A", "efficiency": "-", "max_thrust_per_rotor_n": "N",
+    "payload_kg": "kg", "max_pitch_rad": "rad", "max_speed_m_s": "m/s", "max_distance_m": "m",
+    "max_distance_pitch_rad": "rad", "mass_kg": "kg", "cost_usd": "USD",
+}
+
+_M = {name: c for c, name in enumerate(METRIC_NAMES)}
+
+OBJECTIVES = (
+    "max_hover_endurance",
+    "min_cost",
+    "max_endurance_per_cost",
+    "max_efficiency",
+    "max_efficiency_per_cost",
+    "max_thrust",
+    "max_payload",
+    "max_payload_per_cost",
+    "max_pitch",
+    "max_speed",
+    "max_distance",
+    "max_distance_per_cost",
+    "min_mass",
+)
+"""The 13 objectives of the spec, in the kernel's order."""
+
+CRITERION = "best_criterion"
+"""Name of the decision-criterion pick (eq 3.46)."""
+
+_OBJECTIVE_DEF = {
+    # objective: (metric, divide by cost, sign); value = sign·metric[/cost], larger is better
+    "max_hover_endurance": ("hover_endurance_min", False, 1.0),
+    "min_cost": ("cost_usd", False, -1.0),
+    "max_endurance_per_cost": ("hover_endurance_min", True, 1.0),
+    "max_efficiency": ("efficiency", False, 1.0),
+    "max_efficiency_per_cost": ("efficiency", True, 1.0),
+    "max_thrust": ("max_thrust_per_rotor_n", False, 1.0),
+    "max_payload": ("payload_kg", False, 1.0),
+    "max_payload_per_cost": ("payload_kg", True, 1.0),
+    "max_pitch": ("max_pitch_rad", False, 1.0),
+    "max_speed": ("max_speed_m_s", False, 1.0),
+    "max_distance": ("max_distance_m", False, 1.0),
+    "max_distance_per_cost": ("max_distance_m", True, 1.0),
+    "min_mass": ("mass_kg", False, -1.0),
+}
+
+CRITERION_TERMS = ("hover_endurance_min", "cost_usd", "efficiency", "payload_kg",
+                   "max_speed_m_s", "max_distance_m")
+"""The six terms of P (eq 3.46); the cost term is min_cost/cost."""
+
+THESIS_WEIGHTS = (4.0, 1.0, 1.0, 4.0, 1.0, 2.0)
+"""Weights of P used by the thesis (hover endurance, cost, efficiency, payload, speed,
+distance)."""
+
+DEFAULT_PARETO = ("payload_kg:max", "cost_usd:min")
+"""Pareto objectives when none are given: the spec's design question, payload against cost."""
+
+DEFAULT_CHUNK_SETS = 1 << 21
+ROW_BUFFER_ROWS = 1 << 16
+CRITERION_BUFFER_ROWS = 1 << 20
+"""Feasible rows kept for P in one pass; beyond it P takes a second pass (bounded memory)."""
+
+_OPS = {">=": 0, "<=": 1, ">": 2, "<": 3}
+
+
+# --------------------------------------------------------------------------------------
+# User inputs: requirements, Pareto objectives, weights
+
+
+@dataclass(frozen=True)
+class Requirement:
+    """A constraint on a metric of a feasible set, e.g. ``payload_kg >= 1``.
+
+    Attributes
+    ----------
+    metric : str
+        One of :data:`METRIC_NAMES`.
+    op : str
+        ``">="``, ``"<="``, ``">"`` or ``"<"``.
+    value : float
+        Limit, in the metric's unit.
+    """
+
+    metric: str
+    op: str
+    value: float
+
+    def __post_init__(self) -> None:
+        if self.metric not in _M:
+            raise CopterlabError(f"unknown metric {self.metric!r} in requirement; known: "
+                                 f"{', '.join(METRIC_NAMES)}")
+        if self.op not in _OPS:
+            raise CopterlabError(f"requirement operator must be one of >=, <=, >, <; "
+                                 f"got {self.op!r}")
+        if not (isinstance(self.value, (int, float)) and math.isfinite(self.value)):
+            raise CopterlabError(f"requirement limit must be a finite number, got {self.value!r}")
+
+    @classmethod
+    def parse(cls, text: str) -> Requirement:
+        """Parse ``"payload_kg>=1"`` (spaces allowed)."""
+        m = re.fullmatch(r"\s*([A-Za-z_][A-Za-z0-9_]*)\s*(>=|<=|>|<)\s*(\S+)\s*", text)
+        if m is None:
+            raise CopterlabError(f"cannot parse requirement {text!r}; expected e.g. "
+                                 f"'payload_kg>=1' or 'cost_usd<=250'")
+        try:
+            value = float(m.group(3))
+        except ValueError:
+            raise CopterlabError(f"requirement {text!r}: limit {m.group(3)!r} is not a "
+                                 f"number") from None
+        return cls(m.group(1), m.group(2), value)
+
+    def __str__(self) -> str:
+        return f"{self.metric}{self.op}{self.value:g}"
+
+
+@dataclass(frozen=True)
+class ParetoObjective:
+    """One axis of the Pareto front: a metric and whether to maximise or minimise it."""
+
+    metric: str
+    sense: str = "max"
+
+    def __post_init__(self) -> None:
+        if self.metric not in _M:
+            raise CopterlabError(f"unknown metric {self.metric!r} in Pareto objectives; "
+                                 f"known: {', '.join(METRIC_NAMES)}")
+        if self.sense not in ("max", "min"):
+            raise CopterlabError(f"Pareto objective {self.metric}: sense must be max or min, "
+                                 f"got {self.sense!r}")
+
+    @classmethod
+    def parse(cls, text: str) -> ParetoObjective:
+        """Parse ``"payload_kg:max"`` (``:max`` may be left out)."""
+        metric, _, sense = text.strip().partition(":")
+        return cls(metric.strip(), sense.strip() or "max")
+
+    def __str__(self) -> str:
+        return f"{self.metric}:{self.sense}"
+
+
+def parse_pareto(text: str | Sequence[str]) -> tuple[ParetoObjective, ...]:
+    """Parse ``"payload_kg:max,cost_usd:min"`` or a list of such items."""
+    items = text.split(",") if isinstance(text, str) else list(text)
+    objectives = tuple(ParetoObjective.parse(t) for t in items if t.strip())
+    if not objectives:
+        raise CopterlabError("Pareto front needs at least one objective")
+    return objectives
+
+
+def parse_weights(text: str | Sequence[float]) -> tuple[float, ...]:
+    """Parse and check the six weights of P (``"4,1,1,4,1,2"``)."""
+    try:
+        values = ([float(t) for t in text.split(",")] if isinstance(text, str)
+                  else [float(t) for t in text])
+    except ValueError:
+        raise CopterlabError(f"weights must be six numbers, e.g. 4,1,1,4,1,2; got {text!r}") \
+            from None
+    if len(values) != 6:
+        raise CopterlabError(f"weights need 6 values (hover endurance, cost, efficiency, "
+                             f"payload, speed, distance), got {len(values)}")
+    if not all(math.isfinite(v) and v >= 0 for v in values) or sum(values) <= 0:
+        raise CopterlabError(f"weights must be finite, >= 0 and not all 0, got {values}")
+    return tuple(values)
+
+
+# --------------------------------------------------------------------------------------
+# Results
+
+
+@dataclass(frozen=True)
+class SetResult:
+    """One component set with its metrics.
+
+    Attributes
+    ----------
+    rotors : int
+        n [-].
+    battery, esc, motor, propeller : int
+        Catalog ids (1-based in the thesis catalog).
+    metrics : dict
+        ``METRIC_NAMES`` → value (units in the names).
+    criterion : float or None
+        P of eq 3.46 where computed [-].
+    """
+
+    rotors: int
+    battery: int
+    esc: int
+    motor: int
+    propeller: int
+    metrics: dict
+    criterion: float | None = None
+
+    @property
+    def ids(self) -> tuple[int, int, int, int]:
+        """(battery, ESC, motor, propeller) ids."""
+        return (self.battery, self.esc, self.motor, self.propeller)
+
+    def to_dict(self) -> dict:
+        """``{"set": {...}, "metrics": {...}[, "criterion": P]}`` as in the JSON output."""
+        out = {"set": {"rotors": self.rotors, "battery": self.battery, "esc": self.esc,
+                       "motor": self.motor, "propeller": self.propeller},
+               "metrics": dict(self.metrics)}
+        if self.criterion is not None:
+            out["criterion"] = self.criterion
+        return out
+
+
+@dataclass
+class RotorSearchResult:
+    """Results of the search for one rotor count.
+
+    Attributes
+    ----------
+    rotors : int
+        n.
+    total_sets : int
+        Sets of the catalog for this n.
+    evaluated_sets : int
+        Sets evaluated (equals ``total_sets`` when the search completed).
+    feasible_sets : int
+        Sets that pass every check.
+    admissible_sets : int
+        Feasible sets that also meet the requirements.
+    rejected_by_check : dict
+        Check name → sets whose first failing check it is (sums to evaluated − feasible).
+    best : dict
+        Objective name (13 + ``best_criterion``) → :class:`SetResult` or None (no admissible
+        set).
+    criterion_maxima : dict
+        The p_max of P per term (the cost term's p_max is min cost).
+    pareto : list of SetResult
+        Non-dominated admissible sets, in loop order.
+    top : list of SetResult
+        The top k admissible sets by ``top_by``, best first (ties in loop order).
+    """
+
+    rotors: int
+    total_sets: int
+    evaluated_sets: int = 0
+    feasible_sets: int = 0
+    admissible_sets: int = 0
+    rejected_by_check: dict = field(default_factory=dict)
+    best: dict = field(default_factory=dict)
+    criterion_maxima: dict = field(default_factory=dict)
+    pareto: list = field(default_factory=list)
+    top: list = field(default_factory=list)
+
+    def best_table(self):
+        """The best sets as a DataFrame: one row per objective, ids and metrics."""
+        import pandas as pd
+
+        rows = []
+        for name, s in self.best.items():
+            row = {"objective": name}
+            if s is not None:
+                row.update(battery=s.battery, esc=s.esc, motor=s.motor, propeller=s.propeller)
+                row.update(s.metrics)
+                row["criterion"] = s.criterion
+            rows.append(row)
+        return pd.DataFrame(rows).set_index("objective")
+
+    def to_dict(self) -> dict:
+        out = {
+            "total_sets": self.total_sets,
+            "evaluated_sets": self.evaluated_sets,
+            "feasible_sets": self.feasible_sets,
+            "admissible_sets": self.admissible_sets,
+            "rejected_by_check": dict(self.rejected_by_check),
+            "best": {k: (None if v is None else v.to_dict()) for k, v in self.best.items()},
+            "pareto": [s.to_dict() for s in self.pareto],
+        }
+        if self.top:
+            out["top"] = [s.to_dict() for s in self.top]
+        return out
+
+
+@dataclass
+class SearchResult:
+    """Results of :func:`search`.
+
+    Attributes
+    ----------
+    mode : str
+        ``"thesis"`` or ``"default"`` (the options' mode).
+    options : DesignOptions
+    rotors : dict
+        n → :class:`RotorSearchResult`.
+    complete : bool
+        False when the search was interrupted; the counts and picks cover the sets done.
+    weights : tuple
+        Weights of P.
+    requirements : tuple of Requirement
+    pareto_objectives : tuple of ParetoObjective
+    top_by : str or None
+    parquet_path : Path or None
+        Where every admissible set was written, if asked.
+    seconds : float
+        Wall time of the search [s].
+    """
+
+    mode: str
+    options: DesignOptions
+    rotors: dict
+    complete: bool
+    weights: tuple
+    requirements: tuple
+    pareto_objectives: tuple
+    top_by: str | None = None
+    parquet_path: Path | None = None
+    seconds: float = 0.0
+
+    def to_json_dict(self) -> dict:
+        """The ``copterlab design --json`` document."""
+        return {
+            "mode": self.mode,
+            "complete": self.complete,
+            "weights": list(self.weights),
+            "requirements": [str(r) for r in self.requirements],
+            "pareto_objectives": [str(p) for p in self.pareto_objectives],
+            "rotors": {str(n): r.to_dict() for n, r in self.rotors.items()},
+        }
+
+
+# --------------------------------------------------------------------------------------
+# The search
+
+
+def _column(df, name, table):
+    if name not in df.columns:
+        raise CatalogError(f"catalog table {table}: column {name!r} is missing")
+    values = df[name].to_numpy(dtype=float)
+    bad = ~np.isfinite(values)
+    if bad.any():
+        row = df.index[np.flatnonzero(bad)[0]]
+        raise CatalogError(f"catalog table {table}, id {row}: column {name!r} is not a "
+                           f"finite number")
+    return np.ascontiguousarray(values)
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """Per-component arrays for the kernel (SI) and the id maps."""
+
+    prop: dict
+    motor: dict
+    esc: dict
+    battery: dict
+    ids: tuple  # (battery ids, esc ids, motor ids, propeller ids) as int arrays
+    opt: np.ndarray
+    speed_shape: np.ndarray
+    sec: np.ndarray
+    sqrt_sec: np.ndarray
+
+
+def _prepare(catalog, options: DesignOptions) -> _Prepared:
+    from copterlab.physics import airframe, battery, drag, motor, propeller
+
+    p, m, e, b = catalog.propellers, catalog.motors, catalog.escs, catalog.batteries
+    for df, table in ((p, "propellers"), (m, "motors"), (e, "escs"), (b, "batteries")):
+        if len(df) == 0:
+            raise CatalogError(f"catalog table {table} is empty")
+    pc = options.propeller_constants
+    d = _column(p, "diameter_m", "propellers")
+    h = _column(p, "pitch_m", "propellers")
+    blades = _column(p, "blades", "propellers")
+    prop = {
+        "d": d,
+        "ct": np.ascontiguousarray(propeller.thrust_coefficient(d, h, blades, pc), float),
+        "cm": np.ascontiguousarray(propeller.torque_coefficient(d, h, blades, pc), float),
+        "mass": _column(p, "mass_kg", "propellers"),
+        "cost": _column(p, "cost_usd", "propellers"),
+    }
+    kv = _column(m, "kv_rpm_per_v", "motors")
+    im0 = _column(m, "no_load_current_a", "motors")
+    um0 = _column(m, "no_load_voltage_v", "motors")
+    rm = _column(m, "resistance_ohm", "motors")
+    mot = {
+        "ke": np.ascontiguousarray(motor.back_emf_constant(kv, im0, um0, rm), float),
+        "im0": im0, "rm": rm,
+        "mass": _column(m, "mass_kg", "motors"), "cost": _column(m, "cost_usd", "motors"),
+        "wmax": _column(m, "max_speed_rpm", "motors") * RPM,
+        "imax": _column(m, "max_current_a", "motors"),
+    }
+    esc = {
+        "re": _column(e, "resistance_ohm", "escs"), "imax": _column(e, "max_current_a", "escs"),
+        "mass": _column(e, "mass_kg", "escs"), "cost": _column(e, "cost_usd", "escs"),
+    }
+    cb = _column(b, "capacity_mah", "batteries")
+    bat = {
+        "cb": cb, "ub": _column(b, "voltage_v", "batteries"),
+        "ibmax": np.ascontiguousarray(
+            battery.max_battery_current(cb, _column(b, "max_discharge_c", "batteries")), float),
+        "mass": _column(b, "mass_kg", "batteries"), "cost": _column(b, "cost_usd", "batteries"),
+    }
+    ids = tuple(np.asarray(df.index, dtype=np.int64) for df in (b, e, m, p))
+    dc = options.drag_constants
+    opt = np.array([options.air_density_kg_m3, options.gravity_m_s2,
+                    options.min_charge_fraction, options.other_current_a,
+                    options.pitch_step_rad, options.airframe_constants.mass_factor,
+                    dc.level, dc.tilted], dtype=float)
+    # Tables of the θ grid for the fast distance search (every θ_k < π/2).
+    step = options.pitch_step_rad
+    k_last = int(math.floor((0.5 * math.pi) / step))
+    while k_last > 0 and k_last * step >= 0.5 * math.pi:
+        k_last -= 1
+    theta = np.arange(k_last + 1) * step
+    speed_shape = np.ascontiguousarray(
+        drag.forward_speed(theta, 1.0, 1.0, 1.0, 1.0, dc.level, dc.tilted), float)
+    sec = 1.0 / np.cos(theta)
+    # airframe per n is computed in _per_rotor
+    del airframe
+    return _Prepared(prop, mot, esc, bat, ids, opt, speed_shape, sec, np.sqrt(sec))
+
+
+def _per_rotor(prep: _Prepared, n: int, options: DesignOptions):
+    from copterlab.physics import airframe
+
+    d = prep.prop["d"]
+    af = np.ascontiguousarray(airframe.airframe_mass(d, n, options.airframe_constants), float)
+    area = np.ascontiguousarray(airframe.frontal_area(d, n), float)
+    # Check 1 per (ESC, motor) pair: I_eMAX ≥ margin·I_mMAX; surviving motors per ESC.
+    ok = prep.esc["imax"][:, None] >= options.esc_current_margin * prep.motor["imax"][None, :]
+    counts = ok.sum(axis=1)
+    pair_start = np.zeros(len(counts) + 1, dtype=np.int64)
+    np.cumsum(counts, out=pair_start[1:])
+    pair_motor = np.ascontiguousarray(np.nonzero(ok)[1], dtype=np.int64)
+    return af, area, pair_start, pair_motor
+
+
+def _parse_list(items, cls):
+    out = []
+    for it in items or ():
+        out.append(it if isinstance(it, cls) else cls.parse(it))
+    return tuple(out)
+
+
+def search(
+    catalog,
+    rotors: Iterable[int] = (3, 4, 6),
+    options: DesignOptions | None = None,
+    *,
+    weights: Sequence[float] | str = THESIS_WEIGHTS,
+    requirements: Iterable[Requirement | str] = (),
+    pareto: Iterable[ParetoObjective | str] | str | None = DEFAULT_PARETO,
+    top: int = 0,
+    top_by: str = CRITERION,
+    parquet_path: str | os.PathLike | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    chunk_sets: int = DEFAULT_CHUNK_SETS,
+    theta_search: str = "fast",
+    criterion_buffer_rows: int = CRITERION_BUFFER_ROWS,
+) -> SearchResult:
+    """Evaluate every set of ``catalog`` for each rotor count and aggregate the results.
+
+    Parameters
+    ----------
+    catalog : copterlab.catalog.Catalog
+        Component tables (ids in the index).
+    rotors : iterable of int
+        Rotor counts n ≥ 3.
+    options : DesignOptions
+        Model options (mode, mass model, environment); ``DesignOptions()`` by default.
+    weights : six floats or "4,1,1,4,1,2"
+        Weights of P (hover endurance, cost, efficiency, payload, speed, distance).
+    requirements : iterable of Requirement or str
+        Constraints such as ``"payload_kg>=1"``; picks, P, Pareto front and top k are taken
+        over the feasible sets that meet all of them (the *admissible* sets).
+    pareto : objectives or None
+        Axes of the Pareto front (``"payload_kg:max"``); None or empty: no front.
+    top : int
+        Keep the best ``top`` sets by ``top_by`` (an objective name or ``best_criterion``).
+    parquet_path : path or None
+        Write every admissible set (ids, rotors, metrics) to this Parquet file (atomically).
+    progress : callable(done_sets, total_sets) or None
+        Called after every chunk; may raise ``KeyboardInterrupt`` to stop the search.
+    chunk_sets : int
+        Approximate sets per kernel call (progress and interrupt granularity).
+    theta_search : "fast" or "scan"
+        Flight-distance angle search: exact bisection (default) or the reference linear scan.
+    criterion_buffer_rows : int
+        Feasible rows kept per rotor count to compute P in one pass; above it, a second pass.
+
+    Returns
+    -------
+    SearchResult
+    """
+    import time
+
+    from copterlab.design import _kernels as K
+
+    started = time.perf_counter()
+    options = options if options is not None else DesignOptions()
+    rotor_list = []
+    for n in rotors:
+        if isinstance(n, bool) or int(n) != n or int(n) < 3:
+            raise CopterlabError(f"rotor count must be an integer >= 3, got {n!r}")
+        if int(n) not in rotor_list:
+            rotor_list.append(int(n))
+    if not rotor_list:
+        raise CopterlabError("no rotor count given")
+    w = parse_weights(weights)
+    reqs = _parse_list(requirements, Requirement)
+    if pareto is None:
+        pobj: tuple = ()
+    elif isinstance(pareto, str):
+        pobj = parse_pareto(pareto) if pareto.strip() else ()
+    else:
+        pobj = _parse_list(pareto, ParetoObjective)
+    if top < 0:
+        raise CopterlabError(f"top must be >= 0, got {top}")
+    if top and top_by not in OBJECTIVES and top_by != CRITERION:
+        raise CopterlabError(f"unknown objective {top_by!r} for top; known: "
+                             f"{', '.join(OBJECTIVES + (CRITERION,))}")
+    if theta_search not in ("fast", "scan"):
+        raise CopterlabError(f"theta_search must be 'fast' or 'scan', got {theta_search!r}")
+    method = K.THETA_FAST if theta_search == "fast" else K.THETA_SCAN
+
+    prep = _prepare(catalog, options)
+    nb, ne, nm, npr = (len(x) for x in prep.ids)
+    per_n_sets = nb * ne * nm * npr
+    grand_total = per_n_sets * len(rotor_list)
+    blocks_total = nb * ne
+    blocks_per_call = max(1, chunk_sets // max(1, nm * npr))
+    cap = max(ROW_BUFFER_ROWS, nm * npr)
+    rows = np.empty((cap, K.N_METRICS))
+    row_index = np.empty(cap, dtype=np.int64)
+    cons_metric = np.array([_M[r.metric] for r in reqs], dtype=np.int64)
+    cons_op = np.array([_OPS[r.op] for r in reqs], dtype=np.int64)
+    cons_value = np.array([float(r.value) for r in reqs], dtype=float)
+
+    writer = _ParquetSink(parquet_path) if parquet_path is not None else None
+    results: dict = {}
+    done_sets = 0
+    complete = True
+    try:
+        for n in rotor_list:
+            af, area, pair_start, pair_motor = _per_rotor(prep, n, options)
+            res = RotorSearchResult(rotors=n, total_sets=per_n_sets)
+            results[n] = res
+            counts = np.zeros(K.N_CHECKS + 1, dtype=np.int64)
+            best_value = np.full(K.N_OBJECTIVES, -np.inf)
+            best_index = np.full(K.N_OBJECTIVES, -1, dtype=np.int64)
+            best_rows = np.zeros((K.N_OBJECTIVES, K.N_METRICS))
+            crit = _CriterionBuffer(criterion_buffer_rows)
+            front = _ParetoFront(pobj)
+            topk = _TopK(top, top_by)
+            state = _RotorState(res, counts, best_value, best_index, best_rows)
+
+            def run(on_rows, _n=n, _af=af, _area=area, _ps=pair_start, _pm=pair_motor,
+                    _counts=None, _bv=None, _bi=None, _br=None):
+                nonlocal done_sets
+                c = _counts if _counts is not None else np.zeros(K.N_CHECKS + 1, np.int64)
+                bv = _bv if _bv is not None else np.full(K.N_OBJECTIVES, -np.inf)
+                bi = _bi if _bi is not None else np.full(K.N_OBJECTIVES, -1, np.int64)
+                br = _br if _br is not None else np.zeros((K.N_OBJECTIVES, K.N_METRICS))
+                b = 0
+                while b < blocks_total:
+                    stop = min(blocks_total, b + blocks_per_call)
+                    before = int(c.sum())
+                    nxt, nrows = K.search_blocks(
+                        _n, options.thesis_mode, options.battery_in_factor, method, prep.opt,
+                        prep.prop["d"], prep.prop["ct"], prep.prop["cm"], prep.prop["mass"],
+                        prep.prop["cost"], _af, _area,
+                        prep.motor["ke"], prep.motor["im0"], prep.motor["rm"],
+                        prep.motor["mass"], prep.motor["cost"], prep.motor["wmax"],
+                        prep.esc["re"], prep.esc["imax"], prep.esc["mass"], prep.esc["cost"],
+                        prep.battery["cb"], prep.battery["ub"], prep.battery["ibmax"],
+                        prep.battery["mass"], prep.battery["cost"],
+                        _ps, _pm, prep.speed_shape, prep.sec, prep.sqrt_sec,
+                        cons_metric, cons_op, cons_value,
+                        b, stop, c, bv, bi, br, rows, row_index)
+                    if nrows:
+                        on_rows(rows[:nrows], row_index[:nrows])
+                    done_sets += int(c.sum()) - before
+                    b = nxt
+                    if progress is not None:
+                        progress(done_sets, grand_total)
+
+            def on_rows_pass1(r, idx, _n=n, _crit=crit, _front=front, _topk=topk):
+                _crit.add(r, idx)
+                _front.add(r, idx)
+                _topk.add(r, idx, None)
+                if writer is not None:
+                    writer.write(_n, r, idx, prep.ids, (ne, nm, npr))
+
+            try:
+                run(on_rows_pass1, _counts=counts, _bv=best_value, _bi=best_index,
+                    _br=best_rows)
+            finally:
+                state.finish_counts()
+                state.finish_best(prep, n, options)
+                res.pareto = front.results(prep, n)
+            # Decision criterion P (needs the maxima over all admissible sets of this n).
+            maxima = _criterion_maxima(best_value, best_index)
+            res.criterion_maxima = dict(zip(CRITERION_TERMS, maxima.tolist(), strict=True))
+            if crit.overflow:
+                best_p = _BestCriterion(w, maxima)
+                topk_p = _TopK(top, top_by) if top_by == CRITERION else None
+
+                def on_rows_pass2(r, idx, _b=best_p, _t=topk_p):
+                    p = _criterion(r, w, _b.maxima)
+                    _b.add(r, idx, p)
+                    if _t is not None:
+                        _t.add(r, idx, p)
+
+                saved = done_sets
+                grand_total += per_n_sets
+                run(on_rows_pass2)
+                done_sets = saved + per_n_sets
+                res.best[CRITERION] = best_p.result(prep, n)
+                if topk_p is not None:
+                    topk = topk_p
+            else:
+                r_all, idx_all = crit.arrays()
+                best_p = _BestCriterion(w, maxima)
+                if len(idx_all):
+                    p = _criterion(r_all, w, maxima)
+                    best_p.add(r_all, idx_all, p)
+                    if top_by == CRITERION:
+                        topk.add(r_all, idx_all, p)
+                res.best[CRITERION] = best_p.result(prep, n)
+            res.top = topk.results(prep, n, w, maxima)
+    except KeyboardInterrupt:
+        complete = False
+        for n, res in results.items():
+            res.best.setdefault(CRITERION, None)
+    finally:
+        if writer is not None:
+            writer.close()
+    return SearchResult(
+        mode=options.mode, options=options, rotors=results, complete=complete, weights=w,
+        requirements=reqs, pareto_objectives=pobj, top_by=top_by if top else None,
+        parquet_path=Path(parquet_path) if parquet_path is not None else None,
+        seconds=time.perf_counter() - started)
+
+
+# --------------------------------------------------------------------------------------
+# Aggregation helpers
+
+
+def _set_result(prep: _Prepared, n: int, index: int, row, criterion=None) -> SetResult:
+    nb, ne, nm, npr = (len(x) for x in prep.ids)
+    index = int(index)
+    r = index % npr
+    k = (index // npr) % nm
+    j = (index // (npr * nm)) % ne
+    i = index // (npr * nm * ne)
+    metrics = {name: float(row[c]) for c, name in enumerate(METRIC_NAMES)}
+    return SetResult(rotors=n, battery=int(prep.ids[0][i]), esc=int(prep.ids[1][j]),
+                     motor=int(prep.ids[2][k]), propeller=int(prep.ids[3][r]),
+                     metrics=metrics, criterion=None if criterion is None else float(criterion))
+
+
+@dataclass
+class _RotorState:
+    res: RotorSearchResult
+    counts: np.ndarray
+    best_value: np.ndarray
+    best_index: np.ndarray
+    best_rows: np.ndarray
+
+    def finish_counts(self) -> None:
+        c = self.counts
+        self.res.rejected_by_check = {name: int(c[q]) for q, name in enumerate(CHECK_NAMES)}
+        self.res.feasible_sets = int(c[len(CHECK_NAMES)])
+        self.res.evaluated_sets = int(c.sum())
+
+    def finish_best(self, prep, n, options) -> None:
+        admissible = 0
+        for o, name in enumerate(OBJECTIVES):
+            if self.best_index[o] < 0:
+                self.res.best[name] = None
+            else:
+                admissible = 1
+                self.res.best[name] = _set_result(prep, n, self.best_index[o],
+                                                  self.best_rows[o])
+        del admissible
+
+
+def _criterion_maxima(best_value, best_index) -> np.ndarray:
+    """p_max of the six P terms from the per-objective bests (cost term: min cost)."""
+    if best_index[0] < 0:
+        return np.zeros(6)
+    o = {name: q for q, name in enumerate(OBJECTIVES)}
+    return np.array([best_value[o["max_hover_endurance"]], -best_value[o["min_cost"]],
+                     best_value[o["max_efficiency"]], best_value[o["max_payload"]],
+                     best_value[o["max_speed"]], best_value[o["max_distance"]]])
+
+
+def _criterion(rows: np.ndarray, weights, maxima: np.ndarray) -> np.ndarray:
+    """P of eq 3.46 for feasible rows: Σ w·p/p_max / Σ w; a term with p_max = 0 adds 0."""
+    w = np.asarray(weights, dtype=float)
+    total = np.zeros(len(rows))
+    for q, name in enumerate(CRITERION_TERMS):
+        if w[q] == 0:
+            continue
+        x = rows[:, _M[name]]
+        if name == "cost_usd":
+            term = maxima[q] / x  # min_cost / cost, at most 1
+        elif maxima[q] > 0:
+            term = x / maxima[q]
+        else:
+            continue
+        total += w[q] * term
+    return total / w.sum()
+
+
+class _CriterionBuffer:
+    """Admissible rows of one rotor count kept for P, up to a cap (then: a second pass)."""
+
+    def __init__(self, cap_rows: int):
+        self.cap = cap_rows
+        self.parts: list = []
+        self.size = 0
+        self.overflow = False
+
+    def add(self, rows, idx) -> None:
+        if self.overflow:
+            return
+        if self.size + len(idx) > self.cap:
+            self.overflow = True
+            self.parts = []
+            return
+        self.parts.append((rows.copy(), idx.copy()))
+        self.size += len(idx)
+
+    def arrays(self):
+        if not self.parts:
+            return np.zeros((0, len(METRIC_NAMES))), np.zeros(0, dtype=np.int64)
+        return (np.concatenate([p[0] for p in self.parts]),
+                np.concatenate([p[1] for p in self.parts]))
+
+
+class _BestCriterion:
+    def __init__(self, weights, maxima):
+        self.weights = weights
+        self.maxima = maxima
+        self.value = -np.inf
+        self.index = -1
+        self.row = None
+
+    def add(self, rows, idx, p) -> None:
+        if len(p) == 0:
+            return
+        a = int(np.argmax(p))  # first maximiser: rows arrive in loop order
+        if p[a] > self.value:
+            self.value = float(p[a])
+            self.index = int(idx[a])
+            self.row = rows[a].copy()
+
+    def result(self, prep, n):
+        if self.index < 0:
+            return None
+        return _set_result(prep, n, self.index, self.row, self.value)
+
+
+def _objective_values(name: str, rows: np.ndarray) -> np.ndarray:
+    metric, per_cost, sign = _OBJECTIVE_DEF[name]
+    x = rows[:, _M[metric]]
+    if per_cost:
+        x = x / rows[:, _M["cost_usd"]]
+    return sign * x
+
+
+class _TopK:
+    """The k best rows by an objective; ties go to the smaller loop index."""
+
+    def __init__(self, k: int, by: str):
+        self.k = k
+        self.by = by
+        self.values = np.zeros(0)
+        self.index = np.zeros(0, dtype=np.int64)
+        self.rows = np.zeros((0, len(METRIC_NAMES)))
+
+    def add(self, rows, idx, criterion) -> None:
+        if self.k == 0:
+            return
+        if self.by == CRITERION:
+            if criterion is None:
+                return
+            v = criterion
+        else:
+            v = _objective_values(self.by, rows)
+        if len(v) > self.k:
+            # keep the k best of this batch first (value desc, index asc)
+            part = np.lexsort((idx, -v))[: self.k]
+            v, idx, rows = v[part], idx[part], rows[part]
+        values = np.concatenate([self.values, v])
+        index = np.concatenate([self.index, idx])
+        allrows = np.concatenate([self.rows, rows])
+        order = np.lexsort((index, -values))[: self.k]
+        self.values, self.index, self.rows = values[order], index[order], allrows[order]
+
+    def results(self, prep, n, weights, maxima) -> list:
+        if self.k == 0 or len(self.index) == 0:
+            return []
+        p = _criterion(self.rows, weights, maxima)
+        return [_set_result(prep, n, i, r, c)
+                for i, r, c in zip(self.index, self.rows, p, strict=True)]
+
+
+class _ParetoFront:
+    """Non-dominated admissible rows over the chosen objectives, merged chunk by chunk."""
+
+    def __init__(self, objectives):
+        self.objectives = tuple(objectives)
+        self.cols = np.array([_M[o.metric] for o in self.objectives], dtype=np.int64)
+        self.signs = np.array([1.0 if o.sense == "max" else -1.0 for o in self.objectives])
+        self.index = np.zeros(0, dtype=np.int64)
+        self.rows = np.zeros((0, len(METRIC_NAMES)))
+
+    def add(self, rows, idx) -> None:
+        if not self.objectives:
+            return
+        from copterlab.design._kernels import pareto_mask
+
+        allrows = np.concatenate([self.rows, rows])
+        index = np.concatenate([self.index, idx])
+        values = np.ascontiguousarray(allrows[:, self.cols] * self.signs)
+        order = np.lexsort(tuple(-values[:, c] for c in range(values.shape[1] - 1, -1, -1)))
+        keep = pareto_mask(values, order.astype(np.int64))
+        sel = np.flatnonzero(keep)
+        sel = sel[np.argsort(index[sel], kind="stable")]
+        self.rows, self.index = allrows[sel], index[sel]
+
+    def results(self, prep, n) -> list:
+        return [_set_result(prep, n, i, r) for i, r in zip(self.index, self.rows, strict=True)]
+
+
+class _ParquetSink:
+    """Streams admissible rows to a Parquet file written atomically (temp file + rename)."""
+
+    def __init__(self, path):
+        import pyarrow as pa
+
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", suffix=".tmp",
+                                   dir=self.path.parent)
+        os.close(fd)
+        self.tmp = Path(tmp)
+        fields = [pa.field(name, pa.int64()) for name in
+                  ("rotors", "battery", "esc", "motor", "propeller")]
+        fields += [pa.field(name, pa.float64()) for name in METRIC_NAMES]
+        self.schema = pa.schema(fields)
+        self.writer = None
+
+    def write(self, n, rows, idx, ids, dims) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        ne, nm, npr = dims
+        r = idx % npr
+        k = (idx // npr) % nm
+        j = (idx // (npr * nm)) % ne
+        i = idx // (npr * nm * ne)
+        cols = [np.full(len(idx), n, dtype=np.int64), ids[0][i], ids[1][j], ids[2][k],
+                ids[3][r]]
+        cols += [rows[:, c].copy() for c in range(rows.shape[1])]
+        table = pa.Table.from_arrays(cols, schema=self.schema)
+        if self.writer is None:
+            self.writer = pq.ParquetWriter(self.tmp, self.schema)
+        self.writer.write_table(table)
+
+    def close(self) -> None:
+        import pyarrow.parquet as pq
+
+        if self.writer is None:
+            self.writer = pq.ParquetWriter(self.tmp, self.schema)
+        self.writer.close()
+        os.replace(self.tmp, self.path)

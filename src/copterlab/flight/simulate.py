@@ -1,0 +1,861 @@
+"""Closed-loop flight simulation: plant at 1 kHz (fixed-step RK4), controller at its rates.
+
+``simulate`` flies one vehicle along a trajectory and returns a :class:`FlightResult`.
+Two modes:
+
+* ``mode="full"`` — the full nonlinear rigid body with a first-order rotor lag and speed
+  limits (:mod:`copterlab.flight.dynamics`);
+* ``mode="thesis"`` — what the program of appendix G did, every defect behind its own
+  switch of :class:`ThesisQuirks` (docs/flight.md lists them and their effect).
+
+The whole loop — plant, both controller loops, allocation, exit checks, error statistics
+and the time series — is one ``numba.njit`` kernel (:func:`run_kernel`) without allocation
+per step; :mod:`copterlab.flight.batch` calls the same kernel for many vehicles.
+
+Exit checks after every plant step: non-finite state or a position error above
+``divergence_distance_m`` or a body rate above ``divergence_rate_rad_s`` → ``diverged``;
+tilt of b3 from vertical above ``tilt_exit_rad`` → ``tilt_limit_exceeded``; altitude below
+``ground_z_m`` → ``crashed_ground``. The thesis gives no ground: by default it is 10 m
+below the start point (the thesis's 10 m of altitude, read as height above ground).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from dataclasses import dataclass, field, fields
+
+import numba
+import numpy as np
+
+from copterlab.errors import CopterlabError
+from copterlab.flight import controllers as C
+from copterlab.flight.dynamics import (
+    FULL,
+    LINEAR,
+    N_BODY,
+    P_FROZEN_ROTORS,
+    P_TM,
+    P_WMAX,
+    P_WMIN,
+    plant_parameters,
+    rk4_step,
+)
+from copterlab.flight.mixer import Mixer, mixer_matrix
+from copterlab.physics.rotation import _body_to_euler_rates_nb as _body_to_euler_rates
+from copterlab.physics.rotation import _euler_rates_to_body_nb as _euler_rates_to_body
+from copterlab.physics.rotation import _euler_to_matrix_nb as _euler_to_matrix
+from copterlab.physics.rotation import _matrix_to_euler_nb as _matrix_to_euler
+from copterlab.physics.rotation import _quat_to_matrix_nb as _quat_to_matrix
+
+
+class ExitStatus(enum.Enum):
+    """How a simulated flight ended."""
+
+    COMPLETED = "completed"
+    CRASHED_GROUND = "crashed_ground"
+    DIVERGED = "diverged"
+    TILT_LIMIT_EXCEEDED = "tilt_limit_exceeded"
+
+
+_STATUS = (ExitStatus.COMPLETED, ExitStatus.CRASHED_GROUND, ExitStatus.DIVERGED,
+           ExitStatus.TILT_LIMIT_EXCEEDED)
+ST_COMPLETED, ST_GROUND, ST_DIVERGED, ST_TILT = 0, 1, 2, 3
+EXIT_NONFINITE, EXIT_DISTANCE, EXIT_RATE = 1, 2, 3
+
+
+@dataclass(frozen=True)
+class ThesisQuirks:
+    """What the program of appendix G did differently from a correct simulator.
+
+    Every switch is on in ``mode="thesis"`` (:meth:`all`) and off in ``mode="full"``
+    (:meth:`none`); each can be switched on its own.
+
+    Attributes
+    ----------
+    linearised_plant : bool
+        Plant = eqs 4.30-4.31 instead of the full nonlinear body.
+    mean_of_two_step_integration : bool
+        Each controller step the program integrated from t − dt to t + dt with frozen
+        inputs and kept the mean of the integrator's output samples. Reproduced with RK4
+        sub-steps at the plant rate, the mean taken over the 2·dt/h + 1 samples.
+    integral_without_dt : bool
+        Integral term as the plain sum of errors (100× the nominal k_i at 100 Hz).
+    finite_difference_reference : bool
+        Reference velocity and acceleration by backward differences of the position
+        samples (one-sample spikes at the corners) instead of the analytic derivatives.
+    finite_difference_attitude_rates : bool
+        Commanded attitude rates by backward differences of the saturated commands.
+    yaw_fixed_at_start : bool
+        Yaw command ψ_d = ψ0 whatever the trajectory says.
+    per_scalar_saturation : bool
+        sat_gd applied to each scalar separately (plain clipping, direction not kept).
+    start_up_ramp_motor : bool
+        ω = ω_d·(1 − e^(−t/T_m)) with the absolute time t (eq 4.24), not a lag.
+    program_allocation : bool
+        c_T = c_M = 1 and u = M·(M⁻¹·u_c), so the mixer's arm typo cancels; rotor "speeds"
+        are then in √N.
+    no_rotor_speed_limits : bool
+        No rotor speed limits: a negative ω_d² is clamped to 0 (and counted in the result).
+    program_f_min : bool
+        f_min = 0.1·m·g (1.3165 N) as in the program, not Table 25's 1.4554 N.
+    """
+
+    linearised_plant: bool = False
+    mean_of_two_step_integration: bool = False
+    integral_without_dt: bool = False
+    finite_difference_reference: bool = False
+    finite_difference_attitude_rates: bool = False
+    yaw_fixed_at_start: bool = False
+    per_scalar_saturation: bool = False
+    start_up_ramp_motor: bool = False
+    program_allocation: bool = False
+    no_rotor_speed_limits: bool = False
+    program_f_min: bool = False
+
+    @classmethod
+    def all(cls) -> ThesisQuirks:
+        """Every quirk on (the program of appendix G)."""
+        return cls(**{f.name: True for f in fields(cls)})
+
+    @classmethod
+    def none(cls) -> ThesisQuirks:
+        """Every quirk off (a correct simulator)."""
+        return cls()
+
+    def without(self, *names: str) -> ThesisQuirks:
+        """A copy with the named quirks switched off."""
+        bad = [n for n in names if n not in {f.name for f in fields(self)}]
+        if bad:
+            raise CopterlabError(f"unknown thesis quirk(s) {bad}; known: "
+                                 f"{[f.name for f in fields(self)]}")
+        return ThesisQuirks(**{f.name: (getattr(self, f.name) and f.name not in names)
+                               for f in fields(self)})
+
+
+# ------------------------------------------------------------------------ record layout
+(R_T, R_X, R_Y, R_Z, R_VX, R_VY, R_VZ, R_PHI, R_THETA, R_PSI, R_P, R_Q, R_R,
+ R_XD, R_YD, R_ZD, R_PSID, R_PHIC, R_THETAC, R_PSIC, R_F, R_TX, R_TY, R_TZ, R_MHAT) = range(25)
+N_REC_FIXED = 25
+
+# summary layout
+(S_MAXE_X, S_MAXE_Y, S_MAXE_Z, S_SSQ_X, S_SSQ_Y, S_SSQ_Z, S_COUNT,
+ S_MAXE_SET_X, S_MAXE_SET_Y, S_MAXE_SET_Z, S_MAX_TILT, S_MAX_H, S_MAX_H_SET,
+ S_NEG_CLAMPS, S_SAT_EVENTS, S_EXIT_DETAIL) = range(16)
+N_SUMMARY = 16
+
+# kernel option layout (float array)
+(O_GROUND_Z, O_TILT_EXIT_COS, O_MAX_DIST, O_MAX_RATE, O_SETTLE_T, O_RAMP, O_MEAN2,
+ O_CLAMP_NEG_ONLY, O_T0) = range(9)
+N_OPTIONS = 9
+
+
+@numba.njit(cache=True)
+def _measure(model, s, R, w, euler, deuler):
+    """R_eb, ω_b, ZXY angles and their rates from the state (both plant models)."""
+    if model == FULL:
+        r = _quat_to_matrix(s[6], s[7], s[8], s[9])
+        for i in range(3):
+            for j in range(3):
+                R[i, j] = r[3 * i + j]
+        w[0], w[1], w[2] = s[10], s[11], s[12]
+        phi, theta, psi, cphi = _matrix_to_euler(R[0, 1], R[1, 1], R[2, 0], R[2, 1], R[2, 2])
+        euler[0], euler[1], euler[2] = phi, theta, psi
+        if cphi > 1e-9:
+            a, b, c = _body_to_euler_rates(phi, theta, w[0], w[1], w[2])
+        else:
+            a, b, c = 0.0, 0.0, 0.0
+        deuler[0], deuler[1], deuler[2] = a, b, c
+    else:
+        euler[0], euler[1], euler[2] = s[6], s[7], s[8]
+        deuler[0], deuler[1], deuler[2] = s[9], s[10], s[11]
+        r = _euler_to_matrix(s[6], s[7], s[8])
+        for i in range(3):
+            for j in range(3):
+                R[i, j] = r[3 * i + j]
+        p, q, rr = _euler_rates_to_body(s[6], s[7], s[9], s[10], s[11])
+        w[0], w[1], w[2] = p, q, rr
+
+
+@numba.njit(cache=True)
+def _tilt_cos(model, s):
+    if model == FULL:
+        return 1.0 - 2.0 * (s[7] * s[7] + s[8] * s[8])
+    return math.cos(s[6]) * math.cos(s[7])
+
+
+@numba.njit(cache=True)
+def _record(rec, row, t, s, R, w, euler, ref, mem, n):
+    rec[row, R_T] = t
+    for i in range(3):
+        rec[row, R_X + i] = s[i]
+        rec[row, R_VX + i] = s[3 + i]
+        rec[row, R_PHI + i] = euler[i]
+        rec[row, R_P + i] = w[i]
+        rec[row, R_XD + i] = ref[i]
+    rec[row, R_PSID] = ref[12]
+    rec[row, R_PHIC] = mem[C.M_PHI_D]
+    rec[row, R_THETAC] = mem[C.M_THETA_D]
+    rec[row, R_PSIC] = mem[C.M_PSI_D]
+    rec[row, R_F] = mem[C.M_F_D]
+    rec[row, R_TX] = mem[C.M_TX]
+    rec[row, R_TY] = mem[C.M_TY]
+    rec[row, R_TZ] = mem[C.M_TZ]
+    rec[row, R_MHAT] = mem[C.M_MASS_HAT]
+    for i in range(n):
+        rec[row, N_REC_FIXED + i] = s[N_BODY + i]
+
+
+@numba.njit(cache=True)
+def _errors(summary, t, s, ref, settle_t, model):
+    ex = abs(ref[0] - s[0])
+    ey = abs(ref[1] - s[1])
+    ez = abs(ref[2] - s[2])
+    summary[S_MAXE_X] = max(summary[S_MAXE_X], ex)
+    summary[S_MAXE_Y] = max(summary[S_MAXE_Y], ey)
+    summary[S_MAXE_Z] = max(summary[S_MAXE_Z], ez)
+    summary[S_SSQ_X] += ex * ex
+    summary[S_SSQ_Y] += ey * ey
+    summary[S_SSQ_Z] += ez * ez
+    summary[S_COUNT] += 1.0
+    eh = math.sqrt(ex * ex + ey * ey)
+    summary[S_MAX_H] = max(summary[S_MAX_H], eh)
+    if t >= settle_t - 1e-9:
+        summary[S_MAXE_SET_X] = max(summary[S_MAXE_SET_X], ex)
+        summary[S_MAXE_SET_Y] = max(summary[S_MAXE_SET_Y], ey)
+        summary[S_MAXE_SET_Z] = max(summary[S_MAXE_SET_Z], ez)
+        summary[S_MAX_H_SET] = max(summary[S_MAX_H_SET], eh)
+
+
+@numba.njit(cache=True)
+def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every, att_every,
+               opt, rec, summary):
+    """Fly one vehicle; the state ``s`` is advanced in place.
+
+    Parameters
+    ----------
+    model : int
+        ``FULL`` or ``LINEAR`` plant.
+    s : ndarray (13 + n,)
+        Initial state (dynamics module layout), overwritten with the final state.
+    pp : ndarray (10,)
+        Plant parameters (``dynamics.P_*``).
+    Mp : ndarray (4, n)
+        Plant mixer.
+    ctrl : int
+        ``controllers.THESIS`` or ``controllers.DEFAULT``.
+    cp : ndarray (N_CTRL_PARAMS,)
+        Controller parameters.
+    Mc, inv : ndarray (4, n), (n, 4)
+        The controller's mixer and its (pseudo-)inverse.
+    ref : ndarray (J + 1, 14)
+        Reference at the position-loop instants t0 + j·pos_every·dt.
+    dt : float
+        Plant step [s].
+    n_steps : int
+        Plant steps to fly (J·pos_every).
+    pos_every, att_every : int
+        Plant steps per position / attitude update.
+    opt : ndarray (N_OPTIONS,)
+        Ground, exit limits, settle time, thesis plant switches, start time.
+    rec : ndarray (J + 2, N_REC_FIXED + n) or (0, …)
+        Time series, one row per position update and a last row at the end; no recording
+        when it has no rows.
+    summary : ndarray (N_SUMMARY,)
+        Zeroed by the caller; error statistics (position-loop instants), counters.
+
+    Returns
+    -------
+    status, exit_step, rows : int
+        Exit status code, plant steps done, time-series rows written.
+    """
+    n = Mp.shape[1]
+    nst = s.shape[0]
+    work = np.empty((5, nst))
+    acc = np.empty(nst)
+    tmp = np.empty(nst)
+    w_cmd = np.empty(n)
+    rotor = np.empty(n)
+    R = np.empty((3, 3))
+    w = np.empty(3)
+    euler = np.empty(3)
+    deuler = np.empty(3)
+    pos = np.empty(3)
+    vel = np.empty(3)
+    mem = np.zeros(C.N_CTRL_MEMORY)
+    record = rec.shape[0] > 0
+    dt_pos = dt * pos_every
+    wmin = pp[P_WMIN]
+    wmax = pp[P_WMAX]
+    ramp = opt[O_RAMP] != 0.0
+    mean2 = opt[O_MEAN2] != 0.0
+    clamp_neg_only = opt[O_CLAMP_NEG_ONLY] != 0.0
+    t0 = opt[O_T0]
+    settle_t = opt[O_SETTLE_T]
+    for i in range(n):
+        w_cmd[i] = min(max(s[N_BODY + i], wmin), wmax)
+    row = 0
+    j = 0
+    status = ST_COMPLETED
+    k = 0
+    for k in range(n_steps):
+        t = t0 + k * dt
+        if k % pos_every == 0:
+            j = k // pos_every
+            for i in range(3):
+                pos[i] = s[i]
+                vel[i] = s[3 + i]
+            _measure(model, s, R, w, euler, deuler)
+            for i in range(n):
+                rotor[i] = s[N_BODY + i]
+            if ctrl == C.THESIS:
+                C.thesis_position_update(pos, vel, ref[j], cp, mem, dt_pos)
+            else:
+                C.default_position_update(pos, vel, R, rotor, Mc, ref[j], cp, mem, dt_pos, n)
+            _errors(summary, t, s, ref[j], settle_t, model)
+        if k % att_every == 0:
+            _measure(model, s, R, w, euler, deuler)
+            for i in range(n):
+                rotor[i] = s[N_BODY + i]
+            if ctrl == C.THESIS:
+                C.thesis_attitude_update(euler, deuler, cp, mem)
+                f = mem[C.M_F_D]
+                tx = mem[C.M_TX]
+                ty = mem[C.M_TY]
+                tz = mem[C.M_TZ]
+                cut = False
+                for i in range(n):
+                    u = inv[i, 0] * f + inv[i, 1] * tx + inv[i, 2] * ty + inv[i, 3] * tz
+                    if u < 0.0 and clamp_neg_only:
+                        u = 0.0
+                        summary[S_NEG_CLAMPS] += 1.0
+                    elif not clamp_neg_only:
+                        if u < cp[C.C_USQ_MIN]:
+                            u = cp[C.C_USQ_MIN]
+                            cut = True
+                        elif u > cp[C.C_USQ_MAX]:
+                            u = cp[C.C_USQ_MAX]
+                            cut = True
+                    w_cmd[i] = math.sqrt(u)
+                if cut:
+                    summary[S_SAT_EVENTS] += 1.0
+                if ramp:  # eq 4.24 with absolute time: the rotor speed is set, not lagged
+                    fac = 1.0 - math.exp(-t / pp[P_TM])
+                    for i in range(n):
+                        s[N_BODY + i] = w_cmd[i] * fac
+            else:
+                mem[C.M_SATURATED] = 0.0
+                C.default_attitude_update(R, w, rotor, inv, cp, mem, n, w_cmd)
+                if mem[C.M_SATURATED] != 0.0:
+                    summary[S_SAT_EVENTS] += 1.0
+            for i in range(n):
+                w_cmd[i] = min(max(w_cmd[i], wmin), wmax)
+        if record and k % pos_every == 0:
+            _record(rec, row, t, s, R, w, euler, ref[j], mem, n)
+            row += 1
+        # plant
+        if mean2:
+            if k % pos_every == 0:
+                for i in range(nst):
+                    tmp[i] = s[i]
+                    acc[i] = s[i]
+                m2 = 2 * pos_every
+                for _q in range(m2):
+                    rk4_step(model, tmp, w_cmd, pp, Mp, n, dt, work)
+                    for i in range(nst):
+                        acc[i] += tmp[i]
+                for i in range(nst):
+                    s[i] = acc[i] / (m2 + 1)
+        else:
+            rk4_step(model, s, w_cmd, pp, Mp, n, dt, work)
+        # exit checks
+        finite = True
+        for i in range(nst):
+            if not math.isfinite(s[i]):
+                finite = False
+        tc = _tilt_cos(model, s) if finite else 1.0
+        if finite:
+            summary[S_MAX_TILT] = max(summary[S_MAX_TILT], math.acos(min(max(tc, -1.0), 1.0)))
+        jr = min((k + 1) // pos_every, ref.shape[0] - 1)
+        if not finite:
+            status = ST_DIVERGED
+            summary[S_EXIT_DETAIL] = EXIT_NONFINITE
+        elif s[2] < opt[O_GROUND_Z]:
+            status = ST_GROUND
+        elif tc < opt[O_TILT_EXIT_COS]:
+            status = ST_TILT
+        else:
+            d2 = 0.0
+            for i in range(3):
+                d2 += (s[i] - ref[jr, i]) ** 2
+            rate2 = 0.0
+            if model == FULL:
+                rate2 = s[10] * s[10] + s[11] * s[11] + s[12] * s[12]
+            else:
+                rate2 = s[9] * s[9] + s[10] * s[10] + s[11] * s[11]
+            if d2 > opt[O_MAX_DIST] ** 2:
+                status = ST_DIVERGED
+                summary[S_EXIT_DETAIL] = EXIT_DISTANCE
+            elif rate2 > opt[O_MAX_RATE] ** 2:
+                status = ST_DIVERGED
+                summary[S_EXIT_DETAIL] = EXIT_RATE
+        if status != ST_COMPLETED:
+            if record and finite:
+                _measure(model, s, R, w, euler, deuler)
+                _record(rec, row, t0 + (k + 1) * dt, s, R, w, euler, ref[jr], mem, n)
+                row += 1
+            return status, k + 1, row
+    # final sample
+    j = ref.shape[0] - 1
+    _errors(summary, t0 + n_steps * dt, s, ref[j], settle_t, model)
+    if record:
+        _measure(model, s, R, w, euler, deuler)
+        _record(rec, row, t0 + n_steps * dt, s, R, w, euler, ref[j], mem, n)
+        row += 1
+    return status, n_steps, row
+
+
+# ------------------------------------------------------------------------ set-up
+
+
+def reference_table(trajectory, t0_s: float, dt_s: float, count: int,
+                    finite_difference: bool = False) -> np.ndarray:
+    """Reference rows at t0 + j·dt, j = 0..count−1, shape (count, 14).
+
+    Columns: position (3) [m], velocity (3) [m/s], acceleration (3) [m/s²], jerk (3)
+    [m/s³] (Earth, z up), yaw [rad], yaw rate [rad/s]. With ``finite_difference`` the
+    velocity, acceleration and yaw rate are backward differences of the samples (as the
+    thesis program did; the sample before the first repeats it, so the first velocity is
+    zero) and the jerk is zero.
+    """
+    times = t0_s + dt_s * np.arange(count)
+    a = trajectory.sample_array(times)  # (count, 5, 4)
+    out = np.zeros((count, 14))
+    out[:, 0:3] = a[:, 0, :3]
+    out[:, 12] = a[:, 0, 3]
+    if finite_difference:
+        p = np.concatenate([a[:1, 0, :], a[:, 0, :]], axis=0)
+        v = np.diff(p, axis=0) / dt_s
+        vv = np.concatenate([np.zeros((1, 4)), v], axis=0)
+        acc = np.diff(vv, axis=0) / dt_s
+        out[:, 3:6] = v[:, :3]
+        out[:, 6:9] = acc[:, :3]
+        out[:, 13] = v[:, 3]
+    else:
+        out[:, 3:6] = a[:, 1, :3]
+        out[:, 6:9] = a[:, 2, :3]
+        out[:, 9:12] = a[:, 3, :3]
+        out[:, 13] = a[:, 1, 3]
+    return np.ascontiguousarray(out)
+
+
+@dataclass(frozen=True)
+class SimulationSetup:
+    """Everything the kernel needs for one vehicle (built by :func:`build_setup`)."""
+
+    model: int
+    state0: np.ndarray
+    plant_params: np.ndarray
+    plant_mixer: np.ndarray
+    controller: int
+    controller_params: np.ndarray
+    controller_mixer: np.ndarray
+    controller_inverse: np.ndarray
+    reference: np.ndarray
+    dt_s: float
+    n_steps: int
+    pos_every: int
+    att_every: int
+    options: np.ndarray
+    rotor_unit: str
+    mode: str
+    controller_name: str
+
+
+def _rate_ratio(plant_rate_hz, rate_hz, what):
+    r = plant_rate_hz / rate_hz
+    k = int(round(r))
+    if k < 1 or abs(r - k) > 1e-9 * r:
+        raise CopterlabError(f"{what} rate {rate_hz} Hz must divide the plant rate "
+                             f"{plant_rate_hz} Hz")
+    return k
+
+
+def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirks=None,
+                gains=None, plant_rate_hz=1000.0, attitude_rate_hz=None,
+                position_rate_hz=None, payload_kg=0.0, plant_vehicle=None,
+                duration_s=None, initial_rotor_speed_rad_s=None, ground_z_m=None,
+                tilt_exit_rad=math.radians(80.0), divergence_distance_m=50.0,
+                divergence_rate_rad_s=100.0, settle_time_s=3.0) -> SimulationSetup:
+    """Arrays for :func:`run_kernel` (arguments as :func:`simulate`)."""
+    if mode not in ("full", "thesis"):
+        raise CopterlabError(f"mode must be 'full' or 'thesis', got {mode!r}")
+    if controller not in ("default", "thesis"):
+        raise CopterlabError(f"controller must be 'default' or 'thesis', got {controller!r}")
+    if quirks is None:
+        quirks = ThesisQuirks.all() if mode == "thesis" else ThesisQuirks.none()
+    if not math.isfinite(payload_kg) or payload_kg < 0:
+        raise CopterlabError(f"payload_kg must be ≥ 0, got {payload_kg!r}")
+    kind = C.THESIS if controller == "thesis" else C.DEFAULT
+    if gains is None:
+        gains = C.ThesisGains() if kind == C.THESIS else C.DefaultGains()
+    if kind == C.THESIS and not isinstance(gains, C.ThesisGains):
+        raise CopterlabError("the thesis controller needs ThesisGains")
+    if kind == C.DEFAULT and not isinstance(gains, C.DefaultGains):
+        raise CopterlabError("the default controller needs DefaultGains")
+    if kind == C.DEFAULT and (quirks.start_up_ramp_motor or quirks.integral_without_dt or
+                              quirks.finite_difference_attitude_rates):
+        raise CopterlabError("the quirks start_up_ramp_motor, integral_without_dt and "
+                             "finite_difference_attitude_rates apply to the thesis controller")
+    if attitude_rate_hz is None:
+        attitude_rate_hz = 100.0 if mode == "thesis" or kind == C.THESIS else 500.0
+    if position_rate_hz is None:
+        position_rate_hz = 100.0
+    pos_every = _rate_ratio(plant_rate_hz, position_rate_hz, "position loop")
+    att_every = _rate_ratio(plant_rate_hz, attitude_rate_hz, "attitude loop")
+    if pos_every % att_every:
+        raise CopterlabError("the attitude rate must be a multiple of the position rate")
+    dt = 1.0 / plant_rate_hz
+    if duration_s is None:
+        duration_s = trajectory.duration_s
+    if not duration_s > 0:
+        raise CopterlabError(f"duration_s must be > 0, got {duration_s!r}")
+    n_pos = int(round(duration_s * position_rate_hz))
+    n_steps = n_pos * pos_every
+    t0 = trajectory.start_time_s
+    ref = reference_table(trajectory, t0, pos_every * dt, n_pos + 1,
+                          quirks.finite_difference_reference)
+    plant = plant_vehicle if plant_vehicle is not None else vehicle.with_payload(payload_kg)
+    n = vehicle.n_rotors
+    model = LINEAR if quirks.linearised_plant else FULL
+    # mixers and units
+    if quirks.program_allocation:
+        # c_T = c_M = 1, moment arm l/2 (eq 4.25); rotor "speeds" in √N
+        Mprog = mixer_matrix(vehicle.rotor_azimuths_rad, vehicle.arm_length_m / math.sqrt(2.0),
+                             vehicle.spin_signs, 1.0, 1.0)
+        mixer = Mixer.from_matrix(Mprog)
+        unit_ct = 1.0
+        rotor_unit = "sqrt_n"
+        Mp = Mprog
+    else:
+        mixer = vehicle.mixer
+        unit_ct = vehicle.thrust_coefficient_n_s2
+        rotor_unit = "rad_s"
+        Mp = plant.mixer.matrix
+    pp = plant_parameters(plant, frozen_rotors=quirks.start_up_ramp_motor)
+    ct_ratio = math.sqrt(vehicle.thrust_coefficient_n_s2 / unit_ct)
+    if quirks.no_rotor_speed_limits:
+        pp[P_WMIN], pp[P_WMAX] = 0.0, 1e150
+        usq = (0.0, 1e300)
+    else:
+        pp[P_WMIN] = plant.rotor_speed_min_rad_s * ct_ratio
+        pp[P_WMAX] = plant.rotor_speed_max_rad_s * ct_ratio
+        usq = (pp[P_WMIN] ** 2, pp[P_WMAX] ** 2)
+    f_min = 0.1 * vehicle.weight_n if quirks.program_f_min else vehicle.min_thrust_n
+    yaw0 = float(ref[0, 12])
+    cp = C.controller_parameters(
+        kind, gains, vehicle, f_min_n=f_min, speed_squared_limits=usq,
+        integral_without_dt=quirks.integral_without_dt,
+        per_scalar_saturation=quirks.per_scalar_saturation,
+        fd_attitude_rates=quirks.finite_difference_attitude_rates,
+        yaw_fixed=quirks.yaw_fixed_at_start, yaw0_rad=yaw0)
+    # initial state: at the reference start, at rest, level at the reference yaw
+    if initial_rotor_speed_rad_s is None:
+        w0 = math.sqrt(vehicle.weight_n / (n * unit_ct))
+    else:
+        w0 = initial_rotor_speed_rad_s * ct_ratio
+    s0 = np.zeros(N_BODY + n)
+    s0[0:3] = ref[0, 0:3]
+    if model == FULL:
+        s0[6] = math.cos(0.5 * yaw0)
+        s0[9] = math.sin(0.5 * yaw0)
+    else:
+        s0[8] = yaw0
+    s0[N_BODY:] = w0
+    opt = np.zeros(N_OPTIONS)
+    opt[O_GROUND_Z] = s0[2] - 10.0 if ground_z_m is None else ground_z_m
+    opt[O_TILT_EXIT_COS] = math.cos(tilt_exit_rad)
+    opt[O_MAX_DIST] = divergence_distance_m
+    opt[O_MAX_RATE] = divergence_rate_rad_s
+    opt[O_SETTLE_T] = t0 + settle_time_s
+    opt[O_RAMP] = float(quirks.start_up_ramp_motor)
+    opt[O_MEAN2] = float(quirks.mean_of_two_step_integration)
+    opt[O_CLAMP_NEG_ONLY] = float(quirks.no_rotor_speed_limits)
+    opt[O_T0] = t0
+    if quirks.start_up_ramp_motor:
+        pp[P_FROZEN_ROTORS] = 1.0
+    return SimulationSetup(
+        model=model, state0=s0, plant_params=pp, plant_mixer=np.ascontiguousarray(Mp),
+        controller=kind, controller_params=cp,
+        controller_mixer=np.ascontiguousarray(mixer.matrix),
+        controller_inverse=np.ascontiguousarray(mixer.inverse), reference=ref, dt_s=dt,
+        n_steps=n_steps, pos_every=pos_every, att_every=att_every, options=opt,
+        rotor_unit=rotor_unit, mode=mode, controller_name=controller)
+
+
+# ------------------------------------------------------------------------ result
+
+
+@dataclass(frozen=True, eq=False)
+class FlightResult:
+    """A simulated flight.
+
+    Time series are sampled at the position-loop instants (100 Hz by default) plus the
+    last state; arrays have T rows.
+
+    Attributes
+    ----------
+    time_s : ndarray (T,)
+    position_e, velocity_e : ndarray (T, 3)
+        [m], [m/s], Earth frame, z up.
+    euler_rad : ndarray (T, 3)
+        ZXY angles (roll φ, pitch θ, yaw ψ) [rad].
+    omega_b : ndarray (T, 3)
+        Body rates [rad/s].
+    reference_position_e : ndarray (T, 3)
+        [m].
+    reference_yaw_rad : ndarray (T,)
+    command_euler_rad : ndarray (T, 3)
+        Commanded ZXY angles [rad].
+    thrust_command_n : ndarray (T,)
+    torque_command_nm : ndarray (T, 3)
+    mass_estimate_kg : ndarray (T,)
+        The default controller's hover-thrust mass estimate (0 for the thesis controller).
+    rotor_speed : ndarray (T, n)
+        Rotor speeds, in ``rotor_unit`` (rad/s; √N with the thesis's c_T = 1).
+    rotor_unit : str
+    exit_status : ExitStatus
+    exit_time_s : float
+        Time the flight ended [s] (the trajectory end when completed).
+    exit_reason : str
+    max_abs_error_m, rms_error_m : ndarray (3,)
+        Tracking error |r_d − r| per axis at the position-loop instants [m].
+    max_abs_error_after_settle_m : ndarray (3,)
+        The same from ``settle_time_s`` on [m].
+    max_horizontal_error_m, max_horizontal_error_after_settle_m : float
+        max √(e_x² + e_y²) [m].
+    max_tilt_rad : float
+        Largest angle between b3 and vertical [rad].
+    negative_speed_squared_clamps : int
+        Times a negative ω_d² was clamped to 0 (thesis quirk ``no_rotor_speed_limits``).
+    saturation_events : int
+        Attitude-loop updates in which allocation or a controller limit cut the command.
+    steps : int
+        Plant steps simulated.
+    sim_time_s : float
+        Wall-clock time of the kernel [s] (not simulated time).
+    mode, controller : str
+    settle_time_s : float
+    """
+
+    time_s: np.ndarray
+    position_e: np.ndarray
+    velocity_e: np.ndarray
+    euler_rad: np.ndarray
+    omega_b: np.ndarray
+    reference_position_e: np.ndarray
+    reference_yaw_rad: np.ndarray
+    command_euler_rad: np.ndarray
+    thrust_command_n: np.ndarray
+    torque_command_nm: np.ndarray
+    mass_estimate_kg: np.ndarray
+    rotor_speed: np.ndarray
+    rotor_unit: str
+    exit_status: ExitStatus
+    exit_time_s: float
+    exit_reason: str
+    max_abs_error_m: np.ndarray
+    rms_error_m: np.ndarray
+    max_abs_error_after_settle_m: np.ndarray
+    max_horizontal_error_m: float
+    max_horizontal_error_after_settle_m: float
+    max_tilt_rad: float
+    negative_speed_squared_clamps: int
+    saturation_events: int
+    steps: int
+    sim_time_s: float
+    mode: str
+    controller: str
+    settle_time_s: float = field(default=3.0)
+
+    @property
+    def completed(self) -> bool:
+        return self.exit_status is ExitStatus.COMPLETED
+
+    @property
+    def error_e(self) -> np.ndarray:
+        """Tracking error r_d − r at each sample [m], (T, 3)."""
+        return self.reference_position_e - self.position_e
+
+    def to_dict(self) -> dict:
+        """The JSON summary of ``copterlab fly --json``."""
+        e, r = self.max_abs_error_m, self.rms_error_m
+        return {
+            "exit_status": self.exit_status.value,
+            "exit_time_s": float(self.exit_time_s),
+            "exit_reason": self.exit_reason,
+            "max_abs_error_m": {"x": float(e[0]), "y": float(e[1]), "z": float(e[2])},
+            "rms_error_m": {"x": float(r[0]), "y": float(r[1]), "z": float(r[2])},
+            "max_horizontal_error_m": float(self.max_horizontal_error_m),
+            "max_abs_error_after_settle_m": {
+                "x": float(self.max_abs_error_after_settle_m[0]),
+                "y": float(self.max_abs_error_after_settle_m[1]),
+                "z": float(self.max_abs_error_after_settle_m[2])},
+            "max_tilt_rad": float(self.max_tilt_rad),
+            "negative_speed_squared_clamps": int(self.negative_speed_squared_clamps),
+            "sim_time_s": float(self.sim_time_s),
+            "steps": int(self.steps),
+            "mode": self.mode,
+            "controller": self.controller,
+        }
+
+    def to_dataframe(self):
+        """One row per sample; columns with units in their names."""
+        import pandas as pd
+
+        cols = {"time_s": self.time_s}
+        for i, a in enumerate("xyz"):
+            cols[f"{a}_m"] = self.position_e[:, i]
+            cols[f"{a}_ref_m"] = self.reference_position_e[:, i]
+            cols[f"{a}_error_m"] = self.error_e[:, i]
+            cols[f"v{a}_m_s"] = self.velocity_e[:, i]
+        for i, a in enumerate(("roll", "pitch", "yaw")):
+            cols[f"{a}_rad"] = self.euler_rad[:, i]
+            cols[f"{a}_cmd_rad"] = self.command_euler_rad[:, i]
+        for i, a in enumerate("pqr"):
+            cols[f"{a}_rad_s"] = self.omega_b[:, i]
+        cols["yaw_ref_rad"] = self.reference_yaw_rad
+        cols["thrust_cmd_n"] = self.thrust_command_n
+        for i, a in enumerate("xyz"):
+            cols[f"torque_{a}_cmd_nm"] = self.torque_command_nm[:, i]
+        cols["mass_estimate_kg"] = self.mass_estimate_kg
+        for i in range(self.rotor_speed.shape[1]):
+            cols[f"rotor{i + 1}_{self.rotor_unit}"] = self.rotor_speed[:, i]
+        return pd.DataFrame(cols)
+
+    def plot(self, directory, prefix: str = "flight"):
+        """Write the figures 27-31 analogues as PNGs into ``directory``; returns the paths."""
+        from copterlab.report.flight_plots import plot_flight
+
+        return plot_flight(self, directory, prefix=prefix)
+
+
+_DETAIL = {EXIT_NONFINITE: "the state became non-finite",
+           EXIT_DISTANCE: "the position error exceeded {dist:g} m",
+           EXIT_RATE: "a body rate exceeded {rate:g} rad/s"}
+
+
+def _exit_reason(status, detail, setup: SimulationSetup, t, s):
+    opt = setup.options
+    if status == ST_COMPLETED:
+        return "reached the end of the trajectory"
+    if status == ST_GROUND:
+        return f"altitude z = {s[2]:.2f} m fell below the ground at z = {opt[O_GROUND_Z]:.2f} m"
+    if status == ST_TILT:
+        return (f"tilt exceeded {math.degrees(math.acos(opt[O_TILT_EXIT_COS])):.0f}° "
+                f"(loss of control)")
+    return _DETAIL.get(int(detail), "diverged").format(dist=opt[O_MAX_DIST], rate=opt[O_MAX_RATE])
+
+
+def run_setup(setup: SimulationSetup, record: bool = True) -> FlightResult:
+    """Run the kernel on a :class:`SimulationSetup` and wrap the result."""
+    n = setup.plant_mixer.shape[1]
+    rows = setup.n_steps // setup.pos_every + 2 if record else 0
+    rec = np.zeros((rows, N_REC_FIXED + n))
+    summary = np.zeros(N_SUMMARY)
+    s = setup.state0.copy()
+    t_wall = time.perf_counter()
+    status, steps, nrow = run_kernel(
+        setup.model, s, setup.plant_params, setup.plant_mixer, setup.controller,
+        setup.controller_params, setup.controller_mixer, setup.controller_inverse,
+        setup.reference, setup.dt_s, setup.n_steps, setup.pos_every, setup.att_every,
+        setup.options, rec, summary)
+    t_wall = time.perf_counter() - t_wall
+    return _wrap(setup, rec[:nrow], summary, int(status), int(steps), s, t_wall)
+
+
+def _wrap(setup, rec, summary, status, steps, s, t_wall) -> FlightResult:
+    t0 = setup.options[O_T0]
+    count = max(summary[S_COUNT], 1.0)
+    t_exit = t0 + steps * setup.dt_s
+    return FlightResult(
+        time_s=rec[:, R_T].copy(), position_e=rec[:, R_X:R_Z + 1].copy(),
+        velocity_e=rec[:, R_VX:R_VZ + 1].copy(), euler_rad=rec[:, R_PHI:R_PSI + 1].copy(),
+        omega_b=rec[:, R_P:R_R + 1].copy(), reference_position_e=rec[:, R_XD:R_ZD + 1].copy(),
+        reference_yaw_rad=rec[:, R_PSID].copy(),
+        command_euler_rad=rec[:, R_PHIC:R_PSIC + 1].copy(),
+        thrust_command_n=rec[:, R_F].copy(), torque_command_nm=rec[:, R_TX:R_TZ + 1].copy(),
+        mass_estimate_kg=rec[:, R_MHAT].copy(), rotor_speed=rec[:, N_REC_FIXED:].copy(),
+        rotor_unit=setup.rotor_unit, exit_status=_STATUS[status], exit_time_s=t_exit,
+        exit_reason=_exit_reason(status, summary[S_EXIT_DETAIL], setup, t_exit, s),
+        max_abs_error_m=summary[S_MAXE_X:S_MAXE_Z + 1].copy(),
+        rms_error_m=np.sqrt(summary[S_SSQ_X:S_SSQ_Z + 1] / count),
+        max_abs_error_after_settle_m=summary[S_MAXE_SET_X:S_MAXE_SET_Z + 1].copy(),
+        max_horizontal_error_m=float(summary[S_MAX_H]),
+        max_horizontal_error_after_settle_m=float(summary[S_MAX_H_SET]),
+        max_tilt_rad=float(summary[S_MAX_TILT]),
+        negative_speed_squared_clamps=int(summary[S_NEG_CLAMPS]),
+        saturation_events=int(summary[S_SAT_EVENTS]), steps=steps, sim_time_s=t_wall,
+        mode=setup.mode, controller=setup.controller_name,
+        settle_time_s=float(setup.options[O_SETTLE_T] - t0))
+
+
+def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full",
+             quirks=None, gains=None, plant_rate_hz=1000.0, attitude_rate_hz=None,
+             position_rate_hz=None, payload_kg=0.0, duration_s=None,
+             initial_rotor_speed_rad_s=None, ground_z_m=None,
+             tilt_exit_rad=math.radians(80.0), divergence_distance_m=50.0,
+             divergence_rate_rad_s=100.0, settle_time_s=3.0, record=True) -> FlightResult:
+    """Fly a vehicle along a trajectory.
+
+    Parameters
+    ----------
+    vehicle : Vehicle, optional
+        The nominal vehicle the controller is tuned for (default the thesis vehicle).
+    trajectory : PiecewisePolynomial, optional
+        Reference (default the thesis square of Table 27).
+    controller : {"default", "thesis"}
+    mode : {"full", "thesis"}
+        Picks the default ``quirks`` (all off / all on).
+    quirks : ThesisQuirks, optional
+        Override the mode's quirks one by one.
+    gains : ThesisGains or DefaultGains, optional
+    plant_rate_hz : float
+        RK4 rate [Hz] (1 kHz).
+    attitude_rate_hz, position_rate_hz : float, optional
+        Controller rates [Hz]; default 100/100 Hz for the thesis controller or thesis mode,
+        500/100 Hz for the default controller.
+    payload_kg : float
+        Point mass at the centre of mass that the controller is not told about [kg].
+    duration_s : float, optional
+        Flight time (default: the trajectory's).
+    initial_rotor_speed_rad_s : float, optional
+        Default: hover speed of the nominal vehicle (the program's choice; eq 4.36 says
+        4000 rpm).
+    ground_z_m : float, optional
+        Ground altitude (default 10 m below the start).
+    tilt_exit_rad, divergence_distance_m, divergence_rate_rad_s : float
+        Exit limits (module docstring).
+    settle_time_s : float
+        Errors are also reported from this time on [s].
+    record : bool
+        Keep the time series.
+
+    Returns
+    -------
+    FlightResult
+    """
+    from copterlab.flight.trajectory import thesis_square
+    from copterlab.flight.vehicle import thesis_vehicle
+
+    vehicle = thesis_vehicle() if vehicle is None else vehicle
+    trajectory = thesis_square() if trajectory is None else trajectory
+    setup = build_setup(
+        vehicle, trajectory, controller=controller, mode=mode, quirks=quirks, gains=gains,
+        plant_rate_hz=plant_rate_hz, attitude_rate_hz=attitude_rate_hz,
+        position_rate_hz=position_rate_hz, payload_kg=payload_kg, duration_s=duration_s,
+        initial_rotor_speed_rad_s=initial_rotor_speed_rad_s, ground_z_m=ground_z_m,
+        tilt_exit_rad=tilt_exit_rad, divergence_distance_m=divergence_distance_m,
+        divergence_rate_rad_s=divergence_rate_rad_s, settle_time_s=settle_time_s)
+    return run_setup(setup, record=record)

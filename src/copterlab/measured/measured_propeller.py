@@ -1,0 +1,442 @@
+"""Propeller coefficients from the formula, the UIUC refit or measured data, in one place.
+
+Conventions (thesis eqs 3.3-3.5, ``copterlab.physics.propeller``): T = C_T·ρ·n²·D⁴ and
+M = C_M·ρ·n²·D⁵ with n = ω/2π in rev/s. The UIUC tables use the same C_T and
+C_P = P/(ρ·n³·D⁵); since P = M·ω = 2π·n·M, C_M = C_P/2π.
+
+Three propeller models share one small interface (``diameter_m``, ``thrust_coeff_at(ω)``,
+``torque_coeff_at(ω)``):
+
+- :class:`ConstantPropeller`: speed-independent coefficients, from the thesis formula with
+  Table 2 constants (``model="formula"``), with the UIUC refit constants
+  (``model="refit"``, :data:`copterlab.measured.propeller_fit.UIUC_REFIT_CONSTANTS`), or
+  given directly (a thrust-stand calibration).
+- :class:`MeasuredPropeller`: C_T(ω), C_M(ω) tabulated against speed, linearly
+  interpolated, clamped to the end values outside the measured range (``model="measured"``).
+
+:func:`propeller_model` picks one for a propeller; :func:`catalog_coefficients` gives the
+coefficient arrays for a whole catalog table (the entry point for evaluation, search and
+simulation); :func:`speed_for_thrust` inverts the thrust law when the coefficients depend on
+speed. Nothing here does I/O except :func:`read_catalog_measured` and
+:func:`write_measured_propellers`, which read and write the ``measured_propellers.csv`` file
+of a catalog folder (UIUC shape, linked to catalog rows by ``name``).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from copterlab.measured import MeasuredDataError
+from copterlab.physics import propeller as prop
+from copterlab.physics.constants import PropellerConstants
+from copterlab.units import INCH, RPM
+
+PropellerModelName = Literal["formula", "refit", "measured", "auto"]
+"""``formula``: thesis eqs 3.3-3.5 with Table 2 constants; ``refit``: the same formula with
+the constants refitted to the UIUC data; ``measured``: the propeller's measured table
+(error if it has none); ``auto``: measured where a table exists, else the fallback model."""
+
+MODELS: tuple[str, ...] = ("formula", "refit", "measured", "auto")
+
+MEASURED_FILE = "measured_propellers.csv"
+"""Name of the measured-coefficient table inside a catalog folder."""
+
+SPEED_MERGE_TOLERANCE = 0.01
+"""Samples whose speeds differ by less than this fraction are averaged into one table
+point, so that the table's speeds strictly increase [-]."""
+
+_MAX_ITERATIONS = 200
+_TOLERANCE = 1e-12
+
+
+@dataclass(frozen=True)
+class ConstantPropeller:
+    """A propeller with speed-independent coefficients.
+
+    Attributes
+    ----------
+    name : str
+        Label for messages and reports.
+    diameter_m : float
+        Diameter D [m].
+    pitch_m : float
+        Pitch H [m].
+    blades : int
+        Number of blades B [-].
+    thrust_coeff : float
+        C_T [-] (T = C_T·ρ·n²·D⁴, n in rev/s).
+    torque_coeff : float
+        C_M [-] (M = C_M·ρ·n²·D⁵).
+    source : str
+        Where the coefficients come from (``"formula"``, ``"refit"``, ``"calibration"``).
+    """
+
+    name: str
+    diameter_m: float
+    pitch_m: float
+    blades: int
+    thrust_coeff: float
+    torque_coeff: float
+    source: str = "formula"
+
+    is_constant = True
+
+    def thrust_coeff_at(self, speed_rad_s):
+        """C_T at a speed [-] (constant; broadcast to the shape of ``speed_rad_s``)."""
+        return np.full(np.shape(speed_rad_s), self.thrust_coeff, dtype=float)[()]
+
+    def torque_coeff_at(self, speed_rad_s):
+        """C_M at a speed [-] (constant; broadcast to the shape of ``speed_rad_s``)."""
+        return np.full(np.shape(speed_rad_s), self.torque_coeff, dtype=float)[()]
+
+
+@dataclass(frozen=True, eq=False)
+class MeasuredPropeller:
+    """A propeller whose coefficients are a measured table in speed.
+
+    Attributes
+    ----------
+    name : str
+        Name of the propeller (UIUC ``PropName`` or the catalog row's ``name``).
+    diameter_m, pitch_m : float
+        Diameter D and pitch H [m].
+    blades : int
+        Number of blades B [-].
+    speed_rad_s : ndarray, shape (k,)
+        Table speeds, strictly increasing [rad/s].
+    thrust_coeff : ndarray, shape (k,)
+        Measured C_T at each speed [-].
+    torque_coeff : ndarray, shape (k,)
+        Measured C_M = C_P/2π at each speed [-].
+    source : str
+        File (and line range) the table came from.
+
+    Between table speeds the coefficients are interpolated linearly in speed; outside the
+    measured range they stay at the end values (clamped, never extrapolated).
+    """
+
+    name: str
+    diameter_m: float
+    pitch_m: float
+    blades: int
+    speed_rad_s: np.ndarray
+    thrust_coeff: np.ndarray
+    torque_coeff: np.ndarray
+    source: str = ""
+
+    is_constant = False
+
+    def __post_init__(self):
+        arrays = {}
+        for name in ("speed_rad_s", "thrust_coeff", "torque_coeff"):
+            a = np.array(getattr(self, name), dtype=float).reshape(-1)
+            a.setflags(write=False)
+            arrays[name] = a
+            object.__setattr__(self, name, a)
+        k = arrays["speed_rad_s"].size
+        if k == 0 or any(a.size != k for a in arrays.values()):
+            raise MeasuredDataError(
+                f"measured propeller {self.name!r}: speed and coefficient tables must be "
+                f"non-empty and of equal length")
+        if not all(np.all(np.isfinite(a)) for a in arrays.values()):
+            raise MeasuredDataError(f"measured propeller {self.name!r}: non-finite table value")
+        if np.any(np.diff(arrays["speed_rad_s"]) <= 0) or arrays["speed_rad_s"][0] <= 0:
+            raise MeasuredDataError(
+                f"measured propeller {self.name!r}: table speeds must be positive and "
+                f"strictly increasing")
+
+    @classmethod
+    def from_samples(cls, name: str, diameter_m: float, pitch_m: float, blades: int,
+                     speed_rad_s, thrust_coeff, torque_coeff, source: str = "",
+                     merge_tolerance: float = SPEED_MERGE_TOLERANCE) -> MeasuredPropeller:
+        """Build a table from samples in any order (several runs, up and down sweeps).
+
+        Samples are sorted by speed; consecutive samples whose speed lies within
+        ``merge_tolerance`` (relative) of the first sample of their group are averaged into
+        one table point (speed and both coefficients averaged).
+        """
+        speed = np.asarray(speed_rad_s, dtype=float).reshape(-1)
+        ct = np.asarray(thrust_coeff, dtype=float).reshape(-1)
+        cm = np.asarray(torque_coeff, dtype=float).reshape(-1)
+        order = np.argsort(speed, kind="stable")
+        speed, ct, cm = speed[order], ct[order], cm[order]
+        groups: list[list[int]] = []
+        for i in range(speed.size):
+            if groups and speed[i] <= speed[groups[-1][0]] * (1.0 + merge_tolerance):
+                groups[-1].append(i)
+            else:
+                groups.append([i])
+        return cls(name, float(diameter_m), float(pitch_m), int(blades),
+                   np.array([speed[g].mean() for g in groups]),
+                   np.array([ct[g].mean() for g in groups]),
+                   np.array([cm[g].mean() for g in groups]), source)
+
+    def thrust_coeff_at(self, speed_rad_s):
+        """C_T at a speed, interpolated linearly, clamped at the table ends [-]."""
+        return np.interp(speed_rad_s, self.speed_rad_s, self.thrust_coeff)[()]
+
+    def torque_coeff_at(self, speed_rad_s):
+        """C_M at a speed, interpolated linearly, clamped at the table ends [-]."""
+        return np.interp(speed_rad_s, self.speed_rad_s, self.torque_coeff)[()]
+
+    @property
+    def mean_thrust_coeff(self) -> float:
+        """Mean C_T over the table points [-] (a speed-independent summary)."""
+        return float(self.thrust_coeff.mean())
+
+    @property
+    def mean_torque_coeff(self) -> float:
+        """Mean C_M over the table points [-]."""
+        return float(self.torque_coeff.mean())
+
+    def to_dataframe(self):
+        """The table as a DataFrame: ``speed_rpm, thrust_coeff, torque_coeff, power_coeff``."""
+        import pandas as pd
+
+        return pd.DataFrame({
+            "speed_rpm": self.speed_rad_s / RPM,
+            "thrust_coeff": self.thrust_coeff,
+            "torque_coeff": self.torque_coeff,
+            "power_coeff": self.torque_coeff * 2.0 * np.pi,
+        })
+
+
+def formula_propeller(diameter_m: float, pitch_m: float, blades: int,
+                      constants: PropellerConstants | None = None, name: str = "",
+                      source: str = "formula") -> ConstantPropeller:
+    """The thesis formula (eqs 3.3-3.5) as a :class:`ConstantPropeller`."""
+    c = constants if constants is not None else PropellerConstants()
+    return ConstantPropeller(name, float(diameter_m), float(pitch_m), int(blades),
+                             float(prop.thrust_coefficient(diameter_m, pitch_m, blades, c)),
+                             float(prop.torque_coefficient(diameter_m, pitch_m, blades, c)),
+                             source)
+
+
+def _refit_constants() -> PropellerConstants:
+    from copterlab.measured.propeller_fit import UIUC_REFIT_CONSTANTS
+
+    return UIUC_REFIT_CONSTANTS
+
+
+def propeller_model(diameter_m: float, pitch_m: float, blades: int,
+                    model: PropellerModelName = "formula",
+                    measured: MeasuredPropeller | None = None,
+                    fallback: Literal["formula", "refit"] = "formula",
+                    constants: PropellerConstants | None = None, name: str = ""):
+    """The propeller model of one propeller.
+
+    Parameters
+    ----------
+    diameter_m, pitch_m : float
+        D and H [m].
+    blades : int
+        B [-].
+    model : {"formula", "refit", "measured", "auto"}
+        See :data:`PropellerModelName`.
+    measured : MeasuredPropeller or None
+        The propeller's measured table, if it has one.
+    fallback : {"formula", "refit"}
+        Model used by ``"auto"`` when there is no measured table.
+    constants : PropellerConstants or None
+        Constants of ``"formula"`` (default: thesis Table 2). Ignored by the others.
+
+    Returns
+    -------
+    ConstantPropeller or MeasuredPropeller
+    """
+    if model not in MODELS:
+        raise MeasuredDataError(f"unknown propeller model {model!r}; choose one of "
+                                f"{', '.join(MODELS)}")
+    if fallback not in ("formula", "refit"):
+        raise MeasuredDataError(f"unknown fallback propeller model {fallback!r}")
+    if model == "auto":
+        model = "measured" if measured is not None else fallback
+    if model == "measured":
+        if measured is None:
+            raise MeasuredDataError(
+                f"propeller {name or f'{diameter_m / INCH:g}x{pitch_m / INCH:g}'} has no "
+                f"measured coefficients (add it to {MEASURED_FILE} or use another model)")
+        return measured
+    if model == "refit":
+        return formula_propeller(diameter_m, pitch_m, blades, _refit_constants(), name, "refit")
+    return formula_propeller(diameter_m, pitch_m, blades, constants, name, "formula")
+
+
+@dataclass(frozen=True, eq=False)
+class CatalogCoefficients:
+    """Propeller coefficients for every row of a catalog's propeller table.
+
+    Attributes
+    ----------
+    ids : ndarray of int, shape (n,)
+        Catalog propeller ids, in table order.
+    thrust_coeff, torque_coeff : ndarray, shape (n,) or broadcast with ``speed_rad_s``
+        C_T and C_M [-].
+    source : ndarray of str, shape (n,)
+        ``"formula"``, ``"refit"`` or ``"measured"`` per propeller.
+    """
+
+    ids: np.ndarray
+    thrust_coeff: np.ndarray
+    torque_coeff: np.ndarray
+    source: np.ndarray
+
+
+def catalog_coefficients(propellers, model: PropellerModelName = "auto",
+                         measured: Mapping[int, MeasuredPropeller] | None = None,
+                         speed_rad_s=None, fallback: Literal["formula", "refit"] = "formula",
+                         constants: PropellerConstants | None = None) -> CatalogCoefficients:
+    """C_T and C_M of every propeller of a catalog table.
+
+    Parameters
+    ----------
+    propellers : DataFrame
+        Catalog propeller table indexed by id with ``diameter_m, pitch_m, blades``.
+    model : {"formula", "refit", "measured", "auto"}
+        Model for every propeller (``"measured"`` fails for a propeller without a table).
+    measured : mapping of catalog id to MeasuredPropeller, optional
+        Measured tables (e.g. from :func:`read_catalog_measured`).
+    speed_rad_s : float or array broadcasting with shape (n,), optional
+        Speed at which measured coefficients are taken [rad/s]. ``None``: the mean of each
+        measured table (a speed-independent summary).
+    fallback, constants
+        As in :func:`propeller_model`.
+    """
+    measured = dict(measured or {})
+    ids = np.asarray(propellers.index, dtype=np.int64)
+    n = ids.size
+    speed = None if speed_rad_s is None else np.broadcast_to(np.asarray(speed_rad_s, float),
+                                                             np.broadcast_shapes(
+                                                                 np.shape(speed_rad_s), (n,)))
+    shape = (n,) if speed is None else speed.shape
+    ct = np.empty(shape)
+    cm = np.empty(shape)
+    source = np.empty(n, dtype=object)
+    d = propellers["diameter_m"].to_numpy(float)
+    h = propellers["pitch_m"].to_numpy(float)
+    b = propellers["blades"].to_numpy()
+    for j in range(n):
+        m = propeller_model(d[j], h[j], int(b[j]), model, measured.get(int(ids[j])), fallback,
+                            constants, name=f"id {ids[j]}")
+        source[j] = "measured" if not m.is_constant else m.source
+        if speed is None:
+            t, q = ((m.mean_thrust_coeff, m.mean_torque_coeff) if not m.is_constant
+                    else (m.thrust_coeff, m.torque_coeff))
+            ct[j], cm[j] = t, q
+        else:
+            ct[..., j] = m.thrust_coeff_at(speed[..., j])
+            cm[..., j] = m.torque_coeff_at(speed[..., j])
+    return CatalogCoefficients(ids, ct, cm, source.astype(str))
+
+
+def speed_for_thrust(thrust_n, propeller, air_density_kg_m3):
+    """Rotor speed that gives a thrust with speed-dependent coefficients [rad/s].
+
+    Solves T = C_T(ω)·ρ·(ω/2π)²·D⁴ by fixed-point iteration on
+    ``physics.propeller.speed_for_thrust`` (exact in one step for a constant propeller).
+
+    Parameters
+    ----------
+    thrust_n : float or array
+        Thrust T ≥ 0 [N].
+    propeller : ConstantPropeller or MeasuredPropeller
+    air_density_kg_m3 : float
+        ρ [kg/m³].
+    """
+    thrust_n = np.asarray(thrust_n, dtype=float)
+    d = propeller.diameter_m
+    if propeller.is_constant:
+        return prop.speed_for_thrust(thrust_n, propeller.thrust_coeff, air_density_kg_m3, d)
+    mid = propeller.speed_rad_s[propeller.speed_rad_s.size // 2]
+    speed = np.full(thrust_n.shape, mid)
+    for _ in range(_MAX_ITERATIONS):
+        new = prop.speed_for_thrust(thrust_n, propeller.thrust_coeff_at(speed),
+                                    air_density_kg_m3, d)
+        if np.all(np.abs(new - speed) <= _TOLERANCE * np.maximum(new, 1.0)):
+            return new[()]
+        speed = new
+    raise MeasuredDataError(f"speed for thrust of propeller {propeller.name!r} did not converge")
+
+
+def read_catalog_measured(directory, propellers) -> dict[int, MeasuredPropeller]:
+    """Measured tables of a catalog folder, keyed by catalog propeller id.
+
+    Reads ``<directory>/measured_propellers.csv`` (UIUC shape, see
+    :func:`copterlab.measured.uiuc.read_uiuc`) if it exists, and links each measured
+    propeller to the catalog row whose ``name`` equals its ``PropName`` (case and
+    surrounding spaces ignored). A measured propeller with no matching row, or whose
+    geometry differs from the row's by more than 0.5 mm, is an error.
+
+    Parameters
+    ----------
+    directory : path or None
+        Catalog folder (None: none, an empty mapping).
+    propellers : DataFrame
+        The catalog's propeller table (index id; ``name`` column optional).
+    """
+    if directory is None:
+        return {}
+    path = Path(directory) / MEASURED_FILE
+    if not path.is_file():
+        return {}
+    from copterlab.measured.uiuc import read_uiuc
+
+    data = read_uiuc(path)
+    names = {}
+    if "name" in propellers.columns:
+        for pid, value in propellers["name"].items():
+            if isinstance(value, str) and value.strip():
+                names[value.strip().lower()] = int(pid)
+    result = {}
+    for key in data.keys():
+        m = data.propeller(key)
+        pid = names.get(m.name.strip().lower())
+        if pid is None:
+            raise MeasuredDataError(f"{path}: measured propeller {m.name!r} matches no "
+                                    f"propeller name in the catalog")
+        row = propellers.loc[pid]
+        for col, value in (("diameter_m", m.diameter_m), ("pitch_m", m.pitch_m)):
+            if abs(float(row[col]) - value) > 0.5e-3:
+                raise MeasuredDataError(
+                    f"{path}: measured propeller {m.name!r} has {col} {value:.4f} m but "
+                    f"catalog propeller id {pid} has {float(row[col]):.4f} m")
+        result[pid] = m
+    return result
+
+
+UIUC_COLUMNS = ("volume", "PropName", "BladeName", "Family", "B", "D", "P", "J", "N", "CT",
+                "CP", "eta")
+
+
+def write_measured_propellers(path, propellers: list[MeasuredPropeller]) -> Path:
+    """Write measured tables in UIUC shape (D and P in inches), atomically.
+
+    Returns the path written.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", newline="", encoding="utf-8") as f:
+            w = csv.writer(f)
+            w.writerow(UIUC_COLUMNS)
+            for m in propellers:
+                for s, ct, cm in zip(m.speed_rad_s, m.thrust_coeff, m.torque_coeff,
+                                     strict=True):
+                    w.writerow(["", m.name, m.name, "", m.blades, f"{m.diameter_m / INCH:.6g}",
+                                f"{m.pitch_m / INCH:.6g}", 0.0, f"{s / RPM:.6g}",
+                                f"{ct:.6g}", f"{cm * 2.0 * np.pi:.6g}", 0.0])
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path

@@ -1,0 +1,341 @@
+"""Calibration of a motor, its propeller and the ESC's throttle map from one thrust-stand
+sweep at a known supply voltage (``copterlab calibrate``, ``docs/measured-data.md``).
+
+Model: the chain of :mod:`copterlab.measured.operating` (thesis eqs 3.5, 3.12-3.15) with
+the ESC a lossless converter, U_b·I_e = U_e0·I_m, and all series resistance R = R_m + R_e
+lumped. Measured per point: command c, torque M, thrust T, speed ω, supply current I_e
+(and the supply voltage U if the file has it, else the given U_b).
+
+What is identifiable, and how it is fitted:
+
+1. Propeller: C_T = T/(ρ·n²·D⁴) and C_M = M/(ρ·n²·D⁵) per point; a constant C_T, C_M by
+   least squares of the relative residuals, and the per-point values as a
+   :class:`~copterlab.measured.measured_propeller.MeasuredPropeller` table (up and down
+   points at the same command averaged, as their speeds agree within 1 %).
+2. Power balance: U·I_e − M·ω = K·I_m0·ω + R·I_m² with I_m = (M + K·I_m0)/K. With
+   α = K·I_m0 (no-load torque) and β = R/K² it reads U·I_e − M·ω = α·ω + β·(M + α)²:
+   α and β are identifiable from the sweep, K, I_m0 and R separately are not (the
+   scaling K → s·K, I_m0 → I_m0/s, R → s²·R, σ → s·σ leaves every measured quantity
+   unchanged). α and β are fitted by least squares on the relative power residuals.
+3. Scale: the ESC passes the full supply at full throttle (σ = 1 at the highest command of
+   the sweep, or at every command ≥ ``full_throttle_command_us``), so there I_m = I_e and
+   K = (M + α)/I_e (mean over those points). Then R = β·K², I_m0 = α/K,
+   K_V under load = 1/K.
+4. Throttle map: σ_i = I_e/I_m at each running point; averaged per command; knots at
+   u = (c − c_min)/(c_max − c_min), σ forced non-decreasing and ≤ 1, with σ = 0 at u = 0
+   and at the highest command where the rotor stood still.
+
+Rows with zero speed (motor stopped) are excluded from every fit and listed. On data
+generated from the model itself every constant is recovered to rounding.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from copterlab.measured import MeasuredDataError
+from copterlab.measured.measured_propeller import ConstantPropeller, MeasuredPropeller
+from copterlab.measured.operating import (
+    SEA_LEVEL_AIR_DENSITY,
+    MotorConstants,
+    ThrottleMap,
+    command_to_throttle,
+    operating_at_speed,
+    operating_at_voltage_fraction,
+)
+from copterlab.measured.thrust_stand import ThrustStandSweep
+from copterlab.units import RPM
+
+MIN_RUNNING_POINTS = 4
+"""Fewest points with the rotor turning that a calibration needs."""
+
+
+@dataclass(frozen=True, eq=False)
+class Calibration:
+    """Result of :func:`calibrate`.
+
+    Attributes
+    ----------
+    source : str
+        Sweep file.
+    supply_voltage_v : float
+        U_b [V] (given, or the mean measured voltage).
+    air_density_kg_m3 : float
+        ρ used for the coefficients [kg/m³].
+    motor : MotorConstants
+        K_E = K_T, I_m0 and R = R_m + R_e (motor and ESC lumped).
+    propeller : ConstantPropeller
+        Constant C_T, C_M for this pairing.
+    propeller_table : MeasuredPropeller
+        C_T(ω), C_M(ω) from the sweep.
+    throttle_map : ThrottleMap
+        σ against throttle u.
+    command_min_us, command_max_us : float
+        ESC command range mapped to u = 0..1 [µs].
+    full_throttle_command_us : float
+        Commands ≥ this are taken as σ = 1 [µs].
+    no_load_torque_nm : float
+        α = K·I_m0 [N·m].
+    copper_loss_w_per_nm2 : float
+        β = R/K² [W/(N·m)²].
+    points : DataFrame
+        Per sweep row: measured values, ``running``, per-point ``thrust_coeff``,
+        ``torque_coeff``, ``voltage_fraction``, and the model's predictions and relative
+        errors (model/measured − 1): at the measured speed ``thrust_at_speed``,
+        ``current_at_speed`` (and ``*_table`` with the measured propeller table); through
+        the throttle map at the commanded throttle ``speed_at_command``,
+        ``thrust_at_command``, ``current_at_command``; ``power_balance_error``.
+    excluded_lines : tuple of int
+        File lines of the rows left out (motor stopped).
+    """
+
+    source: str
+    supply_voltage_v: float
+    air_density_kg_m3: float
+    motor: MotorConstants
+    propeller: ConstantPropeller
+    propeller_table: MeasuredPropeller
+    throttle_map: ThrottleMap
+    command_min_us: float
+    command_max_us: float
+    full_throttle_command_us: float
+    no_load_torque_nm: float
+    copper_loss_w_per_nm2: float
+    points: object
+    excluded_lines: tuple[int, ...]
+
+    def rms_errors(self) -> dict[str, float]:
+        """RMS of the relative errors over the running points (fractions)."""
+        run = self.points[self.points["running"]]
+        out = {}
+        for name in ("thrust_at_speed", "current_at_speed", "thrust_at_speed_table",
+                     "current_at_speed_table", "speed_at_command", "thrust_at_command",
+                     "current_at_command", "power_balance"):
+            e = run[f"{name}_error"].to_numpy()
+            out[name] = float(np.sqrt(np.mean(e * e)))
+        return out
+
+    def summary(self) -> dict:
+        """JSON-ready summary of the fit."""
+        m = self.motor
+        return {
+            "source": self.source,
+            "supply_voltage_v": self.supply_voltage_v,
+            "air_density_kg_m3": self.air_density_kg_m3,
+            "diameter_m": self.propeller.diameter_m,
+            "pitch_m": self.propeller.pitch_m,
+            "blades": self.propeller.blades,
+            "kv_under_load_rpm_per_v": m.kv_rpm_per_v,
+            "back_emf_constant_v_s_rad": m.back_emf_constant_v_s_rad,
+            "resistance_ohm": m.resistance_ohm,
+            "no_load_current_a": m.no_load_current_a,
+            "no_load_torque_nm": self.no_load_torque_nm,
+            "thrust_coeff": self.propeller.thrust_coeff,
+            "torque_coeff": self.propeller.torque_coeff,
+            "power_coeff": self.propeller.torque_coeff * 2.0 * np.pi,
+            "full_throttle_command_us": self.full_throttle_command_us,
+            "command_range_us": [self.command_min_us, self.command_max_us],
+            "throttle_map": self.throttle_map.to_dataframe().to_dict(orient="list"),
+            "running_points": int(self.points["running"].sum()),
+            "excluded_lines": list(self.excluded_lines),
+            "rms_errors": self.rms_errors(),
+        }
+
+
+def _relative_lsq_scale(model_unit, measured) -> float:
+    """c minimising Σ (c·f_i/y_i − 1)²."""
+    r = model_unit / measured
+    return float(np.sum(r) / np.sum(r * r))
+
+
+def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
+              supply_voltage_v: float | None = None, blades: int = 2,
+              air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
+              command_min_us: float = 1000.0, command_max_us: float = 2000.0,
+              full_throttle_command_us: float | None = None,
+              name: str = "") -> Calibration:
+    """Fit motor constants, propeller coefficients and the ESC throttle map to a sweep.
+
+    Parameters
+    ----------
+    sweep : ThrustStandSweep
+    diameter_m, pitch_m : float
+        Propeller D and H [m].
+    supply_voltage_v : float or None
+        U_b [V]. Required unless the sweep has a voltage column (then the measured voltage
+        of each point is used in the power balance and U_b defaults to its mean).
+    blades : int
+        B [-] (only recorded in the result).
+    air_density_kg_m3 : float
+        ρ during the test [kg/m³] (default ISA sea level 1.225).
+    command_min_us, command_max_us : float
+        ESC command range [µs] mapped to throttle 0..1.
+    full_throttle_command_us : float or None
+        Commands ≥ this give σ = 1 (default: the highest command with the rotor turning).
+    name : str
+        Label of the pairing.
+
+    Returns
+    -------
+    Calibration
+
+    Raises
+    ------
+    MeasuredDataError
+        Too few running points, a running point with non-positive torque, thrust or
+        current, no voltage, or a fit without a physical solution (negative K, R or I_m0).
+    """
+    import pandas as pd
+    from scipy.optimize import least_squares
+
+    file = sweep.source
+    for label, value in (("diameter", diameter_m), ("pitch", pitch_m),
+                         ("air density", air_density_kg_m3)):
+        if not (np.isfinite(value) and value > 0):
+            raise MeasuredDataError(f"calibration of {file}: {label} must be > 0, got {value}")
+    if supply_voltage_v is None:
+        if sweep.voltage_v is None:
+            raise MeasuredDataError(f"{file}: the sweep has no voltage column; give the supply "
+                                    f"voltage (--voltage)")
+        supply_voltage_v = float(np.mean(sweep.voltage_v))
+    if not (np.isfinite(supply_voltage_v) and supply_voltage_v > 0):
+        raise MeasuredDataError(f"supply voltage must be > 0, got {supply_voltage_v}")
+    run = sweep.running
+    if run.sum() < MIN_RUNNING_POINTS:
+        raise MeasuredDataError(f"{file}: {int(run.sum())} points with the rotor turning; a "
+                                f"calibration needs at least {MIN_RUNNING_POINTS}")
+    for label, values in (("torque_nm", sweep.torque_nm), ("thrust_n", sweep.thrust_n),
+                          ("current_a", sweep.current_a)):
+        bad = run & ~(values > 0)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise MeasuredDataError(f"{file}, line {sweep.lines[i]}, column {label}: "
+                                    f"{values[i]:g} with the rotor turning; must be > 0")
+    c = sweep.command_us[run]
+    torque = sweep.torque_nm[run]
+    thrust = sweep.thrust_n[run]
+    w = sweep.speed_rad_s[run]
+    current = sweep.current_a[run]
+    volts = (np.full(w.shape, supply_voltage_v) if sweep.voltage_v is None
+             else sweep.voltage_v[run])
+    n = w / (2.0 * np.pi)
+    d = diameter_m
+    rho = air_density_kg_m3
+
+    # 1. propeller
+    ct_i = thrust / (rho * n**2 * d**4)
+    cm_i = torque / (rho * n**2 * d**5)
+    ct = _relative_lsq_scale(rho * n**2 * d**4, thrust)
+    cm = _relative_lsq_scale(rho * n**2 * d**5, torque)
+    label = name or f"{d / 0.0254:g}x{pitch_m / 0.0254:g} ({file})"
+    constant = ConstantPropeller(label, float(d), float(pitch_m), int(blades), ct, cm,
+                                 "calibration")
+    table = MeasuredPropeller.from_samples(label, d, pitch_m, blades, w, ct_i, cm_i, file)
+
+    # 2. power balance: U·I − M·ω = α·ω + β·(M + α)²
+    p_in = volts * current
+    loss = p_in - torque * w
+    design = np.column_stack([w, torque**2])
+    start, *_ = np.linalg.lstsq(design / p_in[:, None], loss / p_in, rcond=None)
+    start = np.maximum(start, [1e-6, 1e-6])
+
+    def residual(x):
+        alpha, beta = x
+        return (alpha * w + beta * (torque + alpha) ** 2 - loss) / p_in
+
+    fit = least_squares(residual, start, bounds=([0.0, 0.0], [np.inf, np.inf]),
+                        x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    alpha, beta = (float(v) for v in fit.x)
+
+    # 3. scale from σ = 1 at full throttle
+    full_cmd = float(c.max()) if full_throttle_command_us is None else float(
+        full_throttle_command_us)
+    full = c >= full_cmd
+    if not full.any():
+        raise MeasuredDataError(f"{file}: no running point at or above the full-throttle "
+                                f"command {full_cmd:g} µs")
+    k = float(np.mean(volts[full] / (w[full] + beta * (torque[full] + alpha))))
+    if not k > 0:
+        raise MeasuredDataError(f"{file}: the fit gives a non-positive motor constant")
+    resistance = beta * k * k
+    motor = MotorConstants(k, alpha / k, resistance, name=name)
+
+    # 4. throttle map
+    motor_current = (torque + alpha) / k
+    sigma_i = (k * w + resistance * motor_current) / volts
+    u_i = command_to_throttle(c, command_min_us, command_max_us)
+    commands = np.unique(c)
+    knots_u = [float(u) for u in command_to_throttle(commands, command_min_us, command_max_us)]
+    knots_s = [float(np.mean(sigma_i[c == v])) for v in commands]
+    stopped = ~run
+    lower = sweep.command_us[stopped & (sweep.command_us < commands.min())]
+    prefix_u, prefix_s = [0.0], [0.0]
+    if lower.size:
+        u_stop = float(command_to_throttle(lower.max(), command_min_us, command_max_us))
+        if u_stop > 0:
+            prefix_u.append(u_stop)
+            prefix_s.append(0.0)
+    all_u = np.array(prefix_u + knots_u)
+    all_s = np.array(prefix_s + knots_s)
+    keep = np.concatenate([[True], np.diff(all_u) > 0])
+    all_u, all_s = all_u[keep], np.clip(np.maximum.accumulate(all_s[keep]), 0.0, 1.0)
+    if all_u[0] < 0 or all_u[-1] > 1:
+        raise MeasuredDataError(
+            f"{file}: commands {c.min():g}-{c.max():g} µs lie outside the ESC command range "
+            f"{command_min_us:g}-{command_max_us:g} µs (set the range)")
+    throttle_map = ThrottleMap(all_u, all_s, file)
+
+    # residuals
+    at_speed = operating_at_speed(w, constant, motor, supply_voltage_v, rho)
+    at_speed_table = operating_at_speed(w, table, motor, supply_voltage_v, rho)
+    sig_cmd = throttle_map.voltage_fraction_at(u_i)
+    at_cmd = operating_at_voltage_fraction(sig_cmd, constant, motor, supply_voltage_v, rho)
+    frame = sweep.to_dataframe()
+    frame["excluded"] = np.where(run, "", "motor stopped")
+    cols = {
+        "thrust_coeff": ct_i, "torque_coeff": cm_i, "voltage_fraction": sigma_i,
+        "thrust_at_speed_n": at_speed.thrust_n, "current_at_speed_a": at_speed.current_a,
+        "thrust_at_speed_table_n": at_speed_table.thrust_n,
+        "current_at_speed_table_a": at_speed_table.current_a,
+        "speed_at_command_rpm": at_cmd.speed_rad_s / RPM,
+        "thrust_at_command_n": at_cmd.thrust_n, "current_at_command_a": at_cmd.current_a,
+        "thrust_at_speed_error": at_speed.thrust_n / thrust - 1.0,
+        "current_at_speed_error": at_speed.current_a / current - 1.0,
+        "thrust_at_speed_table_error": at_speed_table.thrust_n / thrust - 1.0,
+        "current_at_speed_table_error": at_speed_table.current_a / current - 1.0,
+        "speed_at_command_error": at_cmd.speed_rad_s / w - 1.0,
+        "thrust_at_command_error": at_cmd.thrust_n / thrust - 1.0,
+        "current_at_command_error": at_cmd.current_a / current - 1.0,
+        "power_balance_error": residual(fit.x),
+    }
+    for key, values in cols.items():
+        full_col = np.zeros(len(frame))
+        full_col[run] = values
+        frame[key] = full_col
+    return Calibration(file, float(supply_voltage_v), float(rho), motor, constant, table,
+                       throttle_map, float(command_min_us), float(command_max_us), full_cmd,
+                       alpha, beta, frame, tuple(int(x) for x in sweep.lines[~run]))
+
+
+def synthetic_sweep(motor: MotorConstants, propeller, supply_voltage_v: float,
+                    commands_us, throttle_map: ThrottleMap,
+                    air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
+                    command_min_us: float = 1000.0, command_max_us: float = 2000.0,
+                    source: str = "synthetic") -> ThrustStandSweep:
+    """A sweep generated by the model itself (for tests and demonstrations).
+
+    Each command c gives u, σ = map(u), and the operating point at σ·U_b; the sweep holds
+    the command, torque, thrust, speed and supply current of each.
+    """
+    c = np.asarray(commands_us, dtype=float)
+    sigma = throttle_map.voltage_fraction_at(command_to_throttle(c, command_min_us,
+                                                                 command_max_us))
+    p = operating_at_voltage_fraction(sigma, propeller, motor, supply_voltage_v,
+                                      air_density_kg_m3)
+    stopped = np.asarray(p.speed_rad_s) <= 0
+    current = np.where(stopped, 0.0, p.current_a)
+    return ThrustStandSweep(source, "synthetic", c, np.asarray(p.torque_nm, float),
+                            np.asarray(p.thrust_n, float), np.asarray(p.speed_rad_s, float),
+                            current, None, np.arange(1, c.size + 1))

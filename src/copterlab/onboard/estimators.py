@@ -1,0 +1,395 @@
+"""Attitude estimation from the gyroscope and the accelerometer.
+
+Two estimators with the same interface, ``update(sample, dt_s) -> AttitudeEstimate``:
+
+* :class:`ComplementaryFilter` - the explicit complementary filter on SO(3) (Mahony,
+  Hamel & Pflimlin, IEEE TAC 53(5), 2008): integrate the bias-corrected gyro; add a
+  correction rate k_P·(â × v̂) that turns the predicted up direction v̂ = R̂ᵀ·e3 towards
+  the measured one â = f/|f|, and integrate k_I·(â × v̂) into a gyro-bias estimate.
+  For small errors the tilt error decays with the time constant τ = 1/k_P.
+* :class:`AttitudeEKF` - a multiplicative (error-state) extended Kalman filter: nominal
+  quaternion and gyro bias, a 6-state error (body-frame attitude error δθ, bias error
+  δb) with covariance P; the accelerometer is a measurement of g·R̂ᵀ·e3 whose noise
+  variance is inflated when |f| differs from g (the vehicle accelerates, so f is not
+  only gravity).
+
+Frames and conventions are those of :mod:`copterlab.physics.rotation`: the quaternion
+[w, x, y, z] represents R_eb (body → z-up Earth), Euler angles are ZXY [roll, pitch,
+yaw]. The estimators use its njit kernels (``nb_quat_integrate``, ``nb_quat_to_matrix``,
+``nb_quat_to_euler_zxy``, ``nb_euler_zxy_to_quat``), so that one update costs a few
+microseconds (the onboard loop runs at 250-500 Hz and SITL must run much faster than real
+time). Yaw is not observable from gravity: it is the integrated gyro and drifts.
+
+A caution about multirotors: in flight without rotor drag the accelerometer measures
+only thrust, f_b ≈ (0, 0, T/m), whatever the tilt. Any accelerometer-aided tilt
+estimate is then pulled towards "level" while the vehicle accelerates; the long default
+time constants (τ = 5 s for the complementary filter, an accelerometer noise of 1 m/s²
+for the EKF) keep this error within 2° for manoeuvres of a few seconds at 20° of tilt
+(docs/onboard-sensors.md gives the figures).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from copterlab.errors import CopterlabError
+from copterlab.onboard.calibration import tilt_from_up
+from copterlab.onboard.hal import ImuSample
+from copterlab.physics.constants import GRAVITY
+from copterlab.physics.rotation import (
+    nb_euler_zxy_to_quat,
+    nb_quat_integrate,
+    nb_quat_to_euler_zxy,
+    nb_quat_to_matrix,
+)
+from copterlab.units import DEG
+
+
+class EstimatorError(CopterlabError):
+    """An estimator was given an impossible input (negative or non-finite time step)."""
+
+
+@dataclass(frozen=True, slots=True)
+class AttitudeEstimate:
+    """Output of one estimator update.
+
+    Attributes
+    ----------
+    time_s : float
+        Time of the sample [s].
+    roll, pitch, yaw : float
+        ZXY Euler angles φ, θ, ψ of R_eb [rad] (yaw is integrated gyro only).
+    quaternion : 4 floats
+        [w, x, y, z] of R_eb (unit norm).
+    omega_b : 3 floats
+        Body rate, gyro minus estimated bias [rad/s] (for the rate/derivative terms of
+        the attitude controller).
+    gyro_bias_rad_s : 3 floats
+        Estimated gyro bias [rad/s].
+    accel_trust : float
+        Weight given to the accelerometer in this update, 0-1 [-] (complementary filter:
+        the gain factor; EKF: σ_nominal² / σ_used²).
+    tilt_std_rad : float
+        EKF: 1-σ of the roll/pitch error, √(P_xx + P_yy)/√2 [rad]; complementary filter:
+        0.0 (it carries no covariance).
+    """
+
+    time_s: float
+    roll: float
+    pitch: float
+    yaw: float
+    quaternion: tuple[float, float, float, float]
+    omega_b: tuple[float, float, float]
+    gyro_bias_rad_s: tuple[float, float, float]
+    accel_trust: float
+    tilt_std_rad: float = 0.0
+
+
+# ----------------------------------------------------------------------------- kernels
+
+
+@numba.njit(cache=True)
+def _accel_trust(ax, ay, az, g, band, saturated):
+    """1 when |f| = g, falling linearly to 0 at |f| = g ± band; 0 if clipped or zero."""
+    an = math.sqrt(ax * ax + ay * ay + az * az)
+    if saturated or an == 0.0:
+        return 0.0, an
+    t = 1.0 - abs(an - g) / band
+    return (t if t > 0.0 else 0.0), an
+
+
+@numba.njit(cache=True)
+def _cf_step(q, bias, gyro, accel, dt, kp, ki, g, band, bias_limit, saturated, out):
+    """Complementary-filter step, in place on q (4,) and bias (3,); writes out (7,) =
+    roll, pitch, yaw, ωx, ωy, ωz (bias-corrected), accel trust."""
+    wx = gyro[0] - bias[0]
+    wy = gyro[1] - bias[1]
+    wz = gyro[2] - bias[2]
+    trust, an = _accel_trust(accel[0], accel[1], accel[2], g, band, saturated)
+    cx = 0.0
+    cy = 0.0
+    cz = 0.0
+    if trust > 0.0:
+        R = nb_quat_to_matrix(q)
+        vx, vy, vz = R[2, 0], R[2, 1], R[2, 2]  # predicted up direction R̂ᵀ·e3
+        mx, my, mz = accel[0] / an, accel[1] / an, accel[2] / an
+        ex = my * vz - mz * vy  # â × v̂
+        ey = mz * vx - mx * vz
+        ez = mx * vy - my * vx
+        cx, cy, cz = kp * trust * ex, kp * trust * ey, kp * trust * ez
+        k = ki * trust * dt
+        for i, e in enumerate((ex, ey, ez)):
+            b = bias[i] - k * e
+            bias[i] = min(bias_limit, max(-bias_limit, b))
+    w = np.empty(3)
+    w[0], w[1], w[2] = wx + cx, wy + cy, wz + cz
+    qn = nb_quat_integrate(q, w, dt)
+    q[:] = qn
+    e = nb_quat_to_euler_zxy(q)
+    out[0], out[1], out[2] = e[0], e[1], e[2]
+    out[3], out[4], out[5] = wx, wy, wz
+    out[6] = trust
+
+
+@numba.njit(cache=True)
+def _ekf_step(q, bias, P, gyro, accel, dt, gyro_var_density, bias_var_density, accel_var,
+              adapt_gain, g, saturated, bias_limit, out):
+    """Multiplicative EKF step, in place on q (4,), bias (3,), P (6, 6); writes out (8,) =
+    roll, pitch, yaw, ωx, ωy, ωz (bias-corrected), accel trust, tilt σ."""
+    w = np.empty(3)
+    for i in range(3):
+        w[i] = gyro[i] - bias[i]
+    # --- predict: nominal state, then P = F P Fᵀ + Q with
+    # F = [[I − [ω×]dt, −I·dt], [0, I]] (body-frame error, δθ̇ = −ω×δθ − δb − n_g)
+    if dt > 0.0:
+        q[:] = nb_quat_integrate(q, w, dt)
+        F = np.eye(6)
+        F[0, 1], F[0, 2] = w[2] * dt, -w[1] * dt
+        F[1, 0], F[1, 2] = -w[2] * dt, w[0] * dt
+        F[2, 0], F[2, 1] = w[1] * dt, -w[0] * dt
+        for i in range(3):
+            F[i, 3 + i] = -dt
+        P[:, :] = F @ P @ F.T
+        for i in range(3):
+            P[i, i] += gyro_var_density * dt
+            P[3 + i, 3 + i] += bias_var_density * dt
+    # --- update with the accelerometer: z = f_b, h = g·v̂, H = [g·[v̂×], 0]
+    ax, ay, az = accel[0], accel[1], accel[2]
+    an = math.sqrt(ax * ax + ay * ay + az * az)
+    trust = 0.0
+    if not saturated and an > 0.0:
+        R = nb_quat_to_matrix(q)
+        vx, vy, vz = R[2, 0], R[2, 1], R[2, 2]
+        dev = an - g
+        r = accel_var + adapt_gain * dev * dev
+        trust = accel_var / r
+        H = np.zeros((3, 6))
+        H[0, 1], H[0, 2] = -g * vz, g * vy
+        H[1, 0], H[1, 2] = g * vz, -g * vx
+        H[2, 0], H[2, 1] = -g * vy, g * vx
+        y = np.empty(3)
+        y[0], y[1], y[2] = ax - g * vx, ay - g * vy, az - g * vz
+        PHt = P @ H.T
+        S = H @ PHt
+        for i in range(3):
+            S[i, i] += r
+        K = PHt @ np.linalg.inv(S)
+        dx = K @ y
+        IKH = np.eye(6) - K @ H
+        P[:, :] = IKH @ P @ IKH.T + r * (K @ K.T)  # Joseph form
+        q[:] = nb_quat_integrate(q, dx[0:3], 1.0)  # q ⊗ exp(½·δθ)
+        for i in range(3):
+            b = bias[i] + dx[3 + i]
+            bias[i] = min(bias_limit, max(-bias_limit, b))
+    for i in range(6):  # keep P symmetric
+        for j in range(i + 1, 6):
+            s = 0.5 * (P[i, j] + P[j, i])
+            P[i, j] = s
+            P[j, i] = s
+    e = nb_quat_to_euler_zxy(q)
+    out[0], out[1], out[2] = e[0], e[1], e[2]
+    out[3], out[4], out[5] = w[0], w[1], w[2]
+    out[6] = trust
+    out[7] = math.sqrt(max(0.0, 0.5 * (P[0, 0] + P[1, 1])))
+
+
+# ----------------------------------------------------------------------------- classes
+
+
+def _check_dt(dt_s: float) -> float:
+    dt = float(dt_s)
+    if not (dt >= 0.0 and math.isfinite(dt)):
+        raise EstimatorError(f"estimator time step must be finite and >= 0 s, got {dt_s!r}")
+    return dt
+
+
+def _quat_from_tilt(roll: float, pitch: float, yaw: float = 0.0) -> np.ndarray:
+    return np.array(nb_euler_zxy_to_quat(float(roll), float(pitch), float(yaw)))
+
+
+class _Base:
+    def __init__(self, gravity: float, bias_limit_rad_s: float,
+                 initial_quaternion: Sequence[float] | None,
+                 initial_gyro_bias_rad_s: Sequence[float]) -> None:
+        self.gravity = float(gravity)
+        self.bias_limit_rad_s = float(bias_limit_rad_s)
+        self._q = np.array([1.0, 0.0, 0.0, 0.0])
+        self._bias = np.array(initial_gyro_bias_rad_s, dtype=float)
+        if self._bias.shape != (3,):
+            raise EstimatorError("initial_gyro_bias_rad_s must have 3 entries")
+        self._initialized = False
+        if initial_quaternion is not None:
+            self.reset(initial_quaternion)
+
+    def reset(self, quaternion: Sequence[float], gyro_bias_rad_s: Sequence[float] | None = None
+              ) -> None:
+        """Set the attitude (quaternion [w, x, y, z] of R_eb) and optionally the bias."""
+        q = np.array(quaternion, dtype=float)
+        n = float(np.linalg.norm(q))
+        if q.shape != (4,) or not (n > 0.0 and math.isfinite(n)):
+            raise EstimatorError(f"quaternion must be 4 finite numbers, not all zero; "
+                                 f"got {quaternion!r}")
+        self._q = q / n
+        if gyro_bias_rad_s is not None:
+            self._bias = np.array(gyro_bias_rad_s, dtype=float).reshape(3)
+        self._initialized = True
+
+    def initialize_from_accel(self, accel_mps2: Sequence[float], yaw: float = 0.0) -> None:
+        """Set roll and pitch from a specific force at rest (f ∥ up), yaw as given [rad]."""
+        a = [float(v) for v in accel_mps2]
+        if not math.sqrt(sum(v * v for v in a)) > 0.0:
+            raise EstimatorError("cannot initialise the attitude from a zero specific force")
+        roll, pitch = tilt_from_up(a)
+        self.reset(_quat_from_tilt(roll, pitch, yaw))
+
+    @property
+    def quaternion(self) -> tuple[float, float, float, float]:
+        """Present attitude [w, x, y, z] (R_eb)."""
+        q = self._q
+        return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+
+    @property
+    def gyro_bias_rad_s(self) -> tuple[float, float, float]:
+        """Present gyro-bias estimate [rad/s]."""
+        b = self._bias
+        return (float(b[0]), float(b[1]), float(b[2]))
+
+    def _estimate(self, t: float, out, tilt_std: float) -> AttitudeEstimate:
+        q, b = self._q, self._bias
+        return AttitudeEstimate(
+            time_s=t, roll=float(out[0]), pitch=float(out[1]), yaw=float(out[2]),
+            quaternion=(float(q[0]), float(q[1]), float(q[2]), float(q[3])),
+            omega_b=(float(out[3]), float(out[4]), float(out[5])),
+            gyro_bias_rad_s=(float(b[0]), float(b[1]), float(b[2])),
+            accel_trust=float(out[6]), tilt_std_rad=tilt_std,
+        )
+
+
+class ComplementaryFilter(_Base):
+    """Explicit complementary filter on SO(3) with gyro-bias integral (Mahony 2008).
+
+    Parameters
+    ----------
+    tau_s : float
+        Time constant of the tilt correction [s]: k_P = 1/τ. Long enough that the
+        accelerometer's non-gravity content (manoeuvres, vibration) is filtered; short
+        enough to bound the drift of an unestimated bias b at b·τ.
+    bias_tau_s : float or None
+        Time constant of the bias integral [s]; k_I = 1/(τ·τ_b). None: no bias
+        estimation (pure proportional filter; steady tilt error b·τ under a bias b).
+        Default 4·τ, which keeps the linearised loop s² + k_P·s + k_I overdamped.
+    accel_trust_band_mps2 : float
+        The correction is weighted by max(0, 1 − ||f| − g| / band) [m/s²] and dropped
+        when the sample is saturated.
+    gravity : float
+        g [m/s²].
+    bias_limit_rad_s : float
+        Clamp of the bias estimate [rad/s] (the datasheet's ±20 °/s tolerance).
+    initial_quaternion : 4 floats, optional
+        Start attitude; default: roll/pitch from the first sample's accelerometer.
+    initial_gyro_bias_rad_s : 3 floats
+        Start bias [rad/s] (zero when the samples are already calibrated).
+    """
+
+    def __init__(self, tau_s: float = 5.0, bias_tau_s: float | None = 20.0, *,
+                 accel_trust_band_mps2: float = 2.0, gravity: float = GRAVITY,
+                 bias_limit_rad_s: float = 20.0 * DEG,
+                 initial_quaternion: Sequence[float] | None = None,
+                 initial_gyro_bias_rad_s: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        if not tau_s > 0.0:
+            raise EstimatorError(f"tau_s must be > 0, got {tau_s!r}")
+        if bias_tau_s is not None and not bias_tau_s > 0.0:
+            raise EstimatorError(f"bias_tau_s must be > 0 or None, got {bias_tau_s!r}")
+        if not accel_trust_band_mps2 > 0.0:
+            raise EstimatorError("accel_trust_band_mps2 must be > 0")
+        self.tau_s = float(tau_s)
+        self.kp = 1.0 / self.tau_s
+        self.ki = 0.0 if bias_tau_s is None else 1.0 / (self.tau_s * float(bias_tau_s))
+        self.accel_trust_band_mps2 = float(accel_trust_band_mps2)
+        self._out = np.zeros(7)
+        super().__init__(gravity, bias_limit_rad_s, initial_quaternion,
+                         initial_gyro_bias_rad_s)
+
+    def update(self, sample: ImuSample, dt_s: float) -> AttitudeEstimate:
+        """Advance the estimate by ``dt_s`` [s] with the (calibrated) sample.
+
+        The gyro rate is held over the step; ``dt_s = 0`` only applies the correction
+        of the bias-free part (no rotation). The first call without an initial attitude
+        initialises roll and pitch from the sample's accelerometer.
+        """
+        dt = _check_dt(dt_s)
+        if not self._initialized:
+            self.initialize_from_accel(sample.accel_mps2)
+        _cf_step(self._q, self._bias, sample.gyro_rad_s, sample.accel_mps2, dt, self.kp,
+                 self.ki, self.gravity, self.accel_trust_band_mps2, self.bias_limit_rad_s,
+                 bool(sample.saturated), self._out)
+        return self._estimate(sample.time_s, self._out, 0.0)
+
+
+class AttitudeEKF(_Base):
+    """Multiplicative extended Kalman filter: attitude quaternion and gyro bias.
+
+    Parameters
+    ----------
+    gyro_noise_density_rad_s_rthz : float
+        Gyro white-noise density [rad/s/√Hz] (datasheet 0.005 °/s/√Hz).
+    gyro_bias_walk_rad_s2_rthz : float
+        Bias random-walk density [rad/s²·√s] that lets the bias drift (temperature).
+    accel_noise_mps2 : float
+        1-σ of the accelerometer as a gravity measurement [m/s²], per sample: the
+        sensor noise plus the accelerations of flight that the model ignores. This is
+        the main tuning knob (larger: trust the gyro longer).
+    accel_adapt_gain : float
+        The variance used is accel_noise² + gain·(|f| − g)² [-].
+    initial_tilt_std_rad, initial_yaw_std_rad, initial_bias_std_rad_s : float
+        1-σ of the initial errors.
+    gravity, bias_limit_rad_s, initial_quaternion, initial_gyro_bias_rad_s
+        As for :class:`ComplementaryFilter`.
+    """
+
+    def __init__(self, *, gyro_noise_density_rad_s_rthz: float = 0.005 * DEG,
+                 gyro_bias_walk_rad_s2_rthz: float = 2e-4 * DEG,
+                 accel_noise_mps2: float = 1.0, accel_adapt_gain: float = 25.0,
+                 initial_tilt_std_rad: float = 2.0 * DEG,
+                 initial_yaw_std_rad: float = 10.0 * DEG,
+                 initial_bias_std_rad_s: float = 0.2 * DEG,
+                 gravity: float = GRAVITY, bias_limit_rad_s: float = 20.0 * DEG,
+                 initial_quaternion: Sequence[float] | None = None,
+                 initial_gyro_bias_rad_s: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        for name, v in (("gyro_noise_density_rad_s_rthz", gyro_noise_density_rad_s_rthz),
+                        ("accel_noise_mps2", accel_noise_mps2)):
+            if not v > 0.0:
+                raise EstimatorError(f"{name} must be > 0, got {v!r}")
+        if not gyro_bias_walk_rad_s2_rthz >= 0.0 or not accel_adapt_gain >= 0.0:
+            raise EstimatorError("gyro_bias_walk_rad_s2_rthz and accel_adapt_gain must be >= 0")
+        self.gyro_var_density = float(gyro_noise_density_rad_s_rthz) ** 2
+        self.bias_var_density = float(gyro_bias_walk_rad_s2_rthz) ** 2
+        self.accel_var = float(accel_noise_mps2) ** 2
+        self.accel_adapt_gain = float(accel_adapt_gain)
+        self._P0 = np.diag([initial_tilt_std_rad ** 2, initial_tilt_std_rad ** 2,
+                            initial_yaw_std_rad ** 2] + [initial_bias_std_rad_s ** 2] * 3)
+        self.P = self._P0.copy()
+        self._out = np.zeros(8)
+        super().__init__(gravity, bias_limit_rad_s, initial_quaternion,
+                         initial_gyro_bias_rad_s)
+
+    def reset(self, quaternion, gyro_bias_rad_s=None) -> None:
+        """Set attitude (and bias) and restore the initial covariance."""
+        super().reset(quaternion, gyro_bias_rad_s)
+        self.P = self._P0.copy()
+
+    def update(self, sample: ImuSample, dt_s: float) -> AttitudeEstimate:
+        """Predict over ``dt_s`` [s] with the gyro, then update with the accelerometer."""
+        dt = _check_dt(dt_s)
+        if not self._initialized:
+            self.initialize_from_accel(sample.accel_mps2)
+        _ekf_step(self._q, self._bias, self.P, sample.gyro_rad_s, sample.accel_mps2, dt,
+                  self.gyro_var_density, self.bias_var_density, self.accel_var,
+                  self.accel_adapt_gain, self.gravity, bool(sample.saturated),
+                  self.bias_limit_rad_s, self._out)
+        return self._estimate(sample.time_s, self._out, float(self._out[7]))

@@ -1,0 +1,713 @@
+"""MAVLink 2 telemetry, parameter and command link of the onboard flight controller.
+
+:class:`MavlinkLink` speaks MAVLink 2 (common dialect, pymavlink) over UDP with a ground
+station (QGroundControl, MAVProxy, or the pymavlink ground station of the tests):
+
+* :meth:`MavlinkLink.poll` reads every pending datagram without blocking and answers
+  HEARTBEAT (ground-station liveness), the parameter protocol (PARAM_REQUEST_LIST,
+  PARAM_REQUEST_READ, PARAM_SET) and COMMAND_LONG / COMMAND_INT (arm, disarm, take-off,
+  land, return, emergency stop) with COMMAND_ACK. Malformed datagrams are counted and
+  dropped; no input can raise out of :meth:`poll`.
+* :meth:`MavlinkLink.send_telemetry` sends HEARTBEAT, SYS_STATUS, ATTITUDE,
+  LOCAL_POSITION_NED, BATTERY_STATUS and SERVO_OUTPUT_RAW at configurable rates from a
+  :class:`TelemetrySnapshot`.
+* :meth:`MavlinkLink.send_event` turns a state-machine :class:`~copterlab.onboard.modes.Event`
+  into a STATUSTEXT.
+
+Frames: copterlab's Earth frame E is z-up with x east and y north (ENU); its body frame
+is forward-left-up (FLU). MAVLink uses north-east-down (NED) and forward-right-down (FRD):
+``NED = (y_E, x_E, −z_E)``, ``FRD = (x_B, −y_B, −z_B)``; see :func:`enu_to_ned`,
+:func:`attitude_ned` and docs/onboard-link.md.
+
+Each UDP datagram is parsed on its own (a fresh parser per datagram), so a corrupt
+datagram can never swallow the valid messages of the next ones.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from copterlab.errors import CopterlabError
+from copterlab.onboard.modes import CommandResult, CommandStatus, Event, EventCause, FlightState
+from copterlab.onboard.params import ParameterStore, ParamType
+
+__all__ = [
+    "CommandTarget",
+    "LinkStats",
+    "MavlinkLink",
+    "TelemetryError",
+    "TelemetryRates",
+    "TelemetrySnapshot",
+    "attitude_ned",
+    "body_rates_frd",
+    "enu_to_ned",
+    "mavlink2_connection",
+    "mavlink2_module",
+]
+
+FORCE_MAGIC = 21196
+"""param2 of MAV_CMD_COMPONENT_ARM_DISARM that forces arming / disarming."""
+
+_UINT16_MAX = 65535
+_INT16_MAX = 32767
+
+
+class TelemetryError(CopterlabError):
+    """The link cannot be opened (bad URL, port in use)."""
+
+
+def mavlink2_module():
+    """The pymavlink MAVLink 2 ``common`` dialect module (imported on first use)."""
+    from pymavlink.dialects.v20 import common
+
+    return common
+
+
+def mavlink2_connection(url: str, system_id: int, component_id: int):
+    """Open a pymavlink UDP connection that speaks MAVLink 2 (common dialect).
+
+    The connection comes from ``pymavlink.mavutil.mavlink_connection`` (socket handling,
+    ``udpin`` client tracking); its encoder/decoder is replaced by a MAVLink 2 ``common``
+    instance so that the result does not depend on the process-wide ``MAVLINK20``
+    environment variable or dialect.
+
+    Parameters
+    ----------
+    url : str
+        ``"udpin:HOST:PORT"`` (listen; port 0 picks a free one) or
+        ``"udpout:HOST:PORT"`` (send to a listener).
+    system_id, component_id : int
+        Our MAVLink system and component ids (1-255).
+
+    Raises
+    ------
+    TelemetryError
+        If the URL is not udpin/udpout or the socket cannot be opened.
+    """
+    if not isinstance(url, str) or not (url.startswith("udpin:") or url.startswith("udpout:")):
+        raise TelemetryError(f"telemetry URL must be udpin:HOST:PORT or udpout:HOST:PORT, "
+                             f"got {url!r}")
+    for label, v in (("system_id", system_id), ("component_id", component_id)):
+        if not (isinstance(v, int) and 1 <= v <= 255):
+            raise TelemetryError(f"{label} must be an integer in 1..255, got {v!r}")
+    from pymavlink import mavutil
+
+    try:
+        conn = mavutil.mavlink_connection(url, source_system=system_id,
+                                          source_component=component_id)
+    except (OSError, ValueError) as e:
+        raise TelemetryError(f"cannot open telemetry link {url}: {e}") from e
+    mav = mavlink2_module()
+    conn.mav = mav.MAVLink(conn, srcSystem=system_id, srcComponent=component_id)
+    conn.mav.robust_parsing = True
+    conn.WIRE_PROTOCOL_VERSION = mav.WIRE_PROTOCOL_VERSION
+    conn.first_byte = False  # never auto-switch the (process-wide) protocol version
+    return conn
+
+
+# --- frames ---------------------------------------------------------------------------------
+_T_NED_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+_T_FRD_FLU = np.diag([1.0, -1.0, -1.0])
+
+
+def enu_to_ned(v_e: Sequence[float]) -> tuple[float, float, float]:
+    """Vector of copterlab's Earth frame (x east, y north, z up) in NED: (y, x, −z)."""
+    return (float(v_e[1]), float(v_e[0]), -float(v_e[2]))
+
+
+def body_rates_frd(omega_b: Sequence[float]) -> tuple[float, float, float]:
+    """Body angular rate of copterlab's FLU body frame in FRD: (p, −q, −r) [rad/s]."""
+    return (float(omega_b[0]), -float(omega_b[1]), -float(omega_b[2]))
+
+
+def attitude_ned(R_eb) -> tuple[float, float, float]:
+    """MAVLink roll, pitch, yaw [rad] (aerospace ZYX Euler angles of FRD in NED) from
+    copterlab's body→Earth rotation ``R_eb`` (FLU body, ENU Earth), shape (3, 3).
+
+    ``R_ned_frd = T·R_eb·T_b`` with ``T`` swapping x/y and negating z, ``T_b = diag(1, −1,
+    −1)``; then roll = atan2(r32, r33), pitch = −asin(r31), yaw = atan2(r21, r11).
+    A level vehicle at copterlab yaw ψ (counter-clockwise from east) has MAVLink yaw
+    π/2 − ψ (clockwise from north), wrapped to (−π, π].
+    """
+    R = _T_NED_ENU @ np.asarray(R_eb, dtype=float).reshape(3, 3) @ _T_FRD_FLU
+    roll = math.atan2(R[2, 1], R[2, 2])
+    pitch = -math.asin(min(max(R[2, 0], -1.0), 1.0))
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    return (roll, pitch, yaw)
+
+
+# --- snapshot and configuration -------------------------------------------------------------
+@dataclass(frozen=True)
+class TelemetrySnapshot:
+    """What the vehicle reports, at one instant.
+
+    Attributes
+    ----------
+    state : FlightState
+        Current flight mode.
+    failsafe : bool
+        True if the current state was entered by a failsafe.
+    R_eb : array (3, 3)
+        Estimated body→Earth rotation (FLU body, ENU Earth).
+    omega_b : array (3,)
+        Estimated body angular rate, FLU [rad/s].
+    position_e, velocity_e : array (3,)
+        Estimated position [m] and velocity [m/s] relative to home, ENU.
+    battery_voltage_v, battery_current_a : float
+        Battery terminal voltage [V], current [A]; NaN if unknown.
+    battery_fraction : float
+        Remaining charge 0..1; NaN if unknown.
+    battery_low : bool
+        True if below a low-battery threshold.
+    motor_pulses_us : sequence of int
+        ESC pulse per rotor [µs].
+    imu_healthy : bool
+        Gyro and accelerometer present and delivering plausible data.
+    load_fraction : float
+        Loop load (busy time / period), 0..1.
+    """
+
+    state: FlightState = FlightState.DISARMED
+    failsafe: bool = False
+    R_eb: np.ndarray = field(default_factory=lambda: np.eye(3))
+    omega_b: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    position_e: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    velocity_e: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    battery_voltage_v: float = math.nan
+    battery_current_a: float = math.nan
+    battery_fraction: float = math.nan
+    battery_low: bool = False
+    motor_pulses_us: Sequence[int] = ()
+    imu_healthy: bool = True
+    load_fraction: float = 0.0
+
+    @property
+    def armed(self) -> bool:
+        """True unless DISARMED or EMERGENCY_STOP."""
+        return self.state not in (FlightState.DISARMED, FlightState.EMERGENCY_STOP)
+
+
+@dataclass(frozen=True)
+class TelemetryRates:
+    """Send rates [Hz] of the periodic messages; 0 disables a message."""
+
+    heartbeat_hz: float = 1.0
+    sys_status_hz: float = 1.0
+    attitude_hz: float = 10.0
+    local_position_hz: float = 5.0
+    battery_hz: float = 1.0
+    servo_output_hz: float = 5.0
+
+    def __post_init__(self) -> None:
+        for name, v in self.__dict__.items():
+            if not (math.isfinite(v) and v >= 0.0):
+                raise TelemetryError(f"telemetry rate {name} must be finite and >= 0, "
+                                     f"got {v!r}")
+
+
+@dataclass
+class LinkStats:
+    """Counters of a :class:`MavlinkLink` (monotonic, never reset)."""
+
+    datagrams: int = 0
+    """UDP datagrams received."""
+    messages: int = 0
+    """Valid MAVLink messages decoded."""
+    bad_datagrams: int = 0
+    """Datagrams with undecodable bytes (bad prefix, CRC, length, truncated, empty)."""
+    unknown_messages: int = 0
+    """Messages with a message id outside the common dialect."""
+    ignored: int = 0
+    """Valid messages not for us or not handled."""
+    handler_errors: int = 0
+    """Exceptions caught while handling a message (bugs; the loop survives)."""
+    socket_errors: int = 0
+    gcs_heartbeats: int = 0
+    commands: int = 0
+    commands_rejected: int = 0
+    param_sets: int = 0
+    param_sets_rejected: int = 0
+    param_unknown: int = 0
+    sent: int = 0
+
+
+class CommandTarget(Protocol):
+    """What the link needs from the state machine
+    (:class:`~copterlab.onboard.modes.FlightModeMachine` implements it)."""
+
+    def arm(self, time_s: float | None = None, force: bool = False) -> CommandResult: ...
+
+    def disarm(self, time_s: float | None = None, force: bool = False) -> CommandResult: ...
+
+    def takeoff(self, time_s: float | None = None,
+                altitude_m: float | None = None) -> CommandResult: ...
+
+    def land(self, time_s: float | None = None) -> CommandResult: ...
+
+    def return_to_home(self, time_s: float | None = None) -> CommandResult: ...
+
+    def emergency_stop(self, time_s: float | None = None,
+                       reason: str = "emergency stop") -> CommandResult: ...
+
+
+# --- the link -------------------------------------------------------------------------------
+class MavlinkLink:
+    """MAVLink 2 link to a ground station over UDP.
+
+    Parameters
+    ----------
+    url : str
+        ``"udpout:127.0.0.1:14550"`` (send to a listening ground station, the usual SITL
+        set-up) or ``"udpin:0.0.0.0:14551"`` (listen; answer whoever sends).
+    params : ParameterStore
+        Served by the parameter protocol.
+    commands : CommandTarget
+        Receives arm/disarm/take-off/land/return/emergency-stop commands.
+    system_id, component_id : int
+        Our MAVLink ids (defaults 1, 1 = MAV_COMP_ID_AUTOPILOT1).
+    rates : TelemetryRates
+        Periodic message rates.
+    mav_type : int
+        HEARTBEAT type (default MAV_TYPE_QUADROTOR = 2; 13 for a hexarotor).
+    boot_time_s : float
+        Clock time of boot [s]; ``time_boot_ms`` fields count from it.
+    max_datagrams_per_poll : int
+        Bound of the work one :meth:`poll` may do (a flood cannot stall the loop).
+
+    Raises
+    ------
+    TelemetryError
+        Bad URL or ids, socket cannot be opened.
+    """
+
+    def __init__(self, url: str, params: ParameterStore, commands: CommandTarget, *,
+                 system_id: int = 1, component_id: int = 1,
+                 rates: TelemetryRates | None = None, mav_type: int = 2,
+                 boot_time_s: float = 0.0, max_datagrams_per_poll: int = 200) -> None:
+        self._m = mavlink2_module()
+        self._conn = mavlink2_connection(url, system_id, component_id)
+        self.url = url
+        self.params = params
+        self.commands = commands
+        self.system_id = system_id
+        self.component_id = component_id
+        self.rates = rates if rates is not None else TelemetryRates()
+        self.mav_type = int(mav_type)
+        self.boot_time_s = float(boot_time_s)
+        self.max_datagrams_per_poll = int(max_datagrams_per_poll)
+        self.stats = LinkStats()
+        self.last_gcs_heartbeat_s: float | None = None
+        """Time [s] (the caller's clock) of the last ground-station HEARTBEAT."""
+        self.last_gcs_system_id: int | None = None
+        self._now_s = self.boot_time_s
+        self._due: dict[str, float] = {}
+
+    # --- lifecycle ----------------------------------------------------------------------
+    @property
+    def local_address(self) -> tuple[str, int]:
+        """(host, port) of our UDP socket (for ``udpin`` with port 0, the picked port)."""
+        return self._conn.port.getsockname()[:2]
+
+    def close(self) -> None:
+        """Close the socket."""
+        self._conn.close()
+
+    def __enter__(self) -> MavlinkLink:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # --- receive ------------------------------------------------------------------------
+    def poll(self, now_s: float) -> int:
+        """Read and handle every pending datagram (up to ``max_datagrams_per_poll``).
+
+        Never blocks and never raises for anything a peer can send.
+
+        Returns
+        -------
+        int
+            Number of valid messages handled.
+        """
+        self._now_s = float(now_s)
+        handled = 0
+        for _ in range(self.max_datagrams_per_poll):
+            try:
+                data = self._conn.recv()
+            except OSError:
+                self.stats.socket_errors += 1
+                break
+            if isinstance(data, str):  # mavutil returns "" when nothing is pending
+                break
+            self.stats.datagrams += 1
+            for msg in self._parse_datagram(bytes(data)):
+                handled += 1
+                try:
+                    self._handle(msg)
+                except Exception:  # noqa: BLE001 - the loop must survive any bug here
+                    self.stats.handler_errors += 1
+        return handled
+
+    def _parse_datagram(self, data: bytes) -> list:
+        if not data:
+            self.stats.bad_datagrams += 1
+            return []
+        parser = self._m.MAVLink(None, srcSystem=self.system_id,
+                                 srcComponent=self.component_id)
+        parser.robust_parsing = True
+        out = []
+        bad = False
+        try:
+            msg = parser.parse_char(data)
+            for _ in range(len(data)):  # each message consumes >= 1 byte: bounded
+                if msg is None:
+                    break
+                if msg.get_type() == "BAD_DATA":
+                    bad = True
+                elif isinstance(msg, self._m.MAVLink_unknown):
+                    self.stats.unknown_messages += 1
+                else:
+                    out.append(msg)
+                msg = parser.parse_char(b"")
+            if parser.buf_len() > 0:
+                bad = True  # truncated frame at the end of the datagram
+        except Exception:  # noqa: BLE001 - pymavlink raises various types on garbage
+            bad = True
+        if bad:
+            self.stats.bad_datagrams += 1
+        self.stats.messages += len(out)
+        return out
+
+    def _for_us(self, target_system: int, target_component: int) -> bool:
+        return target_system in (0, self.system_id) and \
+            target_component in (0, self.component_id)
+
+    def _handle(self, msg) -> None:
+        m = self._m
+        if msg.get_srcSystem() == self.system_id and \
+                msg.get_srcComponent() == self.component_id:
+            self.stats.ignored += 1  # our own echo
+            return
+        kind = msg.get_type()
+        if kind == "HEARTBEAT":
+            if msg.type == m.MAV_TYPE_GCS:
+                self.last_gcs_heartbeat_s = self._now_s
+                self.last_gcs_system_id = msg.get_srcSystem()
+                self.stats.gcs_heartbeats += 1
+            else:
+                self.stats.ignored += 1
+        elif kind == "PARAM_REQUEST_LIST":
+            if self._for_us(msg.target_system, msg.target_component):
+                for i in range(len(self.params)):
+                    self._send_param(self.params.name_at(i))
+            else:
+                self.stats.ignored += 1
+        elif kind == "PARAM_REQUEST_READ":
+            if self._for_us(msg.target_system, msg.target_component):
+                self._param_read(msg)
+            else:
+                self.stats.ignored += 1
+        elif kind == "PARAM_SET":
+            if self._for_us(msg.target_system, msg.target_component):
+                self._param_set(msg)
+            else:
+                self.stats.ignored += 1
+        elif kind == "COMMAND_LONG":
+            if self._for_us(msg.target_system, msg.target_component):
+                p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6,
+                     msg.param7)
+                self._command(msg, msg.command, p)
+            else:
+                self.stats.ignored += 1
+        elif kind == "COMMAND_INT":
+            if self._for_us(msg.target_system, msg.target_component):
+                p = (msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x),
+                     float(msg.y), msg.z)
+                self._command(msg, msg.command, p)
+            else:
+                self.stats.ignored += 1
+        else:
+            self.stats.ignored += 1
+
+    # --- parameter protocol --------------------------------------------------------------
+    def _send_param(self, name: str) -> None:
+        spec = self.params.spec(name)
+        value = self.params.get(name)
+        # Integers are sent C-cast (exact below 2**24), see docs/onboard-link.md.
+        self._conn.mav.param_value_send(name.encode("ascii"), float(value),
+                                        int(spec.param_type), len(self.params),
+                                        self.params.index_of(name))
+        self.stats.sent += 1
+
+    def _param_read(self, msg) -> None:
+        index = int(msg.param_index)
+        if index >= 0:
+            if index >= len(self.params):
+                self.stats.param_unknown += 1
+                self.send_statustext(f"param index {index} out of range", severity=4)
+                return
+            self._send_param(self.params.name_at(index))
+            return
+        name = msg.param_id
+        if name not in self.params:
+            self.stats.param_unknown += 1
+            self.send_statustext(f"unknown param {_printable(name)}", severity=4)
+            return
+        self._send_param(name)
+
+    def _param_set(self, msg) -> None:
+        name = msg.param_id
+        self.stats.param_sets += 1
+        if name not in self.params:
+            self.stats.param_unknown += 1
+            self.stats.param_sets_rejected += 1
+            self.send_statustext(f"unknown param {_printable(name)}", severity=4)
+            return
+        spec = self.params.spec(name)
+        try:
+            sent_type = ParamType(int(msg.param_type))
+        except ValueError:
+            sent_type = None
+        if sent_type is not spec.param_type:
+            reason = f"type {msg.param_type} != {spec.param_type.name}"
+            ok = False
+        else:
+            result = self.params.try_set(name, float(msg.param_value))
+            ok, reason = result.accepted, result.reason
+        if not ok:
+            self.stats.param_sets_rejected += 1
+            self.send_statustext(f"{name} rejected: {reason}", severity=4)
+        # Accepted: echo the new value; rejected: echo the unchanged current value.
+        self._send_param(name)
+
+    # --- commands -----------------------------------------------------------------------
+    def _command(self, msg, command: int, p: tuple) -> None:
+        m = self._m
+        self.stats.commands += 1
+        try:
+            result = self._dispatch(int(command), p)
+        except Exception:  # noqa: BLE001 - a bug in the target must not kill the link
+            self.stats.handler_errors += 1
+            result = m.MAV_RESULT_FAILED, "internal error"
+        code, reason = result
+        if code != m.MAV_RESULT_ACCEPTED:
+            self.stats.commands_rejected += 1
+            if reason:
+                self.send_statustext(reason, severity=4)
+        self._conn.mav.command_ack_send(int(command), int(code), 0, 0, msg.get_srcSystem(),
+                                        msg.get_srcComponent())
+        self.stats.sent += 1
+
+    def _dispatch(self, command: int, p: tuple) -> tuple[int, str]:
+        m = self._m
+        t = self._now_s
+        c = self.commands
+        if command == m.MAV_CMD_COMPONENT_ARM_DISARM:
+            p1, p2 = p[0], p[1]
+            if not (_finite(p1) and _finite(p2)):
+                return m.MAV_RESULT_DENIED, "arm/disarm: NaN parameter"
+            force = int(round(p2)) == FORCE_MAGIC
+            if p1 == 1.0:
+                return _mav_result(m, c.arm(t, force=force))
+            if p1 == 0.0:
+                return _mav_result(m, c.disarm(t, force=force))
+            return m.MAV_RESULT_DENIED, f"arm/disarm: param1 {p1:g} not 0 or 1"
+        if command == m.MAV_CMD_NAV_TAKEOFF:
+            alt = p[6]
+            if alt is None or (isinstance(alt, float) and math.isinf(alt)):
+                return m.MAV_RESULT_DENIED, "takeoff: altitude not finite"
+            return _mav_result(m, c.takeoff(t, altitude_m=float(alt)))
+        if command == m.MAV_CMD_NAV_LAND:
+            return _mav_result(m, c.land(t))
+        if command == m.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            return _mav_result(m, c.return_to_home(t))
+        if command == m.MAV_CMD_DO_FLIGHTTERMINATION:
+            p1 = p[0]
+            if not _finite(p1):
+                return m.MAV_RESULT_DENIED, "termination: NaN parameter"
+            if p1 > 0.5:
+                return _mav_result(m, c.emergency_stop(t, reason="flight termination"))
+            return m.MAV_RESULT_FAILED, "termination: param1 <= 0.5, not activated"
+        return m.MAV_RESULT_UNSUPPORTED, ""
+
+    # --- send ---------------------------------------------------------------------------
+    def send_statustext(self, text: str, severity: int = 6) -> None:
+        """Send a STATUSTEXT (severity: MAV_SEVERITY, 0 emergency ... 6 info); the text
+        is made ASCII and cut to 50 characters."""
+        raw = str(text).encode("ascii", errors="replace")[:50]
+        self._conn.mav.statustext_send(int(severity), raw)
+        self.stats.sent += 1
+
+    def send_event(self, event: Event) -> None:
+        """Announce a state-machine event as a STATUSTEXT (failsafes as CRITICAL,
+        emergency stops as ALERT, the rest as NOTICE)."""
+        if event.to_state is FlightState.EMERGENCY_STOP and event.is_transition:
+            severity = 1
+        elif event.cause is EventCause.FAILSAFE:
+            severity = 2
+        else:
+            severity = 5
+        self.send_statustext(f"{event.to_state.name}: {event.reason}", severity)
+
+    def _time_boot_ms(self, now_s: float) -> int:
+        return int(max(now_s - self.boot_time_s, 0.0) * 1000.0) & 0xFFFFFFFF
+
+    def _is_due(self, kind: str, rate_hz: float, now_s: float) -> bool:
+        if rate_hz <= 0.0:
+            return False
+        due = self._due.get(kind)
+        if due is None or now_s >= due:
+            period = 1.0 / rate_hz
+            nxt = (now_s if due is None else due) + period
+            if nxt <= now_s:  # fell behind by more than a period: do not burst
+                nxt = now_s + period
+            self._due[kind] = nxt
+            return True
+        return False
+
+    def send_telemetry(self, now_s: float, snapshot: TelemetrySnapshot) -> int:
+        """Send the periodic messages that are due at ``now_s`` [s].
+
+        Returns
+        -------
+        int
+            Number of messages sent.
+        """
+        t = float(now_s)
+        r = self.rates
+        n = 0
+        if self._is_due("heartbeat", r.heartbeat_hz, t):
+            self.send_heartbeat(snapshot)
+            n += 1
+        if self._is_due("sys_status", r.sys_status_hz, t):
+            self._send_sys_status(snapshot)
+            n += 1
+        if self._is_due("attitude", r.attitude_hz, t):
+            self._send_attitude(t, snapshot)
+            n += 1
+        if self._is_due("local_position", r.local_position_hz, t):
+            self._send_local_position(t, snapshot)
+            n += 1
+        if self._is_due("battery", r.battery_hz, t):
+            self._send_battery(snapshot)
+            n += 1
+        if self._is_due("servo_output", r.servo_output_hz, t):
+            self._send_servo_output(t, snapshot)
+            n += 1
+        self.stats.sent += n
+        return n
+
+    def send_heartbeat(self, snapshot: TelemetrySnapshot) -> None:
+        """HEARTBEAT: type, base_mode (custom mode enabled, armed flag), custom_mode = the
+        FlightState number, system_status from the state."""
+        m = self._m
+        base = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if snapshot.armed:
+            base |= m.MAV_MODE_FLAG_SAFETY_ARMED
+        state = FlightState(snapshot.state)
+        if state is FlightState.EMERGENCY_STOP:
+            status = m.MAV_STATE_EMERGENCY
+        elif snapshot.failsafe:
+            status = m.MAV_STATE_CRITICAL
+        elif state is FlightState.DISARMED:
+            status = m.MAV_STATE_STANDBY
+        else:
+            status = m.MAV_STATE_ACTIVE
+        self._conn.mav.heartbeat_send(self.mav_type, m.MAV_AUTOPILOT_GENERIC, base,
+                                      int(state), status)
+
+    def _send_sys_status(self, s: TelemetrySnapshot) -> None:
+        m = self._m
+        sensors = (m.MAV_SYS_STATUS_SENSOR_3D_GYRO | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+                   | m.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | m.MAV_SYS_STATUS_SENSOR_BATTERY)
+        health = sensors
+        if not s.imu_healthy:
+            health &= ~(m.MAV_SYS_STATUS_SENSOR_3D_GYRO | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL)
+        if s.battery_low:
+            health &= ~m.MAV_SYS_STATUS_SENSOR_BATTERY
+        load = int(min(max(_nan_to(s.load_fraction, 0.0), 0.0), 1.0) * 1000)
+        errors = min(self.stats.bad_datagrams, _UINT16_MAX)
+        self._conn.mav.sys_status_send(sensors, sensors, health, load,
+                                       _mv(s.battery_voltage_v), _ca(s.battery_current_a),
+                                       _pct(s.battery_fraction), 0, errors, 0, 0, 0, 0)
+
+    def _send_attitude(self, t: float, s: TelemetrySnapshot) -> None:
+        roll, pitch, yaw = attitude_ned(s.R_eb)
+        p, q, r = body_rates_frd(s.omega_b)
+        self._conn.mav.attitude_send(self._time_boot_ms(t), roll, pitch, yaw, p, q, r)
+
+    def _send_local_position(self, t: float, s: TelemetrySnapshot) -> None:
+        x, y, z = enu_to_ned(s.position_e)
+        vx, vy, vz = enu_to_ned(s.velocity_e)
+        self._conn.mav.local_position_ned_send(self._time_boot_ms(t), x, y, z, vx, vy, vz)
+
+    def _send_battery(self, s: TelemetrySnapshot) -> None:
+        m = self._m
+        voltages = [_UINT16_MAX] * 10
+        mv = _mv(s.battery_voltage_v)
+        if mv != _UINT16_MAX:
+            voltages[0] = mv  # cell voltages unknown: total in cell 0 (MAVLink rule)
+        state = (m.MAV_BATTERY_CHARGE_STATE_LOW if s.battery_low
+                 else m.MAV_BATTERY_CHARGE_STATE_OK)
+        self._conn.mav.battery_status_send(0, m.MAV_BATTERY_FUNCTION_ALL,
+                                           m.MAV_BATTERY_TYPE_LIPO, _INT16_MAX, voltages,
+                                           _ca(s.battery_current_a), -1, -1,
+                                           _pct(s.battery_fraction), 0, state)
+
+    def _send_servo_output(self, t: float, s: TelemetrySnapshot) -> None:
+        pulses = [0] * 16
+        for i, v in enumerate(list(s.motor_pulses_us)[:16]):
+            pulses[i] = int(min(max(_nan_to(float(v), 0.0), 0.0), _UINT16_MAX))
+        usec = int(max(t - self.boot_time_s, 0.0) * 1e6) & 0xFFFFFFFF
+        self._conn.mav.servo_output_raw_send(usec, 0, *pulses)
+
+
+def _mav_result(m, result: CommandResult) -> tuple[int, str]:
+    code = {
+        CommandStatus.ACCEPTED: m.MAV_RESULT_ACCEPTED,
+        CommandStatus.TEMPORARILY_REJECTED: m.MAV_RESULT_TEMPORARILY_REJECTED,
+        CommandStatus.DENIED: m.MAV_RESULT_DENIED,
+        CommandStatus.FAILED: m.MAV_RESULT_FAILED,
+    }[result.status]
+    return code, result.reason
+
+
+def _finite(x) -> bool:
+    try:
+        return math.isfinite(float(x))
+    except (TypeError, ValueError):
+        return False
+
+
+def _nan_to(x: float, default: float) -> float:
+    return default if not math.isfinite(x) else x
+
+
+def _mv(volts: float) -> int:
+    """Voltage [V] → MAVLink mV (uint16, UINT16_MAX when unknown)."""
+    if not math.isfinite(volts) or volts < 0.0:
+        return _UINT16_MAX
+    return int(min(round(volts * 1000.0), _UINT16_MAX - 1))
+
+
+def _ca(amps: float) -> int:
+    """Current [A] → MAVLink cA (int16, −1 when unknown)."""
+    if not math.isfinite(amps):
+        return -1
+    return int(min(max(round(amps * 100.0), -_INT16_MAX), _INT16_MAX))
+
+
+def _pct(fraction: float) -> int:
+    """Fraction 0..1 → MAVLink % (int8, −1 when unknown)."""
+    if not math.isfinite(fraction):
+        return -1
+    return int(min(max(round(fraction * 100.0), 0), 100))
+
+
+def _printable(name: str) -> str:
+    return "".join(ch if ch.isprintable() and ord(ch) < 128 else "?" for ch in name)[:16]
