@@ -183,3 +183,27 @@ def test_shipped_folder_untouched_by_copying(tmp_path):
     copy = tmp_path / "copy"
     shutil.copytree(thesis_catalog_dir(), copy)
     assert_same_catalog(load_catalog(), load_catalog(copy))
+
+
+def test_multiline_quoted_note_keeps_line_numbers(thesis_copy):
+    thesis_copy.set("escs", 2, "note", "first line\nsecond line")  # id=2 spans lines 3-4
+    thesis_copy.set("escs", 3, "mass_kg", "heavy")
+    (problem,) = validate_catalog(thesis_copy.path)
+    assert (problem.row_id, problem.line) == (3, 5)
+    thesis_copy.set("escs", 3, "mass_kg", "0.0045")
+    assert load_catalog(thesis_copy.path).escs.loc[2, "note"] == "first line\nsecond line"
+
+
+def test_docs_schema_tables_match_schema():
+    # docs/catalog.md documents every column with its unit and rule; keep them in step.
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "catalog.md").read_text()
+    for name in TABLES:
+        section = doc.split(f"### {name}\n", 1)[1].split("\n### ", 1)[0].split("\n## ", 1)[0]
+        for column in SCHEMAS[name].columns:
+            rows = [line for line in section.splitlines()
+                    if line.startswith("| `") and f"`{column.name}`" in line.split("|")[1]]
+            assert len(rows) == 1, (name, column.name)
+            if column.kind != "text":
+                assert f"| {column.rule_text} |" in rows[0], (name, column.name)

@@ -209,7 +209,7 @@ def test_row_with_too_many_cells(thesis_copy):
     rows[10] = rows[10] + ["surplus"]
     thesis_copy.write("escs", header, rows)
     problem = only_problem(thesis_copy.path)
-    assert (problem.file, problem.line) == ("escs.csv", 12)
+    assert_located(problem, "escs.csv", 11, 12, None)
     assert "'surplus'" in problem.message
 
 

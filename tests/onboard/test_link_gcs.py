@@ -57,6 +57,8 @@ class Rig:
             self.link = MavlinkLink(f"udpout:127.0.0.1:{port}", self.params, self.machine)
         self.machine.on_event = self.link.send_event
         self.t = 0.0
+        self.dt = 0.01
+        self.next_gcs_heartbeat_s = 0.0
         self.altitude_m = 0.0
         self.landed = True
         self.gcs_heartbeat = True
@@ -79,9 +81,10 @@ class Rig:
                                  battery_voltage_v=16.0, battery_fraction=0.9,
                                  motor_pulses_us=pulses)
         self.link.send_telemetry(self.t, snap)
-        if self.gcs_heartbeat and int(self.t * 100) % 50 == 0:  # GCS heartbeat at 2 Hz
+        if self.gcs_heartbeat and self.t >= self.next_gcs_heartbeat_s:  # GCS at 2 Hz
             self.gcs.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-        self.t = round(self.t + 0.01, 6)
+            self.next_gcs_heartbeat_s = self.t + 0.5
+        self.t = round(self.t + self.dt, 6)
 
     def expect(self, kind: str, pred=lambda m: True, timeout_s: float = WALL_TIMEOUT_S):
         """Step until the ground station receives a ``kind`` message with ``pred``."""
@@ -351,18 +354,23 @@ def test_link_flood_is_bounded_per_poll(rig):
 
 
 def test_link_gcs_loss_triggers_configured_action(rig):
+    deadline = time.monotonic() + WALL_TIMEOUT_S
+    while rig.link.last_gcs_heartbeat_s is None and time.monotonic() < deadline:
+        rig.drain(1)
+    assert rig.link.stats.gcs_heartbeats >= 1
     rig.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
     rig.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 10.0)
     rig.landed, rig.altitude_m = False, 10.0
     rig.expect("STATUSTEXT", lambda m: m.text.startswith("FLYING"))
     rig.gcs_heartbeat = False
+    rig.dt = 0.05  # 5 s of simulated silence in 100 steps
     last = rig.link.last_gcs_heartbeat_s
     # FS_GCS_TIMEOUT = 5 s of simulated time, FS_GCS_ACT = 2 (return) by default.
     st = rig.expect("STATUSTEXT", lambda m: "GCS link lost" in m.text)
     assert st.severity == mav.MAV_SEVERITY_CRITICAL
     assert rig.machine.state is FlightState.RETURNING
     ev = [e for e in rig.machine.events if "GCS" in e.reason][0]
-    assert 5.0 < ev.time_s - last <= 5.0 + 0.011  # one 10 ms step of detection latency
+    assert 5.0 < ev.time_s - last <= 5.0 + 0.051  # at most one step of detection latency
 
 
 def test_link_onboard_listening_udpin():

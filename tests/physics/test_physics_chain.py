@@ -62,7 +62,6 @@ def test_full_throttle_without_resistance_is_no_load_speed():
     assert omega == pytest.approx(12.0 / 0.006, rel=1e-14)
 
 
-positive = st.floats(min_value=1e-3, max_value=1e3, allow_nan=False, allow_infinity=False)
 
 
 @settings(max_examples=200, deadline=None)

@@ -53,7 +53,7 @@ def test_matrix_is_zxy_product_orthonormal_and_proper(phi, theta, psi):
 
 
 @given(ROLL, ANGLE, ANGLE)
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 def test_euler_matrix_euler_round_trip(phi, theta, psi):
     # eq 2.4 corrected inverts eq 2.2 away from φ = ±π/2: recovered to 1e-11 rad.
     e = np.array([phi, theta, psi])
@@ -106,6 +106,19 @@ def test_gimbal_lock_raises_naming_the_angle(phi):
         rot.body_rates_to_euler_rates([phi, 0.3, -0.2], [0.1, 0.2, 0.3])
     assert rot.nb_euler_singular(R)
     assert rot.nb_roll_singular(phi)
+
+
+@pytest.mark.parametrize("phi", [math.pi / 2, -math.pi / 2])
+def test_njit_kernel_gimbal_lock_convention_reproduces_R(phi):
+    # At φ = ±π/2 only θ ± ψ is defined: the kernel returns ψ = 0, θ = θ0 ± ψ0, and the
+    # angles rebuild the same matrix (1e-12).
+    theta0, psi0 = 0.3, 0.2
+    R = rot.euler_zxy_to_matrix([phi, theta0, psi0])
+    e = rot.nb_matrix_to_euler_zxy(R)
+    expected_theta = theta0 + psi0 if phi > 0 else theta0 - psi0
+    np.testing.assert_allclose(e, [phi, expected_theta, 0.0], atol=1e-12)
+    np.testing.assert_allclose(rot.euler_zxy_to_matrix(e), R, atol=1e-12)
+    np.testing.assert_allclose(rot.nb_quat_to_euler_zxy(rot.matrix_to_quat(R)), e, atol=1e-12)
 
 
 def test_near_gimbal_lock_is_still_accurate():

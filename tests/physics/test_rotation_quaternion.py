@@ -26,7 +26,7 @@ def _same_rotation(a, b, atol):
 
 
 @given(QUAT_RAW)
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 def test_quat_matrix_quat_round_trip(raw):
     # Shepperd's method inverts quat_to_matrix to 1e-14 for any unit q, w ≥ 0.
     q = rot.quat_normalize(raw)

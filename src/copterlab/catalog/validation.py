@@ -11,7 +11,7 @@ left out of the table only for display purposes; :func:`load_catalog` refuses th
 import difflib
 import math
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -152,18 +152,27 @@ def validate_table(raw: RawTable, schema: TableSchema | None = None) -> Validate
         problem(None, None, None, "the table has no components (no rows below the header)")
 
     ragged_lines = {p.line for p in raw.problems if p.line is not None}
+    clean = {c.name: _clean_column([row[position[c.name]] for row in raw.rows], c)
+             for c in schema.columns if c.kind != "text" and c.name in position}
+    extras = [name for name in position if name not in schema.names]
     ids: list[int | None] = []
     records: list[dict] = []
     valid: list[bool] = []
-    for cells, line in zip(raw.rows, raw.lines, strict=True):
+    for i, (cells, line) in enumerate(zip(raw.rows, raw.lines, strict=True)):
         before = len(problems)
-        row_id = _row_id(cells, position, schema, line, problem)
+        if clean.get("id") is not None:
+            row_id = int(clean["id"][i])
+        else:
+            row_id = _row_id(cells, position, schema, line, problem)
         record: dict = {"id": row_id}
         for column in schema.columns[1:]:
             j = position.get(column.name)
             cell = cells[j] if j is not None else None
             if column.kind == "text":
                 record[column.name] = _text(cell)
+                continue
+            if clean.get(column.name) is not None:
+                record[column.name] = clean[column.name][i]  # whole column already checked
                 continue
             if j is None:
                 record[column.name] = None  # missing column: reported above (or designation)
@@ -187,17 +196,50 @@ def validate_table(raw: RawTable, schema: TableSchema | None = None) -> Validate
             _propeller_dimensions(record, has_designation, row_id, line, problem)
         elif schema.name == "motors":
             _motor_cross_rules(record, row_id, line, problem)
-        for j, name in enumerate(raw.header):
-            if name and name not in record and name not in raw.header[:j]:
-                record[name] = cells[j]  # extra column: passed through as read
+        for name in extras:
+            record[name] = cells[position[name]]  # extra column: passed through as read
         ids.append(row_id)
         records.append(record)
         valid.append(len(problems) == before and row_id is not None
                      and line not in ragged_lines)
 
     _duplicates(ids, raw.lines, valid, problem, raw.line_kind)
+    # Reading problems of a row (too many cells) learn the row's id once it is known.
+    id_of_line = {line: row_id for line, row_id in zip(raw.lines, ids, strict=True)}
+    problems = [replace(p, row_id=id_of_line.get(p.line)) if k < len(raw.problems)
+                and p.row_id is None and p.column is None and p.line in id_of_line else p
+                for k, p in enumerate(problems)]
     frame = _frame([r for r, ok in zip(records, valid, strict=True) if ok], schema, raw.header)
     return ValidatedTable(frame, len(raw.rows), tuple(problems))
+
+
+def _clean_column(cells: list, column: Column) -> np.ndarray | None:
+    """The column as float64 when every cell is a finite number obeying the rule, else
+    None (then each cell is checked on its own, to say exactly what is wrong where)."""
+    types = set(map(type, cells))
+    try:
+        if types <= {str}:
+            if "_" in "".join(cells):
+                return None  # float() accepts "1_000"; the cell-by-cell check does not
+            values = np.array([float(c) for c in cells], dtype=np.float64)
+        elif types <= {float, int}:
+            values = np.array(cells, dtype=np.float64)
+        else:
+            return None
+    except (ValueError, OverflowError):
+        return None
+    if not np.isfinite(values).all():
+        return None
+    if column.kind in ("int", "id") and not (values == np.round(values)).all():
+        return None
+    ok = {
+        "positive": lambda v: v > 0,
+        "non-negative": lambda v: v >= 0,
+        "blades": lambda v: v >= MIN_BLADES,
+        "id": lambda v: v >= 1,
+        "none": lambda v: np.ones(v.shape, dtype=bool),
+    }[column.rule](values)
+    return values if ok.all() else None
 
 
 def _missing_message(name: str, header: list[str], schema: TableSchema) -> str:

@@ -72,12 +72,12 @@ THETA_FAST, THETA_SCAN = 0, 1
 
 
 @numba.njit(inline="always")
-def _hover_chain_current(thrust_n, thrust_coeff, torque_coeff, diameter_m, rho, ke, im0, rm,
-                         re, ub, rotors, other_current_a):
+def _hover_chain_current(thrust_n, thrust_coeff, torque_coeff, diameter_m, rho, ke, kt, im0,
+                         rm, re, ub, rotors, other_current_a):
     """Speed, ESC current and battery current of one rotor producing ``thrust_n`` (step 1)."""
     w = speed_for_thrust(thrust_n, thrust_coeff, rho, diameter_m)
     m = torque_for_thrust(thrust_n, thrust_coeff, torque_coeff, diameter_m)
-    im = motor_current(m, ke, im0)
+    im = motor_current(m, kt, im0)
     um = motor_voltage(w, im, ke, rm)
     ue0 = esc_input_voltage(um, im, re)
     sig = throttle(ue0, ub)
@@ -88,19 +88,19 @@ def _hover_chain_current(thrust_n, thrust_coeff, torque_coeff, diameter_m, rho, 
 
 @numba.njit(inline="always")
 def _distance_at(k, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho, area,
-                 ke, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2):
+                 ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2):
     """Flight distance Z(θ_k) = V(θ_k)·t(θ_k) [m] with the shared physics (step 4)."""
     theta = k * step
     t_rotor = mass * g / (rotors * math.cos(theta))
     w, m, im, sig, ie, ib = _hover_chain_current(t_rotor, thrust_coeff, torque_coeff,
-                                                 diameter_m, rho, ke, im0, rm, re, ub, rotors,
-                                                 other_current_a)
+                                                 diameter_m, rho, ke, kt, im0, rm, re, ub,
+                                                 rotors, other_current_a)
     v = forward_speed(theta, mass, rho, area, g, cd1, cd2)
     return v * endurance(cb, ib, bmcf)
 
 
 @numba.njit(inline="always")
-def _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, re, ub, rotors,
+def _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub, rotors,
                        other_current_a):
     """Battery current at θ_k from the hover state by the exact scaling T ∝ sec θ.
 
@@ -109,7 +109,7 @@ def _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, re, ub, rot
     """
     w = w_h * sqrt_sec[k]
     m = torque_h * sec[k]
-    im = motor_current(m, ke, im0)
+    im = motor_current(m, kt, im0)
     um = motor_voltage(w, im, ke, rm)
     ue0 = esc_input_voltage(um, im, re)
     sig = throttle(ue0, ub)
@@ -118,7 +118,7 @@ def _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, re, ub, rot
 
 
 @numba.njit(inline="always")
-def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, re, ub,
+def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
                  rotors, other_current_a):
     """First maximiser of Z over k = 0..kmax by bisection on the sign of Z(k+1) − Z(k).
 
@@ -132,9 +132,9 @@ def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, r
     hi = kmax
     while lo < hi:
         mid = (lo + hi) >> 1
-        i0 = _surrogate_current(mid, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, re, ub,
+        i0 = _surrogate_current(mid, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
                                 rotors, other_current_a)
-        i1 = _surrogate_current(mid + 1, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, re, ub,
+        i1 = _surrogate_current(mid + 1, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
                                       rotors, other_current_a)
         if speed_shape[mid] * i1 >= speed_shape[mid + 1] * i0:
             hi = mid
@@ -145,13 +145,13 @@ def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, im0, rm, r
 
 @numba.njit(inline="always")
 def _argmax_scan(kmax, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho,
-                 area, ke, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2):
+                 area, ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2):
     """Reference: first maximiser of Z over k = 0..kmax by a linear scan (shared physics)."""
     best_k = 0
     best_z = -1.0
     for k in range(kmax + 1):
         z = _distance_at(k, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho,
-                         area, ke, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2)
+                         area, ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2)
         if z > best_z:
             best_z = z
             best_k = k
@@ -173,7 +173,7 @@ def grid_last_index(theta_max, step):
 def search_blocks(
     rotors, thesis_mode, battery_in_factor, theta_method, opt,
     p_d, p_ct, p_cm, p_mass, p_cost, p_af_mass, p_area,
-    m_ke, m_im0, m_rm, m_mass, m_cost, m_wmax,
+    m_ke, m_kt, m_im0, m_rm, m_mass, m_cost, m_wmax,
     e_re, e_imax, e_mass, e_cost,
     b_cb, b_ub, b_ibmax, b_mass, b_cost,
     pair_start, pair_motor,
@@ -239,6 +239,7 @@ def search_blocks(
         for q in range(q0, q1):
             k = pair_motor[q]
             ke = m_ke[k]
+            kt = m_kt[k]
             im0 = m_im0[k]
             rm = m_rm[k]
             wmax = m_wmax[k]
@@ -257,7 +258,7 @@ def search_blocks(
                     counts[1] += 1
                     continue
                 m_h = torque_for_thrust(t_h, ct, cm, d)
-                im_h = motor_current(m_h, ke, im0)
+                im_h = motor_current(m_h, kt, im0)
                 um_h = motor_voltage(w_h, im_h, ke, rm)
                 sig_h = throttle(esc_input_voltage(um_h, im_h, re), ub)
                 ie_h = esc_input_current(sig_h, im_h)
@@ -268,12 +269,12 @@ def search_blocks(
                 if ib_h > ibmax:
                     counts[3] += 1
                     continue
-                w_f = full_throttle_speed(ub, cm, rho, d, ke, ke, im0, rm, re)
+                w_f = full_throttle_speed(ub, cm, rho, d, ke, kt, im0, rm, re)
                 if w_f > wmax:
                     counts[4] += 1
                     continue
                 m_f = torque(cm, rho, w_f, d)
-                im_f = motor_current(m_f, ke, im0)
+                im_f = motor_current(m_f, kt, im0)
                 if im_f > iemax:
                     counts[5] += 1
                     continue
@@ -300,14 +301,14 @@ def search_blocks(
                     kmax = grid_last_index(theta_max, step)
                     if theta_method == THETA_SCAN or kmax > kmax_table:
                         kz = _argmax_scan(kmax, step, mass, g, n, ct, cm, d, rho, area, ke,
-                                          im0, rm, re, ub, cb, bmcf, i_other, cd1, cd2)
+                                          kt, im0, rm, re, ub, cb, bmcf, i_other, cd1, cd2)
                     else:
-                        kz = _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, m_h, ke, im0,
-                                          rm, re, ub, n, i_other)
+                        kz = _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, m_h, ke, kt,
+                                          im0, rm, re, ub, n, i_other)
                     theta_z = kz * step
                     t_z = mass * g / (n * math.cos(theta_z))
                     w_z, m_z, im_z, sig_z, ie_z, ib_z = _hover_chain_current(
-                        t_z, ct, cm, d, rho, ke, im0, rm, re, ub, n, i_other)
+                        t_z, ct, cm, d, rho, ke, kt, im0, rm, re, ub, n, i_other)
                     if w_z > wmax:
                         counts[8] += 1
                         continue

@@ -409,8 +409,9 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
     im0 = _column(m, "no_load_current_a", "motors")
     um0 = _column(m, "no_load_voltage_v", "motors")
     rm = _column(m, "resistance_ohm", "motors")
+    ke = np.ascontiguousarray(motor.back_emf_constant(kv, im0, um0, rm), float)
     mot = {
-        "ke": np.ascontiguousarray(motor.back_emf_constant(kv, im0, um0, rm), float),
+        "ke": ke, "kt": np.ascontiguousarray(motor.torque_constant(ke), float),
         "im0": im0, "rm": rm,
         "mass": _column(m, "mass_kg", "motors"), "cost": _column(m, "cost_usd", "motors"),
         "wmax": _column(m, "max_speed_rpm", "motors") * RPM,
@@ -596,7 +597,7 @@ def search(
                         _n, options.thesis_mode, options.battery_in_factor, method, prep.opt,
                         prep.prop["d"], prep.prop["ct"], prep.prop["cm"], prep.prop["mass"],
                         prep.prop["cost"], _af, _area,
-                        prep.motor["ke"], prep.motor["im0"], prep.motor["rm"],
+                        prep.motor["ke"], prep.motor["kt"], prep.motor["im0"], prep.motor["rm"],
                         prep.motor["mass"], prep.motor["cost"], prep.motor["wmax"],
                         prep.esc["re"], prep.esc["imax"], prep.esc["mass"], prep.esc["cost"],
                         prep.battery["cb"], prep.battery["ub"], prep.battery["ibmax"],

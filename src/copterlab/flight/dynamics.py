@@ -69,7 +69,7 @@ def _wrench(s, M, n):
     tz = 0.0
     for i in range(n):
         w = s[N_BODY + i]
-        u = w * w
+        u = w * abs(w)
         f += M[0, i] * u
         tx += M[1, i] * u
         ty += M[2, i] * u

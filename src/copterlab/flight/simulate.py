@@ -328,7 +328,6 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
                 for i in range(n):
                     u = inv[i, 0] * f + inv[i, 1] * tx + inv[i, 2] * ty + inv[i, 3] * tz
                     if u < 0.0 and clamp_neg_only:
-                        u = 0.0
                         summary[S_NEG_CLAMPS] += 1.0
                     elif not clamp_neg_only:
                         if u < cp[C.C_USQ_MIN]:
@@ -337,7 +336,7 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
                         elif u > cp[C.C_USQ_MAX]:
                             u = cp[C.C_USQ_MAX]
                             cut = True
-                    w_cmd[i] = math.sqrt(u)
+                    w_cmd[i] = math.sqrt(u) if u >= 0 else -math.sqrt(-u)
                 if cut:
                     summary[S_SAT_EVENTS] += 1.0
                 if ramp:  # eq 4.24 with absolute time: the rotor speed is set, not lagged

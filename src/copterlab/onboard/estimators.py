@@ -54,7 +54,7 @@ class EstimatorError(CopterlabError):
     """An estimator was given an impossible input (negative or non-finite time step)."""
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class AttitudeEstimate:
     """Output of one estimator update.
 
@@ -137,6 +137,35 @@ def _cf_step(q, bias, gyro, accel, dt, kp, ki, g, band, bias_limit, saturated, o
 
 
 @numba.njit(cache=True)
+def _mm(A, B, C):
+    """C = A @ B with plain loops (no BLAS call, no allocation: small matrices)."""
+    n, m = A.shape
+    p = B.shape[1]
+    for i in range(n):
+        for j in range(p):
+            s = 0.0
+            for k in range(m):
+                s += A[i, k] * B[k, j]
+            C[i, j] = s
+
+
+@numba.njit(cache=True)
+def _inv3(S, out):
+    """Inverse of a 3×3 matrix by cofactors."""
+    a, b, c = S[0, 0], S[0, 1], S[0, 2]
+    d, e, f = S[1, 0], S[1, 1], S[1, 2]
+    g, h, k = S[2, 0], S[2, 1], S[2, 2]
+    A = e * k - f * h
+    B = -(d * k - f * g)
+    C = d * h - e * g
+    det = a * A + b * B + c * C
+    inv = 1.0 / det
+    out[0, 0], out[0, 1], out[0, 2] = A * inv, -(b * k - c * h) * inv, (b * f - c * e) * inv
+    out[1, 0], out[1, 1], out[1, 2] = B * inv, (a * k - c * g) * inv, -(a * f - c * d) * inv
+    out[2, 0], out[2, 1], out[2, 2] = C * inv, -(a * h - b * g) * inv, (a * e - b * d) * inv
+
+
+@numba.njit(cache=True)
 def _ekf_step(q, bias, P, gyro, accel, dt, gyro_var_density, bias_var_density, accel_var,
               adapt_gain, g, saturated, bias_limit, out):
     """Multiplicative EKF step, in place on q (4,), bias (3,), P (6, 6); writes out (8,) =
@@ -144,6 +173,7 @@ def _ekf_step(q, bias, P, gyro, accel, dt, gyro_var_density, bias_var_density, a
     w = np.empty(3)
     for i in range(3):
         w[i] = gyro[i] - bias[i]
+    T = np.empty((6, 6))
     # --- predict: nominal state, then P = F P Fᵀ + Q with
     # F = [[I − [ω×]dt, −I·dt], [0, I]] (body-frame error, δθ̇ = −ω×δθ − δb − n_g)
     if dt > 0.0:
@@ -154,7 +184,8 @@ def _ekf_step(q, bias, P, gyro, accel, dt, gyro_var_density, bias_var_density, a
         F[2, 0], F[2, 1] = w[1] * dt, -w[0] * dt
         for i in range(3):
             F[i, 3 + i] = -dt
-        P[:, :] = F @ P @ F.T
+        _mm(F, P, T)
+        _mm(T, F.T, P)
         for i in range(3):
             P[i, i] += gyro_var_density * dt
             P[3 + i, 3 + i] += bias_var_density * dt
@@ -174,14 +205,33 @@ def _ekf_step(q, bias, P, gyro, accel, dt, gyro_var_density, bias_var_density, a
         H[2, 0], H[2, 1] = -g * vy, g * vx
         y = np.empty(3)
         y[0], y[1], y[2] = ax - g * vx, ay - g * vy, az - g * vz
-        PHt = P @ H.T
-        S = H @ PHt
+        PHt = np.empty((6, 3))
+        _mm(P, H.T, PHt)
+        S = np.empty((3, 3))
+        _mm(H, PHt, S)
         for i in range(3):
             S[i, i] += r
-        K = PHt @ np.linalg.inv(S)
-        dx = K @ y
-        IKH = np.eye(6) - K @ H
-        P[:, :] = IKH @ P @ IKH.T + r * (K @ K.T)  # Joseph form
+        Si = np.empty((3, 3))
+        _inv3(S, Si)
+        K = np.empty((6, 3))
+        _mm(PHt, Si, K)
+        dx = np.zeros(6)
+        for i in range(6):
+            for k in range(3):
+                dx[i] += K[i, k] * y[k]
+        IKH = np.empty((6, 6))
+        _mm(K, H, IKH)
+        for i in range(6):
+            for j in range(6):
+                IKH[i, j] = (1.0 if i == j else 0.0) - IKH[i, j]
+        _mm(IKH, P, T)
+        _mm(T, IKH.T, P)
+        for i in range(6):  # Joseph form: + K·r·Kᵀ
+            for j in range(6):
+                s = 0.0
+                for k in range(3):
+                    s += K[i, k] * K[j, k]
+                P[i, j] += r * s
         q[:] = nb_quat_integrate(q, dx[0:3], 1.0)  # q ⊗ exp(½·δθ)
         for i in range(3):
             b = bias[i] + dx[3 + i]
@@ -260,14 +310,10 @@ class _Base:
         return (float(b[0]), float(b[1]), float(b[2]))
 
     def _estimate(self, t: float, out, tilt_std: float) -> AttitudeEstimate:
-        q, b = self._q, self._bias
-        return AttitudeEstimate(
-            time_s=t, roll=float(out[0]), pitch=float(out[1]), yaw=float(out[2]),
-            quaternion=(float(q[0]), float(q[1]), float(q[2]), float(q[3])),
-            omega_b=(float(out[3]), float(out[4]), float(out[5])),
-            gyro_bias_rad_s=(float(b[0]), float(b[1]), float(b[2])),
-            accel_trust=float(out[6]), tilt_std_rad=tilt_std,
-        )
+        o = out.tolist()
+        return AttitudeEstimate(t, o[0], o[1], o[2], tuple(self._q.tolist()),
+                                (o[3], o[4], o[5]), tuple(self._bias.tolist()), o[6],
+                                tilt_std)
 
 
 class ComplementaryFilter(_Base):

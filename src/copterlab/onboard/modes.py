@@ -260,6 +260,9 @@ def imu_sample_plausible(
     return True
 
 
+#: Slack on time comparisons [s], so that decimal time steps compare as written.
+_TIME_EPS_S = 1e-9
+
 #: Fraction of the take-off altitude at which TAKING_OFF becomes FLYING.
 TAKEOFF_REACHED_FRACTION = 0.95
 
@@ -394,7 +397,7 @@ class FlightModeMachine:
         if last is not None:
             age = t - last
             timeout = p.get_float("FS_GCS_TIMEOUT")
-            if age > timeout:
+            if age > timeout + _TIME_EPS_S:
                 if not self._gcs_fs_latched:
                     self._gcs_fs_latched = True
                     self._failsafe_action(t, FailsafeAction(p.get_int("FS_GCS_ACT")),
@@ -430,7 +433,7 @@ class FlightModeMachine:
         if last is None or not math.isfinite(last):
             return "no IMU data"
         age = t - last
-        if age > timeout:
+        if age > timeout + _TIME_EPS_S:
             if not inputs.imu_plausible:
                 return f"IMU data implausible for {age * 1e3:.0f} ms"
             return f"IMU timeout ({age * 1e3:.0f} ms)"
@@ -456,7 +459,7 @@ class FlightModeMachine:
             return ""
         if self._batt_low_since is None:
             self._batt_low_since = t
-        if t - self._batt_low_since >= self._p.get_float("FS_BATT_TIME"):
+        if t - self._batt_low_since >= self._p.get_float("FS_BATT_TIME") - _TIME_EPS_S:
             return reason
         return ""
 

@@ -23,9 +23,9 @@ array and return a new array, for the simulator's own njit loops. Only Shepperd'
 matrix-to-quaternion method branches; its numpy wrapper loops over the njit kernel.
 
 The numpy functions raise :class:`EulerSingularityError` at gimbal lock. The ``nb_*``
-kernels never raise: ``nb_matrix_to_euler_zxy`` returns the angles computed with the
-convention ψ = 0 at gimbal lock (φ = ±π/2, then θ absorbs the whole rotation about the
-vertical) and ``nb_body_rates_to_euler_rates`` divides by cos φ; callers check
+kernels never raise: ``nb_matrix_to_euler_zxy`` returns the angles with the convention
+ψ = 0 at gimbal lock (φ = ±π/2, θ takes the whole remaining rotation, so the angles still
+reproduce R) and ``nb_body_rates_to_euler_rates`` divides by cos φ; callers check
 :func:`nb_euler_singular` / :func:`nb_roll_singular` first.
 """
 
@@ -202,10 +202,15 @@ def nb_roll_singular(phi):
 def nb_matrix_to_euler_zxy(R):
     """ZXY angles [φ, θ, ψ] [rad] of a (3, 3) R_eb → new (3,) array. Never raises.
 
-    At gimbal lock (check :func:`nb_euler_singular` first) the result is whatever the
-    atan2 formulas give on the rounded entries: finite, but not a meaningful split of θ/ψ.
+    At gimbal lock (|cos φ| < 1e-9, :func:`nb_euler_singular`) only θ ± ψ is defined; the
+    kernel then returns φ = ±π/2, ψ = 0 and θ = atan2(r13, r11), which reproduces R.
     """
-    phi, theta, psi, _ = _matrix_to_euler_nb(R[0, 1], R[1, 1], R[2, 0], R[2, 1], R[2, 2])
+    phi, theta, psi, cos_phi = _matrix_to_euler_nb(R[0, 1], R[1, 1], R[2, 0], R[2, 1],
+                                                   R[2, 2])
+    if cos_phi < EULER_SINGULARITY_TOL:
+        # gimbal lock: R = [[c, 0, s], [s·sφ, 0, −c·sφ], [0, sφ, 0]] with c, s of θ ± ψ
+        theta = math.atan2(R[0, 2], R[0, 0])
+        psi = 0.0
     out = np.empty(3)
     out[0], out[1], out[2] = phi, theta, psi
     return out
@@ -325,13 +330,9 @@ def nb_euler_zxy_to_quat(phi, theta, psi):
 
 @numba.njit(cache=True)
 def nb_quat_to_euler_zxy(q):
-    """ZXY angles [φ, θ, ψ] [rad] of a (4,) quaternion → (3,). Never raises; see
-    :func:`nb_matrix_to_euler_zxy` (check ``nb_euler_singular(nb_quat_to_matrix(q))``)."""
-    r = _quat_to_matrix_nb(q[0], q[1], q[2], q[3])
-    phi, theta, psi, _ = _matrix_to_euler_nb(r[1], r[4], r[6], r[7], r[8])
-    out = np.empty(3)
-    out[0], out[1], out[2] = phi, theta, psi
-    return out
+    """ZXY angles [φ, θ, ψ] [rad] of a (4,) quaternion → (3,). Never raises; same gimbal-lock
+    convention as :func:`nb_matrix_to_euler_zxy`."""
+    return nb_matrix_to_euler_zxy(nb_quat_to_matrix(q))
 
 
 @numba.njit(cache=True)

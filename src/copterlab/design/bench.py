@@ -1,0 +1,288 @@
+"""Virtual thrust stand: the table of a manufacturer's test report for one motor,
+propeller, ESC and supply voltage (``copterlab bench``, ``docs/measured-data.md``).
+
+For each throttle u the ESC feeds the motor U_e0 = σ(u)·U_b, with σ the ESC's throttle map
+(the thesis's σ = u unless the ESC has a calibrated map). The rotor runs where
+U_e0 = K_E·ω + (R_m + R_e)·I_m, I_m = M(ω)/K_T + I_m0 (eqs 3.12-3.13); at u = 1 with the
+linear map this is exactly ``physics.powertrain.full_throttle_speed``. The table gives the
+speed, thrust, supply current I_e = σ·I_m (eq 3.15), electrical power U_b·I_e and
+efficiency thrust [g] / power [W].
+
+The propeller may use the thesis formula, the UIUC refit or a measured table
+(``copterlab.measured.measured_propeller``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from copterlab.errors import CopterlabError
+from copterlab.measured.operating import (
+    SEA_LEVEL_AIR_DENSITY,
+    MotorConstants,
+    OperatingPoints,
+    ThrottleMap,
+    operating_at_speed,
+    operating_at_voltage_fraction,
+)
+from copterlab.physics.constants import GRAVITY
+from copterlab.units import GRAM, RPM
+
+DEFAULT_THROTTLES = (0.5, 0.65, 0.75, 0.85, 1.0)
+"""Throttle settings of a typical manufacturer's test report [-]."""
+
+
+@dataclass(frozen=True, eq=False)
+class BenchTable:
+    """A virtual thrust-stand table (arrays of shape (k,), one entry per throttle).
+
+    Attributes
+    ----------
+    motor, propeller, esc : str
+        Labels of the components.
+    propeller_model : str
+        ``"formula"``, ``"refit"``, ``"measured"`` or ``"calibration"``.
+    supply_voltage_v : float
+        U_b [V].
+    air_density_kg_m3 : float
+        ρ [kg/m³].
+    throttle : ndarray
+        Throttle command u [-].
+    points : OperatingPoints
+        Voltage fraction σ, speed, thrust, torque, motor and supply current, power.
+    """
+
+    motor: str
+    propeller: str
+    esc: str
+    propeller_model: str
+    supply_voltage_v: float
+    air_density_kg_m3: float
+    throttle: np.ndarray
+    points: OperatingPoints
+
+    @property
+    def speed_rpm(self) -> np.ndarray:
+        """Speed [rpm]."""
+        return np.atleast_1d(self.points.speed_rad_s) / RPM
+
+    @property
+    def thrust_g(self) -> np.ndarray:
+        """Thrust in grams-force, T/g with the thesis's g = 9.81 m/s² [g]."""
+        return np.atleast_1d(self.points.thrust_n) / GRAVITY / GRAM
+
+    @property
+    def efficiency_g_per_w(self) -> np.ndarray:
+        """Thrust [g] per electrical power [W] (0 where no power flows)."""
+        power = np.atleast_1d(self.points.power_w)
+        safe = np.where(power > 0, power, 1.0)
+        return np.where(power > 0, self.thrust_g / safe, 0.0)
+
+    def to_dataframe(self):
+        """One row per throttle: ``throttle, voltage_fraction, speed_rpm, thrust_n, thrust_g,
+        torque_nm, motor_current_a, current_a, power_w, efficiency_g_per_w``."""
+        import pandas as pd
+
+        p = self.points
+        return pd.DataFrame({
+            "throttle": np.atleast_1d(self.throttle),
+            "voltage_fraction": np.atleast_1d(p.voltage_fraction),
+            "speed_rpm": self.speed_rpm,
+            "thrust_n": np.atleast_1d(p.thrust_n),
+            "thrust_g": self.thrust_g,
+            "torque_nm": np.atleast_1d(p.torque_nm),
+            "motor_current_a": np.atleast_1d(p.motor_current_a),
+            "current_a": np.atleast_1d(p.current_a),
+            "power_w": np.atleast_1d(p.power_w),
+            "efficiency_g_per_w": self.efficiency_g_per_w,
+        })
+
+    def to_dict(self) -> dict:
+        """JSON document ``{"points": [{"throttle", "speed_rpm", "thrust_n", "current_a",
+        "power_w", "efficiency_g_per_w"}], ...}`` plus the conditions of the test."""
+        frame = self.to_dataframe()
+        keys = ["throttle", "speed_rpm", "thrust_n", "thrust_g", "current_a", "power_w",
+                "efficiency_g_per_w", "voltage_fraction", "torque_nm", "motor_current_a"]
+        return {
+            "motor": self.motor, "propeller": self.propeller, "esc": self.esc,
+            "propeller_model": self.propeller_model,
+            "supply_voltage_v": self.supply_voltage_v,
+            "air_density_kg_m3": self.air_density_kg_m3,
+            "points": [{k: float(row[k]) for k in keys} for _, row in frame.iterrows()],
+        }
+
+    def write_json(self, path) -> Path:
+        """Write :meth:`to_dict` as JSON atomically (temp file, then rename)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                json.dump(self.to_dict(), f, indent=2)
+                f.write("\n")
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        return path
+
+
+def _check(supply_voltage_v, air_density_kg_m3, esc_resistance_ohm):
+    for label, v, ok in (("supply voltage", supply_voltage_v, supply_voltage_v > 0),
+                         ("air density", air_density_kg_m3, air_density_kg_m3 > 0),
+                         ("ESC resistance", esc_resistance_ohm, esc_resistance_ohm >= 0)):
+        if not (np.isfinite(v) and ok):
+            raise CopterlabError(f"bench: {label} {v!r} is out of range")
+
+
+def bench(motor: MotorConstants, propeller, supply_voltage_v: float,
+          throttle=DEFAULT_THROTTLES, esc_resistance_ohm: float = 0.0,
+          throttle_map: ThrottleMap | None = None,
+          air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY, esc: str = "ideal ESC",
+          propeller_model: str | None = None) -> BenchTable:
+    """Predict a thrust-stand table at throttle settings.
+
+    Parameters
+    ----------
+    motor : MotorConstants
+    propeller : ConstantPropeller or MeasuredPropeller
+    supply_voltage_v : float
+        U_b [V].
+    throttle : sequence of float
+        Throttle commands u ∈ [0, 1] [-] (default 50, 65, 75, 85, 100 %).
+    esc_resistance_ohm : float
+        R_e [Ω] (0: an ideal ESC).
+    throttle_map : ThrottleMap or None
+        σ(u); None: the thesis's σ = u.
+    air_density_kg_m3 : float
+        ρ [kg/m³] (default ISA sea level 1.225).
+    """
+    _check(supply_voltage_v, air_density_kg_m3, esc_resistance_ohm)
+    u = np.atleast_1d(np.asarray(throttle, dtype=float))
+    if u.size == 0 or not np.all(np.isfinite(u)) or u.min() < 0 or u.max() > 1:
+        raise CopterlabError(f"bench: throttle values must lie in [0, 1], got {u.tolist()}")
+    tmap = throttle_map if throttle_map is not None else ThrottleMap.linear()
+    sigma = np.asarray(tmap.voltage_fraction_at(u), float)
+    points = operating_at_voltage_fraction(sigma, propeller, motor, supply_voltage_v,
+                                           air_density_kg_m3, esc_resistance_ohm)
+    return BenchTable(motor.name, propeller.name, esc, propeller_model or _model_of(propeller),
+                      float(supply_voltage_v), float(air_density_kg_m3), u, points)
+
+
+def bench_at_speeds(motor: MotorConstants, propeller, supply_voltage_v: float, speed_rad_s,
+                    esc_resistance_ohm: float = 0.0, throttle_map: ThrottleMap | None = None,
+                    air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY, esc: str = "ideal ESC",
+                    propeller_model: str | None = None) -> BenchTable:
+    """The same table at given rotor speeds (e.g. the speeds of a measured sweep).
+
+    The throttle column is the command that gives the needed voltage fraction through the
+    map (inverse, clamped to [0, 1]); a ``voltage_fraction`` above 1 means the speed is out
+    of reach on this supply.
+    """
+    _check(supply_voltage_v, air_density_kg_m3, esc_resistance_ohm)
+    w = np.atleast_1d(np.asarray(speed_rad_s, dtype=float))
+    if w.size == 0 or not np.all(np.isfinite(w)) or w.min() < 0:
+        raise CopterlabError("bench: speeds must be finite and >= 0")
+    points = operating_at_speed(w, propeller, motor, supply_voltage_v, air_density_kg_m3,
+                                esc_resistance_ohm)
+    tmap = throttle_map if throttle_map is not None else ThrottleMap.linear()
+    u = np.asarray(tmap.throttle_for(np.asarray(points.voltage_fraction)), float)
+    return BenchTable(motor.name, propeller.name, esc, propeller_model or _model_of(propeller),
+                      float(supply_voltage_v), float(air_density_kg_m3), u, points)
+
+
+def _model_of(propeller) -> str:
+    return "measured" if not propeller.is_constant else propeller.source
+
+
+@dataclass(frozen=True)
+class BenchSetup:
+    """Components of a bench run taken from a catalog."""
+
+    motor: MotorConstants
+    propeller: object
+    esc_resistance_ohm: float
+    throttle_map: ThrottleMap | None
+    esc: str
+    propeller_model: str
+
+
+def _label(row, kind: str, rid: int) -> str:
+    name = row.get("name") if hasattr(row, "get") else None
+    if isinstance(name, str) and name.strip():
+        return f"{kind} {rid} ({name.strip()})"
+    return f"{kind} {rid}"
+
+
+def setup_from_catalog(catalog, motor_id: int, propeller_id: int, esc_id: int | None = None,
+                       propeller_model: str = "auto", fallback: str = "formula",
+                       directory=None) -> BenchSetup:
+    """Motor, propeller and ESC of a catalog for :func:`bench`.
+
+    Parameters
+    ----------
+    catalog : Catalog
+        From ``copterlab.catalog.load_catalog``.
+    motor_id, propeller_id : int
+        Catalog ids.
+    esc_id : int or None
+        ESC id (its resistance, and its throttle map if the folder has one); None: an ideal
+        ESC (R_e = 0, σ = u).
+    propeller_model : {"auto", "formula", "refit", "measured"}
+        ``auto``: the measured table of the propeller if the catalog folder has one
+        (``measured_propellers.csv``), else ``fallback``.
+    directory : path or None
+        Catalog folder for the side files (default: ``catalog.source``).
+    """
+    from copterlab.measured.catalog_rows import read_throttle_maps
+    from copterlab.measured.measured_propeller import propeller_model as make_model
+    from copterlab.measured.measured_propeller import read_catalog_measured
+
+    folder = directory if directory is not None else catalog.source
+    for kind, table, rid in (("motor", catalog.motors, motor_id),
+                             ("propeller", catalog.propellers, propeller_id)):
+        if rid not in table.index:
+            raise CopterlabError(f"catalog {catalog.source} has no {kind} with id {rid} "
+                                 f"(ids {int(table.index.min())}-{int(table.index.max())})")
+    mrow = catalog.motors.loc[motor_id]
+    motor = MotorConstants.from_catalog_row(mrow, _label(mrow, "motor", motor_id))
+    prow = catalog.propellers.loc[propeller_id]
+    measured = read_catalog_measured(folder, catalog.propellers)
+    model = make_model(float(prow["diameter_m"]), float(prow["pitch_m"]), int(prow["blades"]),
+                       propeller_model, measured.get(int(propeller_id)), fallback,
+                       name=_label(prow, "propeller", propeller_id))
+    if not model.is_constant:
+        model = type(model)(_label(prow, "propeller", propeller_id), model.diameter_m,
+                            model.pitch_m, model.blades, model.speed_rad_s, model.thrust_coeff,
+                            model.torque_coeff, model.source)
+    if esc_id is None:
+        return BenchSetup(motor, model, 0.0, None, "ideal ESC", _model_of(model))
+    if esc_id not in catalog.escs.index:
+        raise CopterlabError(f"catalog {catalog.source} has no ESC with id {esc_id}")
+    erow = catalog.escs.loc[esc_id]
+    tmap = read_throttle_maps(folder).get(int(esc_id))
+    return BenchSetup(motor, model, float(erow["resistance_ohm"]), tmap,
+                      _label(erow, "ESC", esc_id), _model_of(model))
+
+
+def bench_catalog(catalog, motor_id: int, propeller_id: int, supply_voltage_v: float,
+                  esc_id: int | None = None, throttle=DEFAULT_THROTTLES,
+                  propeller_model: str = "auto", fallback: str = "formula",
+                  air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
+                  speeds_rad_s=None) -> BenchTable:
+    """:func:`bench` (or :func:`bench_at_speeds` if ``speeds_rad_s`` is given) for catalog
+    components; see :func:`setup_from_catalog`."""
+    s = setup_from_catalog(catalog, motor_id, propeller_id, esc_id, propeller_model, fallback)
+    if speeds_rad_s is not None:
+        return bench_at_speeds(s.motor, s.propeller, supply_voltage_v, speeds_rad_s,
+                               s.esc_resistance_ohm, s.throttle_map, air_density_kg_m3, s.esc,
+                               s.propeller_model)
+    return bench(s.motor, s.propeller, supply_voltage_v, throttle, s.esc_resistance_ohm,
+                 s.throttle_map, air_density_kg_m3, s.esc, s.propeller_model)

@@ -1,0 +1,265 @@
+"""Catalog rows from a calibration, and the measured side files of a catalog folder.
+
+``copterlab calibrate --out DIR`` writes a complete catalog folder: the base catalog (the
+thesis catalog unless ``--catalog`` names another) with three rows appended, each with the
+next free id of its table,
+
+- ``motors.csv``: the calibrated motor. Its ``kv_rpm_per_v`` is chosen so that eq 3.12
+  gives back the fitted K_E with ``no_load_voltage_v`` = the test voltage:
+  K_V0 = (U_m0 − I_m0·R_m)/(K_E·U_m0) (in rpm/V); ``resistance_ohm`` is the fitted series
+  resistance minus the ESC's;
+- ``escs.csv``: the ESC of the test, with the resistance given (default 0: all of it is in
+  the motor row, since only the sum is identifiable);
+- ``propellers.csv``: the propeller, whose ``name`` links it to its measured table,
+
+plus two side files the component tables do not have columns for:
+
+- ``measured_propellers.csv``: C_T(ω), C_P(ω) tables in UIUC shape, linked by ``PropName``
+  = the catalog propeller's ``name`` (see
+  :func:`copterlab.measured.measured_propeller.read_catalog_measured`);
+- ``throttle_maps.csv``: ``esc_id, throttle, voltage_fraction`` knots of each calibrated
+  ESC's throttle map (:func:`read_throttle_maps`).
+
+Side files of the base catalog are carried over. Mass and cost cannot be measured on a
+thrust stand; unless given they are placeholders (1 g, 1 USD) and the rows' ``note`` says
+so. Every file is written atomically.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from copterlab.measured import MeasuredDataError
+from copterlab.measured.measured_propeller import (
+    MEASURED_FILE,
+    MeasuredPropeller,
+    write_measured_propellers,
+)
+from copterlab.measured.motor_fit import Calibration
+from copterlab.measured.operating import ThrottleMap
+from copterlab.units import INCH, RPM
+
+THROTTLE_MAP_FILE = "throttle_maps.csv"
+"""Name of the ESC throttle-map table inside a catalog folder."""
+
+PLACEHOLDER_MASS_KG = 1e-3
+PLACEHOLDER_COST_USD = 1.0
+
+
+@dataclass(frozen=True)
+class CalibratedCatalog:
+    """Where :func:`write_calibrated_catalog` put the calibrated components.
+
+    Attributes
+    ----------
+    directory : Path
+        The catalog folder written.
+    motor_id, propeller_id, esc_id : int
+        Ids of the appended rows.
+    motor_name, propeller_name, esc_name : str
+        Their ``name`` cells.
+    placeholders : tuple of str
+        Columns filled with placeholders (``"motor mass_kg"``, ...).
+    """
+
+    directory: Path
+    motor_id: int
+    propeller_id: int
+    esc_id: int
+    motor_name: str
+    propeller_name: str
+    esc_name: str
+    placeholders: tuple[str, ...]
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def read_throttle_maps(directory) -> dict[int, ThrottleMap]:
+    """Throttle maps of a catalog folder (``throttle_maps.csv``), keyed by ESC id; empty
+    if the folder has none."""
+    import pandas as pd
+
+    if directory is None:
+        return {}
+    path = Path(directory) / THROTTLE_MAP_FILE
+    if not path.is_file():
+        return {}
+    frame = pd.read_csv(path)
+    missing = [c for c in ("esc_id", "throttle", "voltage_fraction") if c not in frame.columns]
+    if missing:
+        raise MeasuredDataError(f"{path}, line 1: missing column(s) {', '.join(missing)}")
+    for col in ("esc_id", "throttle", "voltage_fraction"):
+        values = pd.to_numeric(frame[col], errors="coerce")
+        bad = values.isna() | ~np.isfinite(values.to_numpy(float, na_value=np.nan))
+        if bad.any():
+            i = int(np.argmax(bad.to_numpy()))
+            raise MeasuredDataError(f"{path}, line {i + 2}, column {col}: "
+                                    f"{frame[col].iloc[i]!r} is not a finite number")
+        frame[col] = values
+    maps = {}
+    for esc_id, rows in frame.groupby("esc_id", sort=False):
+        try:
+            maps[int(esc_id)] = ThrottleMap(rows["throttle"].to_numpy(),
+                                            rows["voltage_fraction"].to_numpy(), str(path))
+        except MeasuredDataError as e:
+            raise MeasuredDataError(f"{path}, esc_id {int(esc_id)}: {e}") from None
+    return maps
+
+
+def _next_id(frame) -> int:
+    return int(frame.index.max()) + 1 if len(frame) else 1
+
+
+def _append(frame, row_id: int, values: dict):
+    import pandas as pd
+
+    row = pd.DataFrame([values], index=pd.Index([row_id], name=frame.index.name or "id"))
+    out = pd.concat([frame, row], axis=0)
+    out.index.name = "id"
+    return out
+
+
+def _ceil(value: float, step: float) -> float:
+    return math.ceil(value / step - 1e-9) * step
+
+
+def write_calibrated_catalog(calibration: Calibration, directory, base=None,
+                             name: str = "calibrated", esc_resistance_ohm: float = 0.0,
+                             motor_mass_kg: float | None = None,
+                             motor_cost_usd: float | None = None,
+                             propeller_mass_kg: float | None = None,
+                             propeller_cost_usd: float | None = None,
+                             esc_mass_kg: float | None = None,
+                             esc_cost_usd: float | None = None,
+                             motor_max_current_a: float | None = None,
+                             esc_max_current_a: float | None = None,
+                             max_speed_rpm: float | None = None) -> CalibratedCatalog:
+    """Write the base catalog plus the calibrated motor, ESC and propeller (module doc).
+
+    Parameters
+    ----------
+    calibration : Calibration
+    directory : path
+        Output catalog folder (created; existing tables in it are replaced).
+    base : path or None
+        Base catalog folder (None: the thesis catalog).
+    name : str
+        Stem of the new rows' names: ``"<name> motor"``, ``"<name> ESC"``,
+        ``"<name> propeller <D>x<P>"``.
+    esc_resistance_ohm : float
+        Part of the fitted series resistance that belongs to the ESC [Ω].
+    motor_mass_kg, motor_cost_usd, propeller_mass_kg, propeller_cost_usd, esc_mass_kg,
+    esc_cost_usd : float or None
+        Mass [kg] and cost [USD]; None: placeholder (1 g, 1 USD), noted.
+    motor_max_current_a : float or None
+        I_mMAX [A]; None: the largest motor current of the sweep, rounded up to 0.1 A.
+    esc_max_current_a : float or None
+        I_eMAX [A]; None: 1.2·I_mMAX rounded up to 1 A (so the pair passes the thesis check).
+    max_speed_rpm : float or None
+        N_max [rpm]; None: the highest measured speed rounded up to 100 rpm.
+    """
+    from copterlab.catalog import load_catalog, thesis_catalog_dir
+
+    m = calibration.motor
+    if not 0 <= esc_resistance_ohm <= m.resistance_ohm:
+        raise MeasuredDataError(
+            f"ESC resistance {esc_resistance_ohm:g} Ω must lie within 0 and the fitted series "
+            f"resistance {m.resistance_ohm:.4g} Ω")
+    base_dir = Path(base) if base is not None else thesis_catalog_dir()
+    cat = load_catalog(base)
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+
+    run = calibration.points[calibration.points["running"]]
+    motor_current = (run["torque_nm"].to_numpy() + calibration.no_load_torque_nm) / \
+        m.back_emf_constant_v_s_rad
+    imax = motor_max_current_a if motor_max_current_a is not None else _ceil(
+        float(motor_current.max()), 0.1)
+    emax = esc_max_current_a if esc_max_current_a is not None else _ceil(1.2 * imax, 1.0)
+    nmax = max_speed_rpm if max_speed_rpm is not None else _ceil(
+        float(run["speed_rpm"].max()), 100.0)
+    placeholders = []
+
+    def value(given, label):
+        if given is None:
+            placeholders.append(label)
+            return PLACEHOLDER_MASS_KG if label.endswith("mass_kg") else PLACEHOLDER_COST_USD
+        return float(given)
+
+    u0 = calibration.supply_voltage_v
+    r_motor = m.resistance_ohm - esc_resistance_ohm
+    kv = (u0 - m.no_load_current_a * r_motor) / (m.back_emf_constant_v_s_rad * RPM * u0)
+    d, h = calibration.propeller.diameter_m, calibration.propeller.pitch_m
+    origin = (f"calibrated from {Path(calibration.source).name} at {u0:g} V")
+    motor_id, esc_id, prop_id = (_next_id(cat.motors), _next_id(cat.escs),
+                                 _next_id(cat.propellers))
+    motor_name = f"{name} motor"
+    esc_name = f"{name} ESC"
+    prop_name = f"{name} propeller {d / INCH:g}x{h / INCH:g}"
+
+    motor_row = {"kv_rpm_per_v": kv, "max_current_a": imax,
+                 "no_load_current_a": m.no_load_current_a, "no_load_voltage_v": u0,
+                 "resistance_ohm": r_motor,
+                 "mass_kg": value(motor_mass_kg, "motor mass_kg"),
+                 "cost_usd": value(motor_cost_usd, "motor cost_usd"),
+                 "max_speed_rpm": nmax, "name": motor_name}
+    esc_row = {"max_current_a": emax, "resistance_ohm": esc_resistance_ohm,
+               "mass_kg": value(esc_mass_kg, "esc mass_kg"),
+               "cost_usd": value(esc_cost_usd, "esc cost_usd"), "name": esc_name}
+    prop_row = {"diameter_m": d, "pitch_m": h, "blades": calibration.propeller.blades,
+                "mass_kg": value(propeller_mass_kg, "propeller mass_kg"),
+                "cost_usd": value(propeller_cost_usd, "propeller cost_usd"),
+                "name": prop_name}
+    for row, kind in ((motor_row, "motor"), (esc_row, "esc"), (prop_row, "propeller")):
+        mine = [p.split()[1] for p in placeholders if p.startswith(kind + " ")]
+        row["note"] = origin + (f"; {' and '.join(mine)} placeholder (not measured)"
+                                if mine else "")
+
+    tables = {"motors": _append(cat.motors, motor_id, motor_row),
+              "escs": _append(cat.escs, esc_id, esc_row),
+              "propellers": _append(cat.propellers, prop_id, prop_row),
+              "batteries": cat.batteries.copy()}
+    for table, frame in tables.items():
+        frame.index.name = "id"
+        atomic_write_text(out / f"{table}.csv", frame.to_csv())
+
+    # side files: carry over the base's, then add the calibrated ones
+    from copterlab.measured.uiuc import read_uiuc
+
+    measured: list[MeasuredPropeller] = []
+    base_measured = base_dir / MEASURED_FILE
+    if base_measured.is_file():
+        data = read_uiuc(base_measured)
+        measured.extend(data.propeller(k) for k in data.keys())
+    t = calibration.propeller_table
+    measured.append(MeasuredPropeller(prop_name, t.diameter_m, t.pitch_m, t.blades,
+                                      t.speed_rad_s, t.thrust_coeff, t.torque_coeff, t.source))
+    write_measured_propellers(out / MEASURED_FILE, measured)
+
+    maps = read_throttle_maps(base_dir)
+    maps[esc_id] = calibration.throttle_map
+    lines = ["esc_id,throttle,voltage_fraction"]
+    for eid, tm in maps.items():
+        lines += [f"{eid},{u!r},{s!r}" for u, s in zip(tm.throttle.tolist(),
+                                                       tm.voltage_fraction.tolist(),
+                                                       strict=True)]
+    atomic_write_text(out / THROTTLE_MAP_FILE, "\n".join(lines) + "\n")
+    return CalibratedCatalog(out, motor_id, prop_id, esc_id, motor_name, prop_name, esc_name,
+                             tuple(placeholders))

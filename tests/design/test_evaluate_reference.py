@@ -1,0 +1,80 @@
+"""One-build evaluation against the two published quadrotor rows of the thesis
+(propulsion spec, "Reference values"), thesis mode, at the published rounding:
+hover endurance ±0.05 min, efficiency ±0.05 points, thrust ±0.01 N, payload ±0.005 kg,
+pitch equal after rounding to 0.01 rad (the published degrees are that rounded angle),
+speed ±0.05 m/s, distance ±0.1 %, mass ±0.0005 kg, cost ±0.2 USD (appendix B prints the
+costs of motors 27-50 to one decimal, so costs come out ~0.1 USD above the table).
+"""
+
+import math
+
+import pytest
+
+from copterlab.catalog import load_catalog
+from copterlab.design.evaluate import METRIC_NAMES, evaluate_build
+from copterlab.design.options import DesignOptions
+
+REFERENCE = {
+    # (battery, esc, motor, propeller): t_hover [min], η [%], T_max [N], m_load [kg],
+    # θ_max [deg], V_max [m/s], Z_max [m], m [kg], cost [USD]
+    (32, 1, 37, 20): (21.5, 77.92, 13.68, 4.798, 81.93, 23.51, 5484.84, 0.781, 199.48),
+    (32, 6, 41, 3): (17.24, 69.46, 5.47, 1.778, 78.49, 33.74, 7579.94, 0.4525, 153.09),
+}
+
+
+@pytest.fixture(scope="module")
+def catalog():
+    return load_catalog()
+
+
+@pytest.mark.parametrize("build", list(REFERENCE))
+def test_published_row(catalog, build):
+    t, eta, thrust, payload, pitch_deg, speed, distance, mass, cost = REFERENCE[build]
+    perf = evaluate_build(catalog, *build, rotors=4, options=DesignOptions(mode="thesis"))
+    assert perf.feasible and perf.failed_checks == ()
+    assert perf.hover_endurance_min == pytest.approx(t, abs=0.05)
+    assert 100 * perf.efficiency == pytest.approx(eta, abs=0.05)
+    assert perf.max_thrust_per_rotor_n == pytest.approx(thrust, abs=0.01)
+    assert perf.payload_kg == pytest.approx(payload, abs=0.005)
+    assert round(perf.max_pitch_rad, 2) == round(math.radians(pitch_deg), 2)
+    assert perf.max_speed_m_s == pytest.approx(speed, abs=0.05)
+    assert perf.max_distance_m == pytest.approx(distance, rel=1e-3)
+    assert perf.mass_kg == pytest.approx(mass, abs=0.0005)
+    assert perf.cost_usd == pytest.approx(cost, abs=0.2)
+
+
+@pytest.mark.parametrize("build", list(REFERENCE))
+def test_default_mode_gives_the_same_numbers(catalog, build):
+    # Both published sets can hover, so default mode changes nothing (semantics, step 5).
+    thesis = evaluate_build(catalog, *build, rotors=4, options=DesignOptions(mode="thesis"))
+    default = evaluate_build(catalog, *build, rotors=4)
+    assert default.feasible
+    assert default.metrics_dict() == thesis.metrics_dict()
+
+
+def test_reference_internal_consistency(catalog):
+    # Conservation: payload = n·T_max/g − m, cos θ_max = m·g/(n·T_max) (eqs 3.26-3.27).
+    perf = evaluate_build(catalog, 32, 1, 37, 20, 4, DesignOptions(mode="thesis"))
+    lift = 4 * perf.max_thrust_per_rotor_n
+    assert perf.payload_kg == pytest.approx(lift / 9.81 - perf.mass_kg, rel=1e-12)
+    assert math.cos(perf.max_pitch_rad) == pytest.approx(perf.mass_kg * 9.81 / lift, rel=1e-12)
+    # the distance-optimal angle lies on the 0.01 rad grid below θ_max
+    k = perf.max_distance_pitch_rad / 0.01
+    assert k == pytest.approx(round(k), abs=1e-9)
+    assert perf.max_distance_pitch_rad <= perf.max_pitch_rad
+    # hover current and endurance (eq 3.18 with BMCF 0.2, 3700 mAh)
+    assert perf.hover_endurance_min == pytest.approx(
+        0.06 * 3700 * 0.8 / perf.hover_current_a, rel=1e-12)
+
+
+def test_json_shape(catalog):
+    # The JSON shape of the issue: set, feasible, failed_checks, metrics.
+    d = evaluate_build(catalog, 32, 1, 37, 20, 4).to_dict()
+    assert d["set"] == {"rotors": 4, "battery": 32, "esc": 1, "motor": 37, "propeller": 20}
+    assert d["feasible"] is True and d["failed_checks"] == []
+    assert set(METRIC_NAMES) <= set(d["metrics"])
+    for key in ("hover_endurance_min", "hover_speed_rpm", "hover_current_a", "hover_throttle",
+                "efficiency", "max_thrust_per_rotor_n", "payload_kg", "max_pitch_rad",
+                "max_speed_m_s", "max_distance_m", "mass_kg", "cost_usd"):
+        assert math.isfinite(d["metrics"][key])
+    assert 0 < d["metrics"]["efficiency"] < 1  # a fraction, not percent
