@@ -2,6 +2,8 @@
 1e-12 m (float rounding of one multiplication)."""
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from copterlab.catalog import (
     CatalogError,
@@ -95,3 +97,21 @@ def test_format_round_trips(diameter_m, pitch_m, blades, text):
     size = parse_propeller_designation(text)
     assert size.diameter_m == pytest.approx(diameter_m, abs=1e-12)
     assert size.blades == blades
+
+
+@given(st.integers(1, 600), st.integers(1, 300), st.sampled_from(["x", "X", "×", " x "]))
+def test_any_dxp_on_the_tenth_inch_grid(d_tenths, p_tenths, sep):
+    # Closed form: value [in] x 0.0254 m/in; tolerance 1e-12 m.
+    text = f"{d_tenths / 10:g}{sep}{p_tenths / 10:g}"
+    size = parse_propeller_designation(text)
+    assert size.diameter_m == pytest.approx(d_tenths / 10 * IN, abs=1e-12)
+    assert size.pitch_m == pytest.approx(p_tenths / 10 * IN, abs=1e-12)
+
+
+@given(st.integers(1, 9), st.integers(0, 9), st.integers(1, 99))
+def test_compact_rule(a, b, pitch_tenths):
+    # Documented rule: first digit 1 -> "ab" inches, else "a.b" inches; pitch "cd"/10 in.
+    size = parse_propeller_designation(f"{a}{b}{pitch_tenths:02d}")
+    expected_in = 10 * a + b if a == 1 else a + b / 10
+    assert size.diameter_m == pytest.approx(expected_in * IN, abs=1e-12)
+    assert size.pitch_m == pytest.approx(pitch_tenths / 10 * IN, abs=1e-12)

@@ -207,3 +207,14 @@ def test_docs_schema_tables_match_schema():
             assert len(rows) == 1, (name, column.name)
             if column.kind != "text":
                 assert f"| {column.rule_text} |" in rows[0], (name, column.name)
+
+
+def test_folder_with_only_a_workbook(tmp_path):
+    # A folder holding no table files but exactly one .xlsx: that workbook's sheets.
+    save_catalog(load_catalog(), tmp_path / "parts.xlsx", "workbook")
+    (tmp_path / "readme.txt").write_text("parts list")
+    catalog = load_catalog(tmp_path)
+    assert catalog.counts == {"propellers": 43, "motors": 50, "escs": 38, "batteries": 36}
+    assert catalog.source == str(tmp_path)
+    save_catalog(load_catalog(), tmp_path / "other.xlsx", "workbook")  # two: ambiguous
+    assert {p.file for p in validate_catalog(tmp_path)} == {f"{n}.*" for n in TABLES}

@@ -429,7 +429,7 @@ def test_no_dimensions_and_no_designation(thesis_copy):
     thesis_copy.set("propellers", 5, "diameter_m", "")
     problem = only_problem(thesis_copy.path)
     assert_located(problem, "propellers.csv", 5, 6, "diameter_m")
-    assert problem.message == "empty cell and no designation"
+    assert problem.message == "no value and no designation"
 
 
 def test_designation_typed_as_number_in_excel(tmp_path):
@@ -462,3 +462,30 @@ def test_xlsx_gaps_keep_sheet_row_numbers_and_named_sheet_wins(tmp_path):
         (2, 5, "cost_usd")]
     assert problems[0].message == 'value "x" is not a number'
     assert problems[1].message == "empty cell"
+
+
+@pytest.mark.parametrize(("value", "message"), [
+    (True, "value True is not a number"),
+    (pd.Timestamp("2024-01-01"), "(Timestamp) is not a number"),
+    ("1_000", 'value "1_000" is not a number'),
+    (float("nan"), "empty cell (NaN)"),
+    (None, "empty cell"),
+])
+def test_odd_cell_types_in_memory(value, message):
+    from copterlab.catalog import catalog_from_tables
+
+    thesis = load_catalog()
+    escs = thesis.escs.reset_index().astype({"mass_kg": object})
+    escs.loc[escs["id"] == 9, "mass_kg"] = value
+    with pytest.raises(CatalogValidationError) as info:
+        catalog_from_tables({name: thesis.table(name) for name in TABLES} | {"escs": escs})
+    (problem,) = info.value.problems
+    assert_located(problem, "escs", 9, 9, "mass_kg")
+    assert message in problem.message
+
+
+def test_csv_with_byte_order_mark(thesis_copy):
+    # Excel's "CSV UTF-8" export starts with a BOM; the id column must still be found.
+    path = thesis_copy.file("escs")
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
+    assert len(load_catalog(thesis_copy.path).escs) == 38

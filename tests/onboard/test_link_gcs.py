@@ -404,3 +404,41 @@ def test_link_struct_sanity():
     # the frame helper above packs MAVLink 2 frames (start byte 0xFD, 10-byte header)
     f = _frame(mav.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3))
     assert f[0] == 0xFD and struct.unpack("<B", f[1:2])[0] == len(f) - 12
+
+
+def test_link_message_interval_and_request_message(rig):
+    # ATTITUDE (id 30) at 50 Hz = 20000 us; the default is 10 Hz.
+    ack = rig.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 20000)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED
+    assert rig.link.stream_rates_hz["attitude"] == 50.0
+    rig.received.clear()
+    rig.drain(20)  # 20 steps of 10 ms = 0.2 s of simulated time
+    n_att = sum(m.get_type() == "ATTITUDE" for m in rig.received)
+    assert 10 <= n_att <= 11  # 0.2 s x 50 Hz = 10 (+1 in flight); 10 Hz would give 2
+    # -1 disables a stream; 0 restores the default; HEARTBEAT cannot be disabled.
+    assert rig.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, 36, -1).result == 0
+    assert rig.link.stream_rates_hz["servo_output"] == 0.0
+    assert rig.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 0).result == 0
+    assert rig.link.stream_rates_hz["attitude"] == 10.0
+    for bad in ((0, -1), (30, 100), (999, 1000), (math.nan, 1000), (30.5, 1000)):
+        ack = rig.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, *bad)
+        assert ack.result == mav.MAV_RESULT_DENIED, bad
+    # REQUEST_MESSAGE: AUTOPILOT_VERSION with MAVLink 2 and C-cast parameter encoding.
+    rig.gcs.mav.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, 148, 0, 0, 0, 0, 0,
+                                  0)
+    av = rig.expect("AUTOPILOT_VERSION")
+    assert av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    assert av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+    assert not av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+    rig.gcs.mav.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, 36, 0, 0, 0, 0, 0, 0)
+    rig.expect("SERVO_OUTPUT_RAW")  # sent on request although its stream is off
+    assert rig.command(mav.MAV_CMD_REQUEST_MESSAGE, 253).result == mav.MAV_RESULT_DENIED
+
+
+def test_link_command_int_takeoff(rig):
+    rig.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
+    rig.gcs.mav.command_int_send(1, 1, mav.MAV_FRAME_LOCAL_OFFSET_NED, mav.MAV_CMD_NAV_TAKEOFF,
+                                 0, 0, 0, 0, 0, 0, 0, 0, 7.5)
+    ack = rig.expect("COMMAND_ACK", lambda m: m.command == mav.MAV_CMD_NAV_TAKEOFF)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED
+    assert rig.machine.state is FlightState.TAKING_OFF and rig.machine.takeoff_altitude_m == 7.5

@@ -64,7 +64,7 @@ def air(t: float, **kw) -> ModeInputs:
 def test_modes_nominal_sequence_and_event_log():
     fm = FlightModeMachine(default_parameter_store())
     assert fm.state is S.DISARMED and fm.motor_mode is MotorMode.OFF
-    fm.step(0.0, healthy(0.0))
+    fm.step(0.5, healthy(0.5))
     assert fm.arm(0.5).accepted
     assert fm.motor_mode is MotorMode.IDLE
     assert fm.takeoff(1.0, 5.0).accepted
@@ -129,6 +129,7 @@ def test_modes_command_rules():
         assert r.status is CommandStatus.DENIED, bad
     assert fm.takeoff(0.3, math.nan).accepted  # NaN = default TKOFF_ALT
     assert fm.takeoff_altitude_m == 10.0
+    fm.step(0.35, air(0.35, altitude_m=1.0))  # climbing, not landed
     assert fm.takeoff(0.4, 5.0).status is CommandStatus.TEMPORARILY_REJECTED
     r = fm.disarm(0.5)
     assert r.status is CommandStatus.TEMPORARILY_REJECTED and "force" in r.reason
@@ -342,6 +343,24 @@ def test_modes_on_event_callback_and_failsafe_flag_cleared_on_disarm():
 _COMMANDS = ["arm", "arm_force", "disarm", "disarm_force", "takeoff", "land", "rtl", "estop"]
 
 
+def _apply(fm, cmd, t):
+    if cmd == "arm":
+        return fm.arm(t)
+    if cmd == "arm_force":
+        return fm.arm(t, force=True)
+    if cmd == "disarm":
+        return fm.disarm(t)
+    if cmd == "disarm_force":
+        return fm.disarm(t, force=True)
+    if cmd == "takeoff":
+        return fm.takeoff(t)
+    if cmd == "land":
+        return fm.land(t)
+    if cmd == "rtl":
+        return fm.return_to_home(t)
+    return fm.emergency_stop(t)
+
+
 @settings(max_examples=150, deadline=None)
 @given(st.lists(st.tuples(st.sampled_from(_COMMANDS + ["step"] * 4),
                           st.floats(0.0, 1.2), st.booleans(), st.booleans(),
@@ -360,11 +379,7 @@ def test_modes_random_sequences_keep_invariants(seq):
                                   last_gcs_heartbeat_s=t if gcs else 0.0,
                                   home_distance_m=alt))
         else:
-            r = {"arm": lambda: fm.arm(t), "arm_force": lambda: fm.arm(t, force=True),
-                 "disarm": lambda: fm.disarm(t), "disarm_force": lambda: fm.disarm(t, True),
-                 "takeoff": lambda: fm.takeoff(t), "land": lambda: fm.land(t),
-                 "rtl": lambda: fm.return_to_home(t), "estop": lambda: fm.emergency_stop(t)
-                 }[cmd]()
+            r = _apply(fm, cmd, t)
             assert r.accepted or r.reason
         # Invariants: motors off exactly in DISARMED / EMERGENCY_STOP; E-stop left only
         # by a disarm; the log is complete and in time order.

@@ -9,12 +9,14 @@ Rules (also in docs/catalog.md):
   diameter = ``ab`` inches when ``a`` is 1 ("1045" → 10 × 4.5, "1238" → 12 × 3.8),
   otherwise ``a.b`` inches ("5045" → 5.0 × 4.5, "6030" → 6.0 × 3.0, "2540" → 2.5 × 4.0).
   A leading 0 is rejected. Propellers of 20 in and more must be written ``D x P``.
-  The compact form may also carry a blade count: "5045x3".
+  The compact form may also carry a blade count: "5045x3" (four digits before an ``x``
+  are always the compact form, never a 5045-inch diameter).
 * Anything else (three or five digits, units, words) is an error: three digits such as
   "504" are ambiguous (5 × 0.4? 5 × 4?) and rare, so they are not guessed.
 """
 
 import math
+import numbers
 import re
 from dataclasses import dataclass
 
@@ -81,9 +83,9 @@ def parse_propeller_designation(text: str) -> PropellerSize:
     DesignationError
         For anything that is not one of the accepted forms, or a zero size or blade count.
     """
-    if isinstance(text, bool) or not isinstance(text, (str, int)):
+    if isinstance(text, bool) or not isinstance(text, (str, numbers.Integral)):
         raise DesignationError(f"propeller designation {text!r} is not text")
-    original = str(text)
+    original = str(int(text)) if isinstance(text, numbers.Integral) else text
     s = original.strip().lower()
     m = _COMPACT.match(s)  # first: "5045x3" is 5.0 x 4.5 with 3 blades, not 5045 x 3
     if m:

@@ -67,7 +67,8 @@ def locate_tables(path: Path) -> tuple[list[TableSource], list[CatalogProblem]]:
     path : Path
         A folder holding ``propellers``, ``motors``, ``escs`` and ``batteries`` each as
         ``.csv``, ``.xlsx`` or ``.parquet`` (file names matched case-insensitively; other
-        files are ignored), or one ``.xlsx`` workbook with a sheet per table.
+        files are ignored), or one ``.xlsx`` workbook with a sheet per table (also found
+        as the only ``.xlsx`` file of a folder that holds no table files).
 
     Returns
     -------
@@ -84,9 +85,18 @@ def locate_tables(path: Path) -> tuple[list[TableSource], list[CatalogProblem]]:
                 "a catalog is a folder of tables or one .xlsx workbook with a sheet per table")]
         return _locate_sheets(path)
     found: dict[str, list[Path]] = {name: [] for name in TABLES}
-    for entry in sorted(path.iterdir()):
+    try:
+        entries = sorted(path.iterdir())
+    except OSError as e:
+        return [], [CatalogProblem(str(path), None, None, None, f"cannot list folder: {e}")]
+    for entry in entries:
         if entry.is_file() and entry.stem.lower() in found and entry.suffix.lower() in FORMATS:
             found[entry.stem.lower()].append(entry)
+    if not any(found.values()):
+        workbooks = [e for e in entries if e.is_file() and e.suffix.lower() == ".xlsx"
+                     and not e.name.startswith(("~$", "."))]
+        if len(workbooks) == 1:  # a folder holding just one workbook: read its sheets
+            return _locate_sheets(workbooks[0])
     sources = []
     for name in TABLES:
         files = found[name]

@@ -103,7 +103,7 @@ def _check_rule(column: Column, value: float, cell) -> str | None:
 def _text(cell) -> str | float:
     if is_empty(cell):
         return np.nan
-    if isinstance(cell, float) and cell == round(cell):
+    if isinstance(cell, float) and math.isfinite(cell) and cell == round(cell):
         return str(int(cell))
     return str(cell).strip()
 
@@ -290,7 +290,7 @@ def _propeller_dimensions(record, has_designation, row_id, line, problem) -> Non
         if value is None:
             if size is None:
                 if has_designation:
-                    problem(row_id, line, name, "empty cell and no designation")
+                    problem(row_id, line, name, "no value and no designation")
                 record[name] = np.nan
             else:
                 record[name] = from_designation
@@ -314,7 +314,7 @@ def _propeller_dimensions(record, has_designation, row_id, line, problem) -> Non
             if has_designation:
                 hint = (f'designation "{designation}" gives no blade count (write e.g. '
                         f'"{designation}x2")' if size is not None else "no designation")
-                problem(row_id, line, "blades", f"empty cell and {hint}")
+                problem(row_id, line, "blades", f"no value and {hint}")
             record["blades"] = np.nan
     elif size is not None and size.blades is not None and not np.isnan(blades) and (
             blades != size.blades):

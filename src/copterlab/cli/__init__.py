@@ -15,6 +15,9 @@ app = typer.Typer(
 
 # Each command module registers itself on ``app`` when imported (one line per module).
 from copterlab.cli import catalog as _catalog  # noqa: E402,F401  # COMMANDS
+from copterlab.cli import bench as _bench  # noqa: E402,F401
+from copterlab.cli import calibrate as _calibrate  # noqa: E402,F401
+from copterlab.cli import validate as _validate  # noqa: E402,F401
 from copterlab.cli import evaluate as _evaluate  # noqa: E402,F401
 
 def main() -> None:

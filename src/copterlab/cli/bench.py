@@ -49,6 +49,7 @@ def bench(
     throttle for one motor, propeller and ESC on a supply voltage."""
     from rich.console import Console
     from rich.table import Table
+    from rich.text import Text
 
     from copterlab.errors import CopterlabError
 
@@ -67,13 +68,13 @@ def bench(
         table = Table(title=f"{result.motor}, {result.propeller} ({result.propeller_model} "
                             f"coefficients), {result.esc}, {voltage:g} V, "
                             f"ρ = {air_density:g} kg/m³", title_justify="left")
-        for name in ("throttle [%]", "σ [%]", "speed [rpm]", "thrust [N]", "thrust [g]",
-                     "current [A]", "power [W]", "efficiency [g/W]"):
-            table.add_column(name, justify="right")
+        for name in ("throttle\n[%]", "σ\n[%]", "speed\n[rpm]", "thrust\n[N]", "thrust\n[g]",
+                     "current\n[A]", "power\n[W]", "efficiency\n[g/W]"):
+            table.add_column(Text(name), justify="right")
         frame = result.to_dataframe()
         for _, r in frame.iterrows():
             table.add_row(f"{100 * r.throttle:.1f}", f"{100 * r.voltage_fraction:.1f}",
-                          f"{r.speed_rpm:,.0f}", f"{r.thrust_n:.3f}", f"{r.thrust_g:.1f}",
+                          f"{r.speed_rpm:.0f}", f"{r.thrust_n:.3f}", f"{r.thrust_g:.1f}",
                           f"{r.current_a:.3f}", f"{r.power_w:.2f}",
                           f"{r.efficiency_g_per_w:.2f}")
         console.print(table)

@@ -43,8 +43,8 @@ def _component_table(catalog, perf):
     table.add_column("component")
     table.add_column("id", justify="right")
     table.add_column("key specifications")
-    table.add_column("mass [g]", justify="right", min_width=8)
-    table.add_column("cost [USD]", justify="right", min_width=10)
+    table.add_column("mass \\[g]", justify="right", min_width=8)
+    table.add_column("cost \\[USD]", justify="right", min_width=10)
     table.add_row("battery", str(perf.battery),
                   f"{b.capacity_mah:g} mAh, {b.voltage_v:g} V, {b.max_discharge_c:g} C, "
                   f"{b.resistance_ohm:g} Ω", f"{1000 * b.mass_kg:.1f}", f"{b.cost_usd:.2f}")
@@ -135,6 +135,7 @@ def evaluate(
     """Evaluate one build: hover, full throttle, payload, speed, distance, mass, cost and
     every feasibility check."""
     from rich.console import Console
+    from rich.markup import escape
 
     from copterlab.catalog import load_catalog
     from copterlab.design.evaluate import evaluate_build
@@ -160,17 +161,17 @@ def evaluate(
         else:
             console.print(f"[bold red]infeasible[/]: {len(perf.failed_checks)} failed check(s)")
             for check in perf.failed_checks:
-                console.print(f"  - {check.name}: {check.message}", highlight=False)
+                console.print(f"  - {check.name}: {escape(check.message)}", highlight=False)
         if json_path is not None:
             _write_json_atomic(json_path, perf.to_dict())
-            console.print(f"wrote {json_path}")
+            console.print(f"wrote {escape(str(json_path))}")
         if plots is not None:
             from copterlab.design.curves import endurance_vs_batteries, endurance_vs_payload
 
             payload_png = endurance_vs_payload(cat, perf).plot(plots / PAYLOAD_PNG)
             batteries_png = endurance_vs_batteries(
                 cat, perf, max_batteries=max_batteries).plot(plots / BATTERIES_PNG)
-            console.print(f"wrote {payload_png} and {batteries_png}")
+            console.print(f"wrote {escape(str(payload_png))} and {escape(str(batteries_png))}")
     except CopterlabError as e:
         typer.echo(str(e), err=True)
         raise typer.Exit(2) from None

@@ -34,6 +34,7 @@ def propellers(
     and after refitting its constants: median, 90th percentile, by pitch/diameter ratio."""
     from rich.console import Console
     from rich.table import Table
+    from rich.text import Text
 
     from copterlab.errors import CopterlabError
 
@@ -56,31 +57,32 @@ def propellers(
                       f"{int(props['doubtful'].sum())} with doubtful geometry "
                       f"({', '.join(props.loc[props['doubtful'], 'key'])}) are kept in the "
                       f"statistics but left out of the fit", highlight=False)
-        summary = Table(title="|model/measured − 1| over propellers (over points)",
-                        title_justify="left")
-        for name in ("model", "C_T median", "C_T p90", "C_T bias", "C_M median", "C_M p90",
-                     "C_M bias"):
-            summary.add_column(name, justify="left" if name == "model" else "right")
+        summary = Table(title="|model/measured − 1| in % over propellers (over points); "
+                              "bias: median signed error", title_justify="left")
+        for name in ("model", "C_T\nmedian", "C_T\np90", "C_T\nbias", "C_M\nmedian",
+                     "C_M\np90", "C_M\nbias"):
+            summary.add_column(Text(name), justify="left" if name == "model" else "right")
         for _, r in report.summary_table().iterrows():
             summary.add_row(
                 r.model,
-                f"{100 * r.thrust_median:.1f} % ({100 * r.thrust_point_median:.1f})",
-                f"{100 * r.thrust_p90:.1f} % ({100 * r.thrust_point_p90:.1f})",
-                f"{100 * r.thrust_bias:+.1f} %",
-                f"{100 * r.torque_median:.1f} % ({100 * r.torque_point_median:.1f})",
-                f"{100 * r.torque_p90:.1f} % ({100 * r.torque_point_p90:.1f})",
-                f"{100 * r.torque_bias:+.1f} %")
+                f"{100 * r.thrust_median:.1f} ({100 * r.thrust_point_median:.1f})",
+                f"{100 * r.thrust_p90:.1f} ({100 * r.thrust_point_p90:.1f})",
+                f"{100 * r.thrust_bias:+.1f}",
+                f"{100 * r.torque_median:.1f} ({100 * r.torque_point_median:.1f})",
+                f"{100 * r.torque_p90:.1f} ({100 * r.torque_point_p90:.1f})",
+                f"{100 * r.torque_bias:+.1f}")
         console.print(summary)
         for errs in (report.formula, report.refit_cross_validated):
-            t = Table(title=f"{errs.label}, by pitch/diameter H/D", title_justify="left")
-            for name in ("H/D", "propellers", "C_T median", "C_T p90", "C_T bias",
-                         "C_M median", "C_M p90", "C_M bias"):
-                t.add_column(name, justify="right")
+            t = Table(title=f"{errs.label}, by pitch/diameter H/D, errors in %",
+                      title_justify="left")
+            for name in ("H/D", "props", "C_T\nmedian", "C_T\np90", "C_T\nbias",
+                         "C_M\nmedian", "C_M\np90", "C_M\nbias"):
+                t.add_column(Text(name), justify="right")
             for _, r in errs.by_pitch_ratio().iterrows():
-                t.add_row(r.bin, str(r.propellers), f"{100 * r.thrust_median:.1f} %",
-                          f"{100 * r.thrust_p90:.1f} %", f"{100 * r.thrust_bias:+.1f} %",
-                          f"{100 * r.torque_median:.1f} %", f"{100 * r.torque_p90:.1f} %",
-                          f"{100 * r.torque_bias:+.1f} %")
+                t.add_row(r.bin, str(r.propellers), f"{100 * r.thrust_median:.1f}",
+                          f"{100 * r.thrust_p90:.1f}", f"{100 * r.thrust_bias:+.1f}",
+                          f"{100 * r.torque_median:.1f}", f"{100 * r.torque_p90:.1f}",
+                          f"{100 * r.torque_bias:+.1f}")
             console.print(t)
         c = report.refit.constants
         console.print(f"refit on {report.refit.propellers} propellers, {report.refit.points} "
@@ -95,7 +97,7 @@ def propellers(
         if json_path is not None:
             from copterlab.measured.catalog_rows import atomic_write_text
 
-            atomic_write_text(Path(json_path), json.dumps(report.to_dict(), indent=2) + "\n")
+            atomic_write_text(json_path, json.dumps(report.to_dict(), indent=2) + "\n")
             console.print(f"wrote {json_path}")
     except CopterlabError as e:
         typer.echo(str(e), err=True)

@@ -169,7 +169,7 @@ def grid_last_index(theta_max, step):
     return kk
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def search_blocks(
     rotors, thesis_mode, battery_in_factor, theta_method, opt,
     p_d, p_ct, p_cm, p_mass, p_cost, p_af_mass, p_area,
@@ -217,6 +217,15 @@ def search_blocks(
     n_cons = cons_metric.shape[0]
     kmax_table = speed_shape.shape[0] - 2
     metric = np.empty(N_METRICS)
+    v_code = np.empty(n_prop, dtype=np.int64)
+    v_mass = np.empty(n_prop)
+    v_wh = np.empty(n_prop)
+    v_mh = np.empty(n_prop)
+    v_sigh = np.empty(n_prop)
+    v_ibh = np.empty(n_prop)
+    v_wf = np.empty(n_prop)
+    v_mf = np.empty(n_prop)
+    v_ibf = np.empty(n_prop)
     obj = np.empty(N_OBJECTIVES)
     written = 0
     b = block_start
@@ -246,6 +255,7 @@ def search_blocks(
             mm = m_mass[k]
             set_cost_km = base_cost + n * m_cost[k]
             index_base = ((i * n_esc + j) * n_motor + k) * n_prop
+            # Checks 2-7 for every propeller, branch-free so that the loop vectorises.
             for r in range(n_prop):
                 d = p_d[r]
                 ct = p_ct[r]
@@ -254,34 +264,54 @@ def search_blocks(
                                   mass_factor)
                 t_h = mass * g / n
                 w_h = speed_for_thrust(t_h, ct, rho, d)
-                if w_h > wmax:
-                    counts[1] += 1
-                    continue
                 m_h = torque_for_thrust(t_h, ct, cm, d)
                 im_h = motor_current(m_h, kt, im0)
                 um_h = motor_voltage(w_h, im_h, ke, rm)
                 sig_h = throttle(esc_input_voltage(um_h, im_h, re), ub)
                 ie_h = esc_input_current(sig_h, im_h)
-                if ie_h > iemax:
-                    counts[2] += 1
-                    continue
                 ib_h = battery_current(ie_h, n, i_other)
-                if ib_h > ibmax:
-                    counts[3] += 1
-                    continue
                 w_f = full_throttle_speed(ub, cm, rho, d, ke, kt, im0, rm, re)
-                if w_f > wmax:
-                    counts[4] += 1
-                    continue
                 m_f = torque(cm, rho, w_f, d)
                 im_f = motor_current(m_f, kt, im0)
-                if im_f > iemax:
-                    counts[5] += 1
-                    continue
                 ib_f = battery_current(im_f, n, i_other)
-                if ib_f > ibmax:
-                    counts[6] += 1
+                code = 0
+                if not ib_f <= ibmax:
+                    code = 7
+                if not im_f <= iemax:
+                    code = 6
+                if not w_f <= wmax:
+                    code = 5
+                if not ib_h <= ibmax:
+                    code = 4
+                if not ie_h <= iemax:
+                    code = 3
+                if not w_h <= wmax:
+                    code = 2
+                v_code[r] = code
+                v_mass[r] = mass
+                v_wh[r] = w_h
+                v_mh[r] = m_h
+                v_sigh[r] = sig_h
+                v_ibh[r] = ib_h
+                v_wf[r] = w_f
+                v_mf[r] = m_f
+                v_ibf[r] = ib_f
+            for r in range(n_prop):
+                code = v_code[r]
+                if code != 0:
+                    counts[code - 1] += 1
                     continue
+                d = p_d[r]
+                ct = p_ct[r]
+                cm = p_cm[r]
+                mass = v_mass[r]
+                w_h = v_wh[r]
+                m_h = v_mh[r]
+                sig_h = v_sigh[r]
+                ib_h = v_ibh[r]
+                w_f = v_wf[r]
+                m_f = v_mf[r]
+                ib_f = v_ibf[r]
                 t_max = thrust(ct, rho, w_f, d)
                 lift_ratio = n * t_max / (mass * g)
                 area = p_area[r]
@@ -388,7 +418,7 @@ def search_blocks(
     return b, written
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def pareto_mask(values, order):
     """Non-dominated rows of ``values`` (n, d), every column to be maximised.
 

@@ -18,6 +18,7 @@ same code evaluates one set (:func:`evaluate_build`) or a broadcast batch
 from __future__ import annotations
 
 import dataclasses
+import math
 import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -933,11 +934,13 @@ def _build_from_arrays(arrays: BuildArrays, ids: dict[str, int]) -> BuildPerform
 
 
 def _scalar_id(kind: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        if isinstance(value, numbers.Real) and float(value).is_integer():
-            return int(value)
+    if isinstance(value, bool):
         raise CopterlabError(f"{kind} must be an integer, got {value!r}")
-    return int(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real) and math.isfinite(value) and float(value).is_integer():
+        return int(value)
+    raise CopterlabError(f"{kind} must be an integer, got {value!r}")
 
 
 def evaluate_build(catalog, battery: int, esc: int, motor: int, propeller: int, rotors: int,

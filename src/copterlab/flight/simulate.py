@@ -49,6 +49,11 @@ from copterlab.physics.rotation import _euler_to_matrix_nb as _euler_to_matrix
 from copterlab.physics.rotation import _matrix_to_euler_nb as _matrix_to_euler
 from copterlab.physics.rotation import _quat_to_matrix_nb as _quat_to_matrix
 
+DEFAULT_TILT_EXIT_RAD = math.radians(80.0)
+"""Full model: a tilt of b3 beyond 80° from vertical ends the flight as lost control."""
+DEFAULT_DIVERGENCE_RATE_RAD_S = 100.0
+"""Full model: a body rate above 100 rad/s (16 rev/s) ends the flight as diverged."""
+
 
 class ExitStatus(enum.Enum):
     """How a simulated flight ended."""
@@ -203,8 +208,8 @@ def _record(rec, row, t, s, R, w, euler, ref, mem, n):
     rec[row, R_TY] = mem[C.M_TY]
     rec[row, R_TZ] = mem[C.M_TZ]
     rec[row, R_MHAT] = mem[C.M_MASS_HAT]
-    for i in range(n):
-        rec[row, N_REC_FIXED + i] = s[N_BODY + i]
+    for i in range(n):  # a negative ω² of the thesis program is reported as ω = 0
+        rec[row, N_REC_FIXED + i] = max(s[N_BODY + i], 0.0)
 
 
 @numba.njit(cache=True)
@@ -327,16 +332,18 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
                 cut = False
                 for i in range(n):
                     u = inv[i, 0] * f + inv[i, 1] * tx + inv[i, 2] * ty + inv[i, 3] * tz
-                    if u < 0.0 and clamp_neg_only:
-                        summary[S_NEG_CLAMPS] += 1.0
-                    elif not clamp_neg_only:
+                    if clamp_neg_only:
+                        if u < 0.0:  # the program kept M·(M⁻¹·u_c): the signed ω² acts
+                            summary[S_NEG_CLAMPS] += 1.0
+                    else:
                         if u < cp[C.C_USQ_MIN]:
                             u = cp[C.C_USQ_MIN]
                             cut = True
                         elif u > cp[C.C_USQ_MAX]:
                             u = cp[C.C_USQ_MAX]
                             cut = True
-                    w_cmd[i] = math.sqrt(u) if u >= 0 else -math.sqrt(-u)
+                    # signed speed: ω·|ω| = u (only negative with no_rotor_speed_limits)
+                    w_cmd[i] = math.sqrt(u) if u >= 0.0 else -math.sqrt(-u)
                 if cut:
                     summary[S_SAT_EVENTS] += 1.0
                 if ramp:  # eq 4.24 with absolute time: the rotor speed is set, not lagged
@@ -485,8 +492,8 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
                 gains=None, plant_rate_hz=1000.0, attitude_rate_hz=None,
                 position_rate_hz=None, payload_kg=0.0, plant_vehicle=None,
                 duration_s=None, initial_rotor_speed_rad_s=None, ground_z_m=None,
-                tilt_exit_rad=math.radians(80.0), divergence_distance_m=50.0,
-                divergence_rate_rad_s=100.0, settle_time_s=3.0) -> SimulationSetup:
+                tilt_exit_rad=None, divergence_distance_m=50.0,
+                divergence_rate_rad_s=None, settle_time_s=3.0) -> SimulationSetup:
     """Arrays for :func:`run_kernel` (arguments as :func:`simulate`)."""
     if mode not in ("full", "thesis"):
         raise CopterlabError(f"mode must be 'full' or 'thesis', got {mode!r}")
@@ -545,7 +552,7 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
     pp = plant_parameters(plant, frozen_rotors=quirks.start_up_ramp_motor)
     ct_ratio = math.sqrt(vehicle.thrust_coefficient_n_s2 / unit_ct)
     if quirks.no_rotor_speed_limits:
-        pp[P_WMIN], pp[P_WMAX] = 0.0, 1e150
+        pp[P_WMIN], pp[P_WMAX] = -1e150, 1e150
         usq = (0.0, 1e300)
     else:
         pp[P_WMIN] = plant.rotor_speed_min_rad_s * ct_ratio
@@ -572,11 +579,15 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
     else:
         s0[8] = yaw0
     s0[N_BODY:] = w0
+    if tilt_exit_rad is None:  # the linearised model holds no meaning of tilt: no check
+        tilt_exit_rad = math.pi if model == LINEAR else DEFAULT_TILT_EXIT_RAD
+    if divergence_rate_rad_s is None:
+        divergence_rate_rad_s = math.inf if model == LINEAR else DEFAULT_DIVERGENCE_RATE_RAD_S
     opt = np.zeros(N_OPTIONS)
     opt[O_GROUND_Z] = s0[2] - 10.0 if ground_z_m is None else ground_z_m
     opt[O_TILT_EXIT_COS] = math.cos(tilt_exit_rad)
     opt[O_MAX_DIST] = divergence_distance_m
-    opt[O_MAX_RATE] = divergence_rate_rad_s
+    opt[O_MAX_RATE] = min(divergence_rate_rad_s, 1e150)
     opt[O_SETTLE_T] = t0 + settle_time_s
     opt[O_RAMP] = float(quirks.start_up_ramp_motor)
     opt[O_MEAN2] = float(quirks.mean_of_two_step_integration)
@@ -804,8 +815,8 @@ def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full"
              quirks=None, gains=None, plant_rate_hz=1000.0, attitude_rate_hz=None,
              position_rate_hz=None, payload_kg=0.0, duration_s=None,
              initial_rotor_speed_rad_s=None, ground_z_m=None,
-             tilt_exit_rad=math.radians(80.0), divergence_distance_m=50.0,
-             divergence_rate_rad_s=100.0, settle_time_s=3.0, record=True) -> FlightResult:
+             tilt_exit_rad=None, divergence_distance_m=50.0,
+             divergence_rate_rad_s=None, settle_time_s=3.0, record=True) -> FlightResult:
     """Fly a vehicle along a trajectory.
 
     Parameters
@@ -835,7 +846,9 @@ def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full"
     ground_z_m : float, optional
         Ground altitude (default 10 m below the start).
     tilt_exit_rad, divergence_distance_m, divergence_rate_rad_s : float
-        Exit limits (module docstring).
+        Exit limits (module docstring). Defaults: 80°, 50 m, 100 rad/s for the full
+        model; the linearised model (thesis mode) has no tilt or rate exit, since its
+        equations take any angle literally (as the program did).
     settle_time_s : float
         Errors are also reported from this time on [s].
     record : bool

@@ -79,6 +79,8 @@ class CalibratedCatalog:
 
 
 def atomic_write_text(path: Path, text: str) -> None:
+    """Write text to a file atomically (temporary file in the same folder, then rename)."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:

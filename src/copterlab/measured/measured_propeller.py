@@ -261,9 +261,10 @@ def propeller_model(diameter_m: float, pitch_m: float, blades: int,
         model = "measured" if measured is not None else fallback
     if model == "measured":
         if measured is None:
+            label = name or f"propeller {diameter_m / INCH:g}x{pitch_m / INCH:g}"
             raise MeasuredDataError(
-                f"propeller {name or f'{diameter_m / INCH:g}x{pitch_m / INCH:g}'} has no "
-                f"measured coefficients (add it to {MEASURED_FILE} or use another model)")
+                f"{label} has no measured coefficients (add it to {MEASURED_FILE} of the "
+                f"catalog folder or use another propeller model)")
         return measured
     if model == "refit":
         return formula_propeller(diameter_m, pitch_m, blades, _refit_constants(), name, "refit")
@@ -325,7 +326,7 @@ def catalog_coefficients(propellers, model: PropellerModelName = "auto",
     b = propellers["blades"].to_numpy()
     for j in range(n):
         m = propeller_model(d[j], h[j], int(b[j]), model, measured.get(int(ids[j])), fallback,
-                            constants, name=f"id {ids[j]}")
+                            constants, name=f"propeller id {ids[j]}")
         source[j] = "measured" if not m.is_constant else m.source
         if speed is None:
             t, q = ((m.mean_thrust_coeff, m.mean_torque_coeff) if not m.is_constant

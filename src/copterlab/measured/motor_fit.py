@@ -187,7 +187,6 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
         Too few running points, a running point with non-positive torque, thrust or
         current, no voltage, or a fit without a physical solution (negative K, R or I_m0).
     """
-    import pandas as pd
     from scipy.optimize import least_squares
 
     file = sweep.source

@@ -20,12 +20,13 @@ J        no       advance ratio; must be 0 (static tests only)
 BladeName, Family, eta  no  kept as text / ignored
 ======== ======== =====================================================
 
-Rows are grouped into propellers by (volume, PropName) in order of first appearance. Within a propeller the speed must
-increase from row to row, with two exceptions found in the published data: a decrease of
-less than 1 % is a repeated set-point, and a drop to below half of the previous speed starts
-a new run (two propellers of the UIUC set hold two or three consecutive runs). Anything else
-is an error naming the file, the line and the column, as is a missing column, a cell that is
-not a number, a non-positive D, P, N or C_P, or a geometry that changes within a propeller.
+Rows are grouped into propellers by (volume, PropName) in order of first appearance.
+Within a propeller the speed must increase from row to row, with two exceptions found in
+the published data: a decrease of less than 1 % is a repeated set-point, and a drop to
+below half of the previous speed starts a new run (two propellers of the UIUC set hold two
+or three consecutive runs). Anything else is an error naming the file, the line and the
+column, as is a missing column, a cell that is not a number, a non-positive D, P, N or C_P,
+or a geometry that changes within a propeller.
 """
 
 from __future__ import annotations
@@ -119,12 +120,11 @@ def _number(cell: str, file: str, line: int, column: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        value = math.nan
-        if text == "":
-            raise MeasuredDataError(f"{file}, line {line}, column {column}: empty cell") from None
+        what = "empty cell" if text == "" else f"{text!r} is not a number"
+        raise MeasuredDataError(f"{file}, line {line}, column {column}: {what}") from None
     if not math.isfinite(value):
         raise MeasuredDataError(
-            f"{file}, line {line}, column {column}: {cell.strip()!r} is not a finite number")
+            f"{file}, line {line}, column {column}: {text!r} is not a finite number")
     return value
 
 

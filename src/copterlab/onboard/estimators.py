@@ -104,20 +104,37 @@ def _accel_trust(ax, ay, az, g, band, saturated):
 
 
 @numba.njit(cache=True)
-def _cf_step(q, bias, gyro, accel, dt, kp, ki, g, band, bias_limit, saturated, out):
-    """Complementary-filter step, in place on q (4,) and bias (3,); writes out (7,) =
-    roll, pitch, yaw, ωx, ωy, ωz (bias-corrected), accel trust."""
+def _lowpass_accel(af, accel, dt, lpf_hz):
+    """First-order low-pass of the accelerometer, in place on af (3,); exact for a held
+    input. A non-positive cutoff disables it."""
+    if lpf_hz <= 0.0:
+        for i in range(3):
+            af[i] = accel[i]
+        return
+    a = 1.0 - math.exp(-2.0 * math.pi * lpf_hz * dt)
+    for i in range(3):
+        af[i] += a * (accel[i] - af[i])
+
+
+@numba.njit(cache=True)
+def _cf_step(q, bias, af, gyro, accel, dt, kp, ki, g, band, bias_limit, saturated, lpf_hz,
+             out):
+    """Complementary-filter step, in place on q (4,), bias (3,) and the filtered
+    accelerometer af (3,); writes out (7,) = roll, pitch, yaw, ωx, ωy, ωz
+    (bias-corrected), accel trust."""
     wx = gyro[0] - bias[0]
     wy = gyro[1] - bias[1]
     wz = gyro[2] - bias[2]
-    trust, an = _accel_trust(accel[0], accel[1], accel[2], g, band, saturated)
+    if not saturated:
+        _lowpass_accel(af, accel, dt, lpf_hz)
+    trust, an = _accel_trust(af[0], af[1], af[2], g, band, saturated)
     cx = 0.0
     cy = 0.0
     cz = 0.0
     if trust > 0.0:
         R = nb_quat_to_matrix(q)
         vx, vy, vz = R[2, 0], R[2, 1], R[2, 2]  # predicted up direction R̂ᵀ·e3
-        mx, my, mz = accel[0] / an, accel[1] / an, accel[2] / an
+        mx, my, mz = af[0] / an, af[1] / an, af[2] / an
         ex = my * vz - mz * vy  # â × v̂
         ey = mz * vx - mx * vz
         ez = mx * vy - my * vx
@@ -166,10 +183,11 @@ def _inv3(S, out):
 
 
 @numba.njit(cache=True)
-def _ekf_step(q, bias, P, gyro, accel, dt, gyro_var_density, bias_var_density, accel_var,
-              adapt_gain, g, saturated, bias_limit, out):
-    """Multiplicative EKF step, in place on q (4,), bias (3,), P (6, 6); writes out (8,) =
-    roll, pitch, yaw, ωx, ωy, ωz (bias-corrected), accel trust, tilt σ."""
+def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_density,
+              accel_var, adapt_gain, g, saturated, bias_limit, lpf_hz, out):
+    """Multiplicative EKF step, in place on q (4,), bias (3,), P (6, 6) and the filtered
+    accelerometer af (3,); writes out (8,) = roll, pitch, yaw, ωx, ωy, ωz
+    (bias-corrected), accel trust, tilt σ."""
     w = np.empty(3)
     for i in range(3):
         w[i] = gyro[i] - bias[i]
@@ -189,8 +207,10 @@ def _ekf_step(q, bias, P, gyro, accel, dt, gyro_var_density, bias_var_density, a
         for i in range(3):
             P[i, i] += gyro_var_density * dt
             P[3 + i, 3 + i] += bias_var_density * dt
-    # --- update with the accelerometer: z = f_b, h = g·v̂, H = [g·[v̂×], 0]
-    ax, ay, az = accel[0], accel[1], accel[2]
+    # --- update with the (low-passed) accelerometer: z = f_b, h = g·v̂, H = [g·[v̂×], 0]
+    if not saturated:
+        _lowpass_accel(af, accel, dt, lpf_hz)
+    ax, ay, az = af[0], af[1], af[2]
     an = math.sqrt(ax * ax + ay * ay + az * az)
     trust = 0.0
     if not saturated and an > 0.0:
@@ -263,11 +283,15 @@ def _quat_from_tilt(roll: float, pitch: float, yaw: float = 0.0) -> np.ndarray:
 
 
 class _Base:
-    def __init__(self, gravity: float, bias_limit_rad_s: float,
+    def __init__(self, gravity: float, bias_limit_rad_s: float, accel_lpf_hz: float,
                  initial_quaternion: Sequence[float] | None,
                  initial_gyro_bias_rad_s: Sequence[float]) -> None:
+        if not accel_lpf_hz >= 0.0:
+            raise EstimatorError(f"accel_lpf_hz must be >= 0, got {accel_lpf_hz!r}")
         self.gravity = float(gravity)
         self.bias_limit_rad_s = float(bias_limit_rad_s)
+        self.accel_lpf_hz = float(accel_lpf_hz)
+        self._af = np.array([0.0, 0.0, self.gravity])  # low-passed accelerometer
         self._q = np.array([1.0, 0.0, 0.0, 0.0])
         self._bias = np.array(initial_gyro_bias_rad_s, dtype=float)
         if self._bias.shape != (3,):
@@ -287,6 +311,8 @@ class _Base:
         self._q = q / n
         if gyro_bias_rad_s is not None:
             self._bias = np.array(gyro_bias_rad_s, dtype=float).reshape(3)
+        R = nb_quat_to_matrix(self._q)  # the filtered accelerometer starts at g·up
+        self._af[:] = self.gravity * R[2, :]
         self._initialized = True
 
     def initialize_from_accel(self, accel_mps2: Sequence[float], yaw: float = 0.0) -> None:
@@ -296,6 +322,8 @@ class _Base:
             raise EstimatorError("cannot initialise the attitude from a zero specific force")
         roll, pitch = tilt_from_up(a)
         self.reset(_quat_from_tilt(roll, pitch, yaw))
+        n = math.sqrt(sum(v * v for v in a))
+        self._af[:] = [v * self.gravity / n for v in a]
 
     @property
     def quaternion(self) -> tuple[float, float, float, float]:
@@ -332,6 +360,11 @@ class ComplementaryFilter(_Base):
     accel_trust_band_mps2 : float
         The correction is weighted by max(0, 1 − ||f| − g| / band) [m/s²] and dropped
         when the sample is saturated.
+    accel_lpf_hz : float
+        Cutoff of a first-order low-pass on the accelerometer before it is used [Hz]
+        (0: off). Rotor vibration that moves x and z together would otherwise rectify,
+        through the normalisation and the trust weight, into a tilt offset (0.7° at
+        3 m/s² of vibration at 78 Hz without it).
     gravity : float
         g [m/s²].
     bias_limit_rad_s : float
@@ -343,8 +376,8 @@ class ComplementaryFilter(_Base):
     """
 
     def __init__(self, tau_s: float = 5.0, bias_tau_s: float | None = 20.0, *,
-                 accel_trust_band_mps2: float = 2.0, gravity: float = GRAVITY,
-                 bias_limit_rad_s: float = 20.0 * DEG,
+                 accel_trust_band_mps2: float = 2.0, accel_lpf_hz: float = 5.0,
+                 gravity: float = GRAVITY, bias_limit_rad_s: float = 20.0 * DEG,
                  initial_quaternion: Sequence[float] | None = None,
                  initial_gyro_bias_rad_s: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         if not tau_s > 0.0:
@@ -358,7 +391,7 @@ class ComplementaryFilter(_Base):
         self.ki = 0.0 if bias_tau_s is None else 1.0 / (self.tau_s * float(bias_tau_s))
         self.accel_trust_band_mps2 = float(accel_trust_band_mps2)
         self._out = np.zeros(7)
-        super().__init__(gravity, bias_limit_rad_s, initial_quaternion,
+        super().__init__(gravity, bias_limit_rad_s, accel_lpf_hz, initial_quaternion,
                          initial_gyro_bias_rad_s)
 
     def update(self, sample: ImuSample, dt_s: float) -> AttitudeEstimate:
@@ -371,9 +404,9 @@ class ComplementaryFilter(_Base):
         dt = _check_dt(dt_s)
         if not self._initialized:
             self.initialize_from_accel(sample.accel_mps2)
-        _cf_step(self._q, self._bias, sample.gyro_rad_s, sample.accel_mps2, dt, self.kp,
-                 self.ki, self.gravity, self.accel_trust_band_mps2, self.bias_limit_rad_s,
-                 bool(sample.saturated), self._out)
+        _cf_step(self._q, self._bias, self._af, sample.gyro_rad_s, sample.accel_mps2, dt,
+                 self.kp, self.ki, self.gravity, self.accel_trust_band_mps2,
+                 self.bias_limit_rad_s, bool(sample.saturated), self.accel_lpf_hz, self._out)
         return self._estimate(sample.time_s, self._out, 0.0)
 
 
@@ -392,6 +425,8 @@ class AttitudeEKF(_Base):
         the main tuning knob (larger: trust the gyro longer).
     accel_adapt_gain : float
         The variance used is accel_noise² + gain·(|f| − g)² [-].
+    accel_lpf_hz : float
+        Low-pass on the accelerometer [Hz], as for :class:`ComplementaryFilter`.
     initial_tilt_std_rad, initial_yaw_std_rad, initial_bias_std_rad_s : float
         1-σ of the initial errors.
     gravity, bias_limit_rad_s, initial_quaternion, initial_gyro_bias_rad_s
@@ -401,6 +436,7 @@ class AttitudeEKF(_Base):
     def __init__(self, *, gyro_noise_density_rad_s_rthz: float = 0.005 * DEG,
                  gyro_bias_walk_rad_s2_rthz: float = 2e-4 * DEG,
                  accel_noise_mps2: float = 1.0, accel_adapt_gain: float = 25.0,
+                 accel_lpf_hz: float = 5.0,
                  initial_tilt_std_rad: float = 2.0 * DEG,
                  initial_yaw_std_rad: float = 10.0 * DEG,
                  initial_bias_std_rad_s: float = 0.2 * DEG,
@@ -421,7 +457,7 @@ class AttitudeEKF(_Base):
                             initial_yaw_std_rad ** 2] + [initial_bias_std_rad_s ** 2] * 3)
         self.P = self._P0.copy()
         self._out = np.zeros(8)
-        super().__init__(gravity, bias_limit_rad_s, initial_quaternion,
+        super().__init__(gravity, bias_limit_rad_s, accel_lpf_hz, initial_quaternion,
                          initial_gyro_bias_rad_s)
 
     def reset(self, quaternion, gyro_bias_rad_s=None) -> None:
@@ -434,8 +470,9 @@ class AttitudeEKF(_Base):
         dt = _check_dt(dt_s)
         if not self._initialized:
             self.initialize_from_accel(sample.accel_mps2)
-        _ekf_step(self._q, self._bias, self.P, sample.gyro_rad_s, sample.accel_mps2, dt,
-                  self.gyro_var_density, self.bias_var_density, self.accel_var,
-                  self.accel_adapt_gain, self.gravity, bool(sample.saturated),
-                  self.bias_limit_rad_s, self._out)
+        _ekf_step(self._q, self._bias, self.P, self._af, sample.gyro_rad_s,
+                  sample.accel_mps2, dt, self.gyro_var_density, self.bias_var_density,
+                  self.accel_var, self.accel_adapt_gain, self.gravity,
+                  bool(sample.saturated), self.bias_limit_rad_s, self.accel_lpf_hz,
+                  self._out)
         return self._estimate(sample.time_s, self._out, float(self._out[7]))

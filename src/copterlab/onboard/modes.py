@@ -323,7 +323,8 @@ class FlightModeMachine:
         return self._inputs
 
     # --- log ----------------------------------------------------------------------------
-    def _log(self, time_s: float, to: FlightState, reason: str, cause: EventCause) -> None:
+    def _go(self, time_s: float, to: FlightState, reason: str, cause: EventCause) -> None:
+        """Change state (or, with ``to == state``, log a notice) and record the event."""
         ev = Event(float(time_s), self.state, to, reason, cause)
         self.state = to
         if to in (FlightState.DISARMED, FlightState.ARMED):
@@ -336,9 +337,6 @@ class FlightModeMachine:
         self.events.append(ev)
         if self.on_event is not None:
             self.on_event(ev)
-
-    def _go(self, time_s: float, to: FlightState, reason: str, cause: EventCause) -> None:
-        self._log(time_s, to, reason, cause)
 
     # --- periodic step ------------------------------------------------------------------
     def step(self, time_s: float, inputs: ModeInputs) -> FlightState:

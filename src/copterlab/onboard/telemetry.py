@@ -19,8 +19,8 @@ is forward-left-up (FLU). MAVLink uses north-east-down (NED) and forward-right-d
 ``NED = (y_E, x_E, −z_E)``, ``FRD = (x_B, −y_B, −z_B)``; see :func:`enu_to_ned`,
 :func:`attitude_ned` and docs/onboard-link.md.
 
-Each UDP datagram is parsed on its own (a fresh parser per datagram), so a corrupt
-datagram can never swallow the valid messages of the next ones.
+Each UDP datagram is parsed on its own (the decoder's buffer is emptied before every
+datagram), so a corrupt datagram can never swallow the valid messages of the next ones.
 """
 
 from __future__ import annotations
@@ -55,6 +55,17 @@ FORCE_MAGIC = 21196
 
 _UINT16_MAX = 65535
 _INT16_MAX = 32767
+_SW_VERSION = 0x00010000  # 0.1.0 (major.minor.patch.type bytes)
+
+MAX_STREAM_RATE_HZ = 100.0
+"""Highest rate MAV_CMD_SET_MESSAGE_INTERVAL may ask for [Hz]."""
+MIN_STREAM_RATE_HZ = 0.01
+"""Lowest non-zero rate MAV_CMD_SET_MESSAGE_INTERVAL may ask for [Hz]."""
+
+_KINDS = ("heartbeat", "sys_status", "attitude", "local_position", "battery", "servo_output")
+# MAVLink message id -> periodic message kind
+_PERIODIC = {0: "heartbeat", 1: "sys_status", 30: "attitude", 32: "local_position",
+             147: "battery", 36: "servo_output"}
 
 
 class TelemetryError(CopterlabError):
@@ -306,6 +317,14 @@ class MavlinkLink:
         self.last_gcs_system_id: int | None = None
         self._now_s = self.boot_time_s
         self._due: dict[str, float] = {}
+        self._default_rates = {
+            "heartbeat": self.rates.heartbeat_hz, "sys_status": self.rates.sys_status_hz,
+            "attitude": self.rates.attitude_hz, "local_position": self.rates.local_position_hz,
+            "battery": self.rates.battery_hz, "servo_output": self.rates.servo_output_hz,
+        }
+        self._rates_hz = dict(self._default_rates)
+        self._last_snapshot = TelemetrySnapshot()
+        self._parser = None
 
     # --- lifecycle ----------------------------------------------------------------------
     @property
@@ -357,9 +376,7 @@ class MavlinkLink:
         if not data:
             self.stats.bad_datagrams += 1
             return []
-        parser = self._m.MAVLink(None, srcSystem=self.system_id,
-                                 srcComponent=self.component_id)
-        parser.robust_parsing = True
+        parser = self._fresh_parser()
         out = []
         bad = False
         try:
@@ -382,6 +399,28 @@ class MavlinkLink:
             self.stats.bad_datagrams += 1
         self.stats.messages += len(out)
         return out
+
+    def _fresh_parser(self):
+        """A decoder with an empty buffer: the cached one reset (its buffer state is
+        plain attributes of pymavlink's generated MAVLink class), or a new one if this
+        pymavlink lays them out differently."""
+        parser = self._parser
+        if parser is not None:
+            try:
+                parser.buf = bytearray()
+                parser.buf_index = 0
+                parser.expected_length = self._m.HEADER_LEN_V1 + 2
+                parser.have_prefix_error = False
+                return parser
+            except AttributeError:
+                pass
+        parser = self._m.MAVLink(None, srcSystem=self.system_id,
+                                 srcComponent=self.component_id)
+        parser.robust_parsing = True
+        if all(hasattr(parser, a) for a in ("buf", "buf_index", "expected_length",
+                                            "have_prefix_error")):
+            self._parser = parser
+        return parser
 
     def _for_us(self, target_system: int, target_component: int) -> bool:
         return target_system in (0, self.system_id) and \
@@ -489,12 +528,13 @@ class MavlinkLink:
     def _command(self, msg, command: int, p: tuple) -> None:
         m = self._m
         self.stats.commands += 1
+        after = None
         try:
-            result = self._dispatch(int(command), p)
+            code, reason, *rest = self._dispatch(int(command), p)
+            after = rest[0] if rest else None
         except Exception:  # noqa: BLE001 - a bug in the target must not kill the link
             self.stats.handler_errors += 1
-            result = m.MAV_RESULT_FAILED, "internal error"
-        code, reason = result
+            code, reason = m.MAV_RESULT_FAILED, "internal error"
         if code != m.MAV_RESULT_ACCEPTED:
             self.stats.commands_rejected += 1
             if reason:
@@ -502,8 +542,13 @@ class MavlinkLink:
         self._conn.mav.command_ack_send(int(command), int(code), 0, 0, msg.get_srcSystem(),
                                         msg.get_srcComponent())
         self.stats.sent += 1
+        if after is not None:  # the requested message follows its ACK
+            try:
+                after()
+            except Exception:  # noqa: BLE001
+                self.stats.handler_errors += 1
 
-    def _dispatch(self, command: int, p: tuple) -> tuple[int, str]:
+    def _dispatch(self, command: int, p: tuple) -> tuple:
         m = self._m
         t = self._now_s
         c = self.commands
@@ -533,7 +578,64 @@ class MavlinkLink:
             if p1 > 0.5:
                 return _mav_result(m, c.emergency_stop(t, reason="flight termination"))
             return m.MAV_RESULT_FAILED, "termination: param1 <= 0.5, not activated"
+        if command == m.MAV_CMD_SET_MESSAGE_INTERVAL:
+            return self._set_interval(p[0], p[1])
+        if command == m.MAV_CMD_REQUEST_MESSAGE:
+            return self._request_message(p[0])
+        if command == m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            if not _finite(p[0]) or p[0] != 1.0:
+                return m.MAV_RESULT_DENIED, "capabilities: param1 must be 1"
+            return m.MAV_RESULT_ACCEPTED, "", self.send_autopilot_version
         return m.MAV_RESULT_UNSUPPORTED, ""
+
+    def _set_interval(self, msg_id, interval_us) -> tuple:
+        m = self._m
+        if not (_finite(msg_id) and _finite(interval_us)):
+            return m.MAV_RESULT_DENIED, "interval: NaN parameter"
+        kind = _PERIODIC.get(int(msg_id)) if float(msg_id).is_integer() else None
+        if kind is None:
+            return m.MAV_RESULT_DENIED, f"interval: message {msg_id:g} not streamed"
+        iv = float(interval_us)
+        if iv == 0.0:
+            rate = self._default_rates[kind]
+        elif iv == -1.0:
+            if kind == "heartbeat":
+                return m.MAV_RESULT_DENIED, "interval: HEARTBEAT cannot be disabled"
+            rate = 0.0
+        elif iv >= 1e6 / MAX_STREAM_RATE_HZ and iv <= 1e6 / MIN_STREAM_RATE_HZ:
+            rate = 1e6 / iv
+        else:
+            return m.MAV_RESULT_DENIED, (f"interval: {iv:g} us outside "
+                                         f"[{1e6 / MAX_STREAM_RATE_HZ:g}, "
+                                         f"{1e6 / MIN_STREAM_RATE_HZ:g}]")
+        self._rates_hz[kind] = rate
+        self._due.pop(kind, None)
+        return m.MAV_RESULT_ACCEPTED, ""
+
+    def _request_message(self, msg_id) -> tuple:
+        m = self._m
+        if not _finite(msg_id) or not float(msg_id).is_integer():
+            return m.MAV_RESULT_DENIED, "request: bad message id"
+        i = int(msg_id)
+        if i == m.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            return m.MAV_RESULT_ACCEPTED, "", self.send_autopilot_version
+        kind = _PERIODIC.get(i)
+        if kind is None:
+            return m.MAV_RESULT_DENIED, f"request: message {i} not available"
+        snap = self._last_snapshot
+        return m.MAV_RESULT_ACCEPTED, "", lambda: self._send_kind(kind, self._now_s, snap)
+
+    def send_autopilot_version(self) -> None:
+        """AUTOPILOT_VERSION with the capabilities this link implements: MAVLink 2,
+        COMMAND_INT, flight termination, C-cast parameter encoding."""
+        m = self._m
+        caps = (m.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | m.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | m.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | m.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
+                | m.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)
+        self._conn.mav.autopilot_version_send(caps, _SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8,
+                                              [0] * 8, 0, 0, 0)
+        self.stats.sent += 1
 
     # --- send ---------------------------------------------------------------------------
     def send_statustext(self, text: str, severity: int = 6) -> None:
@@ -570,6 +672,12 @@ class MavlinkLink:
             return True
         return False
 
+    @property
+    def stream_rates_hz(self) -> dict[str, float]:
+        """Current rate of each periodic message [Hz] (changed by
+        MAV_CMD_SET_MESSAGE_INTERVAL)."""
+        return dict(self._rates_hz)
+
     def send_telemetry(self, now_s: float, snapshot: TelemetrySnapshot) -> int:
         """Send the periodic messages that are due at ``now_s`` [s].
 
@@ -579,28 +687,28 @@ class MavlinkLink:
             Number of messages sent.
         """
         t = float(now_s)
-        r = self.rates
+        self._last_snapshot = snapshot
         n = 0
-        if self._is_due("heartbeat", r.heartbeat_hz, t):
-            self.send_heartbeat(snapshot)
-            n += 1
-        if self._is_due("sys_status", r.sys_status_hz, t):
-            self._send_sys_status(snapshot)
-            n += 1
-        if self._is_due("attitude", r.attitude_hz, t):
-            self._send_attitude(t, snapshot)
-            n += 1
-        if self._is_due("local_position", r.local_position_hz, t):
-            self._send_local_position(t, snapshot)
-            n += 1
-        if self._is_due("battery", r.battery_hz, t):
-            self._send_battery(snapshot)
-            n += 1
-        if self._is_due("servo_output", r.servo_output_hz, t):
-            self._send_servo_output(t, snapshot)
-            n += 1
-        self.stats.sent += n
+        for kind in _KINDS:
+            if self._is_due(kind, self._rates_hz[kind], t):
+                self._send_kind(kind, t, snapshot)
+                n += 1
         return n
+
+    def _send_kind(self, kind: str, t: float, snapshot: TelemetrySnapshot) -> None:
+        if kind == "heartbeat":
+            self.send_heartbeat(snapshot)
+        elif kind == "sys_status":
+            self._send_sys_status(snapshot)
+        elif kind == "attitude":
+            self._send_attitude(t, snapshot)
+        elif kind == "local_position":
+            self._send_local_position(t, snapshot)
+        elif kind == "battery":
+            self._send_battery(snapshot)
+        else:
+            self._send_servo_output(t, snapshot)
+        self.stats.sent += 1
 
     def send_heartbeat(self, snapshot: TelemetrySnapshot) -> None:
         """HEARTBEAT: type, base_mode (custom mode enabled, armed flag), custom_mode = the

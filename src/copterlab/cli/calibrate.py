@@ -1,0 +1,159 @@
+"""``copterlab calibrate FILE``: fit motor, propeller and ESC throttle map to a thrust-stand
+sweep and write them as catalog rows."""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from copterlab.cli import app
+
+
+@app.command()
+def calibrate(
+    file: Annotated[Path, typer.Argument(help="Thrust-stand sweep file.")],
+    voltage: Annotated[float | None, typer.Option(
+        "--voltage", help="Supply voltage in V during the test (required unless the file "
+        "has a voltage column).")] = None,
+    format: Annotated[str | None, typer.Option(
+        "--format", help="rcbenchmark (whitespace, no header) or csv (named columns); "
+        "default: detected.")] = None,
+    diameter_in: Annotated[float | None, typer.Option(
+        "--diameter-in", help="Propeller diameter in inches (default: from a DxP in the file "
+        "name).")] = None,
+    pitch_in: Annotated[float | None, typer.Option(
+        "--pitch-in", help="Propeller pitch in inches (default: from the file name).")] = None,
+    blades: Annotated[int, typer.Option("--blades", help="Propeller blades.")] = 2,
+    air_density: Annotated[float, typer.Option(
+        "--air-density", help="Air density during the test in kg/m³.")] = 1.225,
+    command_min: Annotated[float, typer.Option(
+        "--command-min", help="ESC command in µs at throttle 0.")] = 1000.0,
+    command_max: Annotated[float, typer.Option(
+        "--command-max", help="ESC command in µs at throttle 1.")] = 2000.0,
+    full_throttle_command: Annotated[float | None, typer.Option(
+        "--full-throttle-command", help="Commands at or above this (µs) pass the full supply "
+        "voltage; default: the highest command of the sweep.")] = None,
+    out: Annotated[Path | None, typer.Option(
+        "--out", help="Write a catalog folder: the base catalog plus the calibrated motor, "
+        "ESC and propeller.")] = None,
+    catalog: Annotated[Path | None, typer.Option(
+        "--catalog", help="Base catalog for --out (default: the thesis catalog).")] = None,
+    name: Annotated[str, typer.Option(
+        "--name", help="Name stem of the catalog rows.")] = "calibrated",
+    esc_resistance: Annotated[float, typer.Option(
+        "--esc-resistance", help="Part of the fitted series resistance that is the ESC's, "
+        "in ohm.")] = 0.0,
+    motor_mass_kg: Annotated[float | None, typer.Option("--motor-mass-kg")] = None,
+    motor_cost_usd: Annotated[float | None, typer.Option("--motor-cost-usd")] = None,
+    propeller_mass_kg: Annotated[float | None, typer.Option("--propeller-mass-kg")] = None,
+    propeller_cost_usd: Annotated[float | None, typer.Option("--propeller-cost-usd")] = None,
+    esc_mass_kg: Annotated[float | None, typer.Option("--esc-mass-kg")] = None,
+    esc_cost_usd: Annotated[float | None, typer.Option("--esc-cost-usd")] = None,
+    plot: Annotated[Path | None, typer.Option(
+        "--plot", help="PNG of the fit.")] = Path("calibration.png"),
+    no_plot: Annotated[bool, typer.Option("--no-plot", help="Do not write the plot.")] = False,
+    json_path: Annotated[Path | None, typer.Option(
+        "--json", help="Write the fit and its residuals as JSON to this file.")] = None,
+) -> None:
+    """Fit the motor's effective constants (K_V under load, resistance, no-load current),
+    the propeller's C_T and C_M and the ESC's throttle-to-voltage map to a sweep."""
+    from rich.console import Console
+    from rich.table import Table
+    from rich.text import Text
+
+    from copterlab.errors import CopterlabError
+
+    console = Console()
+    try:
+        import json
+
+        from copterlab.measured.catalog_rows import atomic_write_text, write_calibrated_catalog
+        from copterlab.measured.motor_fit import calibrate as fit
+        from copterlab.measured.thrust_stand import propeller_size_from_name, read_thrust_stand
+        from copterlab.units import INCH
+
+        sweep = read_thrust_stand(file, format)
+        size = propeller_size_from_name(str(file))
+        if diameter_in is None or pitch_in is None:
+            if size is None:
+                raise CopterlabError(f"{file}: no DxP propeller size in the file name; give "
+                                     f"--diameter-in and --pitch-in")
+        d = diameter_in * INCH if diameter_in is not None else size[0]
+        h = pitch_in * INCH if pitch_in is not None else size[1]
+        cal = fit(sweep, d, h, voltage, blades, air_density, command_min, command_max,
+                  full_throttle_command, name)
+        m = cal.motor
+        console.print(f"{file}: {len(sweep)} rows ({sweep.format}), "
+                      f"{int(sweep.running.sum())} with the rotor turning; excluded (motor "
+                      f"stopped): lines {', '.join(map(str, cal.excluded_lines)) or 'none'}",
+                      highlight=False)
+        t = Table(title=f"fit at {cal.supply_voltage_v:g} V, ρ = {air_density:g} kg/m³, "
+                        f"{d / INCH:g}×{h / INCH:g} in", title_justify="left")
+        t.add_column("quantity")
+        t.add_column("value", justify="right")
+        t.add_column("unit")
+        for row in (
+            ("K_V under load 1/K_E", f"{m.kv_rpm_per_v:.1f}", "rpm/V"),
+            ("K_E = K_T", f"{m.back_emf_constant_v_s_rad:.6f}", "V·s/rad"),
+            ("series resistance R_m + R_e", f"{1000 * m.resistance_ohm:.1f}", "mΩ"),
+            ("no-load current I_m0", f"{m.no_load_current_a:.3f}", "A"),
+            ("no-load torque K_T·I_m0", f"{1000 * cal.no_load_torque_nm:.3f}", "mN·m"),
+            ("C_T (constant)", f"{cal.propeller.thrust_coeff:.5f}", "-"),
+            ("C_M (constant) = C_P/2π", f"{cal.propeller.torque_coeff:.6f}", "-"),
+            ("full-throttle command", f"{cal.full_throttle_command_us:g}", "µs"),
+        ):
+            t.add_row(*row)
+        console.print(t)
+        tm = Table(title="throttle map σ(u)", title_justify="left")
+        tm.add_column("command [µs]", justify="right")
+        tm.add_column("throttle u [%]", justify="right")
+        tm.add_column("σ [%]", justify="right")
+        for u, s in zip(cal.throttle_map.throttle, cal.throttle_map.voltage_fraction,
+                        strict=True):
+            tm.add_row(f"{command_min + u * (command_max - command_min):g}", f"{100 * u:.1f}",
+                       f"{100 * s:.1f}")
+        console.print(tm)
+        res = Table(title="residuals per point, model/measured − 1 [%] (T thrust, I current; "
+                          "@ω at the measured speed, tab with the C_T(ω), C_M(ω) table, @cmd "
+                          "through the throttle map)", title_justify="left")
+        for col in ("line", "µs", "rpm", "T@ω", "I@ω", "T@ω tab", "I@ω tab", "ω@cmd", "T@cmd",
+                    "I@cmd"):
+            res.add_column(Text(col), justify="right")
+        for _, r in cal.points.iterrows():
+            if not r.running:
+                res.add_row(str(r.line), f"{r.command_us:g}", "0",
+                            *(["stopped", "excluded"] + [""] * 5))
+                continue
+            res.add_row(str(r.line), f"{r.command_us:g}", f"{r.speed_rpm:.0f}",
+                        *(f"{100 * r[c]:+.1f}" for c in (
+                            "thrust_at_speed_error", "current_at_speed_error",
+                            "thrust_at_speed_table_error", "current_at_speed_table_error",
+                            "speed_at_command_error", "thrust_at_command_error",
+                            "current_at_command_error")))
+        console.print(res)
+        rms = cal.rms_errors()
+        console.print("RMS errors: " + ", ".join(f"{k.replace('_', ' ')} {100 * v:.1f} %"
+                                                 for k, v in rms.items()), highlight=False)
+        if out is not None:
+            written = write_calibrated_catalog(
+                cal, out, catalog, name, esc_resistance, motor_mass_kg, motor_cost_usd,
+                propeller_mass_kg, propeller_cost_usd, esc_mass_kg, esc_cost_usd)
+            console.print(f"wrote catalog {written.directory}: motor id {written.motor_id} "
+                          f"({written.motor_name!r}), ESC id {written.esc_id} "
+                          f"({written.esc_name!r}), propeller id {written.propeller_id} "
+                          f"({written.propeller_name!r})", highlight=False)
+            if written.placeholders:
+                console.print(f"[yellow]placeholders (not measured): "
+                              f"{', '.join(written.placeholders)}[/]")
+        if plot is not None and not no_plot:
+            from copterlab.report.measured_plots import plot_calibration
+
+            console.print(f"wrote {plot_calibration(cal, plot)}")
+        if json_path is not None:
+            doc = cal.summary()
+            doc["points"] = cal.points.to_dict(orient="records")
+            atomic_write_text(json_path, json.dumps(doc, indent=2, default=float) + "\n")
+            console.print(f"wrote {json_path}")
+    except CopterlabError as e:
+        typer.echo(str(e), err=True)
+        raise typer.Exit(2) from None
