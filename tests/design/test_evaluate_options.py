@@ -199,3 +199,13 @@ def test_options_must_be_design_options(catalog):
 def test_options_are_frozen():
     with pytest.raises(AttributeError):
         DesignOptions().mode = "thesis"
+
+
+def test_catalog_without_a_needed_column(catalog):
+    import dataclasses
+
+    from copterlab.errors import CatalogError
+
+    broken = dataclasses.replace(catalog, motors=catalog.motors.drop(columns="max_speed_rpm"))
+    with pytest.raises(CatalogError, match="motors table of .*: missing column 'max_speed_rpm'"):
+        evaluate_build(broken, **SET)

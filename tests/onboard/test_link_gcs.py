@@ -442,3 +442,63 @@ def test_link_command_int_takeoff(rig):
     ack = rig.expect("COMMAND_ACK", lambda m: m.command == mav.MAV_CMD_NAV_TAKEOFF)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
     assert rig.machine.state is FlightState.TAKING_OFF and rig.machine.takeoff_altitude_m == 7.5
+
+
+class _BrokenTarget:
+    """A command target whose every method raises (stands for a bug in the state
+    machine): the link must answer FAILED and keep running."""
+
+    def __getattr__(self, name):
+        def fail(*args, **kwargs):
+            raise RuntimeError(f"bug in {name}")
+
+        return fail
+
+
+def test_link_survives_a_failing_command_target():
+    gcs = mavlink2_connection("udpin:127.0.0.1:0", GCS_SYS, GCS_COMP)
+    params = default_parameter_store()
+    link = MavlinkLink(f"udpout:127.0.0.1:{gcs.port.getsockname()[1]}", params,
+                       _BrokenTarget())
+    try:
+        link.send_telemetry(0.0, TelemetrySnapshot())  # let the GCS learn our address
+        deadline = time.monotonic() + WALL_TIMEOUT_S
+        while gcs.recv_msg() is None and time.monotonic() < deadline:
+            time.sleep(0.001)
+        gcs.mav.command_long_send(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0,
+                                  0, 0)
+        gcs.mav.param_request_list_send(9, 1)  # another system: ignored
+        gcs.mav.param_request_read_send(1, 1, b"POS_XY_P", -1)
+        got = []
+        deadline = time.monotonic() + WALL_TIMEOUT_S
+        while time.monotonic() < deadline and not any(
+                m.get_type() == "PARAM_VALUE" for m in got):
+            link.poll(0.1)
+            time.sleep(0.001)
+            while (m := gcs.recv_msg()) is not None:
+                got.append(m)
+        acks = [m for m in got if m.get_type() == "COMMAND_ACK"]
+        assert [a.result for a in acks] == [mav.MAV_RESULT_FAILED]
+        assert link.stats.handler_errors == 1
+        values = [m for m in got if m.get_type() == "PARAM_VALUE"]
+        assert [v.param_id for v in values] == ["POS_XY_P"]  # not the whole list
+    finally:
+        link.close()
+        gcs.close()
+
+
+def test_link_param_list_is_streamed_ten_per_poll(rig):
+    rig.gcs.mav.param_request_list_send(1, 1)
+    deadline = time.monotonic() + WALL_TIMEOUT_S
+    while rig.link.poll(rig.t) == 0 and time.monotonic() < deadline:
+        time.sleep(0.001)
+    # Loopback UDP delivers on sendto: everything this poll sent is already queued.
+    got = []
+    while (m := rig.gcs.recv_msg()) is not None:
+        got.append(m)
+    assert [m.param_index for m in got if m.get_type() == "PARAM_VALUE"] == list(range(10))
+    rig.link.poll(rig.t)
+    got = []
+    while (m := rig.gcs.recv_msg()) is not None:
+        got.append(m)
+    assert [m.param_index for m in got if m.get_type() == "PARAM_VALUE"] == list(range(10, 20))

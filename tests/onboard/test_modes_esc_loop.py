@@ -108,9 +108,17 @@ def test_modes_esc_bad_commands():
         EscConfig(hold_s=math.nan)
 
 
-def test_modes_esc_config_from_params():
-    cfg = EscConfig.from_params(default_parameter_store())
+def test_modes_esc_config_from_params_and_live_changes():
+    p = default_parameter_store()
+    cfg = EscConfig.from_params(p)
     assert cfg == EscConfig(idle_us=1100, hold_s=3.0, spool_s=1.0, slew_per_s=20.0)
+    esc = EscArming.with_params(RecordingEscOutputs(4), p)
+    p.set("ESC_IDLE_US", 1150)
+    p.set("ESC_HOLD_S", 0.5)
+    p.set("ESC_SPOOL_S", 0.0)
+    assert esc.config == EscConfig(idle_us=1150, hold_s=0.5, spool_s=0.0, slew_per_s=20.0)
+    esc.update(0.0, IDLE)
+    assert esc.update(0.5, IDLE) == (1150,) * 4  # hold over, no spool: idle at once
 
 
 def test_modes_esc_speed_to_throttle_matches_full_throttle_speed():

@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -127,7 +128,8 @@ def test_modes_command_rules():
     for bad in (0.2, 500.0, -1.0, math.inf):
         r = fm.takeoff(0.2, bad)
         assert r.status is CommandStatus.DENIED, bad
-    assert fm.takeoff(0.3, math.nan).accepted  # NaN = default TKOFF_ALT
+    assert fm.takeoff(0.2, "abc").status is CommandStatus.DENIED
+    assert fm.takeoff(0.3, np.float32("nan")).accepted  # NaN = default TKOFF_ALT
     assert fm.takeoff_altitude_m == 10.0
     fm.step(0.35, air(0.35, altitude_m=1.0))  # climbing, not landed
     assert fm.takeoff(0.4, 5.0).status is CommandStatus.TEMPORARILY_REJECTED

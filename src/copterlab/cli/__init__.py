@@ -15,6 +15,7 @@ app = typer.Typer(
 
 # Each command module registers itself on ``app`` when imported (one line per module).
 from copterlab.cli import catalog as _catalog  # noqa: E402,F401  # COMMANDS
+from copterlab.cli import fly as _fly  # noqa: E402,F401
 from copterlab.cli import bench as _bench  # noqa: E402,F401
 from copterlab.cli import calibrate as _calibrate  # noqa: E402,F401
 from copterlab.cli import validate as _validate  # noqa: E402,F401

@@ -177,7 +177,7 @@ def search_blocks(
     e_re, e_imax, e_mass, e_cost,
     b_cb, b_ub, b_ibmax, b_mass, b_cost,
     pair_start, pair_motor,
-    speed_shape, sec, sqrt_sec,
+    speed_shape, sec, sqrt_sec, cos_grid,
     cons_metric, cons_op, cons_value,
     block_start, block_stop,
     counts, best_value, best_index, best_rows,
@@ -218,6 +218,8 @@ def search_blocks(
     kmax_table = speed_shape.shape[0] - 2
     metric = np.empty(N_METRICS)
     v_code = np.empty(n_prop, dtype=np.int64)
+    survivors = np.empty(n_prop, dtype=np.int64)
+    hist = np.zeros(8, dtype=np.int64)
     v_mass = np.empty(n_prop)
     v_wh = np.empty(n_prop)
     v_mh = np.empty(n_prop)
@@ -296,11 +298,15 @@ def search_blocks(
                 v_wf[r] = w_f
                 v_mf[r] = m_f
                 v_ibf[r] = ib_f
+            # Count rejections by code and compact the survivors, without branches.
+            n_surv = 0
             for r in range(n_prop):
                 code = v_code[r]
-                if code != 0:
-                    counts[code - 1] += 1
-                    continue
+                hist[code] += 1
+                survivors[n_surv] = r
+                n_surv += 1 - min(code, 1)
+            for s in range(n_surv):
+                r = survivors[s]
                 d = p_d[r]
                 ct = p_ct[r]
                 cm = p_cm[r]
@@ -336,20 +342,28 @@ def search_blocks(
                         kz = _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, m_h, ke, kt,
                                           im0, rm, re, ub, n, i_other)
                     theta_z = kz * step
-                    t_z = mass * g / (n * math.cos(theta_z))
+                    if theta_method == THETA_SCAN or kz > kmax_table:
+                        cos_z = math.cos(theta_z)
+                    else:
+                        cos_z = cos_grid[kz]
+                    t_z = mass * g / (n * cos_z)
                     w_z, m_z, im_z, sig_z, ie_z, ib_z = _hover_chain_current(
                         t_z, ct, cm, d, rho, ke, kt, im0, rm, re, ub, n, i_other)
-                    if w_z > wmax:
+                    if not w_z <= wmax:
                         counts[8] += 1
                         continue
-                    if ie_z > iemax:
+                    if not ie_z <= iemax:
                         counts[9] += 1
                         continue
-                    if ib_z > ibmax:
+                    if not ib_z <= ibmax:
                         counts[10] += 1
                         continue
-                    z_max = forward_speed(theta_z, mass, rho, area, g, cd1, cd2) * endurance(
-                        cb, ib_z, bmcf)
+                    if theta_method == THETA_SCAN or kz > kmax_table:
+                        v_z = forward_speed(theta_z, mass, rho, area, g, cd1, cd2)
+                    else:
+                        # V(θ_k) = u_k·sqrt(m·g/(ρ·S)), u_k = forward_speed(θ_k, 1, 1, 1, 1)
+                        v_z = speed_shape[kz] * math.sqrt(mass * g / (rho * area))
+                    z_max = v_z * endurance(cb, ib_z, bmcf)
                 else:
                     # Grid {0}: the distance checks are the hover checks, already passed.
                     theta_z = 0.0
@@ -415,6 +429,8 @@ def search_blocks(
                 row_index[written] = index
                 written += 1
         b += 1
+    for code in range(2, 8):
+        counts[code - 1] += hist[code]
     return b, written
 
 

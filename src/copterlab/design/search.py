@@ -385,10 +385,11 @@ class _Prepared:
     speed_shape: np.ndarray
     sec: np.ndarray
     sqrt_sec: np.ndarray
+    cos_grid: np.ndarray
 
 
 def _prepare(catalog, options: DesignOptions) -> _Prepared:
-    from copterlab.physics import airframe, battery, drag, motor, propeller
+    from copterlab.physics import battery, drag, motor, propeller
 
     p, m, e, b = catalog.propellers, catalog.motors, catalog.escs, catalog.batteries
     for df, table in ((p, "propellers"), (m, "motors"), (e, "escs"), (b, "batteries")):
@@ -442,10 +443,9 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
     theta = np.arange(k_last + 1) * step
     speed_shape = np.ascontiguousarray(
         drag.forward_speed(theta, 1.0, 1.0, 1.0, 1.0, dc.level, dc.tilted), float)
-    sec = 1.0 / np.cos(theta)
-    # airframe per n is computed in _per_rotor
-    del airframe
-    return _Prepared(prop, mot, esc, bat, ids, opt, speed_shape, sec, np.sqrt(sec))
+    cos_grid = np.cos(theta)
+    sec = 1.0 / cos_grid
+    return _Prepared(prop, mot, esc, bat, ids, opt, speed_shape, sec, np.sqrt(sec), cos_grid)
 
 
 def _per_rotor(prep: _Prepared, n: int, options: DesignOptions):
@@ -602,7 +602,7 @@ def search(
                         prep.esc["re"], prep.esc["imax"], prep.esc["mass"], prep.esc["cost"],
                         prep.battery["cb"], prep.battery["ub"], prep.battery["ibmax"],
                         prep.battery["mass"], prep.battery["cost"],
-                        _ps, _pm, prep.speed_shape, prep.sec, prep.sqrt_sec,
+                        _ps, _pm, prep.speed_shape, prep.sec, prep.sqrt_sec, prep.cos_grid,
                         cons_metric, cons_op, cons_value,
                         b, stop, c, bv, bi, br, rows, row_index)
                     if nrows:

@@ -813,7 +813,7 @@ def _wrap(setup, rec, summary, status, steps, s, t_wall) -> FlightResult:
 
 def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full",
              quirks=None, gains=None, plant_rate_hz=1000.0, attitude_rate_hz=None,
-             position_rate_hz=None, payload_kg=0.0, duration_s=None,
+             position_rate_hz=None, payload_kg=0.0, plant_vehicle=None, duration_s=None,
              initial_rotor_speed_rad_s=None, ground_z_m=None,
              tilt_exit_rad=None, divergence_distance_m=50.0,
              divergence_rate_rad_s=None, settle_time_s=3.0, record=True) -> FlightResult:
@@ -838,6 +838,9 @@ def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full"
         500/100 Hz for the default controller.
     payload_kg : float
         Point mass at the centre of mass that the controller is not told about [kg].
+    plant_vehicle : Vehicle, optional
+        The vehicle actually flown, if it differs from the nominal one (e.g. another
+        motor lag); ``payload_kg`` is then ignored: give ``plant.with_payload(kg)``.
     duration_s : float, optional
         Flight time (default: the trajectory's).
     initial_rotor_speed_rad_s : float, optional
@@ -866,7 +869,8 @@ def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full"
     setup = build_setup(
         vehicle, trajectory, controller=controller, mode=mode, quirks=quirks, gains=gains,
         plant_rate_hz=plant_rate_hz, attitude_rate_hz=attitude_rate_hz,
-        position_rate_hz=position_rate_hz, payload_kg=payload_kg, duration_s=duration_s,
+        position_rate_hz=position_rate_hz, payload_kg=payload_kg, plant_vehicle=plant_vehicle,
+        duration_s=duration_s,
         initial_rotor_speed_rad_s=initial_rotor_speed_rad_s, ground_z_m=ground_z_m,
         tilt_exit_rad=tilt_exit_rad, divergence_distance_m=divergence_distance_m,
         divergence_rate_rad_s=divergence_rate_rad_s, settle_time_s=settle_time_s)

@@ -126,11 +126,17 @@ class ThrottleMap:
         return np.interp(throttle, self.throttle, self.voltage_fraction)[()]
 
     def throttle_for(self, voltage_fraction):
-        """Smallest throttle u that gives σ (inverse of the map; clamped) [-]."""
-        s = self.voltage_fraction
-        # strictly increasing part only, so np.interp inverts it
-        keep = np.concatenate([[True], np.diff(s) > 0])
-        return np.interp(voltage_fraction, s[keep], self.throttle[keep])[()]
+        """Smallest throttle u with σ(u) ≥ the given σ (inverse of the map; clamped to the
+        end knots) [-]."""
+        s, u = self.voltage_fraction, self.throttle
+        target = np.asarray(voltage_fraction, dtype=float)
+        idx = np.clip(np.searchsorted(s, target, side="left"), 1, s.size - 1)
+        lo_s, hi_s = s[idx - 1], s[idx]
+        span = np.where(hi_s > lo_s, hi_s - lo_s, 1.0)
+        frac = np.clip((target - lo_s) / span, 0.0, 1.0)
+        out = u[idx - 1] + frac * (u[idx] - u[idx - 1])
+        out = np.where(target <= s[0], u[0], out)
+        return np.where(target >= s[-1], u[np.searchsorted(s, s[-1], side="left")], out)[()]
 
     def to_dataframe(self):
         """Knots as a DataFrame: ``throttle, voltage_fraction``."""

@@ -203,6 +203,19 @@ class EscArming:
         """Count of NaN/inf channel commands replaced by idle."""
         self._out.write_pulses_us(self.pulses_us)
 
+    @classmethod
+    def with_params(cls, outputs: EscOutputs, params: ParameterStore) -> EscArming:
+        """An :class:`EscArming` configured from ``ESC_*`` parameters that follows their
+        later changes (the new settings apply from the next :meth:`update`)."""
+        esc = cls(outputs, EscConfig.from_params(params))
+
+        def follow(name: str, old: float | int, new: float | int) -> None:
+            if name.startswith("ESC_"):
+                esc.config = EscConfig.from_params(params)
+
+        params.subscribe(follow)
+        return esc
+
     @property
     def n_channels(self) -> int:
         """Number of channels."""

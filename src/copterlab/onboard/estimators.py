@@ -184,7 +184,7 @@ def _inv3(S, out):
 
 @numba.njit(cache=True)
 def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_density,
-              accel_var, adapt_gain, g, saturated, bias_limit, lpf_hz, out):
+              accel_var_density, adapt_band, g, saturated, bias_limit, lpf_hz, out):
     """Multiplicative EKF step, in place on q (4,), bias (3,), P (6, 6) and the filtered
     accelerometer af (3,); writes out (8,) = roll, pitch, yaw, ωx, ωy, ωz
     (bias-corrected), accel trust, tilt σ."""
@@ -193,13 +193,30 @@ def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_densit
         w[i] = gyro[i] - bias[i]
     T = np.empty((6, 6))
     # --- predict: nominal state, then P = F P Fᵀ + Q with
-    # F = [[I − [ω×]dt, −I·dt], [0, I]] (body-frame error, δθ̇ = −ω×δθ − δb − n_g)
+    # F = [[exp(−[ω×]dt), −I·dt], [0, I]] (body-frame error, δθ̇ = −ω×δθ − δb − n_g)
     if dt > 0.0:
         q[:] = nb_quat_integrate(q, w, dt)
         F = np.eye(6)
-        F[0, 1], F[0, 2] = w[2] * dt, -w[1] * dt
-        F[1, 0], F[1, 2] = -w[2] * dt, w[0] * dt
-        F[2, 0], F[2, 1] = w[1] * dt, -w[0] * dt
+        # attitude block exp(−[ω×]·dt) by Rodrigues: exactly orthogonal, so the large yaw
+        # variance does not leak into roll/pitch (I − [ω×]·dt would, by O(ω²dt²) a step)
+        vx, vy, vz = -w[0] * dt, -w[1] * dt, -w[2] * dt
+        ang2 = vx * vx + vy * vy + vz * vz
+        if ang2 < 1e-12:
+            c1 = 1.0 - ang2 / 6.0
+            c2 = 0.5 - ang2 / 24.0
+        else:
+            ang = math.sqrt(ang2)
+            c1 = math.sin(ang) / ang
+            c2 = (1.0 - math.cos(ang)) / ang2
+        F[0, 0] = 1.0 - c2 * (vy * vy + vz * vz)
+        F[1, 1] = 1.0 - c2 * (vx * vx + vz * vz)
+        F[2, 2] = 1.0 - c2 * (vx * vx + vy * vy)
+        F[0, 1] = -c1 * vz + c2 * vx * vy
+        F[1, 0] = c1 * vz + c2 * vx * vy
+        F[0, 2] = c1 * vy + c2 * vx * vz
+        F[2, 0] = -c1 * vy + c2 * vx * vz
+        F[1, 2] = -c1 * vx + c2 * vy * vz
+        F[2, 1] = c1 * vx + c2 * vy * vz
         for i in range(3):
             F[i, 3 + i] = -dt
         _mm(F, P, T)
@@ -213,12 +230,12 @@ def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_densit
     ax, ay, az = af[0], af[1], af[2]
     an = math.sqrt(ax * ax + ay * ay + az * az)
     trust = 0.0
-    if not saturated and an > 0.0:
+    if not saturated and an > 0.0 and dt > 0.0:
         R = nb_quat_to_matrix(q)
         vx, vy, vz = R[2, 0], R[2, 1], R[2, 2]
-        dev = an - g
-        r = accel_var + adapt_gain * dev * dev
-        trust = accel_var / r
+        dev = (an - g) / adapt_band
+        trust = 1.0 / (1.0 + dev * dev)
+        r = accel_var_density / dt / trust
         H = np.zeros((3, 6))
         H[0, 1], H[0, 2] = -g * vz, g * vy
         H[1, 0], H[1, 2] = g * vz, -g * vx
@@ -253,6 +270,13 @@ def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_densit
                     s += K[i, k] * K[j, k]
                 P[i, j] += r * s
         q[:] = nb_quat_integrate(q, dx[0:3], 1.0)  # q ⊗ exp(½·δθ)
+        # reset of the error to the new nominal: P_θ· ← G·P_θ·, G = I − ½[δθ×]
+        G = np.eye(6)
+        G[0, 1], G[0, 2] = 0.5 * dx[2], -0.5 * dx[1]
+        G[1, 0], G[1, 2] = -0.5 * dx[2], 0.5 * dx[0]
+        G[2, 0], G[2, 1] = 0.5 * dx[1], -0.5 * dx[0]
+        _mm(G, P, T)
+        _mm(T, G.T, P)
         for i in range(3):
             b = bias[i] + dx[3 + i]
             bias[i] = min(bias_limit, max(-bias_limit, b))
@@ -413,52 +437,103 @@ class ComplementaryFilter(_Base):
 class AttitudeEKF(_Base):
     """Multiplicative extended Kalman filter: attitude quaternion and gyro bias.
 
+    The error state is x = [δθ (3, body frame), δb (3)] with q_true = q̂ ⊗ exp(½·δθ) and
+    b_true = b̂ + δb; the gyro white noise and a bias random walk drive it, the
+    accelerometer measures g·R̂ᵀ·e3 + [g·v̂×]·δθ.
+
     Parameters
     ----------
     gyro_noise_density_rad_s_rthz : float
         Gyro white-noise density [rad/s/√Hz] (datasheet 0.005 °/s/√Hz).
     gyro_bias_walk_rad_s2_rthz : float
-        Bias random-walk density [rad/s²·√s] that lets the bias drift (temperature).
-    accel_noise_mps2 : float
-        1-σ of the accelerometer as a gravity measurement [m/s²], per sample: the
-        sensor noise plus the accelerations of flight that the model ignores. This is
-        the main tuning knob (larger: trust the gyro longer).
-    accel_adapt_gain : float
-        The variance used is accel_noise² + gain·(|f| − g)² [-].
+        Bias random-walk density [rad/s/√s] that lets the bias drift (temperature).
+    accel_noise_density_mps2_rthz : float
+        Noise density of the accelerometer as a measurement of gravity [m/s²/√Hz]: the
+        sensor's own noise (400 µg/√Hz = 0.0039 m/s²/√Hz) plus the accelerations of
+        flight that the model ignores. The per-sample variance is N²/dt, so the filter
+        behaves the same at any sample rate. For the tilt alone the steady-state time
+        constant is τ = N/(g·σ_g) (σ_g the gyro density); the default 0.0086 gives
+        τ ≈ 10 s, the same as the default :class:`ComplementaryFilter`.
+    accel_adapt_band_mps2 : float
+        The variance is multiplied by 1 + ((|f| − g)/band)² [m/s²]: a specific force
+        that is not g is not only gravity.
     accel_lpf_hz : float
         Low-pass on the accelerometer [Hz], as for :class:`ComplementaryFilter`.
-    initial_tilt_std_rad, initial_yaw_std_rad, initial_bias_std_rad_s : float
-        1-σ of the initial errors.
+    nominal_dt_s : float
+        Sample period used to start the covariance at its steady state [s].
+    initial_tilt_std_rad : float or None
+        1-σ of the initial roll/pitch error [rad]; None: the filter's steady state at
+        ``nominal_dt_s`` (from the discrete Riccati equation of one tilt axis and its bias),
+        so that the filter does not start with a large gain that lets the first
+        manoeuvre pull the estimate towards level.
+    initial_yaw_std_rad : float
+        1-σ of the initial yaw error [rad]. Small by default: without a magnetometer
+        the yaw is defined relative to the starting heading, so it is known exactly at
+        the start. A large value is harmful: when the vehicle tilts, any misalignment
+        between the covariance's vertical and the estimate's (first-order propagation and
+        reset) leaks it into roll/pitch, the filter then trusts the accelerometer too
+        much and the tilt error of a 20° manoeuvre grows from 1° to 3°.
+    initial_bias_std_rad_s : float
+        1-σ of the initial bias error about z (and about x/y if ``initial_tilt_std_rad``
+        is given) [rad/s].
     gravity, bias_limit_rad_s, initial_quaternion, initial_gyro_bias_rad_s
         As for :class:`ComplementaryFilter`.
     """
 
     def __init__(self, *, gyro_noise_density_rad_s_rthz: float = 0.005 * DEG,
-                 gyro_bias_walk_rad_s2_rthz: float = 2e-4 * DEG,
-                 accel_noise_mps2: float = 1.0, accel_adapt_gain: float = 25.0,
-                 accel_lpf_hz: float = 5.0,
-                 initial_tilt_std_rad: float = 2.0 * DEG,
-                 initial_yaw_std_rad: float = 10.0 * DEG,
-                 initial_bias_std_rad_s: float = 0.2 * DEG,
+                 gyro_bias_walk_rad_s2_rthz: float = 1e-3 * DEG,
+                 accel_noise_density_mps2_rthz: float = 0.0086,
+                 accel_adapt_band_mps2: float = 0.5, accel_lpf_hz: float = 5.0,
+                 nominal_dt_s: float = 0.002,
+                 initial_tilt_std_rad: float | None = None,
+                 initial_yaw_std_rad: float = 0.01 * DEG,
+                 initial_bias_std_rad_s: float = 0.05 * DEG,
                  gravity: float = GRAVITY, bias_limit_rad_s: float = 20.0 * DEG,
                  initial_quaternion: Sequence[float] | None = None,
                  initial_gyro_bias_rad_s: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         for name, v in (("gyro_noise_density_rad_s_rthz", gyro_noise_density_rad_s_rthz),
-                        ("accel_noise_mps2", accel_noise_mps2)):
-            if not v > 0.0:
-                raise EstimatorError(f"{name} must be > 0, got {v!r}")
-        if not gyro_bias_walk_rad_s2_rthz >= 0.0 or not accel_adapt_gain >= 0.0:
-            raise EstimatorError("gyro_bias_walk_rad_s2_rthz and accel_adapt_gain must be >= 0")
+                        ("accel_noise_density_mps2_rthz", accel_noise_density_mps2_rthz),
+                        ("accel_adapt_band_mps2", accel_adapt_band_mps2),
+                        ("nominal_dt_s", nominal_dt_s),
+                        ("initial_yaw_std_rad", initial_yaw_std_rad),
+                        ("initial_bias_std_rad_s", initial_bias_std_rad_s)):
+            if not (v > 0.0 and math.isfinite(v)):
+                raise EstimatorError(f"{name} must be finite and > 0, got {v!r}")
+        if not gyro_bias_walk_rad_s2_rthz >= 0.0:
+            raise EstimatorError("gyro_bias_walk_rad_s2_rthz must be >= 0")
         self.gyro_var_density = float(gyro_noise_density_rad_s_rthz) ** 2
         self.bias_var_density = float(gyro_bias_walk_rad_s2_rthz) ** 2
-        self.accel_var = float(accel_noise_mps2) ** 2
-        self.accel_adapt_gain = float(accel_adapt_gain)
-        self._P0 = np.diag([initial_tilt_std_rad ** 2, initial_tilt_std_rad ** 2,
-                            initial_yaw_std_rad ** 2] + [initial_bias_std_rad_s ** 2] * 3)
+        self.accel_var_density = float(accel_noise_density_mps2_rthz) ** 2
+        self.accel_adapt_band_mps2 = float(accel_adapt_band_mps2)
+        P0 = np.diag([0.0, 0.0, initial_yaw_std_rad ** 2] + [initial_bias_std_rad_s ** 2] * 3)
+        if initial_tilt_std_rad is None:
+            Pa = self.steady_state_axis_covariance(nominal_dt_s, gravity)
+            for axis in (0, 1):
+                P0[axis, axis] = Pa[0, 0]
+                P0[axis, 3 + axis] = P0[3 + axis, axis] = Pa[0, 1]
+                P0[3 + axis, 3 + axis] = Pa[1, 1]
+        else:
+            P0[0, 0] = P0[1, 1] = float(initial_tilt_std_rad) ** 2
+        self._P0 = P0
         self.P = self._P0.copy()
         self._out = np.zeros(8)
         super().__init__(gravity, bias_limit_rad_s, accel_lpf_hz, initial_quaternion,
                          initial_gyro_bias_rad_s)
+
+    def steady_state_axis_covariance(self, dt_s: float, gravity: float = GRAVITY
+                                     ) -> np.ndarray:
+        """Steady-state prior covariance of one tilt axis and its bias, level and at rest
+        (2×2, [rad², rad²/s, rad²/s²]): the discrete algebraic Riccati equation of
+        x = [δθ, δb], F = [[1, −dt], [0, 1]], H = [g, 0], Q = diag(σ_g², σ_b²)·dt,
+        R = N²/dt."""
+        from scipy.linalg import solve_discrete_are
+
+        F = np.array([[1.0, -dt_s], [0.0, 1.0]])
+        H = np.array([[gravity, 0.0]])
+        # a tiny floor keeps the bias mode stabilisable when the random walk is off
+        Q = np.diag([self.gyro_var_density, max(self.bias_var_density, 1e-20)]) * dt_s
+        R = np.array([[self.accel_var_density / dt_s]])
+        return solve_discrete_are(F.T, H.T, Q, R)
 
     def reset(self, quaternion, gyro_bias_rad_s=None) -> None:
         """Set attitude (and bias) and restore the initial covariance."""
@@ -466,13 +541,14 @@ class AttitudeEKF(_Base):
         self.P = self._P0.copy()
 
     def update(self, sample: ImuSample, dt_s: float) -> AttitudeEstimate:
-        """Predict over ``dt_s`` [s] with the gyro, then update with the accelerometer."""
+        """Predict over ``dt_s`` [s] with the gyro, then update with the accelerometer
+        (no update when ``dt_s`` is 0: the measurement variance N²/dt is infinite)."""
         dt = _check_dt(dt_s)
         if not self._initialized:
             self.initialize_from_accel(sample.accel_mps2)
         _ekf_step(self._q, self._bias, self.P, self._af, sample.gyro_rad_s,
                   sample.accel_mps2, dt, self.gyro_var_density, self.bias_var_density,
-                  self.accel_var, self.accel_adapt_gain, self.gravity,
+                  self.accel_var_density, self.accel_adapt_band_mps2, self.gravity,
                   bool(sample.saturated), self.bias_limit_rad_s, self.accel_lpf_hz,
                   self._out)
         return self._estimate(sample.time_s, self._out, float(self._out[7]))

@@ -1,16 +1,13 @@
 """Flight-mode state machine, failsafes and event log of the onboard flight controller.
 
-States (``FlightState``)::
+States (``FlightState``) and transitions::
 
-    DISARMED ──arm──▶ ARMED ──takeoff──▶ TAKING_OFF ──altitude reached──▶ FLYING
-        ▲               │                    │                             │
-        │            disarm                 land / failsafe          land / failsafe
-        │               ▼                    ▼                             ▼
-        ├──────────── (ARMED)          LANDING ◀──── at home ──── RETURNING
-        │                                 │
-        └──────────── landed ◀────────────┘
-    any state ──emergency stop / tilt / IMU failure in the air──▶ EMERGENCY_STOP
-    EMERGENCY_STOP ──disarm (the reset)──▶ DISARMED
+    DISARMED --arm--> ARMED --takeoff--> TAKING_OFF --95 % of altitude--> FLYING
+    ARMED --disarm / failsafe--> DISARMED
+    TAKING_OFF, FLYING, RETURNING --land / LAND failsafe--> LANDING --landed--> DISARMED
+    TAKING_OFF, FLYING --return / RETURN failsafe--> RETURNING --at home--> LANDING
+    any --emergency stop, forced disarm in the air, tilt, IMU failure in the air-->
+        EMERGENCY_STOP --disarm (the reset)--> DISARMED
 
 The machine is pure logic: no I/O, no clock, no randomness. The caller (the SITL loop or a
 real board's main loop) feeds it :class:`ModeInputs` with :meth:`FlightModeMachine.step`
@@ -569,19 +566,20 @@ class FlightModeMachine:
         """
         t = self._now(time_s)
         spec = self._p.spec("TKOFF_ALT")
-        if altitude_m is None or (isinstance(altitude_m, float) and math.isnan(altitude_m)) \
-                or altitude_m == 0:
-            alt = self._p.get_float("TKOFF_ALT")
+        if altitude_m is None:
+            alt = math.nan
         else:
             try:
                 alt = float(altitude_m)
             except (TypeError, ValueError):
                 return CommandResult(CommandStatus.DENIED, "altitude is not a number")
-            if not math.isfinite(alt) or not spec.min_value <= alt <= spec.max_value:
-                return CommandResult(
-                    CommandStatus.DENIED,
-                    f"altitude {alt:g} m outside [{spec.min_value:g}, {spec.max_value:g}]",
-                )
+        if math.isnan(alt) or alt == 0.0:
+            alt = self._p.get_float("TKOFF_ALT")
+        elif not math.isfinite(alt) or not spec.min_value <= alt <= spec.max_value:
+            return CommandResult(
+                CommandStatus.DENIED,
+                f"altitude {alt:g} m outside [{spec.min_value:g}, {spec.max_value:g}]",
+            )
         s = self.state
         if s is FlightState.ARMED:
             if self._batt_fs_latched:

@@ -289,6 +289,9 @@ class MavlinkLink:
         Clock time of boot [s]; ``time_boot_ms`` fields count from it.
     max_datagrams_per_poll : int
         Bound of the work one :meth:`poll` may do (a flood cannot stall the loop).
+    params_per_poll : int
+        PARAM_VALUE messages one :meth:`poll` sends while streaming the parameter list
+        (PARAM_REQUEST_LIST is answered over several polls, not in one burst).
 
     Raises
     ------
@@ -299,7 +302,8 @@ class MavlinkLink:
     def __init__(self, url: str, params: ParameterStore, commands: CommandTarget, *,
                  system_id: int = 1, component_id: int = 1,
                  rates: TelemetryRates | None = None, mav_type: int = 2,
-                 boot_time_s: float = 0.0, max_datagrams_per_poll: int = 200) -> None:
+                 boot_time_s: float = 0.0, max_datagrams_per_poll: int = 200,
+                 params_per_poll: int = 10) -> None:
         self._m = mavlink2_module()
         self._conn = mavlink2_connection(url, system_id, component_id)
         self.url = url
@@ -311,6 +315,8 @@ class MavlinkLink:
         self.mav_type = int(mav_type)
         self.boot_time_s = float(boot_time_s)
         self.max_datagrams_per_poll = int(max_datagrams_per_poll)
+        self.params_per_poll = max(int(params_per_poll), 1)
+        self._param_queue: list[int] = []
         self.stats = LinkStats()
         self.last_gcs_heartbeat_s: float | None = None
         """Time [s] (the caller's clock) of the last ground-station HEARTBEAT."""
@@ -370,6 +376,11 @@ class MavlinkLink:
                     self._handle(msg)
                 except Exception:  # noqa: BLE001 - the loop must survive any bug here
                     self.stats.handler_errors += 1
+        if self._param_queue:
+            batch = self._param_queue[: self.params_per_poll]
+            del self._param_queue[: self.params_per_poll]
+            for i in batch:
+                self._send_param(self.params.name_at(i))
         return handled
 
     def _parse_datagram(self, data: bytes) -> list:
@@ -442,8 +453,8 @@ class MavlinkLink:
                 self.stats.ignored += 1
         elif kind == "PARAM_REQUEST_LIST":
             if self._for_us(msg.target_system, msg.target_component):
-                for i in range(len(self.params)):
-                    self._send_param(self.params.name_at(i))
+                # (Re)start the list; it is streamed by poll(), params_per_poll at a time.
+                self._param_queue = list(range(len(self.params)))
             else:
                 self.stats.ignored += 1
         elif kind == "PARAM_REQUEST_READ":

@@ -1,0 +1,123 @@
+"""Plots of simulated flights (analogues of the thesis's figures 27-31) and Monte-Carlo
+histograms. PNG files, matplotlib with the Agg backend, written atomically."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def plot_flight(result, directory, prefix: str = "flight") -> list[Path]:
+    """Write the flight figures of a :class:`~copterlab.flight.simulate.FlightResult`.
+
+    Files (in ``directory``): ``{prefix}_position.png`` (x, y, z against the reference,
+    figures 27-29), ``{prefix}_attitude.png`` (roll, pitch, yaw against the command,
+    figure 30), ``{prefix}_trajectory.png`` (3-D path and top view, figure 31).
+
+    Returns
+    -------
+    list of Path
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    directory = Path(directory)
+    t = result.time_s
+    title = (f"{result.mode} mode, {result.controller} controller — "
+             f"{result.exit_status.value} at {result.exit_time_s:.2f} s")
+    paths = []
+
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for i, (ax, name) in enumerate(zip(axes, "xyz", strict=True)):
+        ax.plot(t, result.reference_position_e[:, i], "--", label=f"{name} reference")
+        ax.plot(t, result.position_e[:, i], label=f"{name}")
+        ax.set_ylabel(f"{name} [m]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    paths.append(_save(fig, directory / f"{prefix}_position.png"))
+    plt.close(fig)
+
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for i, (ax, name) in enumerate(zip(axes, ("roll φ", "pitch θ", "yaw ψ"), strict=True)):
+        ax.plot(t, np.degrees(result.command_euler_rad[:, i]), "--", label=f"{name} command")
+        ax.plot(t, np.degrees(result.euler_rad[:, i]), label=name)
+        ax.set_ylabel(f"{name} [deg]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    paths.append(_save(fig, directory / f"{prefix}_attitude.png"))
+    plt.close(fig)
+
+    fig = plt.figure(figsize=(11, 5))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    r, d = result.position_e, result.reference_position_e
+    ax.plot(d[:, 0], d[:, 1], d[:, 2], "--", label="reference")
+    ax.plot(r[:, 0], r[:, 1], r[:, 2], label="flown")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.legend(fontsize=8)
+    ax2 = fig.add_subplot(1, 2, 2)
+    ax2.plot(d[:, 0], d[:, 1], "--", label="reference")
+    ax2.plot(r[:, 0], r[:, 1], label="flown")
+    ax2.set_xlabel("x [m]")
+    ax2.set_ylabel("y [m]")
+    ax2.set_aspect("equal", adjustable="datalim")
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(fontsize=8)
+    ax2.set_title("top view", fontsize=9)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    paths.append(_save(fig, directory / f"{prefix}_trajectory.png"))
+    plt.close(fig)
+    return paths
+
+
+def plot_monte_carlo(result, path) -> Path:
+    """Histograms of a :class:`~copterlab.flight.batch.MonteCarloResult`: max horizontal
+    and max altitude error per completed vehicle, with the failure rate in the title."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    b = result.batch
+    ok = ~b.failed
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    axes[0].hist(b.max_horizontal_error_m[ok], bins=50)
+    axes[0].set_xlabel("max horizontal error [m]")
+    axes[0].set_ylabel("vehicles")
+    axes[1].hist(b.max_abs_error_m[ok, 2], bins=50)
+    axes[1].set_xlabel("max altitude error [m]")
+    axes[1].set_ylabel("vehicles")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"Monte Carlo, {result.vehicles} vehicles, failure rate "
+                 f"{100 * result.failure_rate:.2f} %", fontsize=10)
+    fig.tight_layout()
+    out = _save(fig, Path(path))
+    plt.close(fig)
+    return out

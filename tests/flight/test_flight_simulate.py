@@ -1,0 +1,165 @@
+"""Closed-loop flights: thesis mode against the spec's figures, the thesis controller on
+the real plant, the default controller, payloads, exits, the result object and the CLI."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from copterlab.errors import CopterlabError
+from copterlab.flight.simulate import ExitStatus, ThesisQuirks, simulate
+from copterlab.flight.trajectory import hover, smooth_square, thesis_square
+from copterlab.flight.vehicle import thesis_vehicle
+
+
+@pytest.fixture(scope="module")
+def thesis_run():
+    return simulate(thesis_vehicle(), thesis_square(), controller="thesis", mode="thesis")
+
+
+def test_thesis_mode_reproduces_the_published_behaviour(thesis_run):
+    # Spec (flight.md, "What appendix G actually does"): altitude error under 3 cm; an
+    # independent port gives max |x| ≈ 0.63 m, |y| ≈ 0.26 m, |z| ≈ 2.8 cm.
+    # Tolerances: z < 3 cm (the published claim); x within 10 % of 0.63 m; y within 25 %
+    # of 0.26 m, because the y error comes from the corner transients and depends on how
+    # the mean of the integrator samples is taken (the spec: "changes the y error
+    # slightly"); our RK4 stand-in gives 0.21 m with the mean and 0.22 m without.
+    r = thesis_run
+    assert r.exit_status is ExitStatus.COMPLETED
+    assert r.max_abs_error_m[2] < 0.03
+    assert r.max_abs_error_m[2] == pytest.approx(0.028, rel=0.1)
+    assert r.max_abs_error_m[0] == pytest.approx(0.63, rel=0.10)
+    assert r.max_abs_error_m[1] == pytest.approx(0.26, rel=0.25)
+    # the program's negative ω_d² happen, and are reported
+    assert r.negative_speed_squared_clamps > 0
+    assert np.all(r.rotor_speed >= 0)
+
+
+def test_each_thesis_quirk_switches_on_its_own():
+    q = ThesisQuirks.all()
+    assert all(getattr(q, f) for f in q.__dataclass_fields__)
+    assert not any(getattr(ThesisQuirks.none(), f) for f in q.__dataclass_fields__)
+    assert not q.without("program_f_min").program_f_min
+    with pytest.raises(CopterlabError, match="unknown thesis quirk"):
+        q.without("no_such_quirk")
+    # f_min = 0.1·m·g of the program vs Table 25's 1.4554 N changes nothing here (thrust
+    # never drops that low) — the run is the same to rounding
+    r = simulate(controller="thesis", mode="thesis", quirks=q.without("program_f_min"),
+                 record=False)
+    assert r.max_abs_error_m[2] < 0.03
+
+
+def test_thesis_controller_on_the_full_plant_is_reported_honestly():
+    # Full nonlinear body + 90 ms rotor lag + the thesis gains on the thesis square: the
+    # 2 m/s velocity step asks for θ_max = 82° and the vehicle loses control within 1 s
+    # (docs/flight.md). The result must say so, with a time and a reason.
+    r = simulate(thesis_vehicle(), thesis_square(), controller="thesis", mode="full")
+    assert r.exit_status is ExitStatus.TILT_LIMIT_EXCEEDED
+    assert r.exit_time_s < 1.0
+    assert "tilt" in r.exit_reason
+    assert r.time_s[-1] == pytest.approx(r.exit_time_s)
+    # a slower motor (T_m = 0.12 s, inside the Monte-Carlo range) loses it on the smooth
+    # square too: the thesis loop has almost no phase margin left for the lag
+    slow = thesis_vehicle().replace(motor_time_constant_s=0.12)
+    r = simulate(thesis_vehicle(), smooth_square(), controller="thesis", plant_vehicle=slow,
+                 record=False)
+    assert r.exit_status is not ExitStatus.COMPLETED
+
+
+@pytest.fixture(scope="module")
+def default_smooth():
+    return simulate(thesis_vehicle(), smooth_square(), controller="default", mode="full")
+
+
+def test_default_controller_flies_the_smooth_square(default_smooth):
+    # Done criterion: T_m = 0.09 s, max horizontal error ≤ 0.3 m, altitude ≤ 5 cm.
+    r = default_smooth
+    assert r.exit_status is ExitStatus.COMPLETED
+    assert r.max_horizontal_error_m <= 0.3
+    assert r.max_abs_error_m[2] <= 0.05
+    assert r.max_tilt_rad < math.radians(35.0) + 1e-6  # the controller's tilt limit
+
+
+def test_default_controller_with_unknown_payload():
+    # Done criterion: 1 kg the controller is not told about; errors ≤ 0.5 m horizontal and
+    # ≤ 0.1 m altitude after the first 3 s. The mass estimate converges to 2.342 kg (1 %).
+    r = simulate(thesis_vehicle(), smooth_square(), payload_kg=1.0)
+    assert r.exit_status is ExitStatus.COMPLETED
+    assert r.max_horizontal_error_after_settle_m <= 0.5
+    assert r.max_abs_error_after_settle_m[2] <= 0.1
+    assert r.mass_estimate_kg[-1] == pytest.approx(2.342, rel=0.01)
+
+
+def test_hover_holds_position_exactly():
+    # Started in equilibrium at hover speed, nothing should move (1e-9 m).
+    r = simulate(thesis_vehicle(), hover((0.0, 0.0, -10.0), 0.0, 5.0))
+    assert r.exit_status is ExitStatus.COMPLETED
+    assert np.max(r.max_abs_error_m) < 1e-9
+
+
+def test_crash_into_ground_is_detected():
+    # A controller with no position feedback and no mass adaptation commands the nominal
+    # weight while the vehicle carries 5 kg more: it sinks at g·(1 − 1.342/6.342) =
+    # 7.73 m/s² and reaches the default ground 10 m below the start after √(2·10/7.73) =
+    # 1.61 s (allow 0.1 s for the attitude transient and the 10 ms position loop).
+    from copterlab.flight.controllers import DefaultGains
+
+    blind = DefaultGains(kp_pos=(0, 0, 0), kd_pos=(0, 0, 0), ki_pos=(0, 0, 0),
+                         mass_estimator_time_constant_s=0.0)
+    r = simulate(thesis_vehicle(), hover((0.0, 0.0, -10.0), 0.0, 5.0), gains=blind,
+                 payload_kg=5.0)
+    assert r.exit_status is ExitStatus.CRASHED_GROUND
+    assert r.exit_time_s == pytest.approx(math.sqrt(20.0 / (9.81 * (1 - 1.342 / 6.342))),
+                                          abs=0.1)
+    assert "ground" in r.exit_reason
+
+
+def test_result_dataframe_and_dict(default_smooth):
+    r = default_smooth
+    df = r.to_dataframe()
+    assert len(df) == len(r.time_s)
+    for col in ("time_s", "x_m", "x_ref_m", "roll_rad", "roll_cmd_rad", "rotor1_rad_s"):
+        assert col in df.columns
+    d = r.to_dict()
+    for key in ("exit_status", "exit_time_s", "max_abs_error_m", "rms_error_m",
+                "max_tilt_rad", "sim_time_s", "steps"):
+        assert key in d
+    assert set(d["max_abs_error_m"]) == {"x", "y", "z"}
+    assert d["steps"] == 20000  # 20 s at 1 kHz
+    assert np.all(np.isfinite(df.to_numpy(dtype=float)))
+
+
+def test_bad_arguments():
+    with pytest.raises(CopterlabError, match="mode"):
+        simulate(mode="fast")
+    with pytest.raises(CopterlabError, match="divide the plant rate"):
+        simulate(attitude_rate_hz=300.0)
+    with pytest.raises(CopterlabError, match="payload"):
+        simulate(payload_kg=-1.0)
+
+
+def test_plots_are_written(tmp_path, default_smooth):
+    paths = default_smooth.plot(tmp_path)
+    assert len(paths) == 3
+    assert all(p.stat().st_size > 1000 for p in paths)
+
+
+def test_cli_fly_json(tmp_path):
+    from typer.testing import CliRunner
+
+    from copterlab.cli import app
+
+    out = tmp_path / "fly.json"
+    res = CliRunner().invoke(app, ["fly", "--scenario", "smooth-square", "--mode", "full",
+                                   "--controller", "default", "--json", str(out)])
+    assert res.exit_code == 0, res.output
+    d = json.loads(out.read_text())
+    assert d["exit_status"] == "completed"
+    assert set(d["max_abs_error_m"]) == {"x", "y", "z"}
+    assert set(d["rms_error_m"]) == {"x", "y", "z"}
+    for key in ("exit_time_s", "max_tilt_rad", "sim_time_s", "steps"):
+        assert key in d
+    res = CliRunner().invoke(app, ["fly", "--payload-kg", "-2"])
+    assert res.exit_code == 2
+    assert "payload" in res.output

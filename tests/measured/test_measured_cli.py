@@ -1,0 +1,106 @@
+"""``copterlab bench``, ``copterlab validate propellers`` and ``copterlab calibrate`` through
+typer's CliRunner, on real files. Numbers are checked against the library calls they
+wrap (same inputs, same figures) and the physics closed form."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from copterlab.cli import app
+
+EXAMPLE = "thrust_stand_KDE2814XF-775_10x3.3_3S.txt"
+runner = CliRunner()
+
+
+def test_bench_cli_json(tmp_path):
+    from copterlab.catalog import load_catalog
+    from copterlab.design.bench import bench_catalog
+
+    out = tmp_path / "bench.json"
+    r = runner.invoke(app, ["bench", "--motor", "37", "--propeller", "20", "--esc", "1",
+                            "--voltage", "11.1", "--json", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "speed" in r.output and "efficiency" in r.output
+    doc = json.loads(out.read_text())
+    assert [p["throttle"] for p in doc["points"]] == [0.5, 0.65, 0.75, 0.85, 1.0]
+    assert set(doc["points"][0]) >= {"throttle", "speed_rpm", "thrust_n", "current_a",
+                                     "power_w", "efficiency_g_per_w"}
+    lib = bench_catalog(load_catalog(), 37, 20, 11.1, esc_id=1)
+    assert np.allclose([p["speed_rpm"] for p in doc["points"]], lib.speed_rpm, rtol=1e-12)
+
+
+def test_bench_cli_errors():
+    r = runner.invoke(app, ["bench", "--motor", "37", "--propeller", "20", "--voltage", "11.1",
+                            "--throttle", "0.5,abc"])
+    assert r.exit_code == 2 and "not a comma-separated list of numbers" in r.output
+    r = runner.invoke(app, ["bench", "--motor", "999", "--propeller", "20", "--voltage", "11"])
+    assert r.exit_code == 2 and "no motor with id 999" in r.output
+    r = runner.invoke(app, ["bench", "--motor", "37", "--propeller", "20", "--voltage", "11",
+                            "--propeller-model", "measured"])
+    assert r.exit_code == 2 and "has no measured coefficients" in r.output
+
+
+def test_validate_needs_the_uiuc_path(monkeypatch):
+    monkeypatch.delenv("COPTERLAB_UIUC", raising=False)
+    r = runner.invoke(app, ["validate", "propellers"])
+    assert r.exit_code == 2
+    assert "--uiuc PATH" in r.output and "COPTERLAB_UIUC" in r.output
+
+
+def test_validate_cli_with_env_var(shared_data_dir, tmp_path, monkeypatch):
+    uiuc = shared_data_dir / "measured" / "uiuc_static_propellers.csv"
+    monkeypatch.setenv("COPTERLAB_UIUC", str(uiuc))
+    plot, out = tmp_path / "val.png", tmp_path / "val.json"
+    r = runner.invoke(app, ["validate", "propellers", "--plot", str(plot), "--json", str(out),
+                            "--folds", "3"])
+    assert r.exit_code == 0, r.output
+    assert "239 propellers, 3903 points" in " ".join(r.output.split())
+    assert plot.stat().st_size > 10_000
+    doc = json.loads(out.read_text())
+    formula, cv = doc["models"][0], doc["models"][2]
+    assert cv["thrust"]["median"] < formula["thrust"]["median"] / 3
+    assert cv["torque"]["median"] < formula["torque"]["median"] / 3
+
+
+def test_calibrate_then_bench(shared_data_dir, tmp_path):
+    sweep = shared_data_dir / "measured" / EXAMPLE
+    cat = tmp_path / "cat"
+    r = runner.invoke(app, ["calibrate", str(sweep), "--voltage", "11.1", "--out", str(cat),
+                            "--plot", str(tmp_path / "cal.png"), "--json",
+                            str(tmp_path / "cal.json")])
+    assert r.exit_code == 0, r.output
+    assert "K_V under load" in r.output and "lines 1, 38" in r.output
+    doc = json.loads((tmp_path / "cal.json").read_text())
+    assert len(doc["points"]) == 38 and doc["excluded_lines"] == [1, 38]
+    assert (tmp_path / "cal.png").stat().st_size > 10_000
+    # ids of the appended rows: the next free id of each thesis table
+    from copterlab.catalog import load_catalog
+
+    thesis = load_catalog()
+    motor = int(thesis.motors.index.max()) + 1
+    prop = int(thesis.propellers.index.max()) + 1
+    esc = int(thesis.escs.index.max()) + 1
+    out = tmp_path / "b.json"
+    r = runner.invoke(app, ["bench", "--motor", str(motor), "--propeller", str(prop), "--esc",
+                            str(esc), "--voltage", "11.1", "--catalog", str(cat), "--json",
+                            str(out), "--throttle", "1"])
+    assert r.exit_code == 0, r.output
+    top = json.loads(out.read_text())["points"][0]
+    # full throttle reproduces the measured top of the sweep (8370-8376 rpm and 8.71-8.78 A
+    # at 2000 µs) within the 5 % of the issue's acceptance (speed: 1 %)
+    assert top["speed_rpm"] == pytest.approx(8373, rel=0.01)
+    assert top["current_a"] == pytest.approx(8.74, rel=0.05)
+
+
+def test_calibrate_cli_bad_file(tmp_path):
+    bad = tmp_path / "bad_10x4.5.txt"
+    bad.write_text("1500 0.04 2.9 5500 2.8\n1600 0.05 3.6 6100 nan?\n")
+    r = runner.invoke(app, ["calibrate", str(bad), "--voltage", "11.1", "--no-plot"])
+    assert r.exit_code == 2
+    assert "line 2, column current_a: 'nan?' is not a number" in r.output
+    nosize = tmp_path / "sweep.txt"
+    nosize.write_text("1500 0.04 2.9 5500 2.8\n")
+    r = runner.invoke(app, ["calibrate", str(nosize), "--voltage", "11.1", "--no-plot"])
+    assert r.exit_code == 2 and "--diameter-in" in r.output
