@@ -302,7 +302,24 @@ def test_scan_reference_gives_the_same_result():
     options = DesignOptions.thesis()
     fast = search(SMALL, rotors=[3, 4, 6], options=options, pareto=None)
     scan = search(SMALL, rotors=[3, 4, 6], options=options, pareto=None, theta_search="scan")
-    assert fast.to_json_dict() == scan.to_json_dict()
+    # Same sets, counts and angles; values to rel 1e-12 (the fast path takes V(θ_Z) from the
+    # tabulated shape of eq 3.33, a few ulp from the direct evaluation).
+    _assert_same(fast.to_json_dict(), scan.to_json_dict())
+
+
+def _assert_same(a, b, path=""):
+    if isinstance(a, dict):
+        assert a.keys() == b.keys(), path
+        for k in a:
+            _assert_same(a[k], b[k], f"{path}/{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), path
+        for x, y in zip(a, b, strict=True):
+            _assert_same(x, y, path)
+    elif isinstance(a, float):
+        assert a == pytest.approx(b, rel=1e-12, abs=1e-12), path
+    else:
+        assert a == b, path
 
 
 def test_json_document_shape():

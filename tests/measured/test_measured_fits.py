@@ -197,6 +197,14 @@ def test_calibration_errors(example, tmp_path):
                            example.lines[:4])
     with pytest.raises(MeasuredDataError, match="3 points with the rotor turning"):
         calibrate(few, d, h, 11.1)
+    # line 15 of the example (1800 µs): M·ω = 0.077096 N·m × 7185 rpm = 58.0 W of shaft
+    # power from 5.73 A; at 10 V that is more than the 57.3 W going in
+    with pytest.raises(MeasuredDataError, match=r"line 15: shaft power 58 W is not below "
+                                                r"the electrical input U·I = 57\.3 W"):
+        calibrate(example, d, h, 10.0)
+    with pytest.raises(MeasuredDataError, match=r"commands 1100-2000 µs lie outside the ESC "
+                                                r"command range 1000-1900 µs"):
+        calibrate(example, d, h, 11.1, command_max_us=1900.0)
     path = tmp_path / "zero_current.txt"
     path.write_text("1500 0.04 2.9 5500 2.8\n1600 0.05 3.6 6100 0\n1700 0.06 4.3 6600 4.5\n"
                     "1800 0.07 5.0 7100 5.5\n")

@@ -196,3 +196,31 @@ def test_catalog_coefficients_formula_and_measured():
     assert mixed.source[0] == "measured" and set(mixed.source[1:]) == {"formula"}
     assert mixed.thrust_coeff[0] == pytest.approx(0.11)
     assert np.allclose(mixed.thrust_coeff[1:], c.thrust_coeff[1:])
+
+
+def test_packed_coefficients_match_the_tables(uiuc):
+    # packed rows evaluated by the scalar (numba-compilable) interpolation equal np.interp
+    import numba
+
+    from copterlab.catalog import load_catalog
+    from copterlab.measured.measured_propeller import pack_coefficients, packed_coefficient
+
+    props = load_catalog().propellers
+    pid = int(props.index[2])
+    m = uiuc.propeller("gwsdd 2.5x0.8 - 2")
+    packed = pack_coefficients(props, "auto", {pid: m})
+    j = int(np.flatnonzero(packed.ids == pid)[0])
+    assert packed.count[j] == m.speed_rad_s.size and packed.source[j] == "measured"
+    jit = numba.njit(packed_coefficient)
+    for w in np.r_[0.0, m.speed_rad_s[0] * 0.5, np.linspace(m.speed_rad_s[0],
+                                                          m.speed_rad_s[-1], 37), 1e5]:
+        expect = m.thrust_coeff_at(w)
+        assert packed_coefficient(w, packed.speed_rad_s[j], packed.thrust_coeff[j],
+                                  packed.count[j]) == pytest.approx(expect, rel=1e-14)
+        assert jit(w, packed.speed_rad_s[j], packed.torque_coeff[j],
+                   packed.count[j]) == pytest.approx(m.torque_coeff_at(w), rel=1e-14)
+    other = (j + 1) % len(props)
+    formula = catalog_coefficients(props, "formula")
+    assert packed.count[other] == 1
+    assert packed_coefficient(1234.0, packed.speed_rad_s[other], packed.thrust_coeff[other],
+                              1) == pytest.approx(formula.thrust_coeff[other], rel=1e-15)

@@ -64,7 +64,8 @@ def bench(
         result = bench_catalog(cat, motor, propeller, voltage, esc_id=esc,
                                throttle=_floats(throttle, "throttle"),
                                propeller_model=propeller_model,
-                               air_density_kg_m3=air_density, speeds_rad_s=speed_values)
+                               air_density_kg_m3=air_density, speeds_rad_s=speed_values,
+                               directory=catalog)
         table = Table(title=f"{result.motor}, {result.propeller} ({result.propeller_model} "
                             f"coefficients), {result.esc}, {voltage:g} V, "
                             f"ρ = {air_density:g} kg/m³", title_justify="left")

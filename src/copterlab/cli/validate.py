@@ -87,7 +87,7 @@ def propellers(
         c = report.refit.constants
         console.print(f"refit on {report.refit.propellers} propellers, {report.refit.points} "
                       f"points: ε = {c.downwash_correction:.5g}, α0 = "
-                      f"{c.zero_lift_angle_rad:.5g} rad, C_fd = {c.zero_lift_drag:.5g}, "
+                      f"{c.zero_lift_angle_rad:.5g} rad, C_fd = {c.zero_lift_drag:.5f}, "
                       f"e = {c.oswald_efficiency:.5g} (select with propeller model 'refit')",
                       highlight=False)
         if plot is not None and not no_plot:

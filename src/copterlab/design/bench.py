@@ -276,10 +276,12 @@ def bench_catalog(catalog, motor_id: int, propeller_id: int, supply_voltage_v: f
                   esc_id: int | None = None, throttle=DEFAULT_THROTTLES,
                   propeller_model: str = "auto", fallback: str = "formula",
                   air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
-                  speeds_rad_s=None) -> BenchTable:
+                  speeds_rad_s=None, directory=None) -> BenchTable:
     """:func:`bench` (or :func:`bench_at_speeds` if ``speeds_rad_s`` is given) for catalog
-    components; see :func:`setup_from_catalog`."""
-    s = setup_from_catalog(catalog, motor_id, propeller_id, esc_id, propeller_model, fallback)
+    components; see :func:`setup_from_catalog` (``directory``: the catalog folder holding
+    the side files, default ``catalog.source``)."""
+    s = setup_from_catalog(catalog, motor_id, propeller_id, esc_id, propeller_model, fallback,
+                           directory)
     if speeds_rad_s is not None:
         return bench_at_speeds(s.motor, s.propeller, supply_voltage_v, speeds_rad_s,
                                s.esc_resistance_ohm, s.throttle_map, air_density_kg_m3, s.esc,

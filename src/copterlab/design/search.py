@@ -267,6 +267,8 @@ class RotorSearchResult:
         Non-dominated admissible sets, in loop order.
     top : list of SetResult
         The top k admissible sets by ``top_by``, best first (ties in loop order).
+    sample : pandas.DataFrame or None
+        A uniform sample of the admissible sets (ids and metrics) when asked for.
     """
 
     rotors: int
@@ -279,6 +281,7 @@ class RotorSearchResult:
     criterion_maxima: dict = field(default_factory=dict)
     pareto: list = field(default_factory=list)
     top: list = field(default_factory=list)
+    sample: object = None
 
     def best_table(self):
         """The best sets as a DataFrame: one row per objective, ids and metrics."""
@@ -448,21 +451,6 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
     return _Prepared(prop, mot, esc, bat, ids, opt, speed_shape, sec, np.sqrt(sec), cos_grid)
 
 
-def _per_rotor(prep: _Prepared, n: int, options: DesignOptions):
-    from copterlab.physics import airframe
-
-    d = prep.prop["d"]
-    af = np.ascontiguousarray(airframe.airframe_mass(d, n, options.airframe_constants), float)
-    area = np.ascontiguousarray(airframe.frontal_area(d, n), float)
-    # Check 1 per (ESC, motor) pair: I_eMAX ≥ margin·I_mMAX; surviving motors per ESC.
-    ok = prep.esc["imax"][:, None] >= options.esc_current_margin * prep.motor["imax"][None, :]
-    counts = ok.sum(axis=1)
-    pair_start = np.zeros(len(counts) + 1, dtype=np.int64)
-    np.cumsum(counts, out=pair_start[1:])
-    pair_motor = np.ascontiguousarray(np.nonzero(ok)[1], dtype=np.int64)
-    return af, area, pair_start, pair_motor
-
-
 def _parse_list(items, cls):
     out = []
     for it in items or ():
@@ -485,6 +473,8 @@ def search(
     chunk_sets: int = DEFAULT_CHUNK_SETS,
     theta_search: str = "fast",
     criterion_buffer_rows: int = CRITERION_BUFFER_ROWS,
+    sample_rows: int = 0,
+    seed: int = 0,
 ) -> SearchResult:
     """Evaluate every set of ``catalog`` for each rotor count and aggregate the results.
 
@@ -515,6 +505,11 @@ def search(
         Flight-distance angle search: exact bisection (default) or the reference linear scan.
     criterion_buffer_rows : int
         Feasible rows kept per rotor count to compute P in one pass; above it, a second pass.
+    sample_rows : int
+        Keep a uniform random sample of at most this many admissible sets per rotor count
+        (all of them when there are fewer), e.g. for scatter plots; 0: none.
+    seed : int
+        Seed of that sample.
 
     Returns
     -------
@@ -554,8 +549,6 @@ def search(
     prep = _prepare(catalog, options)
     nb, ne, nm, npr = (len(x) for x in prep.ids)
     per_n_sets = nb * ne * nm * npr
-    grand_total = per_n_sets * len(rotor_list)
-    blocks_total = nb * ne
     blocks_per_call = max(1, chunk_sets // max(1, nm * npr))
     cap = max(ROW_BUFFER_ROWS, nm * npr)
     rows = np.empty((cap, K.N_METRICS))
@@ -565,54 +558,26 @@ def search(
     cons_value = np.array([float(r.value) for r in reqs], dtype=float)
 
     writer = _ParquetSink(parquet_path) if parquet_path is not None else None
+    progress_state = {"done": 0, "total": per_n_sets * len(rotor_list)}
     results: dict = {}
-    done_sets = 0
     complete = True
     try:
         for n in rotor_list:
-            af, area, pair_start, pair_motor = _per_rotor(prep, n, options)
             res = RotorSearchResult(rotors=n, total_sets=per_n_sets)
             results[n] = res
-            counts = np.zeros(K.N_CHECKS + 1, dtype=np.int64)
-            best_value = np.full(K.N_OBJECTIVES, -np.inf)
-            best_index = np.full(K.N_OBJECTIVES, -1, dtype=np.int64)
-            best_rows = np.zeros((K.N_OBJECTIVES, K.N_METRICS))
+            res.best = {name: None for name in OBJECTIVES + (CRITERION,)}
+            kernel_run = _KernelRun(K, prep, n, options, method, cons_metric, cons_op,
+                                    cons_value, rows, row_index, blocks_per_call, progress,
+                                    progress_state)
             crit = _CriterionBuffer(criterion_buffer_rows)
             front = _ParetoFront(pobj)
             topk = _TopK(top, top_by)
-            state = _RotorState(res, counts, best_value, best_index, best_rows)
+            sample = _Sample(sample_rows, seed + n)
 
-            def run(on_rows, _n=n, _af=af, _area=area, _ps=pair_start, _pm=pair_motor,
-                    _counts=None, _bv=None, _bi=None, _br=None):
-                nonlocal done_sets
-                c = _counts if _counts is not None else np.zeros(K.N_CHECKS + 1, np.int64)
-                bv = _bv if _bv is not None else np.full(K.N_OBJECTIVES, -np.inf)
-                bi = _bi if _bi is not None else np.full(K.N_OBJECTIVES, -1, np.int64)
-                br = _br if _br is not None else np.zeros((K.N_OBJECTIVES, K.N_METRICS))
-                b = 0
-                while b < blocks_total:
-                    stop = min(blocks_total, b + blocks_per_call)
-                    before = int(c.sum())
-                    nxt, nrows = K.search_blocks(
-                        _n, options.thesis_mode, options.battery_in_factor, method, prep.opt,
-                        prep.prop["d"], prep.prop["ct"], prep.prop["cm"], prep.prop["mass"],
-                        prep.prop["cost"], _af, _area,
-                        prep.motor["ke"], prep.motor["kt"], prep.motor["im0"], prep.motor["rm"],
-                        prep.motor["mass"], prep.motor["cost"], prep.motor["wmax"],
-                        prep.esc["re"], prep.esc["imax"], prep.esc["mass"], prep.esc["cost"],
-                        prep.battery["cb"], prep.battery["ub"], prep.battery["ibmax"],
-                        prep.battery["mass"], prep.battery["cost"],
-                        _ps, _pm, prep.speed_shape, prep.sec, prep.sqrt_sec, prep.cos_grid,
-                        cons_metric, cons_op, cons_value,
-                        b, stop, c, bv, bi, br, rows, row_index)
-                    if nrows:
-                        on_rows(rows[:nrows], row_index[:nrows])
-                    done_sets += int(c.sum()) - before
-                    b = nxt
-                    if progress is not None:
-                        progress(done_sets, grand_total)
-
-            def on_rows_pass1(r, idx, _n=n, _crit=crit, _front=front, _topk=topk):
+            def on_rows_pass1(r, idx, _n=n, _crit=crit, _front=front, _topk=topk, _res=res,
+                              _sample=sample):
+                _res.admissible_sets += len(idx)
+                _sample.add(r, idx)
                 _crit.add(r, idx)
                 _front.add(r, idx)
                 _topk.add(r, idx, None)
@@ -620,46 +585,43 @@ def search(
                     writer.write(_n, r, idx, prep.ids, (ne, nm, npr))
 
             try:
-                run(on_rows_pass1, _counts=counts, _bv=best_value, _bi=best_index,
-                    _br=best_rows)
+                kernel_run.run(on_rows_pass1)
             finally:
-                state.finish_counts()
-                state.finish_best(prep, n, options)
+                kernel_run.finish(res)
                 res.pareto = front.results(prep, n)
-            # Decision criterion P (needs the maxima over all admissible sets of this n).
-            maxima = _criterion_maxima(best_value, best_index)
+                res.sample = sample.table(prep, n)
+            # Decision criterion P: the maxima over all admissible sets of this n are known
+            # now; P is computed on the kept rows, or in a second pass when they overflowed.
+            maxima = _criterion_maxima(kernel_run.best_value, kernel_run.best_index)
             res.criterion_maxima = dict(zip(CRITERION_TERMS, maxima.tolist(), strict=True))
+            best_p = _BestCriterion()
             if crit.overflow:
-                best_p = _BestCriterion(w, maxima)
                 topk_p = _TopK(top, top_by) if top_by == CRITERION else None
 
-                def on_rows_pass2(r, idx, _b=best_p, _t=topk_p):
-                    p = _criterion(r, w, _b.maxima)
+                def on_rows_pass2(r, idx, _b=best_p, _t=topk_p, _m=maxima):
+                    p = _criterion(r, w, _m)
                     _b.add(r, idx, p)
                     if _t is not None:
                         _t.add(r, idx, p)
 
-                saved = done_sets
-                grand_total += per_n_sets
-                run(on_rows_pass2)
-                done_sets = saved + per_n_sets
-                res.best[CRITERION] = best_p.result(prep, n)
+                progress_state["total"] += per_n_sets
+                second = _KernelRun(K, prep, n, options, method, cons_metric, cons_op,
+                                    cons_value, rows, row_index, blocks_per_call, progress,
+                                    progress_state)
+                second.run(on_rows_pass2)
                 if topk_p is not None:
                     topk = topk_p
             else:
                 r_all, idx_all = crit.arrays()
-                best_p = _BestCriterion(w, maxima)
                 if len(idx_all):
                     p = _criterion(r_all, w, maxima)
                     best_p.add(r_all, idx_all, p)
                     if top_by == CRITERION:
                         topk.add(r_all, idx_all, p)
-                res.best[CRITERION] = best_p.result(prep, n)
+            res.best[CRITERION] = best_p.result(prep, n)
             res.top = topk.results(prep, n, w, maxima)
     except KeyboardInterrupt:
         complete = False
-        for n, res in results.items():
-            res.best.setdefault(CRITERION, None)
     finally:
         if writer is not None:
             writer.close()
@@ -687,30 +649,67 @@ def _set_result(prep: _Prepared, n: int, index: int, row, criterion=None) -> Set
                      metrics=metrics, criterion=None if criterion is None else float(criterion))
 
 
-@dataclass
-class _RotorState:
-    res: RotorSearchResult
-    counts: np.ndarray
-    best_value: np.ndarray
-    best_index: np.ndarray
-    best_rows: np.ndarray
+class _KernelRun:
+    """One pass of the kernel over every (battery, ESC) block for one rotor count."""
 
-    def finish_counts(self) -> None:
+    def __init__(self, K, prep, n, options, method, cons_metric, cons_op, cons_value, rows,
+                 row_index, blocks_per_call, progress, progress_state):
+        from copterlab.physics import airframe
+
+        self.K, self.prep, self.n, self.options, self.method = K, prep, n, options, method
+        self.cons = (cons_metric, cons_op, cons_value)
+        self.rows, self.row_index = rows, row_index
+        self.blocks_per_call = blocks_per_call
+        self.progress, self.progress_state = progress, progress_state
+        d = prep.prop["d"]
+        self.airframe_mass = np.ascontiguousarray(
+            airframe.airframe_mass(d, n, options.airframe_constants), float)
+        self.area = np.ascontiguousarray(airframe.frontal_area(d, n), float)
+        # Check 1 per (ESC, motor) pair, I_eMAX ≥ margin·I_mMAX: surviving motors per ESC.
+        ok = prep.esc["imax"][:, None] >= options.esc_current_margin * prep.motor["imax"][None, :]
+        self.pair_start = np.zeros(ok.shape[0] + 1, dtype=np.int64)
+        np.cumsum(ok.sum(axis=1), out=self.pair_start[1:])
+        self.pair_motor = np.ascontiguousarray(np.nonzero(ok)[1], dtype=np.int64)
+        self.counts = np.zeros(K.N_CHECKS + 1, dtype=np.int64)
+        self.best_value = np.full(K.N_OBJECTIVES, -np.inf)
+        self.best_index = np.full(K.N_OBJECTIVES, -1, dtype=np.int64)
+        self.best_rows = np.zeros((K.N_OBJECTIVES, K.N_METRICS))
+
+    def run(self, on_rows) -> None:
+        K, p, o = self.K, self.prep, self.options
+        nb, ne = len(p.ids[0]), len(p.ids[1])
+        blocks_total = nb * ne
+        b = 0
+        while b < blocks_total:
+            stop = min(blocks_total, b + self.blocks_per_call)
+            before = int(self.counts.sum())
+            b, nrows = K.search_blocks(
+                self.n, o.thesis_mode, o.battery_in_factor, self.method, p.opt,
+                p.prop["d"], p.prop["ct"], p.prop["cm"], p.prop["mass"], p.prop["cost"],
+                self.airframe_mass, self.area,
+                p.motor["ke"], p.motor["kt"], p.motor["im0"], p.motor["rm"], p.motor["mass"],
+                p.motor["cost"], p.motor["wmax"],
+                p.esc["re"], p.esc["imax"], p.esc["mass"], p.esc["cost"],
+                p.battery["cb"], p.battery["ub"], p.battery["ibmax"], p.battery["mass"],
+                p.battery["cost"],
+                self.pair_start, self.pair_motor, p.speed_shape, p.sec, p.sqrt_sec, p.cos_grid,
+                *self.cons, b, stop, self.counts, self.best_value, self.best_index,
+                self.best_rows, self.rows, self.row_index)
+            if nrows:
+                on_rows(self.rows[:nrows], self.row_index[:nrows])
+            self.progress_state["done"] += int(self.counts.sum()) - before
+            if self.progress is not None:
+                self.progress(self.progress_state["done"], self.progress_state["total"])
+
+    def finish(self, res: RotorSearchResult) -> None:
         c = self.counts
-        self.res.rejected_by_check = {name: int(c[q]) for q, name in enumerate(CHECK_NAMES)}
-        self.res.feasible_sets = int(c[len(CHECK_NAMES)])
-        self.res.evaluated_sets = int(c.sum())
-
-    def finish_best(self, prep, n, options) -> None:
-        admissible = 0
+        res.rejected_by_check = {name: int(c[q]) for q, name in enumerate(CHECK_NAMES)}
+        res.feasible_sets = int(c[len(CHECK_NAMES)])
+        res.evaluated_sets = int(c.sum())
         for o, name in enumerate(OBJECTIVES):
-            if self.best_index[o] < 0:
-                self.res.best[name] = None
-            else:
-                admissible = 1
-                self.res.best[name] = _set_result(prep, n, self.best_index[o],
-                                                  self.best_rows[o])
-        del admissible
+            if self.best_index[o] >= 0:
+                res.best[name] = _set_result(self.prep, self.n, self.best_index[o],
+                                             self.best_rows[o])
 
 
 def _criterion_maxima(best_value, best_index) -> np.ndarray:
@@ -768,9 +767,9 @@ class _CriterionBuffer:
 
 
 class _BestCriterion:
-    def __init__(self, weights, maxima):
-        self.weights = weights
-        self.maxima = maxima
+    """The admissible row with the largest P; ties go to the smaller loop index."""
+
+    def __init__(self):
         self.value = -np.inf
         self.index = -1
         self.row = None
@@ -861,6 +860,45 @@ class _ParetoFront:
 
     def results(self, prep, n) -> list:
         return [_set_result(prep, n, i, r) for i, r in zip(self.index, self.rows, strict=True)]
+
+
+class _Sample:
+    """Uniform random sample of at most ``k`` rows (bottom-k of random keys), in loop order."""
+
+    def __init__(self, k: int, seed: int):
+        self.k = k
+        self.rng = np.random.default_rng(seed)
+        self.keys = np.zeros(0)
+        self.index = np.zeros(0, dtype=np.int64)
+        self.rows = np.zeros((0, len(METRIC_NAMES)))
+
+    def add(self, rows, idx) -> None:
+        if self.k == 0:
+            return
+        keys = np.concatenate([self.keys, self.rng.random(len(idx))])
+        index = np.concatenate([self.index, idx])
+        allrows = np.concatenate([self.rows, rows])
+        if len(keys) > self.k:
+            keep = np.argpartition(keys, self.k - 1)[: self.k]
+            keys, index, allrows = keys[keep], index[keep], allrows[keep]
+        self.keys, self.index, self.rows = keys, index, allrows
+
+    def table(self, prep, n):
+        if self.k == 0:
+            return None
+        import pandas as pd
+
+        order = np.argsort(self.index, kind="stable")
+        index, rows = self.index[order], self.rows[order]
+        ne, nm, npr = (len(x) for x in prep.ids[1:])
+        r = index % npr
+        k = (index // npr) % nm
+        j = (index // (npr * nm)) % ne
+        i = index // (npr * nm * ne)
+        data = {"rotors": np.full(len(index), n), "battery": prep.ids[0][i],
+                "esc": prep.ids[1][j], "motor": prep.ids[2][k], "propeller": prep.ids[3][r]}
+        data.update({name: rows[:, c] for c, name in enumerate(METRIC_NAMES)})
+        return pd.DataFrame(data)
 
 
 class _ParquetSink:

@@ -18,7 +18,10 @@ Linearised model (``LINEAR``, eqs 4.30-4.31), same length so both share the simu
 
 Rotors: f_i = c_T·ω_i², τ_i = s_i·c_M·ω_i², collected by the mixer M (4 × n, eq 2.21):
 (f, τx, τy, τz) = M·ω². The rotor speed follows the command with a first-order lag
-dω_i/dt = (ω_cmd,i − ω_i)/T_m (the caller clips ω_cmd to the speed limits).
+dω_i/dt = (ω_cmd,i − ω_i)/T_m (the caller clips ω_cmd to the speed limits). The products
+use ω·|ω|, equal to ω² for every physical (non-negative) speed; only the thesis program's
+negative ω_d² (quirk ``no_rotor_speed_limits``) gives a negative speed, and then
+ω·|ω| = ω_d² is what the program applied.
 
 Plant parameter vector ``p`` (see the ``P_*`` indices): mass, J_xx, J_yy, J_zz, T_m,
 ω_min, ω_max, linear drag, g, and a flag that freezes the rotor states (the thesis's
@@ -175,36 +178,173 @@ def _derivative(model, s, w_cmd, p, M, n, ds):
 
 
 @numba.njit(cache=True)
-def rk4_step(model, s, w_cmd, p, M, n, dt, work):
-    """One classical Runge-Kutta step of length ``dt`` [s] in place, inputs held.
+def _body_full(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, f, tx, ty, tz, minv, c, g,
+               jx, jy, jz, ijx, ijy, ijz):
+    """Derivatives of velocity, quaternion and body rates of the full model (eq 2.13)."""
+    k = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
+    ax = (f * k * (qx * qz + qw * qy) - c * vx) * minv
+    ay = (f * k * (qy * qz - qw * qx) - c * vy) * minv
+    az = (f * (1.0 - k * (qx * qx + qy * qy)) - c * vz) * minv - g
+    dqw = 0.5 * (-qx * wx - qy * wy - qz * wz)
+    dqx = 0.5 * (qw * wx + qy * wz - qz * wy)
+    dqy = 0.5 * (qw * wy - qx * wz + qz * wx)
+    dqz = 0.5 * (qw * wz + qx * wy - qy * wx)
+    dwx = (tx - (jz - jy) * wy * wz) * ijx
+    dwy = (ty - (jx - jz) * wz * wx) * ijy
+    dwz = (tz - (jy - jx) * wx * wy) * ijz
+    return ax, ay, az, dqw, dqx, dqy, dqz, dwx, dwy, dwz
 
-    ``work`` is a (5, len(s)) scratch array. The quaternion (full model) is renormalised
-    after the step.
-    """
-    m = s.shape[0]
-    k1 = work[0]
-    k2 = work[1]
-    k3 = work[2]
-    k4 = work[3]
-    tmp = work[4]
-    _derivative(model, s, w_cmd, p, M, n, k1)
+
+@numba.njit(cache=True)
+def lag_factors(p, dt):
+    """(e^(−dt/(2T_m)), e^(−dt/T_m)) of the rotor lag over half and one step; (1, 1) for
+    frozen rotors."""
+    if p[P_FROZEN_ROTORS] != 0.0:
+        return 1.0, 1.0
+    ah = math.exp(-0.5 * dt / p[P_TM])
+    return ah, ah * ah
+
+
+@numba.njit(cache=True)
+def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
+    """Exact first-order lag of each rotor over one step with the command held:
+    ω(τ) = ω_c + (ω_0 − ω_c)·e^(−τ/T_m) (``ah``, ``af`` from :func:`lag_factors`).
+    Returns the wrench M·ω|ω| at τ = 0, dt/2, dt and advances the rotor states to τ = dt
+    (frozen rotors stay put)."""
+    f0 = x0 = y0 = z0 = 0.0
+    fh = xh = yh = zh = 0.0
+    f1 = x1 = y1 = z1 = 0.0
+    for i in range(n):
+        w0 = s[N_BODY + i]
+        c = w_cmd[i] if p[P_FROZEN_ROTORS] == 0.0 else w0
+        wh = c + (w0 - c) * ah
+        w1 = c + (w0 - c) * af
+        u0 = w0 * abs(w0)
+        uh = wh * abs(wh)
+        u1 = w1 * abs(w1)
+        f0 += M[0, i] * u0
+        x0 += M[1, i] * u0
+        y0 += M[2, i] * u0
+        z0 += M[3, i] * u0
+        fh += M[0, i] * uh
+        xh += M[1, i] * uh
+        yh += M[2, i] * uh
+        zh += M[3, i] * uh
+        f1 += M[0, i] * u1
+        x1 += M[1, i] * u1
+        y1 += M[2, i] * u1
+        z1 += M[3, i] * u1
+        s[N_BODY + i] = w1
+    return f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1
+
+
+@numba.njit(cache=True)
+def _rk4_full(s, w_cmd, p, M, n, dt, ah, af):
+    """RK4 step of the full model written on scalars (the simulator's hot path)."""
+    f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1 = _rotor_wrenches(s, w_cmd, p, M, n, ah, af)
+    minv = 1.0 / p[P_MASS]
+    c = p[P_DRAG]
+    g = p[P_G]
+    jx, jy, jz = p[P_JX], p[P_JY], p[P_JZ]
+    ijx, ijy, ijz = 1.0 / jx, 1.0 / jy, 1.0 / jz
+    vx, vy, vz = s[3], s[4], s[5]
+    qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+    wx, wy, wz = s[10], s[11], s[12]
     h = 0.5 * dt
-    for i in range(m):
-        tmp[i] = s[i] + h * k1[i]
-    _derivative(model, tmp, w_cmd, p, M, n, k2)
-    for i in range(m):
-        tmp[i] = s[i] + h * k2[i]
-    _derivative(model, tmp, w_cmd, p, M, n, k3)
-    for i in range(m):
-        tmp[i] = s[i] + dt * k3[i]
-    _derivative(model, tmp, w_cmd, p, M, n, k4)
+    a1x, a1y, a1z, q1w, q1x, q1y, q1z, b1x, b1y, b1z = _body_full(
+        vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, f0, x0, y0, z0, minv, c, g, jx, jy, jz,
+        ijx, ijy, ijz)
+    v2x, v2y, v2z = vx + h * a1x, vy + h * a1y, vz + h * a1z
+    a2x, a2y, a2z, q2w, q2x, q2y, q2z, b2x, b2y, b2z = _body_full(
+        v2x, v2y, v2z, qw + h * q1w, qx + h * q1x, qy + h * q1y, qz + h * q1z,
+        wx + h * b1x, wy + h * b1y, wz + h * b1z, fh, xh, yh, zh, minv, c, g, jx, jy, jz,
+        ijx, ijy, ijz)
+    v3x, v3y, v3z = vx + h * a2x, vy + h * a2y, vz + h * a2z
+    a3x, a3y, a3z, q3w, q3x, q3y, q3z, b3x, b3y, b3z = _body_full(
+        v3x, v3y, v3z, qw + h * q2w, qx + h * q2x, qy + h * q2y, qz + h * q2z,
+        wx + h * b2x, wy + h * b2y, wz + h * b2z, fh, xh, yh, zh, minv, c, g, jx, jy, jz,
+        ijx, ijy, ijz)
+    v4x, v4y, v4z = vx + dt * a3x, vy + dt * a3y, vz + dt * a3z
+    a4x, a4y, a4z, q4w, q4x, q4y, q4z, b4x, b4y, b4z = _body_full(
+        v4x, v4y, v4z, qw + dt * q3w, qx + dt * q3x, qy + dt * q3y, qz + dt * q3z,
+        wx + dt * b3x, wy + dt * b3y, wz + dt * b3z, f1, x1, y1, z1, minv, c, g, jx, jy, jz,
+        ijx, ijy, ijz)
     d6 = dt / 6.0
-    for i in range(m):
+    s[0] += d6 * (vx + 2.0 * v2x + 2.0 * v3x + v4x)
+    s[1] += d6 * (vy + 2.0 * v2y + 2.0 * v3y + v4y)
+    s[2] += d6 * (vz + 2.0 * v2z + 2.0 * v3z + v4z)
+    s[3] = vx + d6 * (a1x + 2.0 * a2x + 2.0 * a3x + a4x)
+    s[4] = vy + d6 * (a1y + 2.0 * a2y + 2.0 * a3y + a4y)
+    s[5] = vz + d6 * (a1z + 2.0 * a2z + 2.0 * a3z + a4z)
+    qw += d6 * (q1w + 2.0 * q2w + 2.0 * q3w + q4w)
+    qx += d6 * (q1x + 2.0 * q2x + 2.0 * q3x + q4x)
+    qy += d6 * (q1y + 2.0 * q2y + 2.0 * q3y + q4y)
+    qz += d6 * (q1z + 2.0 * q2z + 2.0 * q3z + q4z)
+    k = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    s[6] = qw * k
+    s[7] = qx * k
+    s[8] = qy * k
+    s[9] = qz * k
+    s[10] = wx + d6 * (b1x + 2.0 * b2x + 2.0 * b3x + b4x)
+    s[11] = wy + d6 * (b1y + 2.0 * b2y + 2.0 * b3y + b4y)
+    s[12] = wz + d6 * (b1z + 2.0 * b2z + 2.0 * b3z + b4z)
+
+
+@numba.njit(cache=True)
+def _body_linear(s, f, tx, ty, tz, p, ds):
+    """Derivative of the 12 body states of the linearised model (eqs 4.30-4.31)."""
+    g = p[P_G]
+    phi, theta, psi = s[6], s[7], s[8]
+    sp = math.sin(psi)
+    cp = math.cos(psi)
+    ds[0] = s[3]
+    ds[1] = s[4]
+    ds[2] = s[5]
+    ds[3] = g * (phi * sp + theta * cp)
+    ds[4] = g * (-phi * cp + theta * sp)
+    ds[5] = f / p[P_MASS] - g
+    ds[6] = s[9]
+    ds[7] = s[10]
+    ds[8] = s[11]
+    ds[9] = tx / p[P_JX]
+    ds[10] = ty / p[P_JY]
+    ds[11] = (tz - s[9] * s[10] * (p[P_JY] - p[P_JX])) / p[P_JZ]
+
+
+@numba.njit(cache=True)
+def _rk4_linear(s, w_cmd, p, M, n, dt, ah, af, work):
+    f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1 = _rotor_wrenches(s, w_cmd, p, M, n, ah, af)
+    k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
+    h = 0.5 * dt
+    _body_linear(s, f0, x0, y0, z0, p, k1)
+    for i in range(12):
+        tmp[i] = s[i] + h * k1[i]
+    _body_linear(tmp, fh, xh, yh, zh, p, k2)
+    for i in range(12):
+        tmp[i] = s[i] + h * k2[i]
+    _body_linear(tmp, fh, xh, yh, zh, p, k3)
+    for i in range(12):
+        tmp[i] = s[i] + dt * k3[i]
+    _body_linear(tmp, f1, x1, y1, z1, p, k4)
+    d6 = dt / 6.0
+    for i in range(12):
         s[i] += d6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@numba.njit(cache=True)
+def rk4_step(model, s, w_cmd, p, M, n, dt, ah, af, work):
+    """One step of length ``dt`` [s] in place, rotor commands held.
+
+    The rigid body (full or linearised) is integrated by the classical Runge-Kutta method;
+    the rotor speeds, whose lag is linear, follow their exact solution
+    ω(τ) = ω_c + (ω_0 − ω_c)·e^(−τ/T_m), which RK4 evaluates at τ = 0, dt/2 and dt. The
+    quaternion (full model) is renormalised after the step. ``ah, af`` come from
+    :func:`lag_factors`; ``work`` is a (5, len(s)) scratch array (linearised model only).
+    """
     if model == FULL:
-        qn = math.sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9])
-        for i in range(6, 10):
-            s[i] /= qn
+        _rk4_full(s, w_cmd, p, M, n, dt, ah, af)
+    else:
+        _rk4_linear(s, w_cmd, p, M, n, dt, ah, af, work)
 
 
 # ---------------------------------------------------------------------------- numpy API
@@ -263,9 +403,10 @@ def state_derivative(vehicle, state, rotor_command_rad_s, model: int = FULL) -> 
 @numba.njit(cache=True)
 def _integrate(model, s, w_cmd, p, M, n, dt, steps, out):
     work = np.empty((5, s.shape[0]))
+    ah, af = lag_factors(p, dt)
     out[0] = s
     for k in range(steps):
-        rk4_step(model, s, w_cmd, p, M, n, dt, work)
+        rk4_step(model, s, w_cmd, p, M, n, dt, ah, af, work)
         out[k + 1] = s
 
 

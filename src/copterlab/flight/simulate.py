@@ -39,6 +39,7 @@ from copterlab.flight.dynamics import (
     P_TM,
     P_WMAX,
     P_WMIN,
+    lag_factors,
     plant_parameters,
     rk4_step,
 )
@@ -157,14 +158,25 @@ N_OPTIONS = 9
 
 
 @numba.njit(cache=True)
-def _measure(model, s, R, w, euler, deuler):
-    """R_eb, ω_b, ZXY angles and their rates from the state (both plant models)."""
+def _measure(model, s, R, w):
+    """R_eb and ω_b from the state (both plant models)."""
     if model == FULL:
         r = _quat_to_matrix(s[6], s[7], s[8], s[9])
-        for i in range(3):
-            for j in range(3):
-                R[i, j] = r[3 * i + j]
         w[0], w[1], w[2] = s[10], s[11], s[12]
+    else:
+        r = _euler_to_matrix(s[6], s[7], s[8])
+        p, q, rr = _euler_rates_to_body(s[6], s[7], s[9], s[10], s[11])
+        w[0], w[1], w[2] = p, q, rr
+    R[0, 0], R[0, 1], R[0, 2] = r[0], r[1], r[2]
+    R[1, 0], R[1, 1], R[1, 2] = r[3], r[4], r[5]
+    R[2, 0], R[2, 1], R[2, 2] = r[6], r[7], r[8]
+
+
+@numba.njit(cache=True)
+def _measure_euler(model, s, R, w, euler, deuler):
+    """ZXY angles and their rates (after :func:`_measure`). At gimbal lock (|cos φ| <
+    1e-9, beyond any tilt exit) the rates are reported as 0 instead of dividing by 0."""
+    if model == FULL:
         phi, theta, psi, cphi = _matrix_to_euler(R[0, 1], R[1, 1], R[2, 0], R[2, 1], R[2, 2])
         euler[0], euler[1], euler[2] = phi, theta, psi
         if cphi > 1e-9:
@@ -175,12 +187,6 @@ def _measure(model, s, R, w, euler, deuler):
     else:
         euler[0], euler[1], euler[2] = s[6], s[7], s[8]
         deuler[0], deuler[1], deuler[2] = s[9], s[10], s[11]
-        r = _euler_to_matrix(s[6], s[7], s[8])
-        for i in range(3):
-            for j in range(3):
-                R[i, j] = r[3 * i + j]
-        p, q, rr = _euler_rates_to_body(s[6], s[7], s[9], s[10], s[11])
-        w[0], w[1], w[2] = p, q, rr
 
 
 @numba.njit(cache=True)
@@ -298,6 +304,12 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
     clamp_neg_only = opt[O_CLAMP_NEG_ONLY] != 0.0
     t0 = opt[O_T0]
     settle_t = opt[O_SETTLE_T]
+    ground_z = opt[O_GROUND_Z]
+    tilt_exit_cos = opt[O_TILT_EXIT_COS]
+    max_dist2 = opt[O_MAX_DIST] ** 2
+    max_rate2 = opt[O_MAX_RATE] ** 2
+    min_tilt_cos = 1.0
+    ah, af = lag_factors(pp, dt)
     for i in range(n):
         w_cmd[i] = min(max(s[N_BODY + i], wmin), wmax)
     row = 0
@@ -311,7 +323,7 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
             for i in range(3):
                 pos[i] = s[i]
                 vel[i] = s[3 + i]
-            _measure(model, s, R, w, euler, deuler)
+            _measure(model, s, R, w)
             for i in range(n):
                 rotor[i] = s[N_BODY + i]
             if ctrl == C.THESIS:
@@ -320,10 +332,11 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
                 C.default_position_update(pos, vel, R, rotor, Mc, ref[j], cp, mem, dt_pos, n)
             _errors(summary, t, s, ref[j], settle_t, model)
         if k % att_every == 0:
-            _measure(model, s, R, w, euler, deuler)
+            _measure(model, s, R, w)
             for i in range(n):
                 rotor[i] = s[N_BODY + i]
             if ctrl == C.THESIS:
+                _measure_euler(model, s, R, w, euler, deuler)
                 C.thesis_attitude_update(euler, deuler, cp, mem)
                 f = mem[C.M_F_D]
                 tx = mem[C.M_TX]
@@ -358,6 +371,8 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
             for i in range(n):
                 w_cmd[i] = min(max(w_cmd[i], wmin), wmax)
         if record and k % pos_every == 0:
+            _measure(model, s, R, w)
+            _measure_euler(model, s, R, w, euler, deuler)
             _record(rec, row, t, s, R, w, euler, ref[j], mem, n)
             row += 1
         # plant
@@ -368,55 +383,57 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
                     acc[i] = s[i]
                 m2 = 2 * pos_every
                 for _q in range(m2):
-                    rk4_step(model, tmp, w_cmd, pp, Mp, n, dt, work)
+                    rk4_step(model, tmp, w_cmd, pp, Mp, n, dt, ah, af, work)
                     for i in range(nst):
                         acc[i] += tmp[i]
                 for i in range(nst):
                     s[i] = acc[i] / (m2 + 1)
         else:
-            rk4_step(model, s, w_cmd, pp, Mp, n, dt, work)
+            rk4_step(model, s, w_cmd, pp, Mp, n, dt, ah, af, work)
         # exit checks
-        finite = True
+        total = 0.0
         for i in range(nst):
-            if not math.isfinite(s[i]):
-                finite = False
+            total += s[i]
+        finite = math.isfinite(total)
         tc = _tilt_cos(model, s) if finite else 1.0
-        if finite:
-            summary[S_MAX_TILT] = max(summary[S_MAX_TILT], math.acos(min(max(tc, -1.0), 1.0)))
+        if tc < min_tilt_cos:
+            min_tilt_cos = tc
         jr = min((k + 1) // pos_every, ref.shape[0] - 1)
         if not finite:
             status = ST_DIVERGED
             summary[S_EXIT_DETAIL] = EXIT_NONFINITE
-        elif s[2] < opt[O_GROUND_Z]:
+        elif s[2] < ground_z:
             status = ST_GROUND
-        elif tc < opt[O_TILT_EXIT_COS]:
+        elif tc < tilt_exit_cos:
             status = ST_TILT
         else:
-            d2 = 0.0
-            for i in range(3):
-                d2 += (s[i] - ref[jr, i]) ** 2
-            rate2 = 0.0
+            d2 = ((s[0] - ref[jr, 0]) ** 2 + (s[1] - ref[jr, 1]) ** 2
+                  + (s[2] - ref[jr, 2]) ** 2)
             if model == FULL:
                 rate2 = s[10] * s[10] + s[11] * s[11] + s[12] * s[12]
             else:
                 rate2 = s[9] * s[9] + s[10] * s[10] + s[11] * s[11]
-            if d2 > opt[O_MAX_DIST] ** 2:
+            if d2 > max_dist2:
                 status = ST_DIVERGED
                 summary[S_EXIT_DETAIL] = EXIT_DISTANCE
-            elif rate2 > opt[O_MAX_RATE] ** 2:
+            elif rate2 > max_rate2:
                 status = ST_DIVERGED
                 summary[S_EXIT_DETAIL] = EXIT_RATE
         if status != ST_COMPLETED:
+            summary[S_MAX_TILT] = math.acos(min(max(min_tilt_cos, -1.0), 1.0))
             if record and finite:
-                _measure(model, s, R, w, euler, deuler)
+                _measure(model, s, R, w)
+                _measure_euler(model, s, R, w, euler, deuler)
                 _record(rec, row, t0 + (k + 1) * dt, s, R, w, euler, ref[jr], mem, n)
                 row += 1
             return status, k + 1, row
     # final sample
     j = ref.shape[0] - 1
     _errors(summary, t0 + n_steps * dt, s, ref[j], settle_t, model)
+    summary[S_MAX_TILT] = math.acos(min(max(min_tilt_cos, -1.0), 1.0))
     if record:
-        _measure(model, s, R, w, euler, deuler)
+        _measure(model, s, R, w)
+        _measure_euler(model, s, R, w, euler, deuler)
         _record(rec, row, t0 + n_steps * dt, s, R, w, euler, ref[j], mem, n)
         row += 1
     return status, n_steps, row

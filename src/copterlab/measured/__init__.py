@@ -15,8 +15,14 @@ propeller_fit
     Error of the thesis formula against UIUC data, and the refit of its constants.
 thrust_stand
     Readers of thrust-stand sweeps (RCbenchmark whitespace text, CSV with named columns).
+operating
+    Steady operating point at an ESC voltage or a speed with any propeller model, the
+    ESC throttle map, the motor's effective constants.
 motor_fit
     Calibration of motor, propeller and ESC throttle map from one sweep.
+catalog_rows
+    Catalog rows of a calibration and the side files of a catalog folder
+    (``measured_propellers.csv``, ``throttle_maps.csv``).
 """
 
 from copterlab.errors import CopterlabError

@@ -441,3 +441,93 @@ def write_measured_propellers(path, propellers: list[MeasuredPropeller]) -> Path
             os.unlink(tmp)
         raise
     return path
+
+
+@dataclass(frozen=True, eq=False)
+class PackedCoefficients:
+    """Every catalog propeller's coefficients as padded arrays, for vectorised and
+    ``numba``-compiled code (the search, the simulator).
+
+    Row j holds propeller ``ids[j]``: ``count[j]`` table points in
+    ``speed_rad_s[j, :count[j]]`` (strictly increasing), ``thrust_coeff[j, :count[j]]`` and
+    ``torque_coeff[j, :count[j]]``; the rest of the row repeats the last point. A constant
+    propeller (formula, refit) has one point (its speed 0). Evaluate with
+    :func:`packed_coefficient`, which is plain numpy-free arithmetic and compiles under
+    ``numba.njit``.
+
+    Attributes
+    ----------
+    ids : ndarray of int64, shape (n,)
+    count : ndarray of int64, shape (n,)
+    speed_rad_s, thrust_coeff, torque_coeff : ndarray of float64, shape (n, k_max)
+    source : ndarray of str, shape (n,)
+    """
+
+    ids: np.ndarray
+    count: np.ndarray
+    speed_rad_s: np.ndarray
+    thrust_coeff: np.ndarray
+    torque_coeff: np.ndarray
+    source: np.ndarray
+
+
+def pack_coefficients(propellers, model: PropellerModelName = "auto",
+                      measured: Mapping[int, MeasuredPropeller] | None = None,
+                      fallback: Literal["formula", "refit"] = "formula",
+                      constants: PropellerConstants | None = None) -> PackedCoefficients:
+    """:class:`PackedCoefficients` of a catalog propeller table (arguments as in
+    :func:`catalog_coefficients`)."""
+    measured = dict(measured or {})
+    ids = np.asarray(propellers.index, dtype=np.int64)
+    d = propellers["diameter_m"].to_numpy(float)
+    h = propellers["pitch_m"].to_numpy(float)
+    b = propellers["blades"].to_numpy()
+    models = [propeller_model(d[j], h[j], int(b[j]), model, measured.get(int(ids[j])),
+                              fallback, constants, name=f"propeller id {ids[j]}")
+              for j in range(ids.size)]
+    count = np.array([1 if m.is_constant else m.speed_rad_s.size for m in models], np.int64)
+    k = int(count.max()) if count.size else 1
+    speed = np.zeros((ids.size, k))
+    ct = np.zeros((ids.size, k))
+    cm = np.zeros((ids.size, k))
+    for j, m in enumerate(models):
+        if m.is_constant:
+            ct[j, :], cm[j, :] = m.thrust_coeff, m.torque_coeff
+        else:
+            c = m.speed_rad_s.size
+            speed[j, :c], ct[j, :c], cm[j, :c] = m.speed_rad_s, m.thrust_coeff, m.torque_coeff
+            speed[j, c:], ct[j, c:], cm[j, c:] = speed[j, c - 1], ct[j, c - 1], cm[j, c - 1]
+    source = np.array(["measured" if not m.is_constant else m.source for m in models])
+    return PackedCoefficients(ids, count, speed, ct, cm, source)
+
+
+def packed_coefficient(speed_rad_s, table_speed, table_value, count):
+    """Linear interpolation in one packed row, clamped at the ends [-].
+
+    Parameters
+    ----------
+    speed_rad_s : float
+        ω [rad/s].
+    table_speed, table_value : 1-D arrays
+        One row of :attr:`PackedCoefficients.speed_rad_s` and of a coefficient array.
+    count : int
+        Valid points of the row.
+
+    Scalar loop code without numpy calls, so that it compiles under ``numba.njit``; equal
+    to ``np.interp(ω, table_speed[:count], table_value[:count])``.
+    """
+    if count <= 1 or speed_rad_s <= table_speed[0]:
+        return table_value[0]
+    last = count - 1
+    if speed_rad_s >= table_speed[last]:
+        return table_value[last]
+    lo = 0
+    hi = last
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if table_speed[mid] <= speed_rad_s:
+            lo = mid
+        else:
+            hi = mid
+    t = (speed_rad_s - table_speed[lo]) / (table_speed[hi] - table_speed[lo])
+    return table_value[lo] + t * (table_value[hi] - table_value[lo])

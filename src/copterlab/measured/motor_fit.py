@@ -86,7 +86,9 @@ class Calibration:
         errors (model/measured − 1): at the measured speed ``thrust_at_speed``,
         ``current_at_speed`` (and ``*_table`` with the measured propeller table); through
         the throttle map at the commanded throttle ``speed_at_command``,
-        ``thrust_at_command``, ``current_at_command``; ``power_balance_error``.
+        ``thrust_at_command``, ``current_at_command``; ``power_balance_error``. Rows with
+        the motor stopped have ``running`` False, ``excluded`` "motor stopped" and 0 in
+        every fitted column (they take no part in any fit).
     excluded_lines : tuple of int
         File lines of the rows left out (motor stopped).
     """
@@ -185,7 +187,8 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
     ------
     MeasuredDataError
         Too few running points, a running point with non-positive torque, thrust or
-        current, no voltage, or a fit without a physical solution (negative K, R or I_m0).
+        current, no voltage, shaft power not below the electrical input (voltage too low),
+        or a non-positive motor constant.
     """
     from scipy.optimize import least_squares
 
@@ -236,6 +239,13 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
     # 2. power balance: U·I − M·ω = α·ω + β·(M + α)²
     p_in = volts * current
     loss = p_in - torque * w
+    if np.any(loss <= 0):
+        i = int(np.argmax(loss <= 0))
+        line = int(sweep.lines[run][i])
+        raise MeasuredDataError(
+            f"{file}, line {line}: shaft power {torque[i] * w[i]:.3g} W is not below the "
+            f"electrical input U·I = {p_in[i]:.3g} W at U = {volts[i]:g} V; the supply voltage "
+            f"is too low (or a column is in the wrong unit)")
     design = np.column_stack([w, torque**2])
     start, *_ = np.linalg.lstsq(design / p_in[:, None], loss / p_in, rcond=None)
     start = np.maximum(start, [1e-6, 1e-6])
@@ -262,6 +272,11 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
     motor = MotorConstants(k, alpha / k, resistance, name=name)
 
     # 4. throttle map
+    if sweep.command_us.min() < command_min_us or sweep.command_us.max() > command_max_us:
+        raise MeasuredDataError(
+            f"{file}: commands {sweep.command_us.min():g}-{sweep.command_us.max():g} µs lie "
+            f"outside the ESC command range {command_min_us:g}-{command_max_us:g} µs (set "
+            f"--command-min/--command-max)")
     motor_current = (torque + alpha) / k
     sigma_i = (k * w + resistance * motor_current) / volts
     u_i = command_to_throttle(c, command_min_us, command_max_us)
@@ -280,10 +295,6 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
     all_s = np.array(prefix_s + knots_s)
     keep = np.concatenate([[True], np.diff(all_u) > 0])
     all_u, all_s = all_u[keep], np.clip(np.maximum.accumulate(all_s[keep]), 0.0, 1.0)
-    if all_u[0] < 0 or all_u[-1] > 1:
-        raise MeasuredDataError(
-            f"{file}: commands {c.min():g}-{c.max():g} µs lie outside the ESC command range "
-            f"{command_min_us:g}-{command_max_us:g} µs (set the range)")
     throttle_map = ThrottleMap(all_u, all_s, file)
 
     # residuals

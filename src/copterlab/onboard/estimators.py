@@ -23,9 +23,8 @@ time). Yaw is not observable from gravity: it is the integrated gyro and drifts.
 A caution about multirotors: in flight without rotor drag the accelerometer measures
 only thrust, f_b ≈ (0, 0, T/m), whatever the tilt. Any accelerometer-aided tilt
 estimate is then pulled towards "level" while the vehicle accelerates; the long default
-time constants (τ = 5 s for the complementary filter, an accelerometer noise of 1 m/s²
-for the EKF) keep this error within 2° for manoeuvres of a few seconds at 20° of tilt
-(docs/onboard-sensors.md gives the figures).
+time constants (τ = 10 s for both by default) keep this error near 1° RMS for manoeuvres
+of a few seconds at 20° of tilt (docs/onboard-sensors.md gives the figures).
 """
 
 from __future__ import annotations
@@ -380,7 +379,8 @@ class ComplementaryFilter(_Base):
     bias_tau_s : float or None
         Time constant of the bias integral [s]; k_I = 1/(τ·τ_b). None: no bias
         estimation (pure proportional filter; steady tilt error b·τ under a bias b).
-        Default 4·τ, which keeps the linearised loop s² + k_P·s + k_I overdamped.
+        Default 40 s = 4·τ, which keeps the linearised loop s² + k_P·s + k_I
+        critically damped (k_I = k_P²/4).
     accel_trust_band_mps2 : float
         The correction is weighted by max(0, 1 − ||f| − g| / band) [m/s²] and dropped
         when the sample is saturated.
@@ -399,8 +399,8 @@ class ComplementaryFilter(_Base):
         Start bias [rad/s] (zero when the samples are already calibrated).
     """
 
-    def __init__(self, tau_s: float = 5.0, bias_tau_s: float | None = 20.0, *,
-                 accel_trust_band_mps2: float = 2.0, accel_lpf_hz: float = 5.0,
+    def __init__(self, tau_s: float = 10.0, bias_tau_s: float | None = 40.0, *,
+                 accel_trust_band_mps2: float = 1.0, accel_lpf_hz: float = 5.0,
                  gravity: float = GRAVITY, bias_limit_rad_s: float = 20.0 * DEG,
                  initial_quaternion: Sequence[float] | None = None,
                  initial_gyro_bias_rad_s: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
@@ -481,9 +481,9 @@ class AttitudeEKF(_Base):
     """
 
     def __init__(self, *, gyro_noise_density_rad_s_rthz: float = 0.005 * DEG,
-                 gyro_bias_walk_rad_s2_rthz: float = 1e-3 * DEG,
+                 gyro_bias_walk_rad_s2_rthz: float = 2e-4 * DEG,
                  accel_noise_density_mps2_rthz: float = 0.0086,
-                 accel_adapt_band_mps2: float = 0.5, accel_lpf_hz: float = 5.0,
+                 accel_adapt_band_mps2: float = 0.3, accel_lpf_hz: float = 5.0,
                  nominal_dt_s: float = 0.002,
                  initial_tilt_std_rad: float | None = None,
                  initial_yaw_std_rad: float = 0.01 * DEG,

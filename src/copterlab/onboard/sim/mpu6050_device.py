@@ -8,8 +8,8 @@ and the "Register Map and Descriptions" rev 4.2, RM-MPU-6000A-00):
    into the sensor frame with the mounting rotation R_bs (sensor → body), f_s = R_bsᵀ·f_b;
 2. scale-factor error, cross-axis sensitivity and bias:
    y = (I + diag(s) + C)·x + b0 + k_T·(T − T_ref);
-3. the analogue range: y is clipped at ± full scale before the filter (so clipped
-   vibration rectifies into an offset, as on the real chip);
+3. the analogue range: y is clipped at ± full scale (±32768 LSB) before the filter (so
+   clipped vibration rectifies into an offset, as on the real chip);
 4. the digital low-pass filter (DLPF_CFG of register CONFIG): a first-order lag with the
    datasheet bandwidth, discretised exactly for an input held between updates;
 5. white noise of the datasheet spectral density, passed through the same filter
@@ -297,17 +297,18 @@ class SimMPU6050:
                        Mg[2][0] * w0 + Mg[2][1] * w1 + Mg[2][2] * w2]
         if temperature_c is not None:
             self.temperature_c = float(temperature_c)
-        if time_s is None or self.time_s is None or not self._primed:
-            if time_s is not None:
-                self.time_s = float(time_s)
+        dt = 0.0
+        if time_s is not None:
+            if self.time_s is not None:
+                dt = float(time_s) - self.time_s
+                if not dt >= 0.0:
+                    raise ValueError(f"SimMPU6050.set_truth: time went backwards "
+                                     f"({self.time_s} s → {time_s} s)")
+            self.time_s = float(time_s)
+        if time_s is None or not self._primed:
             if not self.asleep:
                 self._prime()
             return
-        dt = float(time_s) - self.time_s
-        if dt < 0.0:
-            raise ValueError(f"SimMPU6050.set_truth: time went backwards "
-                             f"({self.time_s} s → {time_s} s)")
-        self.time_s = float(time_s)
         if dt > 0.0 and not self.asleep:
             self._advance(dt)
 
@@ -409,10 +410,12 @@ class SimMPU6050:
             bw = [bw_a] * 3 + [bw_g] * 3
             sigma = [n * math.sqrt(0.5 * math.pi * b)
                      for n, b in zip(self._noise_density, bw, strict=True)]
-            ra = self.accel_range_g * GRAVITY
-            rg = self.gyro_range_dps * DEG
             sa = reg.ACCEL_SENSITIVITY_LSB_PER_G[self.accel_range_g] / GRAVITY
             sg = reg.GYRO_SENSITIVITY_LSB_PER_DPS[self.gyro_range_dps] / DEG
+            # the analogue range is what the int16 output can represent (±32768 LSB:
+            # ±500.3 °/s for the ±500 °/s range), so a clipped input reads at the limit
+            ra = 32768.0 / sa
+            rg = 32768.0 / sg
             self._config_key = (bw, sigma, [ra] * 3 + [rg] * 3, [sa] * 3 + [sg] * 3,
                                 {})  # last: cache dt → filter coefficients
         return self._config_key
