@@ -359,3 +359,16 @@ def test_missing_or_bad_column_names_table_row_and_column():
                   SMALL.batteries, "bad")
     with pytest.raises(CatalogError, match="propellers: column 'pitch_m' is missing"):
         search(cat, rotors=[4])
+
+
+def test_full_throttle_table_and_direct_computation_agree_exactly(monkeypatch):
+    # Full throttle does not depend on the masses; the search tabulates it per (U_b, R_e)
+    # group unless the table would be too large. Both paths call the same physics on the
+    # same numbers, so the results are identical bit for bit.
+    import copterlab.design.search as search_module
+
+    options = DesignOptions.thesis()
+    tabulated = search(SMALL, rotors=[3, 4], options=options).to_json_dict()
+    monkeypatch.setattr(search_module, "FULL_THROTTLE_TABLE_ENTRIES", 0)
+    direct = search(SMALL, rotors=[3, 4], options=options).to_json_dict()
+    assert tabulated == direct

@@ -128,3 +128,18 @@ def test_linear_and_full_models_agree_for_small_angles():
     df = state_derivative(v, sf, np.full(4, wh))
     dl = state_derivative(v, sl, np.full(4, wh), model=LINEAR)
     np.testing.assert_allclose(df[3:5], dl[3:5], rtol=1e-3)  # error O(angle) = 2e-4
+
+
+def test_thrust_acts_along_b3_of_the_rotation_module():
+    # The inline quaternion formulas of the hot loop agree with physics.rotation:
+    # r̈ = (f/m)·R_eb[:, 2] − g·e3 for an arbitrary attitude (1e-12).
+    from copterlab.physics.rotation import euler_zxy_to_matrix, euler_zxy_to_quat
+
+    v = thesis_vehicle()
+    e = np.array([0.3, -0.5, 2.0])
+    w = 1.2 * v.hover_rotor_speed_rad_s
+    s = initial_state(4, quaternion=euler_zxy_to_quat(e), rotor_speed_rad_s=w)
+    ds = state_derivative(v, s, np.full(4, w))
+    f = 4 * v.thrust_coefficient_n_s2 * w**2
+    expected = f / v.mass_kg * euler_zxy_to_matrix(e)[:, 2] - np.array([0, 0, 9.81])
+    np.testing.assert_allclose(ds[3:6], expected, rtol=1e-12, atol=1e-12)

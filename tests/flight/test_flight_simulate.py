@@ -163,3 +163,19 @@ def test_cli_fly_json(tmp_path):
     res = CliRunner().invoke(app, ["fly", "--payload-kg", "-2"])
     assert res.exit_code == 2
     assert "payload" in res.output
+
+
+@pytest.mark.parametrize("n,layout", [(6, "x"), (4, "+")])
+def test_default_controller_flies_other_layouts(n, layout):
+    # Hexacopter (pseudo-inverse mixer, priority allocation over 6 rotors) and the +
+    # quadrotor, same total thrust limits as Table 25 (ω limits scaled by √(4/n)), with an
+    # unknown 0.5 kg: the Done criterion's bounds (≤ 0.3 m, ≤ 5 cm after 3 s) hold.
+    v = thesis_vehicle()
+    k = math.sqrt(4 / n)
+    vv = v.replace(n_rotors=n, layout=layout, spin=None,
+                   rotor_speed_max_rad_s=v.rotor_speed_max_rad_s * k,
+                   rotor_speed_min_rad_s=v.rotor_speed_min_rad_s * k)
+    r = simulate(vv, smooth_square(), payload_kg=0.5, record=False)
+    assert r.exit_status is ExitStatus.COMPLETED
+    assert r.max_horizontal_error_m <= 0.3
+    assert r.max_abs_error_after_settle_m[2] <= 0.05

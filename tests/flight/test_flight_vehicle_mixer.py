@@ -7,7 +7,7 @@ import pytest
 
 from copterlab.errors import CopterlabError
 from copterlab.flight.mixer import Mixer, mixer_matrix
-from copterlab.flight.vehicle import Vehicle, thesis_vehicle
+from copterlab.flight.vehicle import thesis_vehicle
 from copterlab.units import RPM
 
 
@@ -122,3 +122,18 @@ def test_priority_allocation_keeps_roll_pitch_and_cuts_yaw_first():
     assert r.wrench[1] == pytest.approx(0.5, rel=1e-9)
     assert r.wrench[0] < v.max_thrust_n
     assert r.speed_squared.max() == pytest.approx(hi, rel=1e-12)
+
+
+def test_thesis_gains_from_non_dimensional_tuning():
+    # eqs 4.32-4.35 with Table 25's J: attitude k_p = J·81, k_d = 2·J·9; Table 26 prints
+    # roll/pitch values 0.6-0.9 % below that (0.273 vs 0.2754, 0.0607 vs 0.0612, …), so
+    # compare at 1 %; yaw and the position gains agree exactly.
+    from copterlab.flight.controllers import ThesisGains
+
+    t26 = ThesisGains()
+    tuned = ThesisGains.from_tuning(thesis_vehicle().inertia_kg_m2)
+    np.testing.assert_allclose(tuned.kp_att, t26.kp_att, rtol=0.01)
+    np.testing.assert_allclose(tuned.kd_att, t26.kd_att, rtol=0.01)
+    assert tuned.kp_pos == (16.0, 16.0, 64.0)
+    assert tuned.kd_pos == (8.0, 8.0, 160.0)
+    assert tuned.ki_pos == (0.01, 0.01, 0.4)

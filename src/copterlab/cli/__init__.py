@@ -20,6 +20,7 @@ from copterlab.cli import bench as _bench  # noqa: E402,F401
 from copterlab.cli import calibrate as _calibrate  # noqa: E402,F401
 from copterlab.cli import validate as _validate  # noqa: E402,F401
 from copterlab.cli import evaluate as _evaluate  # noqa: E402,F401
+from copterlab.cli import design as _design  # noqa: E402,F401
 
 def main() -> None:
     """Entry point of the ``copterlab`` script."""

@@ -62,9 +62,9 @@ def fly(
     controller: Annotated[ControllerName, typer.Option(help="Flight controller.")] =
         ControllerName.default,
     payload_kg: Annotated[float, typer.Option(
-        "--payload-kg", help="Payload the controller is not told about [kg].")] = 0.0,
+        "--payload-kg", help="Payload the controller is not told about, kg.")] = 0.0,
     motor_time_constant_s: Annotated[float | None, typer.Option(
-        "--motor-time-constant-s", help="Plant motor lag T_m [s] (default 0.09).")] = None,
+        "--motor-time-constant-s", help="Plant motor lag T_m, s (default 0.09).")] = None,
     plots: Annotated[Path | None, typer.Option(
         "--plots", help="Write position/attitude/trajectory PNGs into this folder.")] = None,
     json_path: Annotated[Path | None, typer.Option(
@@ -117,11 +117,11 @@ def montecarlo(
     controller: Annotated[ControllerName, typer.Option(help="Flight controller.")] =
         ControllerName.default,
     payload_max_kg: Annotated[float, typer.Option(
-        "--payload-max-kg", help="Payload drawn from [0, this] [kg].")] = 1.0,
+        "--payload-max-kg", help="Payload drawn uniformly from 0 to this, kg.")] = 1.0,
     inertia_spread: Annotated[float, typer.Option(
         help="Inertia factor drawn from 1 ± this, per axis.")] = 0.2,
-    motor_lag_min_s: Annotated[float, typer.Option(help="T_m lower bound [s].")] = 0.06,
-    motor_lag_max_s: Annotated[float, typer.Option(help="T_m upper bound [s].")] = 0.12,
+    motor_lag_min_s: Annotated[float, typer.Option(help="T_m lower bound, s.")] = 0.06,
+    motor_lag_max_s: Annotated[float, typer.Option(help="T_m upper bound, s.")] = 0.12,
     gain_spread: Annotated[float, typer.Option(
         help="Each gain's factor drawn from 1 ± this.")] = 0.1,
     threads: Annotated[int | None, typer.Option(help="numba threads (default: all).")] = None,

@@ -178,10 +178,11 @@ def search_blocks(
     b_cb, b_ub, b_ibmax, b_mass, b_cost,
     pair_start, pair_motor,
     speed_shape, sec, sqrt_sec, cos_grid,
+    ft_battery_group, ft_esc_group, ft_speed, ft_torque, ft_current,
     cons_metric, cons_op, cons_value,
     block_start, block_stop,
     counts, best_value, best_index, best_rows,
-    rows, row_index,
+    rows, row_index, row_start,
 ):
     """Evaluate every set of the (battery, ESC) blocks ``block_start ≤ b < block_stop``.
 
@@ -194,12 +195,12 @@ def search_blocks(
     feasible sets), ``best_value``/``best_index``/``best_rows`` (13 objectives, larger is
     better, with the metric row of the best set; strictly better replaces, so the first set
     in loop order wins ties), and writes each feasible set
-    that meets the constraints to ``rows``/``row_index``.
+    that meets the constraints to ``rows``/``row_index`` from row ``row_start`` on.
 
     Returns
     -------
-    (next_block, n_rows) : the first block not processed (the call stops early when the row
-    buffer could overflow in the next block) and the number of rows written.
+    (next_block, row_end) : the first block not processed (the call stops early when the row
+    buffer could overflow in the next block) and the row after the last one written.
     """
     n_esc = e_re.shape[0]
     n_motor = m_ke.shape[0]
@@ -229,7 +230,7 @@ def search_blocks(
     v_mf = np.empty(n_prop)
     v_ibf = np.empty(n_prop)
     obj = np.empty(N_OBJECTIVES)
-    written = 0
+    written = row_start
     b = block_start
     while b < block_stop:
         i = b // n_esc
@@ -239,6 +240,15 @@ def search_blocks(
         if written + (q1 - q0) * n_prop > cap:
             break
         counts[0] += (n_motor - (q1 - q0)) * n_prop
+        use_table = ft_battery_group[i] >= 0
+        if use_table:
+            tab_w = ft_speed[ft_battery_group[i], ft_esc_group[j]]
+            tab_m = ft_torque[ft_battery_group[i], ft_esc_group[j]]
+            tab_im = ft_current[ft_battery_group[i], ft_esc_group[j]]
+        else:
+            tab_w = ft_speed[0, 0]
+            tab_m = ft_torque[0, 0]
+            tab_im = ft_current[0, 0]
         cb = b_cb[i]
         ub = b_ub[i]
         ibmax = b_ibmax[i]
@@ -272,9 +282,14 @@ def search_blocks(
                 sig_h = throttle(esc_input_voltage(um_h, im_h, re), ub)
                 ie_h = esc_input_current(sig_h, im_h)
                 ib_h = battery_current(ie_h, n, i_other)
-                w_f = full_throttle_speed(ub, cm, rho, d, ke, kt, im0, rm, re)
-                m_f = torque(cm, rho, w_f, d)
-                im_f = motor_current(m_f, kt, im0)
+                if use_table:
+                    w_f = tab_w[k, r]
+                    m_f = tab_m[k, r]
+                    im_f = tab_im[k, r]
+                else:
+                    w_f = full_throttle_speed(ub, cm, rho, d, ke, kt, im0, rm, re)
+                    m_f = torque(cm, rho, w_f, d)
+                    im_f = motor_current(m_f, kt, im0)
                 ib_f = battery_current(im_f, n, i_other)
                 code = 0
                 if not ib_f <= ibmax:
@@ -469,3 +484,64 @@ def pareto_mask(values, order):
             nf += 1
             keep[p] = True
     return keep
+
+
+@numba.njit(cache=True, error_model="numpy")
+def full_throttle_table(group_voltage, group_resistance, p_d, p_cm, m_ke, m_kt, m_im0, m_rm,
+                        rho):
+    """Full-throttle speed, torque and motor current (step 2) for every battery voltage
+    group × ESC resistance group × motor × propeller: they do not depend on the masses, so
+    sets that share U_b and R_e share them (arrays of shape (n_ub, n_re, n_motor, n_prop))."""
+    nu = group_voltage.shape[0]
+    ne = group_resistance.shape[0]
+    nm = m_ke.shape[0]
+    npr = p_d.shape[0]
+    w = np.empty((nu, ne, nm, npr))
+    t = np.empty((nu, ne, nm, npr))
+    c = np.empty((nu, ne, nm, npr))
+    for a in range(nu):
+        ub = group_voltage[a]
+        for e in range(ne):
+            re = group_resistance[e]
+            for k in range(nm):
+                for r in range(npr):
+                    wf = full_throttle_speed(ub, p_cm[r], rho, p_d[r], m_ke[k], m_kt[k],
+                                             m_im0[k], m_rm[k], re)
+                    mf = torque(p_cm[r], rho, wf, p_d[r])
+                    w[a, e, k, r] = wf
+                    t[a, e, k, r] = mf
+                    c[a, e, k, r] = motor_current(mf, m_kt[k], m_im0[k])
+    return w, t, c
+
+
+@numba.njit(cache=True, error_model="numpy")
+def criterion_values(rows, weights, maxima, columns, cost_term):
+    """Decision criterion P (eq 3.46) of metric rows: Σ w·p/p_max / Σ w.
+
+    ``columns`` are the metric columns of the six terms, ``maxima`` their p_max over the
+    admissible sets; term ``cost_term`` is min_cost/cost (p_max is min cost there); a term
+    whose p_max is 0 (or whose weight is 0) adds nothing. The coefficients w/(p_max·Σw)
+    are formed once, so P is a few ulp from the literal formula.
+    """
+    n = rows.shape[0]
+    m = weights.shape[0]
+    total_weight = 0.0
+    for q in range(m):
+        total_weight += weights[q]
+    coeff = np.zeros(m)
+    cost_coeff = 0.0
+    for q in range(m):
+        if weights[q] == 0.0:
+            continue
+        if q == cost_term:
+            cost_coeff = weights[q] * maxima[q] / total_weight
+        elif maxima[q] > 0.0:
+            coeff[q] = weights[q] / (maxima[q] * total_weight)
+    cost_col = columns[cost_term]
+    out = np.empty(n)
+    for i in range(n):
+        acc = cost_coeff / rows[i, cost_col]
+        for q in range(m):
+            acc += coeff[q] * rows[i, columns[q]]
+        out[i] = acc
+    return out

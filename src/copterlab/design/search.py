@@ -90,7 +90,6 @@ DEFAULT_PARETO = ("payload_kg:max", "cost_usd:min")
 """Pareto objectives when none are given: the spec's design question, payload against cost."""
 
 DEFAULT_CHUNK_SETS = 1 << 21
-ROW_BUFFER_ROWS = 1 << 16
 CRITERION_BUFFER_ROWS = 1 << 20
 """Feasible rows kept for P in one pass; beyond it P takes a second pass (bounded memory)."""
 
@@ -389,6 +388,7 @@ class _Prepared:
     sec: np.ndarray
     sqrt_sec: np.ndarray
     cos_grid: np.ndarray
+    full_throttle: tuple  # (battery group, ESC group, speed, torque, current) tables
 
 
 def _prepare(catalog, options: DesignOptions) -> _Prepared:
@@ -448,7 +448,47 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
         drag.forward_speed(theta, 1.0, 1.0, 1.0, 1.0, dc.level, dc.tilted), float)
     cos_grid = np.cos(theta)
     sec = 1.0 / cos_grid
-    return _Prepared(prop, mot, esc, bat, ids, opt, speed_shape, sec, np.sqrt(sec), cos_grid)
+    full = _full_throttle_tables(prop, mot, esc, bat, opt[0])
+    return _Prepared(prop, mot, esc, bat, ids, opt, speed_shape, sec, np.sqrt(sec), cos_grid,
+                     full)
+
+
+FULL_THROTTLE_TABLE_ENTRIES = 1 << 22
+"""Largest full-throttle table (per array) kept; above it the kernel computes per set."""
+
+
+def _full_throttle_tables(prop, mot, esc, bat, rho):
+    """Full throttle does not depend on the masses: tabulate it per (U_b, R_e) group."""
+    from copterlab.design._kernels import full_throttle_table
+
+    voltages, battery_group = np.unique(bat["ub"], return_inverse=True)
+    resistances, esc_group = np.unique(esc["re"], return_inverse=True)
+    entries = len(voltages) * len(resistances) * len(mot["ke"]) * len(prop["d"])
+    if entries > FULL_THROTTLE_TABLE_ENTRIES:
+        empty = np.zeros((1, 1, 1, 1))
+        return (np.full(len(bat["ub"]), -1, dtype=np.int64),
+                np.full(len(esc["re"]), -1, dtype=np.int64), empty, empty, empty)
+    w, t, c = full_throttle_table(voltages, resistances, prop["d"], prop["cm"], mot["ke"],
+                                  mot["kt"], mot["im0"], mot["rm"], rho)
+    return (battery_group.astype(np.int64).ravel(), esc_group.astype(np.int64).ravel(),
+            w, t, c)
+
+
+_BUFFER_POOL: list = []
+
+
+def _take_buffer(rows: int, columns: int):
+    """A row buffer from the pool (pages already touched by an earlier search) or a new one."""
+    for q, (r, i) in enumerate(_BUFFER_POOL):
+        if r.shape == (rows, columns):
+            del _BUFFER_POOL[q]
+            return r, i
+    return np.empty((rows, columns)), np.empty(rows, dtype=np.int64)
+
+
+def _return_buffer(rows, row_index) -> None:
+    """Keep one buffer for the next search (bounded: the pool holds at most one)."""
+    _BUFFER_POOL[:] = [(rows, row_index)]
 
 
 def _parse_list(items, cls):
@@ -550,9 +590,10 @@ def search(
     nb, ne, nm, npr = (len(x) for x in prep.ids)
     per_n_sets = nb * ne * nm * npr
     blocks_per_call = max(1, chunk_sets // max(1, nm * npr))
-    cap = max(ROW_BUFFER_ROWS, nm * npr)
-    rows = np.empty((cap, K.N_METRICS))
-    row_index = np.empty(cap, dtype=np.int64)
+    # One row buffer: the admissible rows of a rotor count stay in it for P (no copies)
+    # until it is full; then P takes a second pass. np.empty touches no page until written.
+    cap = max(int(criterion_buffer_rows), nm * npr, 1)
+    rows, row_index = _take_buffer(cap, K.N_METRICS)
     cons_metric = np.array([_M[r.metric] for r in reqs], dtype=np.int64)
     cons_op = np.array([_OPS[r.op] for r in reqs], dtype=np.int64)
     cons_value = np.array([float(r.value) for r in reqs], dtype=float)
@@ -569,23 +610,21 @@ def search(
             kernel_run = _KernelRun(K, prep, n, options, method, cons_metric, cons_op,
                                     cons_value, rows, row_index, blocks_per_call, progress,
                                     progress_state)
-            crit = _CriterionBuffer(criterion_buffer_rows)
             front = _ParetoFront(pobj)
             topk = _TopK(top, top_by)
             sample = _Sample(sample_rows, seed + n)
 
-            def on_rows_pass1(r, idx, _n=n, _crit=crit, _front=front, _topk=topk, _res=res,
+            def on_rows_pass1(r, idx, _n=n, _front=front, _topk=topk, _res=res,
                               _sample=sample):
                 _res.admissible_sets += len(idx)
                 _sample.add(r, idx)
-                _crit.add(r, idx)
                 _front.add(r, idx)
                 _topk.add(r, idx, None)
                 if writer is not None:
                     writer.write(_n, r, idx, prep.ids, (ne, nm, npr))
 
             try:
-                kernel_run.run(on_rows_pass1)
+                kernel_run.run(on_rows_pass1, keep_rows=True)
             finally:
                 kernel_run.finish(res)
                 res.pareto = front.results(prep, n)
@@ -595,7 +634,7 @@ def search(
             maxima = _criterion_maxima(kernel_run.best_value, kernel_run.best_index)
             res.criterion_maxima = dict(zip(CRITERION_TERMS, maxima.tolist(), strict=True))
             best_p = _BestCriterion()
-            if crit.overflow:
+            if kernel_run.overflowed:
                 topk_p = _TopK(top, top_by) if top_by == CRITERION else None
 
                 def on_rows_pass2(r, idx, _b=best_p, _t=topk_p, _m=maxima):
@@ -608,11 +647,11 @@ def search(
                 second = _KernelRun(K, prep, n, options, method, cons_metric, cons_op,
                                     cons_value, rows, row_index, blocks_per_call, progress,
                                     progress_state)
-                second.run(on_rows_pass2)
+                second.run(on_rows_pass2, keep_rows=False)
                 if topk_p is not None:
                     topk = topk_p
             else:
-                r_all, idx_all = crit.arrays()
+                r_all, idx_all = rows[:kernel_run.pos], row_index[:kernel_run.pos]
                 if len(idx_all):
                     p = _criterion(r_all, w, maxima)
                     best_p.add(r_all, idx_all, p)
@@ -623,6 +662,7 @@ def search(
     except KeyboardInterrupt:
         complete = False
     finally:
+        _return_buffer(rows, row_index)
         if writer is not None:
             writer.close()
     return SearchResult(
@@ -674,8 +714,15 @@ class _KernelRun:
         self.best_value = np.full(K.N_OBJECTIVES, -np.inf)
         self.best_index = np.full(K.N_OBJECTIVES, -1, dtype=np.int64)
         self.best_rows = np.zeros((K.N_OBJECTIVES, K.N_METRICS))
+        self.pos = 0
+        self.overflowed = False
 
-    def run(self, on_rows) -> None:
+    def run(self, on_rows, keep_rows: bool) -> None:
+        """Every block through the kernel; ``on_rows(rows, index)`` after each call.
+
+        With ``keep_rows`` the admissible rows accumulate in the buffer (``self.pos`` rows)
+        until it is full (``self.overflowed``); otherwise each call writes from row 0.
+        """
         K, p, o = self.K, self.prep, self.options
         nb, ne = len(p.ids[0]), len(p.ids[1])
         blocks_total = nb * ne
@@ -683,7 +730,8 @@ class _KernelRun:
         while b < blocks_total:
             stop = min(blocks_total, b + self.blocks_per_call)
             before = int(self.counts.sum())
-            b, nrows = K.search_blocks(
+            start = self.pos if (keep_rows and not self.overflowed) else 0
+            b, end = K.search_blocks(
                 self.n, o.thesis_mode, o.battery_in_factor, self.method, p.opt,
                 p.prop["d"], p.prop["ct"], p.prop["cm"], p.prop["mass"], p.prop["cost"],
                 self.airframe_mass, self.area,
@@ -693,10 +741,16 @@ class _KernelRun:
                 p.battery["cb"], p.battery["ub"], p.battery["ibmax"], p.battery["mass"],
                 p.battery["cost"],
                 self.pair_start, self.pair_motor, p.speed_shape, p.sec, p.sqrt_sec, p.cos_grid,
+                *p.full_throttle,
                 *self.cons, b, stop, self.counts, self.best_value, self.best_index,
-                self.best_rows, self.rows, self.row_index)
-            if nrows:
-                on_rows(self.rows[:nrows], self.row_index[:nrows])
+                self.best_rows, self.rows, self.row_index, start)
+            if end > start:
+                on_rows(self.rows[start:end], self.row_index[start:end])
+            if keep_rows and not self.overflowed:
+                self.pos = end
+                if b < stop:  # the buffer is full: P needs a second pass
+                    self.overflowed = True
+                    self.pos = 0
             self.progress_state["done"] += int(self.counts.sum()) - before
             if self.progress is not None:
                 self.progress(self.progress_state["done"], self.progress_state["total"])
@@ -723,47 +777,13 @@ def _criterion_maxima(best_value, best_index) -> np.ndarray:
 
 
 def _criterion(rows: np.ndarray, weights, maxima: np.ndarray) -> np.ndarray:
-    """P of eq 3.46 for feasible rows: Σ w·p/p_max / Σ w; a term with p_max = 0 adds 0."""
-    w = np.asarray(weights, dtype=float)
-    total = np.zeros(len(rows))
-    for q, name in enumerate(CRITERION_TERMS):
-        if w[q] == 0:
-            continue
-        x = rows[:, _M[name]]
-        if name == "cost_usd":
-            term = maxima[q] / x  # min_cost / cost, at most 1
-        elif maxima[q] > 0:
-            term = x / maxima[q]
-        else:
-            continue
-        total += w[q] * term
-    return total / w.sum()
+    """P of eq 3.46 for admissible rows: Σ w·p/p_max / Σ w; a term with p_max = 0 adds 0."""
+    from copterlab.design._kernels import criterion_values
 
-
-class _CriterionBuffer:
-    """Admissible rows of one rotor count kept for P, up to a cap (then: a second pass)."""
-
-    def __init__(self, cap_rows: int):
-        self.cap = cap_rows
-        self.parts: list = []
-        self.size = 0
-        self.overflow = False
-
-    def add(self, rows, idx) -> None:
-        if self.overflow:
-            return
-        if self.size + len(idx) > self.cap:
-            self.overflow = True
-            self.parts = []
-            return
-        self.parts.append((rows.copy(), idx.copy()))
-        self.size += len(idx)
-
-    def arrays(self):
-        if not self.parts:
-            return np.zeros((0, len(METRIC_NAMES))), np.zeros(0, dtype=np.int64)
-        return (np.concatenate([p[0] for p in self.parts]),
-                np.concatenate([p[1] for p in self.parts]))
+    columns = np.array([_M[name] for name in CRITERION_TERMS], dtype=np.int64)
+    return criterion_values(rows, np.asarray(weights, dtype=float),
+                            np.asarray(maxima, dtype=float), columns,
+                            CRITERION_TERMS.index("cost_usd"))
 
 
 class _BestCriterion:

@@ -158,6 +158,9 @@ class MonteCarloRanges:
     ----------
     payload_kg : (low, high)
         Unknown point-mass payload at the centre of mass [kg].
+    mass_scale : (low, high)
+        Factor on the vehicle's own mass before the payload (a mass the controller has
+        wrong) [-].
     inertia_scale : (low, high)
         Factor on each diagonal inertia entry, drawn per axis [-].
     motor_time_constant_s : (low, high)
@@ -167,19 +170,22 @@ class MonteCarloRanges:
     """
 
     payload_kg: tuple[float, float] = (0.0, 1.0)
+    mass_scale: tuple[float, float] = (1.0, 1.0)
     inertia_scale: tuple[float, float] = (0.8, 1.2)
     motor_time_constant_s: tuple[float, float] = (0.06, 0.12)
     gain_scale: tuple[float, float] = (0.9, 1.1)
 
     def __post_init__(self):
-        for name in ("payload_kg", "inertia_scale", "motor_time_constant_s", "gain_scale"):
+        for name in ("payload_kg", "mass_scale", "inertia_scale", "motor_time_constant_s",
+                     "gain_scale"):
             lo, hi = getattr(self, name)
             if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi):
                 raise CopterlabError(f"MonteCarloRanges.{name} must be 0 ≤ low ≤ high, got "
                                      f"{(lo, hi)!r}")
-        if self.motor_time_constant_s[0] <= 0 or self.inertia_scale[0] <= 0:
-            raise CopterlabError("MonteCarloRanges: motor_time_constant_s and inertia_scale "
-                                 "must be > 0")
+        if (self.motor_time_constant_s[0] <= 0 or self.inertia_scale[0] <= 0
+                or self.mass_scale[0] <= 0):
+            raise CopterlabError("MonteCarloRanges: motor_time_constant_s, mass_scale and "
+                                 "inertia_scale must be > 0")
 
 
 _GAIN_SLOTS = (list(range(C.C_KPX, C.C_KIZ + 1)) + list(range(C.C_KPA_X, C.C_KDA_Z + 1))
@@ -203,6 +209,7 @@ class MonteCarloResult:
 
     batch: BatchResult
     payload_kg: np.ndarray
+    mass_kg: np.ndarray
     motor_time_constant_s: np.ndarray
     inertia_kg_m2: np.ndarray
     gain_scale: np.ndarray
@@ -248,7 +255,8 @@ class MonteCarloResult:
         import pandas as pd
 
         b = self.batch
-        d = {"payload_kg": self.payload_kg, "motor_time_constant_s": self.motor_time_constant_s,
+        d = {"payload_kg": self.payload_kg, "mass_kg": self.mass_kg,
+             "motor_time_constant_s": self.motor_time_constant_s,
              "jxx_kg_m2": self.inertia_kg_m2[:, 0], "jyy_kg_m2": self.inertia_kg_m2[:, 1],
              "jzz_kg_m2": self.inertia_kg_m2[:, 2],
              "exit_status": [s.value for s in b.exit_status], "exit_time_s": b.exit_time_s,
@@ -273,7 +281,8 @@ def monte_carlo(vehicles: int, ranges: MonteCarloRanges | None = None, seed: int
                 chunk: int = 1000, progress=None, **simulate_options) -> MonteCarloResult:
     """Fly ``vehicles`` randomly perturbed copies of a vehicle and summarise.
 
-    Each vehicle draws, uniformly from ``ranges``: an unknown payload, a factor on each
+    Each vehicle draws, uniformly from ``ranges``: an unknown payload, a factor on its own
+    mass (default none), a factor on each
     inertia axis, the motor time constant, and a factor on each controller gain. The
     controller keeps the nominal vehicle's model (mass, inertia) — only its gains change.
 
@@ -305,17 +314,24 @@ def monte_carlo(vehicles: int, ranges: MonteCarloRanges | None = None, seed: int
     rng = np.random.default_rng(seed)
     n = int(vehicles)
     payload = rng.uniform(*ranges.payload_kg, size=n)
+    mass = vehicle.mass_kg * rng.uniform(*ranges.mass_scale, size=n)
     inertia = np.asarray(vehicle.inertia_kg_m2) * rng.uniform(*ranges.inertia_scale, size=(n, 3))
     tm = rng.uniform(*ranges.motor_time_constant_s, size=n)
     slots = _GAIN_SLOTS if setup.controller == C.DEFAULT else _GAIN_SLOTS[:-1]
     gscale = rng.uniform(*ranges.gain_scale, size=(n, len(slots)))
     PP = np.repeat(setup.plant_params[None, :], n, axis=0)
-    PP[:, P_MASS] += payload
+    PP[:, P_MASS] = mass + payload
+    too_heavy = (mass + payload) * vehicle.gravity_m_s2 >= vehicle.max_thrust_n
+    if np.any(too_heavy):
+        raise CopterlabError(f"MonteCarloRanges: {int(np.sum(too_heavy))} drawn vehicles are "
+                             "heavier than the maximum thrust can lift; narrow payload_kg or "
+                             "mass_scale")
     PP[:, P_JX], PP[:, P_JY], PP[:, P_JZ] = inertia[:, 0], inertia[:, 1], inertia[:, 2]
     PP[:, P_TM] = tm
     CP = np.repeat(setup.controller_params[None, :], n, axis=0)
     CP[:, slots] *= gscale
     batch = run_batch(setup, PP, CP, chunk=chunk, progress=progress)
-    return MonteCarloResult(batch=batch, payload_kg=payload, motor_time_constant_s=tm,
+    return MonteCarloResult(batch=batch, payload_kg=payload, mass_kg=mass,
+                            motor_time_constant_s=tm,
                             inertia_kg_m2=inertia, gain_scale=gscale, seed=int(seed),
                             ranges=ranges)

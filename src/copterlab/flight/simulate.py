@@ -316,10 +316,13 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
     j = 0
     status = ST_COMPLETED
     k = 0
+    cpos = 0  # plant steps since the last position update (counters, not k % …)
+    catt = 0
+    jlast = ref.shape[0] - 1
     for k in range(n_steps):
         t = t0 + k * dt
-        if k % pos_every == 0:
-            j = k // pos_every
+        pos_now = cpos == 0
+        if pos_now:
             for i in range(3):
                 pos[i] = s[i]
                 vel[i] = s[3 + i]
@@ -331,7 +334,7 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
             else:
                 C.default_position_update(pos, vel, R, rotor, Mc, ref[j], cp, mem, dt_pos, n)
             _errors(summary, t, s, ref[j], settle_t, model)
-        if k % att_every == 0:
+        if catt == 0:
             _measure(model, s, R, w)
             for i in range(n):
                 rotor[i] = s[N_BODY + i]
@@ -370,14 +373,14 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
                     summary[S_SAT_EVENTS] += 1.0
             for i in range(n):
                 w_cmd[i] = min(max(w_cmd[i], wmin), wmax)
-        if record and k % pos_every == 0:
+        if record and pos_now:
             _measure(model, s, R, w)
             _measure_euler(model, s, R, w, euler, deuler)
             _record(rec, row, t, s, R, w, euler, ref[j], mem, n)
             row += 1
         # plant
         if mean2:
-            if k % pos_every == 0:
+            if pos_now:
                 for i in range(nst):
                     tmp[i] = s[i]
                     acc[i] = s[i]
@@ -398,7 +401,14 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
         tc = _tilt_cos(model, s) if finite else 1.0
         if tc < min_tilt_cos:
             min_tilt_cos = tc
-        jr = min((k + 1) // pos_every, ref.shape[0] - 1)
+        cpos += 1
+        if cpos == pos_every:
+            cpos = 0
+            j += 1
+        catt += 1
+        if catt == att_every:
+            catt = 0
+        jr = min(j, jlast)
         if not finite:
             status = ST_DIVERGED
             summary[S_EXIT_DETAIL] = EXIT_NONFINITE

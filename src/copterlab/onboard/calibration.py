@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -96,6 +96,11 @@ class ImuCalibration:
         All stillness checks passed.
     reason : str
         Empty if still, else which check failed, with the numbers.
+    gyro_bias_tempco_rad_s_per_c : 3 floats
+        Change of the gyro bias per °C away from ``temperature_c`` [rad/s/°C] (zero
+        unless set by :meth:`with_temperature_coefficients`).
+    accel_offset_tempco_mps2_per_c : 3 floats
+        Change of the accelerometer offset per °C [m/s²/°C].
     """
 
     gyro_bias_rad_s: Vec3
@@ -110,11 +115,19 @@ class ImuCalibration:
     temperature_c: float
     still: bool
     reason: str
+    gyro_bias_tempco_rad_s_per_c: Vec3 = (0.0, 0.0, 0.0)
+    accel_offset_tempco_mps2_per_c: Vec3 = (0.0, 0.0, 0.0)
 
     def apply(self, sample: ImuSample) -> ImuSample:
-        """The sample with the biases subtracted (and the scale divided out)."""
+        """The sample with the biases subtracted (and the scale divided out); the biases
+        follow the sample's temperature if temperature coefficients are set."""
         a, g = sample.accel_mps2, sample.gyro_rad_s
         o, s, b = self.accel_offset_mps2, self.accel_scale, self.gyro_bias_rad_s
+        dT = sample.temperature_c - self.temperature_c
+        if dT != 0.0:
+            kg, ka = self.gyro_bias_tempco_rad_s_per_c, self.accel_offset_tempco_mps2_per_c
+            b = (b[0] + kg[0] * dT, b[1] + kg[1] * dT, b[2] + kg[2] * dT)
+            o = (o[0] + ka[0] * dT, o[1] + ka[1] * dT, o[2] + ka[2] * dT)
         return ImuSample(
             time_s=sample.time_s,
             accel_mps2=((a[0] - o[0]) / s[0], (a[1] - o[1]) / s[1], (a[2] - o[2]) / s[2]),
@@ -122,6 +135,18 @@ class ImuCalibration:
             temperature_c=sample.temperature_c,
             saturated=sample.saturated,
         )
+
+    def with_temperature_coefficients(self, gyro_bias_tempco_rad_s_per_c: Sequence[float],
+                                      accel_offset_tempco_mps2_per_c: Sequence[float] = (
+                                          0.0, 0.0, 0.0)) -> ImuCalibration:
+        """A copy whose biases vary linearly with temperature around ``temperature_c``
+        (coefficients e.g. from :func:`fit_temperature_coefficients`)."""
+        kg = tuple(float(v) for v in gyro_bias_tempco_rad_s_per_c)
+        ka = tuple(float(v) for v in accel_offset_tempco_mps2_per_c)
+        if len(kg) != 3 or len(ka) != 3 or not all(math.isfinite(v) for v in kg + ka):
+            raise CalibrationError("temperature coefficients must be 3 finite numbers each")
+        return replace(self, gyro_bias_tempco_rad_s_per_c=kg,
+                       accel_offset_tempco_mps2_per_c=ka)
 
     def initial_tilt(self) -> tuple[float, float]:
         """(roll φ, pitch θ) [rad] of the resting attitude, ZXY (u = (−cφ·sθ, sφ, cφ·cθ))."""
@@ -258,6 +283,60 @@ def calibrate_at_rest(samples: Sequence[ImuSample], *, gravity: float = GRAVITY,
         temperature_c=float(temp.mean()),
         still=not problems,
         reason=reason,
+    )
+
+
+@dataclass(frozen=True)
+class TemperatureCoefficients:
+    """Linear temperature model of the biases, fitted over several calibrations.
+
+    Attributes
+    ----------
+    gyro_bias_tempco_rad_s_per_c : 3 floats
+        d(gyro bias)/dT [rad/s/°C].
+    accel_offset_tempco_mps2_per_c : 3 floats
+        d(accelerometer offset)/dT [m/s²/°C].
+    temperature_span_c : float
+        Range of temperatures the fit covers [°C] (extrapolate with care).
+    """
+
+    gyro_bias_tempco_rad_s_per_c: Vec3
+    accel_offset_tempco_mps2_per_c: Vec3
+    temperature_span_c: float
+
+
+def fit_temperature_coefficients(calibrations: Sequence[ImuCalibration],
+                                 min_span_c: float = 5.0) -> TemperatureCoefficients:
+    """Least-squares slopes of the gyro bias and accelerometer offset against temperature.
+
+    The MPU6050's gyro zero-rate output may move by up to ±20 °/s over −40…85 °C
+    (±0.16 °/s/°C, PS-MPU-6000A-00 table 6.1), which no estimator with a time constant of
+    seconds follows during a warm-up: calibrate at rest at two or more temperatures
+    (e.g. cold start and after warm-up, same stand), fit, and pass the slopes to
+    :meth:`ImuCalibration.with_temperature_coefficients`.
+
+    Raises
+    ------
+    CalibrationError
+        Fewer than two calibrations or a temperature span below ``min_span_c`` [°C].
+    """
+    if len(calibrations) < 2:
+        raise CalibrationError("a temperature fit needs at least two calibrations")
+    T = np.array([c.temperature_c for c in calibrations])
+    span = float(T.max() - T.min())
+    if span < min_span_c:
+        raise CalibrationError(f"calibrations span only {span:.2f} °C (need ≥ {min_span_c} °C) "
+                               "for a temperature fit")
+    dT = T - T.mean()
+    denom = float(np.sum(dT * dT))
+    gb = np.array([c.gyro_bias_rad_s for c in calibrations])
+    ao = np.array([c.accel_offset_mps2 for c in calibrations])
+    kg = (dT @ (gb - gb.mean(axis=0))) / denom
+    ka = (dT @ (ao - ao.mean(axis=0))) / denom
+    return TemperatureCoefficients(
+        gyro_bias_tempco_rad_s_per_c=(float(kg[0]), float(kg[1]), float(kg[2])),
+        accel_offset_tempco_mps2_per_c=(float(ka[0]), float(ka[1]), float(ka[2])),
+        temperature_span_c=span,
     )
 
 

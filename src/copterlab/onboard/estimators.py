@@ -315,6 +315,7 @@ class _Base:
         self.bias_limit_rad_s = float(bias_limit_rad_s)
         self.accel_lpf_hz = float(accel_lpf_hz)
         self._af = np.array([0.0, 0.0, self.gravity])  # low-passed accelerometer
+        self._af_primed = False
         self._q = np.array([1.0, 0.0, 0.0, 0.0])
         self._bias = np.array(initial_gyro_bias_rad_s, dtype=float)
         if self._bias.shape != (3,):
@@ -334,8 +335,7 @@ class _Base:
         self._q = q / n
         if gyro_bias_rad_s is not None:
             self._bias = np.array(gyro_bias_rad_s, dtype=float).reshape(3)
-        R = nb_quat_to_matrix(self._q)  # the filtered accelerometer starts at g·up
-        self._af[:] = self.gravity * R[2, :]
+        self._af_primed = False  # the accelerometer low-pass starts at the next sample
         self._initialized = True
 
     def initialize_from_accel(self, accel_mps2: Sequence[float], yaw: float = 0.0) -> None:
@@ -345,8 +345,8 @@ class _Base:
             raise EstimatorError("cannot initialise the attitude from a zero specific force")
         roll, pitch = tilt_from_up(a)
         self.reset(_quat_from_tilt(roll, pitch, yaw))
-        n = math.sqrt(sum(v * v for v in a))
-        self._af[:] = [v * self.gravity / n for v in a]
+        self._af[:] = a
+        self._af_primed = True
 
     @property
     def quaternion(self) -> tuple[float, float, float, float]:
@@ -428,6 +428,9 @@ class ComplementaryFilter(_Base):
         dt = _check_dt(dt_s)
         if not self._initialized:
             self.initialize_from_accel(sample.accel_mps2)
+        elif not self._af_primed and not sample.saturated:
+            self._af[:] = sample.accel_mps2
+            self._af_primed = True
         _cf_step(self._q, self._bias, self._af, sample.gyro_rad_s, sample.accel_mps2, dt,
                  self.kp, self.ki, self.gravity, self.accel_trust_band_mps2,
                  self.bias_limit_rad_s, bool(sample.saturated), self.accel_lpf_hz, self._out)
@@ -546,6 +549,9 @@ class AttitudeEKF(_Base):
         dt = _check_dt(dt_s)
         if not self._initialized:
             self.initialize_from_accel(sample.accel_mps2)
+        elif not self._af_primed and not sample.saturated:
+            self._af[:] = sample.accel_mps2
+            self._af_primed = True
         _ekf_step(self._q, self._bias, self.P, self._af, sample.gyro_rad_s,
                   sample.accel_mps2, dt, self.gyro_var_density, self.bias_var_density,
                   self.accel_var_density, self.accel_adapt_band_mps2, self.gravity,

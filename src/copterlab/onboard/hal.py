@@ -240,3 +240,82 @@ class SystemClock:
             if remaining <= 0.0:
                 return
             time.sleep(remaining)
+
+
+I2C_SLAVE = 0x0703
+"""ioctl request of Linux's i2c-dev that selects the slave address (linux/i2c-dev.h)."""
+
+
+class LinuxI2CBus:
+    """:class:`I2CBus` on a Linux ``/dev/i2c-N`` character device (e.g. a Raspberry Pi),
+    with the standard library only (no smbus dependency).
+
+    A register read is a write of the register number followed by a read (the MPU6050
+    accepts this in place of a repeated start); a register write is one write of the
+    register number and the data. Every ``OSError`` of the kernel (EREMOTEIO for a NACK,
+    ETIMEDOUT, ...) becomes a :class:`BusError` naming the address and register.
+
+    Parameters
+    ----------
+    bus_number : int
+        N of ``/dev/i2c-N``.
+    path : str, optional
+        Device file to open instead of ``/dev/i2c-N``.
+    """
+
+    def __init__(self, bus_number: int = 1, path: str | None = None) -> None:
+        import os
+
+        self._os = os
+        self.path = path if path is not None else f"/dev/i2c-{int(bus_number)}"
+        try:
+            self._fd = os.open(self.path, os.O_RDWR)
+        except OSError as exc:
+            raise CopterlabError(f"cannot open I2C bus {self.path}: {exc.strerror}") from None
+        self._address: int | None = None
+
+    def _select(self, address: int, register: int) -> None:
+        if address != self._address:
+            import fcntl
+
+            try:
+                fcntl.ioctl(self._fd, I2C_SLAVE, address)
+            except OSError as exc:
+                raise self._error(exc, address, register) from None
+            self._address = address
+
+    def _error(self, exc: OSError, address: int, register: int) -> BusError:
+        import errno
+
+        kind = "timeout" if exc.errno == errno.ETIMEDOUT else "nack"
+        return BusError(f"I2C transaction at address 0x{address:02X}, register "
+                        f"0x{register:02X} on {self.path} failed: {exc.strerror}",
+                        address=address, register=register, kind=kind)
+
+    def write_register(self, address: int, register: int, data: bytes) -> None:
+        """Write ``data`` from ``register`` on (see :class:`I2CBus`)."""
+        self._select(address, register)
+        try:
+            self._os.write(self._fd, bytes([register]) + bytes(data))
+        except OSError as exc:
+            raise self._error(exc, address, register) from None
+
+    def read_registers(self, address: int, register: int, length: int) -> bytes:
+        """Read ``length`` bytes from ``register`` on (see :class:`I2CBus`)."""
+        self._select(address, register)
+        try:
+            self._os.write(self._fd, bytes([register]))
+            data = self._os.read(self._fd, length)
+        except OSError as exc:
+            raise self._error(exc, address, register) from None
+        if len(data) != length:
+            raise BusError(f"I2C read at address 0x{address:02X}, register 0x{register:02X} "
+                           f"returned {len(data)} of {length} bytes", address=address,
+                           register=register, kind="short read")
+        return data
+
+    def close(self) -> None:
+        """Close the device file."""
+        if self._fd >= 0:
+            self._os.close(self._fd)
+            self._fd = -1

@@ -19,7 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from copterlab.onboard.calibration import ImuCalibration, calibrate_at_rest
+from copterlab.onboard.calibration import (
+    ImuCalibration,
+    TemperatureCoefficients,
+    calibrate_at_rest,
+)
 from copterlab.onboard.mpu6050 import MPU6050
 from copterlab.onboard.sim.bus import SimI2CBus
 from copterlab.onboard.sim.clock import SimClock
@@ -236,7 +240,9 @@ def run_sensor_chain(truth: SyntheticTruth, estimator, *,
                      imperfections: MPU6050Imperfections | None = None, seed: int = 1,
                      imu_rate_hz: float = 500.0, dlpf_hz: int = 42,
                      gyro_range_dps: int = 500, accel_range_g: int = 8,
-                     level_on_ground: bool = True, skip_s: float = 0.0) -> ChainResult:
+                     level_on_ground: bool = True, skip_s: float = 0.0,
+                     temperature_coefficients: TemperatureCoefficients | None = None
+                     ) -> ChainResult:
     """Run a true motion through device, bus, driver, calibration and estimator.
 
     The rest segment (``truth.rest_s``) is used for the calibration at rest (all samples
@@ -257,6 +263,9 @@ def run_sensor_chain(truth: SyntheticTruth, estimator, *,
         which removes the full 3-axis accelerometer offset; else only along gravity.
     skip_s : float
         Ignore the first ``skip_s`` seconds of flight in the error statistics [s].
+    temperature_coefficients : TemperatureCoefficients, optional
+        Thermal model of the biases given to the calibration (see
+        :func:`copterlab.onboard.calibration.fit_temperature_coefficients`).
     """
     dev = SimMPU6050(imperfections, seed=seed)
     bus = SimI2CBus()
@@ -293,7 +302,10 @@ def run_sensor_chain(truth: SyntheticTruth, estimator, *,
         if cal is None:
             cal = calibrate_at_rest(rest_samples,
                                     reference_up_b=(0.0, 0.0, 1.0) if level_on_ground else None)
-            roll, pitch = cal.initial_tilt()
+            if temperature_coefficients is not None:
+                cal = cal.with_temperature_coefficients(
+                    temperature_coefficients.gyro_bias_tempco_rad_s_per_c,
+                    temperature_coefficients.accel_offset_tempco_mps2_per_c)
             estimator.initialize_from_accel(cal.gravity_direction_b)
             last_t = t - period
         e = estimator.update(cal.apply(sample), t - last_t)

@@ -1,0 +1,262 @@
+"""``copterlab design``: the component search over a catalog (the main job).
+
+With no arguments: the thesis catalog, 3, 4 and 6 rotors, the default mode, and per rotor
+count the best set for each objective with its components and metrics, the way the thesis
+presents its results.
+"""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from copterlab.cli import app
+
+_OBJECTIVE_LABELS = {
+    "max_hover_endurance": "max hover endurance",
+    "min_cost": "min cost",
+    "max_endurance_per_cost": "max endurance/cost",
+    "max_efficiency": "max efficiency",
+    "max_efficiency_per_cost": "max efficiency/cost",
+    "max_thrust": "max thrust",
+    "max_payload": "max payload",
+    "max_payload_per_cost": "max payload/cost",
+    "max_pitch": "max pitch",
+    "max_speed": "max speed",
+    "max_distance": "max distance",
+    "max_distance_per_cost": "max distance/cost",
+    "min_mass": "min mass",
+    "best_criterion": "best by P",
+}
+
+
+def _write_json_atomic(path: Path, data: dict) -> None:
+    import json
+    import os
+    import tempfile
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            json.dump(data, handle, indent=2, allow_nan=False)
+            handle.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _rotor_table(r, mode: str):
+    from rich.table import Table
+
+    title = (f"n = {r.rotors} rotors ({mode} mode): {r.total_sets:,} sets, "
+             f"{r.feasible_sets:,} feasible")
+    if r.admissible_sets != r.feasible_sets:
+        title += f", {r.admissible_sets:,} meet the requirements"
+    if r.evaluated_sets != r.total_sets:
+        title += f" [interrupted after {r.evaluated_sets:,} sets]"
+    table = Table(title=title, title_justify="left", padding=(0, 1))
+    table.add_column("objective", no_wrap=True)
+    table.add_column("set (b,e,m,p)", no_wrap=True)
+    for name in ("t_hover\n\\[min]", "η\n\\[%]", "T_max\n\\[N]", "payload\n\\[kg]",
+                 "θ_max\n\\[°]", "V_max\n\\[m/s]", "Z_max\n\\[m]", "mass\n\\[kg]",
+                 "cost\n\\[USD]", "P"):
+        table.add_column(name, justify="right", no_wrap=True)
+    import math
+
+    for name, s in r.best.items():
+        label = _OBJECTIVE_LABELS.get(name, name)
+        if s is None:
+            table.add_row(label, *["-"] * 11)
+            continue
+        m = s.metrics
+        table.add_row(
+            label, f"{s.battery},{s.esc},{s.motor},{s.propeller}",
+            f"{m['hover_endurance_min']:.2f}", f"{100 * m['efficiency']:.2f}",
+            f"{m['max_thrust_per_rotor_n']:.2f}", f"{m['payload_kg']:.3f}",
+            f"{math.degrees(m['max_pitch_rad']):.2f}", f"{m['max_speed_m_s']:.2f}",
+            f"{m['max_distance_m']:.1f}", f"{m['mass_kg']:.4f}", f"{m['cost_usd']:.2f}",
+            "" if s.criterion is None else f"{s.criterion:.3f}")
+    return table
+
+
+def _rejections(r) -> str:
+    parts = [f"{name} {count:,}" for name, count in r.rejected_by_check.items() if count]
+    return "rejected (first failing check): " + (", ".join(parts) if parts else "none")
+
+
+def _sets_table(title, sets):
+    from rich.table import Table
+
+    table = Table(title=title, title_justify="left", padding=(0, 1))
+    for name in ("#", "set (b,e,m,p)", "t_hover [min]", "payload [kg]", "Z_max [m]",
+                 "mass [kg]", "cost [USD]", "P"):
+        table.add_column(name.replace("[", "\\["), justify="right", no_wrap=True)
+    for q, s in enumerate(sets, 1):
+        m = s.metrics
+        table.add_row(str(q), f"{s.battery},{s.esc},{s.motor},{s.propeller}",
+                      f"{m['hover_endurance_min']:.2f}", f"{m['payload_kg']:.3f}",
+                      f"{m['max_distance_m']:.1f}", f"{m['mass_kg']:.4f}",
+                      f"{m['cost_usd']:.2f}",
+                      "" if s.criterion is None else f"{s.criterion:.3f}")
+    return table
+
+
+class _Progress:
+    """A rich progress bar on stderr that appears once a search takes more than a moment."""
+
+    def __init__(self, delay_s: float = 0.4):
+        import time
+
+        self.start = time.perf_counter()
+        self.delay_s = delay_s
+        self.bar = None
+        self.task = None
+
+    def __call__(self, done: int, total: int) -> None:
+        import time
+
+        if self.bar is None:
+            if time.perf_counter() - self.start < self.delay_s or done >= total:
+                return
+            from rich.console import Console
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeRemainingColumn,
+            )
+
+            self.bar = Progress(TextColumn("searching sets"), BarColumn(),
+                                MofNCompleteColumn(), TimeRemainingColumn(),
+                                console=Console(stderr=True), transient=True)
+            self.bar.start()
+            self.task = self.bar.add_task("search", total=total)
+        self.bar.update(self.task, completed=done, total=total)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
+@app.command()
+def design(
+    mode: Annotated[str, typer.Option(
+        "--mode", help="thesis: exactly the thesis program (sets that cannot hover stay "
+        "feasible); default: also reject them.")] = "default",
+    rotors: Annotated[str, typer.Option(
+        "--rotors", help="Rotor counts, comma-separated (each ≥ 3).")] = "3,4,6",
+    catalog: Annotated[Path | None, typer.Option(
+        "--catalog", help="Catalog folder or workbook (default: the thesis catalog).")] = None,
+    weights: Annotated[str, typer.Option(
+        "--weights", help="Weights of P: hover endurance, cost, efficiency, payload, speed, "
+        "distance.")] = "4,1,1,4,1,2",
+    require: Annotated[list[str] | None, typer.Option(
+        "--require", help="Constraint on a metric, e.g. 'payload_kg>=1' (repeatable; "
+        ">=, <=, >, <).")] = None,
+    pareto: Annotated[str, typer.Option(
+        "--pareto", help="Pareto objectives metric:max|min, comma-separated; '' for none.")
+    ] = "payload_kg:max,cost_usd:min",
+    top: Annotated[int, typer.Option("--top", help="Also list the top K sets.")] = 0,
+    by: Annotated[str, typer.Option(
+        "--by", help="Objective of --top (e.g. max_distance, min_cost, best_criterion).")
+    ] = "best_criterion",
+    mass_model: Annotated[str, typer.Option(
+        "--mass-model", help="program: m_af + 1.25·(m_b + n·(m_p+m_m+m_e)); eq3.19: the "
+        "battery outside the 1.25 factor.")] = "program",
+    out: Annotated[Path | None, typer.Option(
+        "--out", help="Folder for plots (PNG) and tables (CSV).")] = None,
+    parquet: Annotated[bool, typer.Option(
+        "--parquet", help="With --out: write every feasible set to feasible_sets.parquet.")
+    ] = False,
+    json_path: Annotated[Path | None, typer.Option(
+        "--json", help="Write the results as JSON to this file.")] = None,
+    theta_search: Annotated[str, typer.Option(
+        "--theta-search", help="fast (exact bisection) or scan (reference linear scan).")
+    ] = "fast",
+) -> None:
+    """Search every (battery, ESC, motor, propeller) set of a catalog for each rotor count
+    and print the best set per objective (the thesis's component optimisation)."""
+    from rich.console import Console
+    from rich.markup import escape
+
+    from copterlab.errors import CopterlabError
+
+    console = Console()
+    if not console.is_terminal:
+        console = Console(width=max(console.width, 150))
+    progress = _Progress()
+    try:
+        from copterlab.catalog import load_catalog
+        from copterlab.design.options import DesignOptions
+        from copterlab.design.search import search
+
+        try:
+            rotor_list = [int(t) for t in rotors.split(",") if t.strip()]
+        except ValueError:
+            raise CopterlabError(f"--rotors must be integers separated by commas, got "
+                                 f"{rotors!r}") from None
+        if parquet and out is None:
+            raise CopterlabError("--parquet needs --out DIR")
+        options = DesignOptions(mode=mode, mass_model=mass_model)
+        cat = load_catalog(catalog)
+        parquet_path = out / "feasible_sets.parquet" if (parquet and out is not None) else None
+        result = search(cat, rotors=rotor_list, options=options, weights=weights,
+                        requirements=require or (), pareto=pareto or None, top=top,
+                        top_by=by, parquet_path=parquet_path, progress=progress,
+                        theta_search=theta_search,
+                        sample_rows=200_000 if out is not None else 0)
+        progress.close()
+        console.print(f"catalog: {escape(cat.source)}")
+        console.print(f"mode: [bold]{options.mode}[/] "
+                      + ("(the thesis program: sets that cannot hover stay feasible)"
+                         if options.thesis_mode else
+                         "(sets that cannot hover are rejected; --mode thesis reproduces "
+                         "the thesis)")
+                      + f", mass model {options.mass_model}, weights of P "
+                      f"{','.join(f'{w:g}' for w in result.weights)}", highlight=False)
+        if result.requirements:
+            console.print("requirements: " + ", ".join(str(q) for q in result.requirements),
+                          highlight=False)
+        for r in result.rotors.values():
+            console.print(_rotor_table(r, options.mode))
+            console.print(_rejections(r), highlight=False)
+            if r.pareto:
+                console.print(f"Pareto front ({', '.join(str(o) for o in result.pareto_objectives)}"
+                              f"): {len(r.pareto)} sets", highlight=False)
+            if r.top:
+                console.print(_sets_table(f"top {len(r.top)} by {by}", r.top))
+        total = sum(r.evaluated_sets for r in result.rotors.values())
+        console.print(f"{total:,} sets in {result.seconds:.2f} s", highlight=False)
+        if not result.complete:
+            console.print("[bold yellow]interrupted[/]: the results cover the sets done")
+        if json_path is not None:
+            _write_json_atomic(json_path, result.to_json_dict())
+            console.print(f"wrote {escape(str(json_path))}")
+        if out is not None:
+            from copterlab.report.search_plots import (
+                plot_endurance_vs_payload,
+                plot_metrics_vs_cost,
+                plot_pareto,
+                write_tables,
+            )
+
+            written = write_tables(result, out)
+            written += plot_metrics_vs_cost(result, out)
+            for extra in (plot_pareto(result, out),
+                          plot_endurance_vs_payload(cat, result, out)):
+                if extra is not None:
+                    written.append(extra)
+            if parquet_path is not None:
+                written.append(parquet_path)
+            console.print(f"wrote {len(written)} files to {escape(str(out))}")
+        if not result.complete:
+            raise typer.Exit(130)
+    except CopterlabError as e:
+        progress.close()
+        typer.echo(str(e), err=True)
+        raise typer.Exit(2) from None

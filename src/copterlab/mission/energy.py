@@ -1,0 +1,258 @@
+"""The motor/ESC/battery chain evaluated in the flight loop (thesis eqs 3.5, 3.12-3.18).
+
+Every formula is a :mod:`copterlab.physics` function compiled with ``numba.njit`` (wrapped,
+not re-typed). At each plant step, from the rotor speeds ω_i of the flight state:
+
+1. shaft torque M_i = C_M·ρ·(ω_i/2π)²·D⁵ (eq 3.5, quasi-steady: no rotor inertia term;
+   evaluated as ``torque(C_M·ρ·D⁵, 1, ω, 1)`` with the coefficient computed once);
+2. motor current I_m,i = M_i/K_T + I_m0 and voltage U_m,i = K_E·ω_i + R_m·I_m,i (eq 3.12);
+3. ESC: U_e0,i = U_m,i + I_m,i·R_e (eq 3.13), σ_i = U_e0,i/U_t (eq 3.14) with U_t the
+   battery's terminal voltage, I_e,i = σ_i·I_m,i (eq 3.15);
+4. battery: I_b = Σ I_e,i + I_other (eq 3.16), U_t = U_b − I_b·R_b (eq 3.17). Steps 3-4
+   are implicit in U_t; the fixed point U_t ← U_b − R_b·I_b(U_t) contracts at the rate
+   R_b·I_b/U_t (≈ 1 % here), so one pass per step from the previous step's U_t suffices
+   (:data:`STEP_ITERATIONS`);
+5. the available rotor speed is the full-throttle speed (σ = 1) at the present terminal
+   voltage, :func:`copterlab.physics.powertrain.full_throttle_speed`, capped at N_max.
+
+The design model (docs/design-model.md) uses σ = U_e0/U_b with the open-circuit U_b; in the
+loop the ESC sees the sagging U_t, so the battery current is larger by U_b/U_t (0.9 % for
+the thesis's best quadrotor in hover). U_b itself is constant (no state-of-charge curve),
+as in the thesis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from copterlab.physics import battery as _battery
+from copterlab.physics import drag as _drag
+from copterlab.physics import esc as _esc
+from copterlab.physics import motor as _motor
+from copterlab.physics import powertrain as _powertrain
+from copterlab.physics import propeller as _propeller
+from copterlab.units import MAH
+
+
+def _jit(fn):
+    """Compile a shared physics function for inlining into the mission kernel."""
+    return numba.njit(inline="always")(fn)
+
+
+nb_torque = _jit(_propeller.torque)
+nb_thrust = _jit(_propeller.thrust)
+nb_motor_current = _jit(_motor.motor_current)
+nb_motor_voltage = _jit(_motor.motor_voltage)
+nb_esc_input_voltage = _jit(_esc.esc_input_voltage)
+nb_throttle = _jit(_esc.throttle)
+nb_esc_input_current = _jit(_esc.esc_input_current)
+nb_battery_current = _jit(_battery.battery_current)
+nb_terminal_voltage = _jit(_battery.terminal_voltage)
+nb_full_throttle_speed = _jit(_powertrain.full_throttle_speed)
+nb_drag_coefficient = _jit(_drag.drag_coefficient)
+
+# Energy parameter vector layout.
+(E_RHO, E_D, E_CT, E_CM, E_KE, E_KT, E_IM0, E_RM, E_RE, E_UB, E_RB, E_CAP_C, E_BMCF,
+ E_IOTHER, E_WMAX_MOTOR, E_V_CUTOFF, E_ESC_AT_TERMINAL, E_TORQUE_REV) = range(18)
+N_ENERGY_PARAMS = 18
+
+STEP_ITERATIONS = 1
+"""Passes of the terminal-voltage fixed point per plant step, started from the previous
+step's U_t: the error left is R_b·I_b/U_t (≈ 1 %) of the one-step change of U_t (< 1e-4 V),
+i.e. below 1e-6 V."""
+START_ITERATIONS = 20
+"""Passes from the open-circuit voltage (start of a flight, numpy front end)."""
+
+
+@dataclass(frozen=True)
+class EnergyParameters:
+    """Powertrain of one build for the mission loop (SI).
+
+    Attributes
+    ----------
+    air_density_kg_m3 : float
+        ρ [kg/m³].
+    diameter_m : float
+        D [m].
+    thrust_coeff, torque_coeff : float
+        C_T, C_M of eqs 3.3-3.5 (rev/s convention) [-].
+    back_emf_constant_v_s_rad, torque_constant_nm_a : float
+        K_E [V·s/rad], K_T [N·m/A].
+    no_load_current_a, motor_resistance_ohm : float
+        I_m0 [A], R_m [Ω].
+    esc_resistance_ohm : float
+        R_e [Ω].
+    battery_voltage_v, battery_resistance_ohm : float
+        Open-circuit U_b [V] and internal R_b [Ω].
+    capacity_mah : float
+        C_b [mAh].
+    min_charge_fraction : float
+        BMCF: the mission must end before the charge used reaches (1 − BMCF)·C_b [-].
+    other_current_a : float
+        I_other [A].
+    motor_max_speed_rad_s : float
+        N_max [rad/s].
+    voltage_cutoff_v : float
+        Terminal voltage below which the flight ends (0: no cut-off) [V].
+    esc_at_terminal_voltage : bool
+        True (default): the ESC throttle is σ = U_e0/U_t with the sagging terminal voltage
+        (power balance). False: σ = U_e0/U_b as the design model computes it.
+    """
+
+    air_density_kg_m3: float
+    diameter_m: float
+    thrust_coeff: float
+    torque_coeff: float
+    back_emf_constant_v_s_rad: float
+    torque_constant_nm_a: float
+    no_load_current_a: float
+    motor_resistance_ohm: float
+    esc_resistance_ohm: float
+    battery_voltage_v: float
+    battery_resistance_ohm: float
+    capacity_mah: float
+    min_charge_fraction: float
+    other_current_a: float
+    motor_max_speed_rad_s: float
+    voltage_cutoff_v: float = 0.0
+    esc_at_terminal_voltage: bool = True
+
+    @classmethod
+    def from_build(cls, build, voltage_cutoff_v: float = 0.0,
+                   esc_at_terminal_voltage: bool = True) -> EnergyParameters:
+        """From a :class:`~copterlab.mission.vehicle_from_build.BuildVehicle`."""
+        o = build.options
+        return cls(
+            air_density_kg_m3=build.air_density_kg_m3, diameter_m=build.diameter_m,
+            thrust_coeff=build.thrust_coeff, torque_coeff=build.torque_coeff,
+            back_emf_constant_v_s_rad=build.back_emf_constant_v_s_rad,
+            torque_constant_nm_a=build.torque_constant_nm_a,
+            no_load_current_a=build.no_load_current_a,
+            motor_resistance_ohm=build.motor_resistance_ohm,
+            esc_resistance_ohm=build.esc_resistance_ohm,
+            battery_voltage_v=build.battery_voltage_v,
+            battery_resistance_ohm=build.battery_resistance_ohm,
+            capacity_mah=build.capacity_mah, min_charge_fraction=o.min_charge_fraction,
+            other_current_a=o.other_current_a,
+            motor_max_speed_rad_s=build.motor_max_speed_rad_s,
+            voltage_cutoff_v=float(voltage_cutoff_v),
+            esc_at_terminal_voltage=bool(esc_at_terminal_voltage))
+
+    @property
+    def capacity_c(self) -> float:
+        """C_b [C] (A·s)."""
+        return self.capacity_mah * MAH
+
+    @property
+    def usable_charge_c(self) -> float:
+        """(1 − BMCF)·C_b [C]."""
+        return self.capacity_c * (1.0 - self.min_charge_fraction)
+
+    def vector(self) -> np.ndarray:
+        """The ``E_*`` parameter vector of the kernels, shape (N_ENERGY_PARAMS,)."""
+        e = np.zeros(N_ENERGY_PARAMS)
+        e[E_RHO] = self.air_density_kg_m3
+        e[E_D] = self.diameter_m
+        e[E_CT] = self.thrust_coeff
+        e[E_CM] = self.torque_coeff
+        e[E_KE] = self.back_emf_constant_v_s_rad
+        e[E_KT] = self.torque_constant_nm_a
+        e[E_IM0] = self.no_load_current_a
+        e[E_RM] = self.motor_resistance_ohm
+        e[E_RE] = self.esc_resistance_ohm
+        e[E_UB] = self.battery_voltage_v
+        e[E_RB] = self.battery_resistance_ohm
+        e[E_CAP_C] = self.capacity_c
+        e[E_BMCF] = self.min_charge_fraction
+        e[E_IOTHER] = self.other_current_a
+        e[E_WMAX_MOTOR] = self.motor_max_speed_rad_s
+        e[E_V_CUTOFF] = self.voltage_cutoff_v
+        e[E_ESC_AT_TERMINAL] = 1.0 if self.esc_at_terminal_voltage else 0.0
+        # torque at 1 rev/s, C_M·ρ·D⁵ (eq 3.5): the loop calls the same torque function with
+        # ρ = D = 1 and this coefficient, which keeps the D⁵ power out of the hot loop
+        e[E_TORQUE_REV] = float(_propeller.torque(self.torque_coeff, self.air_density_kg_m3,
+                                                  _propeller.TWO_PI, self.diameter_m))
+        return e
+
+
+@numba.njit(cache=True)
+def powertrain_state(speeds, n, e, u_guess, chain, iterations):
+    """Battery current and terminal voltage for the rotor speeds (module docstring).
+
+    Parameters
+    ----------
+    speeds : ndarray (≥ n,)
+        Rotor speeds ω_i [rad/s] (negative values count as 0).
+    n : int
+        Number of rotors.
+    e : ndarray (N_ENERGY_PARAMS,)
+        Energy parameters.
+    u_guess : float
+        Starting terminal voltage of the fixed point (the previous step's) [V].
+    chain : ndarray (2, ≥ n)
+        Scratch: motor currents I_m,i [A] and ESC input voltages U_e0,i [V] (overwritten).
+    iterations : int
+        Fixed-point passes (:data:`STEP_ITERATIONS` in the loop).
+
+    Returns
+    -------
+    battery_current_a, terminal_voltage_v, shaft_power_w, max_throttle : float
+        I_b [A], U_t [V], Σ M_i·ω_i [W], max σ_i [-].
+    """
+    k_rev = e[E_TORQUE_REV]
+    shaft = 0.0
+    ue_max = 0.0
+    # the rotor side does not depend on U_t: motor current and ESC input voltage once
+    for i in range(n):
+        w = speeds[i] if speeds[i] > 0.0 else 0.0
+        m = nb_torque(k_rev, 1.0, w, 1.0)  # = C_M·ρ·(ω/2π)²·D⁵
+        shaft += m * w
+        im = nb_motor_current(m, e[E_KT], e[E_IM0])
+        ue = nb_esc_input_voltage(nb_motor_voltage(w, im, e[E_KE], e[E_RM]), im, e[E_RE])
+        chain[0, i] = im
+        chain[1, i] = ue
+        if ue > ue_max:
+            ue_max = ue
+    u = u_guess if u_guess > 0.0 else e[E_UB]
+    ib = 0.0
+    at_terminal = e[E_ESC_AT_TERMINAL] != 0.0
+    for _ in range(iterations):
+        u_esc = u if at_terminal else e[E_UB]
+        ie_sum = 0.0
+        for i in range(n):  # I_e,i = σ_i·I_m,i, σ_i = U_e0,i/U (eqs 3.14-3.15)
+            ie_sum += nb_esc_input_current(nb_throttle(chain[1, i], u_esc), chain[0, i])
+        ib = nb_battery_current(ie_sum, 1.0, e[E_IOTHER])
+        u_new = nb_terminal_voltage(e[E_UB], ib, e[E_RB])
+        if u_new <= 1e-3 * e[E_UB]:  # voltage collapse: the battery cannot feed this power
+            return ib, u_new, shaft, ue_max / max(u_esc, 1e-9)
+        u = u_new
+    u_esc = u if at_terminal else e[E_UB]
+    return ib, u, shaft, ue_max / u_esc
+
+
+@numba.njit(cache=True)
+def available_speed(terminal_voltage_v, e):
+    """Largest rotor speed at a terminal voltage: full throttle (σ = 1), capped at N_max
+    [rad/s] (:func:`copterlab.physics.powertrain.full_throttle_speed`)."""
+    w = nb_full_throttle_speed(terminal_voltage_v, e[E_CM], e[E_RHO], e[E_D], e[E_KE], e[E_KT],
+                               e[E_IM0], e[E_RM], e[E_RE])
+    return min(w, e[E_WMAX_MOTOR])
+
+
+def battery_state(params: EnergyParameters, speeds_rad_s) -> dict:
+    """numpy front end of :func:`powertrain_state` for one set of rotor speeds.
+
+    Returns ``{"battery_current_a", "terminal_voltage_v", "shaft_power_w", "max_throttle",
+    "available_speed_rad_s"}``.
+    """
+    w = np.ascontiguousarray(speeds_rad_s, dtype=np.float64)
+    e = params.vector()
+    u = params.battery_voltage_v
+    chain = np.empty((2, w.shape[0]))
+    ib, u, shaft, smax = powertrain_state(w, w.shape[0], e, u, chain, START_ITERATIONS)
+    return {"battery_current_a": float(ib), "terminal_voltage_v": float(u),
+            "shaft_power_w": float(shaft), "max_throttle": float(smax),
+            "available_speed_rad_s": float(available_speed(u, e))}

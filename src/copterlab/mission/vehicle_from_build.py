@@ -1,0 +1,324 @@
+"""A flyable vehicle from a design build (battery, ESC, motor, propeller, n rotors).
+
+Everything comes from the design model (:mod:`copterlab.design.evaluate`) so that flight
+and design describe the same machine (docs/mission.md, "Vehicle from a build"):
+
+* mass: the design take-off mass m (program mass model by default) plus the payload;
+* inertia: the design's mass split into point masses and the airframe plate
+  (:func:`inertia_estimate`);
+* c_T, c_M [N/(rad/s)², N·m/(rad/s)²]: the propeller model's thrust and torque at
+  ω = 1 rad/s, T = C_T·ρ·(ω/2π)²·D⁴ (eq 3.5), so c_T·ω² is exactly the design thrust;
+* rotor speed limits: 0 and the full-throttle speed at the nominal battery voltage
+  (:func:`copterlab.physics.powertrain.full_throttle_speed`), capped at the motor's
+  N_max; in the mission loop the upper limit falls with the terminal voltage;
+* the frontal area S of eqs 3.10-3.11 for body drag, and the motor lag T_m (a parameter).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from copterlab.design.options import DesignOptions
+from copterlab.errors import CopterlabError
+from copterlab.mission.flight_adapter import Vehicle
+from copterlab.physics import propeller as _propeller
+from copterlab.physics.powertrain import full_throttle_speed
+
+THESIS_BEST_QUAD = (32, 1, 37, 20)
+"""The thesis's best quadrotor by the criterion P (battery, ESC, motor, propeller)."""
+
+
+@dataclass(frozen=True)
+class InertiaEstimate:
+    """Diagonal inertia of a build and the masses it was built from.
+
+    Attributes
+    ----------
+    inertia_kg_m2 : tuple of 3 floats
+        J_xx, J_yy, J_zz about the body axes through the centre [kg·m²].
+    rotor_point_mass_kg : float
+        Mass at each rotor position, mass_factor·(m_motor + m_propeller) [kg].
+    centre_mass_kg : float
+        Point mass at the centre, mass_factor·(m_battery + n·m_esc) + payload [kg].
+    airframe_mass_kg : float
+        m_af of the plate arms (eqs 3.7-3.9) [kg].
+    arm_length_m, arm_width_m, arm_thickness_m : float
+        R (eq 3.6), l = D/8, d [m].
+    rotors : int
+        n.
+    """
+
+    inertia_kg_m2: tuple[float, float, float]
+    rotor_point_mass_kg: float
+    centre_mass_kg: float
+    airframe_mass_kg: float
+    arm_length_m: float
+    arm_width_m: float
+    arm_thickness_m: float
+    rotors: int
+
+    @property
+    def total_mass_kg(self) -> float:
+        """m_af + n·m_r + m_centre, equal to the design mass (plus payload) [kg]."""
+        return self.airframe_mass_kg + self.rotors * self.rotor_point_mass_kg + self.centre_mass_kg
+
+
+def inertia_estimate(rotors: int, arm_length_m: float, arm_width_m: float,
+                     arm_thickness_m: float, airframe_mass_kg: float,
+                     rotor_point_mass_kg: float, layout: str = "x") -> tuple[float, float, float]:
+    """Diagonal inertia of an n-rotor build [kg·m²] (docs/mission.md).
+
+    Rotor i (motor and propeller) is a point mass m_r at r_i = R·(cos α_i, sin α_i, 0);
+    battery, ESCs and payload are a point mass at the centre (no inertia); the frame is
+    n rectangular plate arms of length R, width l and thickness d (the volume of eq 3.8
+    without its small l² overlap term), each of mass m_af/n, from the centre to a rotor:
+
+    * rotor masses: J_xx = Σ m_r·R²·sin²α_i, J_yy = Σ m_r·R²·cos²α_i, J_zz = n·m_r·R²;
+    * arm i about the centre: in its own axes (along, across, normal) a plate from 0 to R
+      has J_along = m_a·(l² + d²)/12, J_across = m_a·(R²/3 + d²/12),
+      J_normal = m_a·(R²/3 + l²/12); rotated by α_i about z.
+
+    For a symmetric layout (n ≥ 3 equally spaced) Σ sin²α_i = Σ cos²α_i = n/2, so
+    J_xx = J_yy = n·m_r·R²/2 + m_af·(R²/6 + l²/24 + d²/12) and
+    J_zz = n·m_r·R² + m_af·(R²/3 + l²/12).
+
+    Parameters
+    ----------
+    rotors : int
+        n.
+    arm_length_m, arm_width_m, arm_thickness_m : float
+        R, l, d [m].
+    airframe_mass_kg : float
+        m_af [kg].
+    rotor_point_mass_kg : float
+        m_r per rotor [kg].
+    layout : {"x", "+"}
+        Rotor azimuths as in :class:`copterlab.flight.vehicle.Vehicle`.
+    """
+    n = int(rotors)
+    offset = math.pi / n if layout == "x" else 0.0
+    alpha = offset + 2.0 * np.pi * np.arange(n) / n
+    s2, c2 = np.sin(alpha) ** 2, np.cos(alpha) ** 2
+    R, w, d = arm_length_m, arm_width_m, arm_thickness_m
+    ma = airframe_mass_kg / n
+    j_along = ma * (w * w + d * d) / 12.0
+    j_across = ma * (R * R / 3.0 + d * d / 12.0)
+    j_normal = ma * (R * R / 3.0 + w * w / 12.0)
+    # arm along (cos α, sin α): about body x the along-axis weight is cos²α, across sin²α
+    jxx = float(np.sum(rotor_point_mass_kg * R * R * s2 + j_along * c2 + j_across * s2))
+    jyy = float(np.sum(rotor_point_mass_kg * R * R * c2 + j_along * s2 + j_across * c2))
+    jzz = float(n * (rotor_point_mass_kg * R * R + j_normal))
+    return (jxx, jyy, jzz)
+
+
+@dataclass(frozen=True)
+class BuildVehicle:
+    """A build turned into a vehicle, with the powertrain the mission loop drains.
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+        The flyable vehicle *without* payload (mass = design mass m).
+    rotors, battery, esc, motor, propeller : int
+        The build (1-based catalog ids).
+    options : DesignOptions
+        Design options (atmosphere, BMCF, I_other, mass model).
+    air_density_kg_m3 : float
+        ρ of the design atmosphere (eq 3.2), also used in flight [kg/m³].
+    diameter_m : float
+        Propeller diameter D [m].
+    thrust_coeff, torque_coeff : float
+        C_T, C_M of eqs 3.3-3.5 (rev/s convention) [-].
+    back_emf_constant_v_s_rad, torque_constant_nm_a : float
+        K_E [V·s/rad], K_T [N·m/A] (eq 3.12).
+    no_load_current_a, motor_resistance_ohm, motor_max_speed_rad_s : float
+        I_m0 [A], R_m [Ω], N_max [rad/s].
+    esc_resistance_ohm : float
+        R_e [Ω].
+    battery_voltage_v, battery_resistance_ohm, capacity_mah : float
+        U_b (open-circuit, constant) [V], R_b [Ω], C_b [mAh].
+    frontal_area_m2 : float
+        S of eqs 3.10-3.11 [m²].
+    full_throttle_speed_rad_s : float
+        ω_f at U_b (eq of metric 2) [rad/s].
+    inertia : InertiaEstimate
+    hover_current_a, hover_endurance_s : float
+        The design model's battery current and endurance at hover without payload
+        [A], [s] (:func:`copterlab.design.evaluate.evaluate_build`).
+    design : object
+        The :class:`~copterlab.design.evaluate.BuildPerformance` of the build.
+    powertrain : object
+        Its :class:`~copterlab.design.evaluate.PowertrainParameters` (0-d arrays), for the
+        static estimates of :mod:`copterlab.mission.radius`.
+    """
+
+    vehicle: Vehicle
+    rotors: int
+    battery: int
+    esc: int
+    motor: int
+    propeller: int
+    options: DesignOptions
+    air_density_kg_m3: float
+    diameter_m: float
+    thrust_coeff: float
+    torque_coeff: float
+    back_emf_constant_v_s_rad: float
+    torque_constant_nm_a: float
+    no_load_current_a: float
+    motor_resistance_ohm: float
+    motor_max_speed_rad_s: float
+    esc_resistance_ohm: float
+    battery_voltage_v: float
+    battery_resistance_ohm: float
+    capacity_mah: float
+    frontal_area_m2: float
+    full_throttle_speed_rad_s: float
+    inertia: InertiaEstimate
+    hover_current_a: float
+    hover_endurance_s: float
+    design: object
+    powertrain: object
+
+    @property
+    def mass_kg(self) -> float:
+        """Take-off mass without payload [kg]."""
+        return self.vehicle.mass_kg
+
+    @property
+    def label(self) -> str:
+        """``rotors=4,battery=32,esc=1,motor=37,propeller=20``."""
+        return (f"rotors={self.rotors},battery={self.battery},esc={self.esc},"
+                f"motor={self.motor},propeller={self.propeller}")
+
+
+def _f(x) -> float:
+    return float(np.asarray(x).reshape(-1)[0])
+
+
+def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: int,
+                       rotors: int = 4, options: DesignOptions | None = None, *,
+                       motor_time_constant_s: float = 0.09, layout: str = "x") -> BuildVehicle:
+    """Turn a build into a :class:`BuildVehicle` (module docstring).
+
+    Parameters
+    ----------
+    catalog : Catalog
+        Component tables (:func:`copterlab.catalog.load_catalog`).
+    battery, esc, motor, propeller : int
+        Catalog ids.
+    rotors : int
+        n (even, ≥ 4: the flight simulator's mixer needs a symmetric layout).
+    options : DesignOptions, optional
+        Design options (default ``DesignOptions()``).
+    motor_time_constant_s : float
+        Rotor lag T_m [s] (0.09 s, the thesis value).
+    layout : {"x", "+"}
+
+    Raises
+    ------
+    CopterlabError
+        Unknown ids, an odd rotor count, or a build that cannot hover at full throttle.
+    """
+    from copterlab.design.evaluate import build_parameters, evaluate_build
+
+    options = DesignOptions() if options is None else options
+    if isinstance(rotors, bool) or int(rotors) != rotors or rotors < 4 or rotors % 2:
+        raise CopterlabError(f"a flyable build needs an even number of rotors >= 4 (the "
+                             f"flight mixer), got {rotors!r}")
+    if not (math.isfinite(motor_time_constant_s) and motor_time_constant_s > 0):
+        raise CopterlabError(f"motor_time_constant_s must be > 0, got {motor_time_constant_s!r}")
+    design = evaluate_build(catalog, battery, esc, motor, propeller, rotors, options)
+    p = build_parameters(catalog, battery, esc, motor, propeller, rotors, options)
+    rho = float(p.air_density_kg_m3)
+    D = _f(p.diameter_m)
+    ct, cm = _f(p.thrust_coeff), _f(p.torque_coeff)
+    # c_T, c_M in SI per (rad/s)²: the propeller model's thrust and torque at 1 rad/s
+    c_t = _f(_propeller.thrust(ct, rho, 1.0, D))
+    c_m = _f(_propeller.torque(cm, rho, 1.0, D))
+    w_full = _f(full_throttle_speed(_f(p.battery_voltage_v), cm, rho, D,
+                                    _f(p.back_emf_constant_v_s_rad), _f(p.torque_constant_nm_a),
+                                    _f(p.no_load_current_a), _f(p.motor_resistance_ohm),
+                                    _f(p.esc_resistance_ohm)))
+    w_max = min(w_full, _f(p.motor_max_speed_rad_s))
+    # masses: same split as the design's total mass (program model or eq 3.19)
+    cat = catalog
+    mf = options.airframe_constants.mass_factor
+    m_p = float(cat.propellers.loc[int(propeller), "mass_kg"])
+    m_m = float(cat.motors.loc[int(motor), "mass_kg"])
+    m_e = float(cat.escs.loc[int(esc), "mass_kg"])
+    m_b = float(cat.batteries.loc[int(battery), "mass_kg"])
+    m_af = _f(p.airframe_mass_kg)
+    m_rotor = mf * (m_m + m_p)
+    m_centre = (mf if options.battery_in_factor else 1.0) * m_b + mf * rotors * m_e
+    mass = _f(p.mass_kg)
+    from copterlab.physics.airframe import arm_length
+
+    ac = options.airframe_constants
+    R = _f(arm_length(D, rotors, ac))
+    width = ac.arm_width_ratio * D
+    J = inertia_estimate(rotors, R, width, ac.arm_thickness_m, m_af, m_rotor, layout)
+    inertia = InertiaEstimate(J, m_rotor, m_centre, m_af, R, width, ac.arm_thickness_m,
+                              int(rotors))
+    if not math.isclose(inertia.total_mass_kg, mass, rel_tol=1e-9):
+        raise CopterlabError("internal: the inertia mass split does not add up to the design "
+                             "mass")  # pragma: no cover
+    if rotors * c_t * w_max**2 <= mass * options.gravity_m_s2:
+        raise CopterlabError(
+            f"build {battery},{esc},{motor},{propeller} (n={rotors}) cannot hover: "
+            f"full-throttle thrust {rotors * c_t * w_max**2:.2f} N <= weight "
+            f"{mass * options.gravity_m_s2:.2f} N")
+    vehicle = Vehicle(
+        mass_kg=mass, inertia_kg_m2=J, arm_length_m=R, layout=layout, n_rotors=int(rotors),
+        thrust_coefficient_n_s2=c_t, torque_coefficient_nm_s2=c_m,
+        rotor_speed_min_rad_s=0.0, rotor_speed_max_rad_s=w_max,
+        motor_time_constant_s=float(motor_time_constant_s), gravity_m_s2=options.gravity_m_s2,
+        drag_coefficient_n_s_m=0.0,
+        name=f"build {battery},{esc},{motor},{propeller} n={rotors}")
+    return BuildVehicle(
+        vehicle=vehicle, rotors=int(rotors), battery=int(battery), esc=int(esc),
+        motor=int(motor), propeller=int(propeller), options=options, air_density_kg_m3=rho,
+        diameter_m=D, thrust_coeff=ct, torque_coeff=cm,
+        back_emf_constant_v_s_rad=_f(p.back_emf_constant_v_s_rad),
+        torque_constant_nm_a=_f(p.torque_constant_nm_a),
+        no_load_current_a=_f(p.no_load_current_a),
+        motor_resistance_ohm=_f(p.motor_resistance_ohm),
+        motor_max_speed_rad_s=_f(p.motor_max_speed_rad_s),
+        esc_resistance_ohm=_f(p.esc_resistance_ohm),
+        battery_voltage_v=_f(p.battery_voltage_v),
+        battery_resistance_ohm=_f(p.battery_resistance_ohm),
+        capacity_mah=_f(p.capacity_mah), frontal_area_m2=_f(p.frontal_area_m2),
+        full_throttle_speed_rad_s=w_full, inertia=inertia,
+        hover_current_a=float(design.hover_current_a),
+        hover_endurance_s=float(design.hover_endurance_min) * 60.0, design=design,
+        powertrain=p)
+
+
+def parse_build(text: str) -> dict:
+    """Parse ``"rotors=4,battery=32,esc=1,motor=37,propeller=20"`` into a dict of ints.
+
+    ``rotors`` may be omitted (4). Raises :class:`CopterlabError` naming the bad part.
+    """
+    keys = ("rotors", "battery", "esc", "motor", "propeller")
+    out = {"rotors": 4}
+    for part in str(text).split(","):
+        part = part.strip()
+        if not part:
+            continue
+        if "=" not in part:
+            raise CopterlabError(f"--build: expected key=value, got {part!r} (keys: "
+                                 f"{', '.join(keys)})")
+        k, v = (s.strip() for s in part.split("=", 1))
+        if k not in keys:
+            raise CopterlabError(f"--build: unknown key {k!r} (keys: {', '.join(keys)})")
+        try:
+            out[k] = int(v)
+        except ValueError:
+            raise CopterlabError(f"--build: {k} must be an integer id, got {v!r}") from None
+    missing = [k for k in keys if k not in out]
+    if missing:
+        raise CopterlabError(f"--build: missing {', '.join(missing)}")
+    return out

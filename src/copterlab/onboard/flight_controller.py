@@ -1,0 +1,982 @@
+"""The onboard flight controller: the code that would run on the vehicle.
+
+One :meth:`FlightController.step` per control tick does, in this order (docs/sitl.md):
+
+1. wait for the tick on the :class:`~copterlab.onboard.hal.Clock` (fixed rate, guarded dt,
+   :class:`~copterlab.onboard.loop.FixedRateLoop`);
+2. poll the ground-station link (MAVLink 2, optional);
+3. read the MPU6050 over I2C (a bus error or an implausible sample is counted, never
+   raised); at start-up collect the calibration samples at rest (appendix H: 2000), then
+   apply the calibration and update the attitude estimator (EKF by default);
+4. navigation: a Kalman filter per Earth axis (position, velocity, accelerometer bias)
+   driven by the accelerometer rotated with the *estimated* attitude and corrected by the
+   position sensor;
+5. the flight-mode state machine with its failsafes (:mod:`copterlab.onboard.modes`);
+6. the reference of the current mode (take-off climb, mission, hold, return, landing);
+7. the flight controller cascade and mixer of :mod:`copterlab.flight` (position loop at a
+   divider of the tick rate, attitude loop and priority allocation every tick) on the
+   estimates, never the true state; rotor speeds are not measured on the thesis build, so
+   the rotor-speed feedback of the default controller uses a model of the rotors driven by
+   the pulses actually sent;
+8. rotor speed → ESC throttle (steady-state propulsion chain, measured battery voltage) →
+   pulse through the arming sequence (:mod:`copterlab.onboard.esc`, never full throttle at
+   power-up);
+9. telemetry.
+
+Only the :mod:`~copterlab.onboard.hal` interfaces and the two small sensor interfaces of
+this module (:class:`PositionSensor`, :class:`BatteryMonitor`) reach the outside; nothing
+here imports the simulator's plant.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numba
+import numpy as np
+
+from copterlab.errors import CopterlabError
+from copterlab.flight import controllers as fc
+from copterlab.flight.controllers import DefaultGains
+from copterlab.flight.trajectory import PiecewisePolynomial, nb_sample_trajectory, waypoints
+from copterlab.onboard.calibration import (
+    CalibrationError,
+    ImuCalibration,
+    calibrate_at_rest,
+)
+from copterlab.onboard.esc import EscArming, SpeedToThrottle, pulse_to_command
+from copterlab.onboard.estimators import AttitudeEKF, ComplementaryFilter
+from copterlab.onboard.hal import BusError, Clock, EscOutputs, I2CBus, ImuSample
+from copterlab.onboard.loop import FixedRateLoop
+from copterlab.onboard.modes import (
+    Event,
+    FlightModeMachine,
+    FlightState,
+    ModeInputs,
+    MotorMode,
+    imu_sample_plausible,
+)
+from copterlab.onboard.mpu6050 import MPU6050, MPU6050Error
+from copterlab.onboard.params import DEFAULT_PARAMETERS, ParameterStore
+from copterlab.physics import esc as _esc_model
+from copterlab.physics import motor as _motor_model
+from copterlab.physics import powertrain as _powertrain
+from copterlab.physics import propeller as _propeller_model
+from copterlab.physics.constants import AIR_DENSITY_0C
+from copterlab.physics.rotation import nb_quat_to_matrix
+
+__all__ = [
+    "BatteryMonitor",
+    "BatteryReading",
+    "FlightController",
+    "FlightControllerConfig",
+    "FlightControllerError",
+    "PositionFix",
+    "PositionSensor",
+    "PropulsionModel",
+    "gains_from_params",
+    "onboard_parameter_store",
+]
+
+
+class FlightControllerError(CopterlabError):
+    """The flight controller was configured inconsistently."""
+
+
+# --------------------------------------------------------------------------- interfaces
+
+
+@dataclass(frozen=True, slots=True)
+class PositionFix:
+    """One position measurement (GPS, RTK, motion capture ...).
+
+    Attributes
+    ----------
+    time_s : float
+        Time of validity [s] (the controller's clock).
+    position_e : 3 floats
+        Position [m], Earth frame, z up, relative to the navigation origin.
+    """
+
+    time_s: float
+    position_e: tuple[float, float, float]
+
+
+@runtime_checkable
+class PositionSensor(Protocol):
+    """A source of position fixes."""
+
+    def read(self) -> PositionFix | None:
+        """The newest fix not yet returned, or None if there is none."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class BatteryReading:
+    """Battery measurement.
+
+    Attributes
+    ----------
+    voltage_v : float
+        Terminal voltage [V] (NaN if unknown).
+    current_a : float
+        Current [A] (NaN: the thesis build has no current sensor, the ESC's CURR pin is
+        unused).
+    fraction : float
+        Remaining charge 0..1 (NaN if unknown).
+    """
+
+    voltage_v: float
+    current_a: float = math.nan
+    fraction: float = math.nan
+
+
+@runtime_checkable
+class BatteryMonitor(Protocol):
+    """A battery voltage (and optionally current/charge) monitor."""
+
+    def read(self) -> BatteryReading:
+        """The present reading."""
+        ...
+
+
+# --------------------------------------------------------------------------- propulsion
+
+# The physics functions compiled as they are (one model, one place), for the per-tick maps.
+_nb_torque = numba.njit(cache=True)(_propeller_model.torque)
+_nb_motor_current = numba.njit(cache=True)(_motor_model.motor_current)
+_nb_motor_voltage = numba.njit(cache=True)(_motor_model.motor_voltage)
+_nb_esc_input_voltage = numba.njit(cache=True)(_esc_model.esc_input_voltage)
+_nb_throttle = numba.njit(cache=True)(_esc_model.throttle)
+_nb_full_throttle_speed = numba.njit(cache=True)(_powertrain.full_throttle_speed)
+
+
+@numba.njit(cache=True)
+def nb_throttles(speed_rad_s, battery_voltage_v, c_m, rho, d, k_e, i0, r_m, r_e, out):
+    """σ per rotor [-] for the speeds ``speed_rad_s`` (n,) [rad/s] (eqs 3.5, 3.12-3.14,
+    K_T = K_E); 0 at ω ≤ 0, not clipped above 1. Into ``out`` (n,)."""
+    for i in range(speed_rad_s.shape[0]):
+        w = speed_rad_s[i]
+        if not w > 0.0:
+            out[i] = 0.0
+            continue
+        m = _nb_torque(c_m, rho, w, d)
+        current = _nb_motor_current(m, k_e, i0)
+        u_m = _nb_motor_voltage(w, current, k_e, r_m)
+        out[i] = _nb_throttle(_nb_esc_input_voltage(u_m, current, r_e), battery_voltage_v)
+
+
+@numba.njit(cache=True)
+def nb_speeds(throttle, battery_voltage_v, c_m, rho, d, k_e, i0, r_m, r_e, out):
+    """Steady rotor speed [rad/s] per rotor at the throttles ``throttle`` (n,) [-]: the
+    full-throttle speed at the voltage σ·U_b (the inverse of :func:`nb_throttles`)."""
+    for i in range(throttle.shape[0]):
+        sg = throttle[i]
+        if not sg > 0.0:
+            out[i] = 0.0
+        else:
+            out[i] = _nb_full_throttle_speed(sg * battery_voltage_v, c_m, rho, d, k_e, k_e,
+                                             i0, r_m, r_e)
+
+
+@dataclass(frozen=True)
+class PropulsionModel:
+    """Steady-state ESC-motor-propeller chain: rotor speed ↔ ESC throttle σ (eqs 3.5,
+    3.12-3.14), wrapping :class:`copterlab.onboard.esc.SpeedToThrottle` and its exact
+    inverse :func:`copterlab.physics.powertrain.full_throttle_speed` at the voltage σ·U_b
+    (the speed that the chain holds when the ESC passes σ of the battery voltage).
+    """
+
+    chain: SpeedToThrottle
+
+    @classmethod
+    def thesis_build(cls, vehicle) -> PropulsionModel:
+        """The build of the thesis (spec/onboard.md): XING CAMO X2306 1700 KV motors
+        (I_m0 = 1 A, R_m = 0.076 Ω, catalog motor 37), T-Motor F45A ESC (R_e = 0.01 Ω),
+        6-inch propellers (catalog propeller 20, D = 0.1524 m) whose torque coefficient
+        C_M is taken from the vehicle's c_M (eq 4.23) so that the propeller torque of the
+        chain matches the plant: C_M = c_M·(2π)²/(ρ·D⁵), ρ at 0 °C as in the thesis."""
+        d = 0.1524
+        rho = AIR_DENSITY_0C
+        c_m = vehicle.torque_coefficient_nm_s2 * (2.0 * math.pi) ** 2 / (rho * d**5)
+        k_e = 1.0 / (1700.0 * 2.0 * math.pi / 60.0)
+        return cls(SpeedToThrottle(torque_coeff=c_m, air_density_kg_m3=rho, diameter_m=d,
+                                   back_emf_constant_v_s_rad=k_e, no_load_current_a=1.0,
+                                   motor_resistance_ohm=0.0764, esc_resistance_ohm=0.01))
+
+    def throttle(self, speed_rad_s: float, battery_voltage_v: float) -> float:
+        """σ [-] that holds ``speed_rad_s`` [rad/s] at ``battery_voltage_v`` [V]."""
+        return self.chain.throttle(speed_rad_s, battery_voltage_v)
+
+    def speed(self, throttle: float, battery_voltage_v: float) -> float:
+        """Steady rotor speed [rad/s] at throttle σ [-] and ``battery_voltage_v`` [V]."""
+        out = np.zeros(1)
+        self.speeds(np.array([float(throttle)]), battery_voltage_v, out)
+        return float(out[0])
+
+    @property
+    def constants(self) -> tuple:
+        """(C_M, ρ, D, K_E, I_m0, R_m, R_e) for the njit kernels."""
+        c = self.chain
+        return (c.torque_coeff, c.air_density_kg_m3, c.diameter_m,
+                c.back_emf_constant_v_s_rad, c.no_load_current_a, c.motor_resistance_ohm,
+                c.esc_resistance_ohm)
+
+    def throttles(self, speed_rad_s: np.ndarray, battery_voltage_v: float,
+                  out: np.ndarray) -> np.ndarray:
+        """σ [-] per rotor for speeds (n,) [rad/s], into ``out``."""
+        nb_throttles(speed_rad_s, float(battery_voltage_v), *self.constants, out)
+        return out
+
+    def speeds(self, throttle: np.ndarray, battery_voltage_v: float,
+               out: np.ndarray) -> np.ndarray:
+        """Steady speeds [rad/s] per rotor for throttles (n,) [-], into ``out``."""
+        nb_speeds(throttle, float(battery_voltage_v), *self.constants, out)
+        return out
+
+
+# --------------------------------------------------------------------------- parameters
+
+_GAIN_PARAMS = ("POS_XY_P", "POS_XY_I", "POS_XY_D", "POS_Z_P", "POS_Z_I", "POS_Z_D",
+                "ATT_RLL_P", "ATT_RLL_D", "ATT_PIT_P", "ATT_PIT_D", "ATT_YAW_P", "ATT_YAW_D")
+
+
+def _gain_values(gains: DefaultGains, vehicle) -> dict[str, float]:
+    jx, jy, jz = vehicle.inertia_kg_m2
+    return {
+        "POS_XY_P": gains.kp_pos[0], "POS_XY_I": gains.ki_pos[0], "POS_XY_D": gains.kd_pos[0],
+        "POS_Z_P": gains.kp_pos[2], "POS_Z_I": gains.ki_pos[2], "POS_Z_D": gains.kd_pos[2],
+        "ATT_RLL_P": gains.kp_att[0] * jx, "ATT_RLL_D": gains.kd_att[0] * jx,
+        "ATT_PIT_P": gains.kp_att[1] * jy, "ATT_PIT_D": gains.kd_att[1] * jy,
+        "ATT_YAW_P": gains.kp_att[2] * jz, "ATT_YAW_D": gains.kd_att[2] * jz,
+    }
+
+
+def onboard_parameter_store(vehicle, gains: DefaultGains) -> ParameterStore:
+    """The onboard parameter set (:data:`copterlab.onboard.params.DEFAULT_PARAMETERS`,
+    same names, units, ranges and order) with the gain defaults of the controller that
+    flies the real plant.
+
+    The stored gains keep their documented units: position gains per axis [1/s², 1/s³,
+    1/s]; attitude gains as torque per error, k_p,φ = J_xx·k_p [N·m/rad], k_d,φ = J_xx·k_d
+    [N·m·s/rad] (Table 26's units). Table 26's own values are the defaults of the generic
+    store; with the real 90 ms rotor lag they diverge (spec/flight.md), so the vehicle
+    starts with :class:`~copterlab.flight.controllers.DefaultGains` converted to these units.
+    """
+    values = _gain_values(gains, vehicle)
+    specs = []
+    for s in DEFAULT_PARAMETERS:
+        if s.name in values:
+            v = float(values[s.name])
+            if not s.min_value <= v <= s.max_value:
+                raise FlightControllerError(f"gain {s.name} = {v:g} {s.unit} outside the "
+                                            f"parameter range [{s.min_value:g}, "
+                                            f"{s.max_value:g}]")
+            s = dataclasses.replace(s, default=v)
+        specs.append(s)
+    return ParameterStore(specs)
+
+
+def gains_from_params(params: ParameterStore, vehicle, base: DefaultGains) -> DefaultGains:
+    """The :class:`DefaultGains` the parameters describe (inverse of the conversion in
+    :func:`onboard_parameter_store`); fields without a parameter come from ``base``."""
+    jx, jy, jz = vehicle.inertia_kg_m2
+    g = params.get_float
+    return dataclasses.replace(
+        base,
+        kp_pos=(g("POS_XY_P"), g("POS_XY_P"), g("POS_Z_P")),
+        ki_pos=(g("POS_XY_I"), g("POS_XY_I"), g("POS_Z_I")),
+        kd_pos=(g("POS_XY_D"), g("POS_XY_D"), g("POS_Z_D")),
+        kp_att=(g("ATT_RLL_P") / jx, g("ATT_PIT_P") / jy, g("ATT_YAW_P") / jz),
+        kd_att=(g("ATT_RLL_D") / jx, g("ATT_PIT_D") / jy, g("ATT_YAW_D") / jz),
+    )
+
+
+# --------------------------------------------------------------------------- configuration
+
+
+def _onboard_gains() -> DefaultGains:
+    # No hover-thrust (mass) adaptation onboard: it differentiates the velocity, which the
+    # navigation filter estimates with noise; the integral term carries the hover thrust.
+    return DefaultGains(mass_estimator_time_constant_s=0.0)
+
+
+@dataclass(frozen=True)
+class FlightControllerConfig:
+    """Settings of :class:`FlightController` (fixed at build time; tunable gains, limits
+    and failsafe thresholds are parameters).
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+        Nominal vehicle the controller is built for (mass, inertia, mixer, speed limits).
+    gains : DefaultGains
+        Start gains (become the parameter defaults) and the fixed controller settings.
+    loop_rate_hz : float
+        Control tick rate [Hz]: IMU read, estimator and attitude loop (250-500 Hz).
+    position_divider : int
+        Position loop every this many ticks (250 Hz / 2 = 125 Hz).
+    gyro_range_dps, accel_range_g, dlpf_hz : int
+        MPU6050 configuration (±1000 °/s so that a tumble is still measured, ±8 g, 42 Hz).
+    calibration_samples : int
+        Samples averaged at rest for the gyro bias and accelerometer offset (appendix H:
+        2000), one per tick, with the vehicle standing level.
+    estimator : {"ekf", "complementary"}
+        Attitude estimator.
+    accel_compensation : bool
+        Subtract the navigation filter's acceleration, rotated into the body frame, from
+        the accelerometer before the attitude update, so that the estimator sees gravity
+        only (without it, the thrust-only specific force of a drag-free multirotor pulls
+        the tilt estimate towards level in every acceleration).
+    position_noise_m : float
+        1-σ noise the navigation filter assumes for a position fix [m].
+    accel_noise_density_mps2_rthz : float
+        Process noise: white acceleration error density [m/s²/√Hz].
+    accel_bias_walk_mps3_rthz : float
+        Random walk of the accelerometer bias states [m/s³/√Hz].
+    takeoff_speed_m_s, return_speed_m_s : float
+        Peak climb speed of the take-off, peak speed of a return [m/s].
+    landed_altitude_m, landed_speed_m_s, landed_time_s : float
+        Landing detector: estimated height above home below this, speed below this and
+        thrust command below half the weight (or motors idle), for this long.
+    system_id : int
+        MAVLink system id.
+    """
+
+    vehicle: object
+    gains: DefaultGains = field(default_factory=_onboard_gains)
+    loop_rate_hz: float = 250.0
+    position_divider: int = 2
+    gyro_range_dps: int = 1000
+    accel_range_g: int = 8
+    dlpf_hz: int = 42
+    calibration_samples: int = 2000
+    estimator: str = "ekf"
+    accel_compensation: bool = True
+    position_noise_m: float = 0.02
+    accel_noise_density_mps2_rthz: float = 0.3
+    accel_bias_walk_mps3_rthz: float = 0.01
+    takeoff_speed_m_s: float = 2.0
+    return_speed_m_s: float = 3.0
+    landed_altitude_m: float = 0.25
+    landed_speed_m_s: float = 0.3
+    landed_time_s: float = 0.5
+    system_id: int = 1
+
+    def __post_init__(self) -> None:
+        if self.estimator not in ("ekf", "complementary"):
+            raise FlightControllerError(f"estimator must be 'ekf' or 'complementary', got "
+                                        f"{self.estimator!r}")
+        if not (math.isfinite(self.loop_rate_hz) and 50.0 <= self.loop_rate_hz <= 1000.0):
+            raise FlightControllerError(f"loop_rate_hz must be in [50, 1000] Hz, got "
+                                        f"{self.loop_rate_hz!r}")
+        if not (isinstance(self.position_divider, int) and self.position_divider >= 1):
+            raise FlightControllerError("position_divider must be an integer >= 1")
+        if self.calibration_samples < 10:
+            raise FlightControllerError("calibration_samples must be >= 10")
+
+
+# --------------------------------------------------------------------------- navigation
+
+
+@numba.njit(cache=True)
+def _nav_predict(x, P, acc_e, dt, qa, qb):
+    """Per-axis Kalman prediction, x (3 axes, 3) = position, velocity, accelerometer bias;
+    P (3, 3, 3); the measured acceleration acc_e (3,) minus the bias drives the velocity."""
+    dt2 = dt * dt
+    for a in range(3):
+        u = acc_e[a] - x[a, 2]
+        x[a, 0] += x[a, 1] * dt + 0.5 * u * dt2
+        x[a, 1] += u * dt
+        # P ← F P Fᵀ + Q, F = [[1, dt, −dt²/2], [0, 1, −dt], [0, 0, 1]]
+        F = np.array([[1.0, dt, -0.5 * dt2], [0.0, 1.0, -dt], [0.0, 0.0, 1.0]])
+        Pa = P[a]
+        T = F @ Pa @ F.T
+        T[0, 0] += qa * dt2 * dt / 3.0
+        T[0, 1] += qa * dt2 / 2.0
+        T[1, 0] += qa * dt2 / 2.0
+        T[1, 1] += qa * dt
+        T[2, 2] += qb * dt
+        P[a] = T
+
+
+@numba.njit(cache=True)
+def _nav_update(x, P, z, r):
+    """Per-axis position update, z (3,) [m], variance r [m²]."""
+    for a in range(3):
+        Pa = P[a]
+        s = Pa[0, 0] + r
+        k0 = Pa[0, 0] / s
+        k1 = Pa[1, 0] / s
+        k2 = Pa[2, 0] / s
+        y = z[a] - x[a, 0]
+        x[a, 0] += k0 * y
+        x[a, 1] += k1 * y
+        x[a, 2] += k2 * y
+        K = np.array([k0, k1, k2])
+        row0 = Pa[0].copy()
+        for i in range(3):
+            for j in range(3):
+                Pa[i, j] -= K[i] * row0[j]
+        P[a] = 0.5 * (Pa + Pa.T)
+
+
+class _Navigation:
+    """Position/velocity estimate from the accelerometer and position fixes."""
+
+    def __init__(self, position_noise_m, accel_noise, bias_walk):
+        self.x = np.zeros((3, 3))
+        self.P = np.zeros((3, 3, 3))
+        self.r = float(position_noise_m) ** 2
+        self.qa = float(accel_noise) ** 2
+        self.qb = float(bias_walk) ** 2
+        self.initialized = False
+        self.acc_e = np.zeros(3)
+        self._z = np.zeros(3)
+
+    def reset(self, position_e):
+        self.x[:] = 0.0
+        self.x[:, 0] = position_e
+        for a in range(3):
+            self.P[a] = np.diag([self.r, 0.01, 0.05**2])
+        self.initialized = True
+
+    def predict(self, acc_e, dt):
+        if self.initialized:
+            _nav_predict(self.x, self.P, acc_e, dt, self.qa, self.qb)
+
+    def update(self, position_e):
+        if not self.initialized:
+            self.reset(position_e)
+            return
+        self._z[:] = position_e
+        _nav_update(self.x, self.P, self._z, self.r)
+
+
+# --------------------------------------------------------------------------- references
+
+
+class _Reference:
+    """A reference trajectory shifted in time and space: r(t) = origin + traj(t − t0)."""
+
+    def __init__(self, traj: PiecewisePolynomial, t0: float, origin=(0.0, 0.0, 0.0)):
+        self.breaks = np.ascontiguousarray(traj.breaks_s)
+        self.coef = np.ascontiguousarray(traj.coefficients)
+        self.t0 = float(t0) - float(traj.breaks_s[0])
+        self.end_s = float(t0) + traj.duration_s
+        self.origin = np.asarray(origin, dtype=float)
+        self._buf = np.zeros((5, 4))
+
+    def sample(self, t: float, out: np.ndarray) -> None:
+        b = nb_sample_trajectory(self.breaks, self.coef, t - self.t0, self._buf)
+        out[0:3] = b[0, 0:3] + self.origin
+        out[3:6] = b[1, 0:3]
+        out[6:9] = b[2, 0:3]
+        out[9:12] = b[3, 0:3]
+        out[12] = b[0, 3]
+        out[13] = b[1, 3]
+
+
+class _LandingReference:
+    """Descend at a constant speed; horizontally follow ``xy`` (a reference or a point)."""
+
+    def __init__(self, xy, z0: float, speed: float, t0: float, yaw: float):
+        self.xy = xy
+        self.z0 = float(z0)
+        self.speed = float(speed)
+        self.t0 = float(t0)
+        self.yaw = float(yaw)
+        self.end_s = math.inf
+
+    def sample(self, t: float, out: np.ndarray) -> None:
+        if isinstance(self.xy, np.ndarray):
+            out[:] = 0.0
+            out[0:2] = self.xy
+            out[12] = self.yaw
+        else:
+            self.xy.sample(t, out)
+        out[2] = self.z0 - self.speed * max(t - self.t0, 0.0)
+        out[5] = -self.speed
+        out[8] = 0.0
+        out[11] = 0.0
+
+
+def _hold(position_e, yaw: float, t0: float) -> _Reference:
+    p = np.asarray(position_e, dtype=float)
+    coef = np.zeros((1, 4, 1))
+    coef[0, :3, 0] = p
+    coef[0, 3, 0] = yaw
+    return _Reference(PiecewisePolynomial(np.array([0.0, 1.0]), coef), t0)
+
+
+# --------------------------------------------------------------------------- controller
+
+
+@dataclass(frozen=True)
+class FcEvent:
+    """A flight-controller event (state-machine transitions and the controller's own:
+    calibration, IMU errors, ESC ready, mission start and end).
+
+    Attributes
+    ----------
+    time_s : float
+        [s]
+    text : str
+    """
+
+    time_s: float
+    text: str
+
+
+class FlightController:
+    """The onboard flight controller.
+
+    Parameters
+    ----------
+    bus : I2CBus
+        Bus of the MPU6050 (address 0x68).
+    clock : Clock
+        Time source; :meth:`step` sleeps on it until each tick.
+    esc_outputs : EscOutputs
+        ESC pulse outputs (one channel per rotor).
+    position_sensor : PositionSensor
+        Position fixes (GPS / motion capture).
+    battery : BatteryMonitor
+        Battery voltage.
+    config : FlightControllerConfig
+    mavlink_url : str, optional
+        Telemetry link, e.g. ``"udpout:127.0.0.1:14550"`` (None: no link).
+    params : ParameterStore, optional
+        Parameter store (default :func:`onboard_parameter_store`).
+    """
+
+    def __init__(self, bus: I2CBus, clock: Clock, esc_outputs: EscOutputs,
+                 position_sensor: PositionSensor, battery: BatteryMonitor,
+                 config: FlightControllerConfig, mavlink_url: str | None = None,
+                 params: ParameterStore | None = None,
+                 propulsion: PropulsionModel | None = None) -> None:
+        v = config.vehicle
+        if esc_outputs.n_channels != v.n_rotors:
+            raise FlightControllerError(f"{esc_outputs.n_channels} ESC channels for a vehicle "
+                                        f"with {v.n_rotors} rotors")
+        self.config = config
+        self.vehicle = v
+        self.n = v.n_rotors
+        self.clock = clock
+        self.position_sensor = position_sensor
+        self.battery = battery
+        self.propulsion = propulsion if propulsion is not None else \
+            PropulsionModel.thesis_build(v)
+        self.params = params if params is not None else onboard_parameter_store(v, config.gains)
+        self.events: list[FcEvent] = []
+        self.machine = FlightModeMachine(self.params, on_event=self._on_machine_event)
+        self.esc = EscArming.with_params(esc_outputs, self.params)
+        self.loop = FixedRateLoop(clock, config.loop_rate_hz)
+        self.driver = MPU6050(bus, clock=clock, gyro_range_dps=config.gyro_range_dps,
+                              accel_range_g=config.accel_range_g, dlpf_hz=config.dlpf_hz,
+                              sample_rate_hz=_imu_rate(config.loop_rate_hz, config.dlpf_hz))
+        self.link = None
+        if mavlink_url is not None:
+            from copterlab.onboard.telemetry import MavlinkLink
+
+            self.link = MavlinkLink(mavlink_url, self.params, self.machine,
+                                    system_id=config.system_id, boot_time_s=clock.now_s(),
+                                    mav_type=2 if self.n == 4 else 13)
+        # controller
+        mixer = v.mixer
+        self._Mc = np.ascontiguousarray(mixer.matrix)
+        self._inv = np.ascontiguousarray(mixer.inverse)
+        self._gains = config.gains
+        self._cp = fc.controller_parameters(fc.DEFAULT, self._gains, v)
+        self._mem = np.zeros(fc.N_CTRL_MEMORY)
+        self._ref = np.zeros(14)
+        self._w_cmd = np.zeros(self.n)
+        self._rotor_hat = np.zeros(self.n)
+        self._sigma = np.zeros(self.n)
+        self._sigma_out = np.zeros(self.n)
+        self._speed_ss = np.zeros(self.n)
+        self._R = np.eye(3)
+        self._omega = np.zeros(3)
+        self._pos = np.zeros(3)
+        self._vel = np.zeros(3)
+        self._acc_e = np.zeros(3)
+        self.params.subscribe(self._on_param)
+        # sensors and estimation
+        self.imu_initialized = False
+        self.calibration: ImuCalibration | None = None
+        self._cal_samples: list[ImuSample] = []
+        self.estimator = (AttitudeEKF(nominal_dt_s=1.0 / config.loop_rate_hz)
+                          if config.estimator == "ekf" else ComplementaryFilter())
+        self.estimate = None
+        """Latest :class:`~copterlab.onboard.estimators.AttitudeEstimate` (None before)."""
+        self.nav = _Navigation(config.position_noise_m, config.accel_noise_density_mps2_rthz,
+                               config.accel_bias_walk_mps3_rthz)
+        self.last_imu_time_s: float | None = None
+        self.imu_plausible = True
+        self.n_imu_errors = 0
+        self.n_imu_implausible = 0
+        self._last_sample_t: float | None = None
+        self._imu_error_logged = False
+        self.battery_reading = BatteryReading(math.nan)
+        # modes and references
+        self.home_e: np.ndarray | None = None
+        self.mission: PiecewisePolynomial | None = None
+        """Mission flown in FLYING, relative to the point where the take-off ends."""
+        self.mission_started_s: float | None = None
+        self.mission_complete = False
+        self._reference = None
+        self._state = FlightState.DISARMED
+        self._landed_since: float | None = None
+        self.landed = True
+        self.tick = None
+        self.n_ticks = 0
+        self.pulses_us: tuple[int, ...] = self.esc.pulses_us
+        self.thrust_command_n = 0.0
+        self.controller_active = False
+        self.yaw_rad = 0.0
+
+    # ----------------------------------------------------------------- public helpers
+    @property
+    def state(self) -> FlightState:
+        """Current flight mode."""
+        return self.machine.state
+
+    @property
+    def reference_e(self) -> np.ndarray:
+        """Position reference of the last tick [m] (a copy)."""
+        return self._ref[0:3].copy()
+
+    @property
+    def position_estimate_e(self) -> np.ndarray:
+        """Navigation position estimate [m] (a copy)."""
+        return self.nav.x[:, 0].copy()
+
+    @property
+    def velocity_estimate_e(self) -> np.ndarray:
+        """Navigation velocity estimate [m/s] (a copy)."""
+        return self.nav.x[:, 1].copy()
+
+    @property
+    def calibrated(self) -> bool:
+        return self.calibration is not None
+
+    def load_mission(self, trajectory: PiecewisePolynomial) -> None:
+        """Fly ``trajectory`` (positions relative to the take-off end point, yaw absolute)
+        once the take-off is complete."""
+        self.mission = trajectory
+        self.mission_started_s = None
+        self.mission_complete = False
+
+    def log(self, time_s: float, text: str) -> None:
+        """Add an event to :attr:`events` (and send it to the ground station)."""
+        self.events.append(FcEvent(float(time_s), text))
+
+    def close(self) -> None:
+        """Close the telemetry link."""
+        if self.link is not None:
+            self.link.close()
+
+    # ----------------------------------------------------------------- internals
+    def _on_machine_event(self, ev: Event) -> None:
+        self.events.append(FcEvent(ev.time_s, f"{ev.from_state.name} -> {ev.to_state.name}: "
+                                              f"{ev.reason}"))
+        if self.link is not None:
+            self.link.send_event(ev)
+
+    def _on_param(self, name: str, old, new) -> None:
+        if name in _GAIN_PARAMS:
+            self._gains = gains_from_params(self.params, self.vehicle, self._gains)
+            mem = self._mem.copy()
+            self._cp = fc.controller_parameters(fc.DEFAULT, self._gains, self.vehicle)
+            self._mem[:] = mem  # keep the integrators
+
+    def _status(self, t: float, text: str, severity: int = 6) -> None:
+        self.log(t, text)
+        if self.link is not None:
+            self.link.send_statustext(text, severity)
+
+    def _read_imu(self, t: float) -> ImuSample | None:
+        if not self.imu_initialized:
+            try:
+                self.driver.initialize()
+            except (MPU6050Error, BusError) as e:
+                if not self._imu_error_logged:
+                    self._status(t, f"IMU init failed: {e}"[:200], 2)
+                    self._imu_error_logged = True
+                self.n_imu_errors += 1
+                return None
+            self.imu_initialized = True
+            self._imu_error_logged = False
+            self._status(self.clock.now_s(), "IMU initialised")
+            return None
+        try:
+            sample = self.driver.read()
+        except (MPU6050Error, BusError) as e:
+            self.n_imu_errors += 1
+            if not self._imu_error_logged:
+                self._status(t, f"IMU read failed: {e}"[:200], 3)
+                self._imu_error_logged = True
+            return None
+        self._imu_error_logged = False
+        ok = imu_sample_plausible(sample.accel_mps2, sample.gyro_rad_s,
+                                  self.driver.accel_range_mps2, self.driver.gyro_range_rad_s)
+        raw = self.driver.last_raw
+        if ok and raw is not None:
+            # every channel at a rail at once is no motion: a stuck chip or bus
+            ok = not all(r in (-32768, 32767) for i, r in enumerate(raw) if i != 3)
+        if not ok:
+            self.n_imu_implausible += 1
+            if self.imu_plausible:
+                self._status(t, "IMU sample implausible", 3)
+            self.imu_plausible = False
+            return None
+        self.imu_plausible = True
+        return sample
+
+    def _estimate_attitude(self, t: float, sample: ImuSample) -> None:
+        s = self.calibration.apply(sample)
+        f = s.accel_mps2
+        g = self.vehicle.gravity_m_s2
+        R = self._R
+        if self.config.accel_compensation and self.nav.initialized:
+            # a_e = R̂·f − g·e3 − b̂ (the navigation filter's bias state is where position
+            # fixes put a tilt error); the estimator gets f − R̂ᵀ·a_e, i.e. gravity only
+            ax = R[0, 0] * f[0] + R[0, 1] * f[1] + R[0, 2] * f[2] - self.nav.x[0, 2]
+            ay = R[1, 0] * f[0] + R[1, 1] * f[1] + R[1, 2] * f[2] - self.nav.x[1, 2]
+            az = R[2, 0] * f[0] + R[2, 1] * f[1] + R[2, 2] * f[2] - g - self.nav.x[2, 2]
+            s = ImuSample(s.time_s,
+                          (f[0] - (R[0, 0] * ax + R[1, 0] * ay + R[2, 0] * az),
+                           f[1] - (R[0, 1] * ax + R[1, 1] * ay + R[2, 1] * az),
+                           f[2] - (R[0, 2] * ax + R[1, 2] * ay + R[2, 2] * az)),
+                          s.gyro_rad_s, s.temperature_c, s.saturated)
+        dt = (t - self._last_sample_t) if self._last_sample_t is not None else \
+            1.0 / self.config.loop_rate_hz
+        dt = min(max(dt, 0.0), 0.1)
+        est = self.estimator.update(s, dt)
+        self._last_sample_t = t
+        self.estimate = est
+        R[:] = nb_quat_to_matrix(np.asarray(est.quaternion))
+        self._omega[:] = est.omega_b
+        self.yaw_rad = est.yaw
+        # Earth-frame acceleration for the navigation filter: R̂·f − g·e3
+        self._acc_e[:] = R @ np.asarray(f)
+        self._acc_e[2] -= g
+
+    def _calibrate(self, t: float, sample: ImuSample) -> None:
+        self._cal_samples.append(sample)
+        if len(self._cal_samples) < self.config.calibration_samples:
+            return
+        try:
+            cal = calibrate_at_rest(self._cal_samples, reference_up_b=(0.0, 0.0, 1.0),
+                                    gravity=self.vehicle.gravity_m_s2)
+        except CalibrationError as e:
+            self._status(t, f"calibration failed: {e}"[:200], 3)
+            self._cal_samples.clear()
+            return
+        self.calibration = cal
+        self._cal_samples = []
+        self.estimator.initialize_from_accel(cal.gravity_direction_b)
+        self._last_sample_t = t
+        self.last_imu_time_s = t
+        self._status(t, f"IMU calibrated ({cal.n_samples} samples)")
+
+    def _mode_inputs(self, t: float) -> ModeInputs:
+        tilt = math.acos(min(max(self._R[2, 2], -1.0), 1.0)) if self.estimate else 0.0
+        home = self.home_e
+        pos = self.nav.x[:, 0]
+        alt = float(pos[2] - home[2]) if home is not None else 0.0
+        dist = float(math.hypot(pos[0] - home[0], pos[1] - home[1])) if home is not None \
+            else None
+        b = self.battery_reading
+        return ModeInputs(
+            altitude_m=alt, tilt_rad=tilt, battery_voltage_v=b.voltage_v,
+            battery_fraction=b.fraction, last_imu_time_s=self.last_imu_time_s,
+            imu_plausible=self.imu_plausible, imu_calibrated=self.calibrated,
+            last_gcs_heartbeat_s=(self.link.last_gcs_heartbeat_s if self.link else None),
+            landed=self.landed, home_distance_m=dist)
+
+    def _update_landed(self, t: float) -> None:
+        home = self.home_e
+        z0 = home[2] if home is not None else self.nav.x[2, 0]
+        alt = self.nav.x[2, 0] - z0
+        speed = float(np.linalg.norm(self.nav.x[:, 1]))
+        low_thrust = (not self.controller_active or
+                      self.thrust_command_n < 0.5 * self.vehicle.weight_n)
+        cond = alt < self.config.landed_altitude_m and speed < self.config.landed_speed_m_s \
+            and low_thrust
+        if not cond:
+            self._landed_since = None
+            self.landed = False
+            return
+        if self._landed_since is None:
+            self._landed_since = t
+        self.landed = (t - self._landed_since >= self.config.landed_time_s - 1e-9
+                       or not self.machine.airborne)
+
+    def _on_state_change(self, t: float, old: FlightState, new: FlightState) -> None:
+        pos = self.nav.x[:, 0].copy()
+        yaw = self.yaw_rad
+        if new is FlightState.ARMED:
+            self.home_e = pos.copy()
+            self.mission_started_s = None
+            self.mission_complete = False
+        if new is FlightState.TAKING_OFF:
+            if self.home_e is None:
+                self.home_e = pos.copy()
+            top = self.home_e + np.array([0.0, 0.0, self.machine.takeoff_altitude_m])
+            start = np.array([pos[0], pos[1], self.home_e[2]])
+            traj = waypoints(np.stack([start, top]), speed_m_s=self.config.takeoff_speed_m_s,
+                             yaw_rad=yaw)
+            self._reference = _Reference(traj, t)
+            self._takeoff_top = top
+        elif new is FlightState.FLYING:
+            pass  # the take-off climb finishes, then the mission or a hold (see _reference_at)
+        elif new is FlightState.RETURNING:
+            home = self.home_e if self.home_e is not None else pos
+            target = np.array([home[0], home[1], pos[2]])
+            if np.linalg.norm(target - pos) > 1e-3:
+                traj = waypoints(np.stack([pos, target]),
+                                 speed_m_s=self.config.return_speed_m_s, yaw_rad=yaw)
+                self._reference = _Reference(traj, t)
+            else:
+                self._reference = _hold(pos, yaw, t)
+        elif new is FlightState.LANDING:
+            speed = self.params.get_float("LAND_SPEED")
+            if old is FlightState.RETURNING and self._reference is not None:
+                xy = self._reference
+            else:
+                xy = np.array([pos[0], pos[1]])
+            self._reference = _LandingReference(xy, pos[2], speed, t, yaw)
+        elif new in (FlightState.DISARMED, FlightState.EMERGENCY_STOP, FlightState.ARMED):
+            self._reference = None
+
+    def _reference_at(self, t: float) -> None:
+        st = self.machine.state
+        ref = self._reference
+        if st is FlightState.FLYING and ref is not None and t >= ref.end_s:
+            if self.mission is not None and self.mission_started_s is None:
+                origin = self.nav.x[:, 0].copy() if not hasattr(self, "_takeoff_top") \
+                    else self._takeoff_top
+                self._reference = _Reference(self.mission, t, origin)
+                self.mission_started_s = t
+                self.log(t, "mission started")
+            elif self.mission_started_s is not None and not self.mission_complete:
+                self.mission_complete = True
+                self.log(t, "mission complete")
+                end = np.zeros(14)
+                ref.sample(t, end)
+                self._reference = _hold(end[0:3], end[12], t)
+        if self._reference is None:
+            self._reference = _hold(self.nav.x[:, 0], self.yaw_rad, t)
+        self._reference.sample(t, self._ref)
+
+    def _controller(self, t: float, dt: float, voltage: float) -> list[float] | None:
+        """Run the cascade; returns the normalised ESC commands or None."""
+        active = (self.machine.motor_mode is MotorMode.ACTIVE and self.esc.ready
+                  and self.estimate is not None)
+        if not active:
+            if self.controller_active:
+                self._mem[:] = 0.0
+            self.controller_active = False
+            self.thrust_command_n = 0.0
+            return None
+        self._reference_at(t)
+        self.controller_active = True
+        self._pos[:] = self.nav.x[:, 0]
+        self._vel[:] = self.nav.x[:, 1]
+        pd = self.config.position_divider
+        if self.n_ticks % pd == 0 or self._mem[fc.M_STARTED] == 0.0:
+            fc.default_position_update(self._pos, self._vel, self._R, self._rotor_hat,
+                                       self._Mc, self._ref, self._cp, self._mem, dt * pd,
+                                       self.n)
+        fc.default_attitude_update(self._R, self._omega, self._rotor_hat, self._inv,
+                                   self._cp, self._mem, self.n, self._w_cmd)
+        self.thrust_command_n = float(self._mem[fc.M_F_D])
+        u = voltage if math.isfinite(voltage) and voltage > 1.0 else 14.8
+        return self.propulsion.throttles(self._w_cmd, u, self._sigma).tolist()
+
+    def _update_rotor_model(self, dt: float, voltage: float) -> None:
+        u = voltage if math.isfinite(voltage) and voltage > 1.0 else 14.8
+        a = 1.0 - math.exp(-dt / self.vehicle.motor_time_constant_s)
+        for i, p in enumerate(self.pulses_us):
+            self._sigma_out[i] = pulse_to_command(p)
+        ss = self.propulsion.speeds(self._sigma_out, u, self._speed_ss)
+        self._rotor_hat += a * (ss - self._rotor_hat)
+
+    # ----------------------------------------------------------------- the tick
+    def step(self):
+        """Wait for the next tick and run one control step; returns the
+        :class:`~copterlab.onboard.loop.LoopTick`."""
+        tick = self.loop.wait()
+        self.tick = tick
+        t = tick.time_s
+        dt = tick.dt_s
+        if self.link is not None:
+            self.link.poll(t)
+        sample = self._read_imu(t)
+        if sample is not None:
+            if self.calibration is None:
+                self._calibrate(t, sample)
+            else:
+                self._estimate_attitude(t, sample)
+                self.last_imu_time_s = t
+        self.battery_reading = self.battery.read()
+        voltage = self.battery_reading.voltage_v
+        # navigation
+        if self.estimate is not None:
+            self.nav.predict(self._acc_e, dt)
+        fix = self.position_sensor.read()
+        if fix is not None:
+            self.nav.update(fix.position_e)
+        self._update_landed(t)
+        # modes
+        old = self.machine.state
+        self.machine.step(t, self._mode_inputs(t))
+        new = self.machine.state
+        if new is not self._state or new is not old:
+            self._on_state_change(t, self._state, new)
+            self._state = new
+        # control and output
+        esc_was_ready = self.esc.ready
+        commands = self._controller(t, dt, voltage)
+        self.pulses_us = self.esc.update(t, self.machine.motor_mode, commands)
+        if self.esc.ready and not esc_was_ready:
+            self.log(t, "ESC armed and spooled to idle")
+        self._update_rotor_model(dt, voltage)
+        if self.link is not None:
+            self._send_telemetry(t)
+        self.n_ticks += 1
+        return tick
+
+    def _send_telemetry(self, t: float) -> None:
+        from copterlab.onboard.telemetry import TelemetrySnapshot
+
+        b = self.battery_reading
+        low = (self.params.get_float("FS_BATT_V") > 0 and math.isfinite(b.voltage_v)
+               and b.voltage_v < self.params.get_float("FS_BATT_V"))
+        snap = TelemetrySnapshot(
+            state=self.machine.state, failsafe=self.machine.failsafe_active,
+            R_eb=self._R, omega_b=self._omega,
+            position_e=self.nav.x[:, 0] - (self.home_e if self.home_e is not None else 0.0),
+            velocity_e=self.nav.x[:, 1], battery_voltage_v=b.voltage_v,
+            battery_current_a=b.current_a, battery_fraction=b.fraction, battery_low=low,
+            motor_pulses_us=self.pulses_us,
+            imu_healthy=self.imu_plausible and self.imu_initialized)
+        self.link.send_telemetry(t, snap)
+
+
+def _imu_rate(loop_rate_hz: float, dlpf_hz: int) -> float:
+    """The MPU6050 output rate closest to the loop rate that divides 1 kHz (8 kHz without
+    the DLPF) into an integer."""
+    base = 8000.0 if dlpf_hz == 256 else 1000.0
+    div = max(1, min(256, round(base / loop_rate_hz)))
+    return base / div
+
+
+def as_tuple3(v: Sequence[float]) -> tuple[float, float, float]:
+    """(float, float, float) of a 3-sequence."""
+    return (float(v[0]), float(v[1]), float(v[2]))

@@ -1,0 +1,543 @@
+"""The software-in-the-loop harness: the onboard flight controller against the simulator.
+
+Who runs at what rate (docs/sitl.md):
+
+* the **simulated clock** (:class:`~copterlab.onboard.sim.clock.SimClock`) owns time; the
+  flight controller sleeps on it until each tick, and every advance of the clock
+  integrates the plant over the interval (:meth:`Sitl._advance`);
+* the **plant** (:class:`~copterlab.sitl.plant.Plant`): the flight simulator's full
+  nonlinear 6-DOF body, RK4 at 1 kHz, rotor lag T_m, flat ground;
+* the **simulated MPU6050** on the simulated I2C bus gets the true specific force and body
+  rate after every plant step (its DLPF, noise, bias, quantisation run at 1 kHz); the
+  flight controller reads it over the bus at its tick rate;
+* the **position sensor** (GPS/motion-capture-like): true position plus white Gaussian
+  noise, at 50 Hz, no latency (:class:`SimPositionSensor`);
+* the **ESC outputs** record the pulses; each plant step turns the latest pulse into a rotor
+  speed command through the inverse of the onboard ESC mapping, the steady-state
+  propulsion chain at the true battery voltage (:class:`SimEscMotors`); the plant's rotor
+  lag does the rest;
+* the **battery**: a voltage, constant or draining linearly (issue 6 brings the energy
+  model), read by the flight controller as its only battery sensor (:class:`SimBattery`).
+
+With ``realtime=True`` each clock advance also waits for the wall clock (for a ground
+station such as QGroundControl); otherwise the loop runs as fast as it can.
+
+Fault injection (:class:`Sitl` methods): I2C bus errors on the IMU, a stuck IMU
+(every channel at full scale: implausible), an IMU brown-out reset, a battery voltage drop,
+a disturbance force/torque for a while, a failed rotor, an operator emergency stop, and a
+schedule of any of these at a given time.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from copterlab.errors import CopterlabError
+from copterlab.onboard import mpu6050 as reg
+from copterlab.onboard.esc import pulse_to_command
+from copterlab.onboard.flight_controller import (
+    BatteryReading,
+    FlightController,
+    FlightControllerConfig,
+    PositionFix,
+    PropulsionModel,
+)
+from copterlab.onboard.modes import FlightState
+from copterlab.onboard.sim.bus import SimI2CBus
+from copterlab.onboard.sim.clock import SimClock
+from copterlab.onboard.sim.esc_outputs import RecordingEscOutputs
+from copterlab.onboard.sim.mpu6050_device import MPU6050Imperfections, SimMPU6050
+from copterlab.physics.rotation import quat_to_euler_zxy
+from copterlab.sitl.plant import Plant
+
+__all__ = ["SimBattery", "SimEscMotors", "SimPositionSensor", "Sitl", "SitlEvent",
+           "SitlRecord"]
+
+_NAN3 = (math.nan, math.nan, math.nan)
+
+PLANT_DT_S = 1e-3
+"""Plant step [s] (1 kHz fixed-step RK4)."""
+
+
+# --------------------------------------------------------------------------- sensors
+
+
+class SimPositionSensor:
+    """GPS/motion-capture-like position sensor: truth + white Gaussian noise at a fixed
+    rate, no latency, no bias (an RTK GPS or a motion-capture system; a plain GPS is
+    metres off).
+
+    Parameters
+    ----------
+    rate_hz : float
+        Fix rate [Hz] (50).
+    noise_m : float or 3 floats
+        1-σ noise per axis [m] (0.02).
+    rng : numpy.random.Generator
+    """
+
+    def __init__(self, rate_hz: float = 50.0, noise_m=0.02,
+                 rng: np.random.Generator | None = None) -> None:
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise CopterlabError(f"position sensor rate must be > 0 Hz, got {rate_hz!r}")
+        self.rate_hz = float(rate_hz)
+        self.period_s = 1.0 / self.rate_hz
+        self.noise_m = np.broadcast_to(np.asarray(noise_m, dtype=float), (3,)).copy()
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._next_s = 0.0
+        self._pending: PositionFix | None = None
+        self.enabled = True
+        self.n_fixes = 0
+
+    def sample(self, t: float, position_e) -> None:
+        """Called by the harness after each plant step with the true position."""
+        if t + 1e-9 < self._next_s:
+            return
+        self._next_s += self.period_s
+        if self._next_s <= t:
+            self._next_s = t + self.period_s
+        if not self.enabled:
+            return
+        n = self.rng.standard_normal(3) * self.noise_m
+        p = position_e
+        self._pending = PositionFix(float(t), (float(p[0] + n[0]), float(p[1] + n[1]),
+                                               float(p[2] + n[2])))
+        self.n_fixes += 1
+
+    def read(self) -> PositionFix | None:
+        """The newest fix not yet read (the :class:`PositionSensor` interface)."""
+        fix = self._pending
+        self._pending = None
+        return fix
+
+
+class SimBattery:
+    """Battery voltage: ``voltage_v − drain_v_per_s·t``, or an injected value.
+
+    The thesis build has no current sensor; the flight controller sees the voltage only.
+    """
+
+    def __init__(self, voltage_v: float = 16.0, drain_v_per_s: float = 0.0) -> None:
+        self.voltage0_v = float(voltage_v)
+        self.drain_v_per_s = float(drain_v_per_s)
+        self.override_v: float | None = None
+        self.time_s = 0.0
+
+    @property
+    def voltage_v(self) -> float:
+        """True terminal voltage now [V]."""
+        if self.override_v is not None:
+            return self.override_v
+        return max(self.voltage0_v - self.drain_v_per_s * self.time_s, 0.0)
+
+    def read(self) -> BatteryReading:
+        """The :class:`BatteryMonitor` interface."""
+        return BatteryReading(self.voltage_v)
+
+
+class SimEscMotors:
+    """ESC + motor model: pulse → throttle σ (the inverse of ``command_to_pulse_us``) →
+    steady-state rotor speed at the battery voltage (the propulsion chain), which the
+    plant's first-order rotor lag then follows. 1000 µs (σ = 0) stops the motor."""
+
+    def __init__(self, outputs: RecordingEscOutputs, propulsion: PropulsionModel,
+                 battery: SimBattery) -> None:
+        self.outputs = outputs
+        self.propulsion = propulsion
+        self.battery = battery
+        self._key = None
+        self._cmd = np.zeros(outputs.n_channels)
+        self._sigma = np.zeros(outputs.n_channels)
+
+    def rotor_commands_rad_s(self) -> np.ndarray:
+        pulses = self.outputs.last_pulses_us
+        v = self.battery.voltage_v
+        key = (pulses, v)
+        if key != self._key:
+            for i, p in enumerate(pulses):
+                self._sigma[i] = pulse_to_command(p)
+            self.propulsion.speeds(self._sigma, v, self._cmd)
+            self._key = key
+        return self._cmd
+
+
+class _FaultyImu:
+    """Bus-side wrapper of the simulated MPU6050 that can report a stuck chip: every data
+    register at the positive rail (0x7FFF)."""
+
+    def __init__(self, device: SimMPU6050) -> None:
+        self.device = device
+        self.stuck = False
+
+    def write(self, register: int, data: bytes) -> None:
+        self.device.write(register, data)
+
+    def read(self, register: int, length: int) -> bytes:
+        data = self.device.read(register, length)
+        if not self.stuck:
+            return data
+        out = bytearray(data)
+        for i in range(length):
+            r = register + i
+            if reg.ACCEL_XOUT_H <= r <= reg.GYRO_ZOUT_L:
+                out[i] = 0x7F if (r - reg.ACCEL_XOUT_H) % 2 == 0 else 0xFF
+        return bytes(out)
+
+
+# --------------------------------------------------------------------------- records
+
+
+@dataclass(frozen=True)
+class SitlEvent:
+    """An entry of the SITL event log (flight controller, plant and injected faults)."""
+
+    time_s: float
+    event: str
+
+
+class SitlRecord:
+    """Time series, one row per control tick.
+
+    Rows are appended while running (plain lists, cheap); the array views are built on
+    first access: ``time_s`` (T,), ``state`` (T,) FlightState numbers, ``position_e``,
+    ``velocity_e``, ``reference_e`` (NaN while the controller is inactive),
+    ``position_estimate_e`` (T, 3), ``euler_rad``, ``euler_estimate_rad`` (T, 3) ZXY,
+    ``rotor_speed_rad_s``, ``pulses_us`` (T, n), ``airborne``, ``mission`` (T,) bool.
+    """
+
+    def __init__(self) -> None:
+        self._rows: list = []
+        self._cache: dict = {}
+        self._n_cached = -1
+
+    def append(self, row: tuple) -> None:
+        self._rows.append(row)
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def _arrays(self) -> dict:
+        if self._n_cached == len(self._rows):
+            return self._cache
+        rows = self._rows
+        a = {}
+        if rows:
+            cols = list(zip(*rows, strict=True))
+            a["time_s"] = np.array(cols[0], dtype=float)
+            a["state"] = np.array(cols[1], dtype=int)
+            s = np.array(cols[2], dtype=float)
+            a["position_e"] = s[:, 0:3]
+            a["velocity_e"] = s[:, 3:6]
+            a["euler_rad"] = quat_to_euler_zxy(s[:, 6:10])
+            a["rotor_speed_rad_s"] = s[:, 13:]
+            a["reference_e"] = np.array(cols[3], dtype=float)
+            a["position_estimate_e"] = np.array(cols[4], dtype=float)
+            a["euler_estimate_rad"] = np.array(cols[5], dtype=float)
+            a["airborne"] = np.array(cols[6], dtype=bool)
+            a["mission"] = np.array(cols[7], dtype=bool)
+            a["pulses_us"] = np.array(cols[8], dtype=int)
+        else:
+            for k in ("time_s", "state", "airborne", "mission"):
+                a[k] = np.zeros(0)
+            for k in ("position_e", "velocity_e", "euler_rad", "reference_e",
+                      "position_estimate_e", "euler_estimate_rad", "rotor_speed_rad_s",
+                      "pulses_us"):
+                a[k] = np.zeros((0, 3))
+        self._cache = a
+        self._n_cached = len(rows)
+        return a
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        a = self._arrays()
+        if name in a:
+            return a[name]
+        raise AttributeError(name)
+
+    def to_dataframe(self):
+        """One row per tick, columns with units in their names."""
+        import pandas as pd
+
+        a = self._arrays()
+        d = {"time_s": a["time_s"], "state": [FlightState(s).name for s in a["state"]]}
+        for i, c in enumerate("xyz"):
+            d[f"{c}_m"] = a["position_e"][:, i]
+            d[f"{c}_ref_m"] = a["reference_e"][:, i]
+            d[f"{c}_est_m"] = a["position_estimate_e"][:, i]
+        for i, c in enumerate(("roll", "pitch", "yaw")):
+            d[f"{c}_rad"] = a["euler_rad"][:, i]
+            d[f"{c}_est_rad"] = a["euler_estimate_rad"][:, i]
+        d["airborne"] = a["airborne"]
+        d["mission"] = a["mission"]
+        return pd.DataFrame(d)
+
+
+# --------------------------------------------------------------------------- harness
+
+
+class Sitl:
+    """The onboard flight controller in the loop with the simulator.
+
+    Parameters
+    ----------
+    vehicle : Vehicle, optional
+        Nominal vehicle of the flight controller (default the thesis quadrotor).
+    config : FlightControllerConfig, optional
+        Flight-controller settings (default for ``vehicle``).
+    plant_vehicle : Vehicle, optional
+        The vehicle flown, if different from the nominal one (payload, other lag ...).
+    seed : int
+        Seed of every random source (IMU chip draw and noise, position noise).
+    imu_imperfections : MPU6050Imperfections, optional
+        Chip errors (default: a chip drawn from ``seed`` within the datasheet tolerances,
+        at ``imu_spread`` of the bands).
+    imu_spread : float
+        Fraction of the datasheet tolerance bands for the default chip draw (0.5).
+    position_rate_hz, position_noise_m : float
+        Position sensor rate [Hz] and 1-σ noise [m].
+    battery_voltage_v, battery_drain_v_per_s : float
+        Battery model [V], [V/s].
+    mavlink_url : str, optional
+        Telemetry link of the flight controller.
+    realtime : bool
+        Pace the simulation on the wall clock.
+    params : dict, optional
+        Parameter values set before the first tick (name → value).
+    """
+
+    def __init__(self, vehicle=None, config: FlightControllerConfig | None = None, *,
+                 plant_vehicle=None, seed: int = 0,
+                 imu_imperfections: MPU6050Imperfections | None = None,
+                 imu_spread: float = 0.5, position_rate_hz: float = 50.0,
+                 position_noise_m: float = 0.02, battery_voltage_v: float = 16.0,
+                 battery_drain_v_per_s: float = 0.0, mavlink_url: str | None = None,
+                 realtime: bool = False, params: dict | None = None) -> None:
+        from copterlab.flight.vehicle import thesis_vehicle
+
+        vehicle = thesis_vehicle() if vehicle is None else vehicle
+        config = FlightControllerConfig(vehicle) if config is None else config
+        self.vehicle = vehicle
+        self.plant = Plant(plant_vehicle if plant_vehicle is not None else vehicle,
+                           dt_s=PLANT_DT_S)
+        rng = np.random.default_rng(seed)
+        if imu_imperfections is None:
+            imu_imperfections = MPU6050Imperfections.sample(rng, spread=imu_spread)
+        self.imu = SimMPU6050(imu_imperfections, seed=rng)
+        self._imu_port = _FaultyImu(self.imu)
+        self.bus = SimI2CBus()
+        self.bus.attach(reg.DEFAULT_ADDRESS, self._imu_port)
+        self.clock = SimClock(0.0, on_advance=self._advance)
+        self.esc_outputs = RecordingEscOutputs(vehicle.n_rotors, keep_history=False)
+        self.position_sensor = SimPositionSensor(position_rate_hz, position_noise_m, rng)
+        self.battery = SimBattery(battery_voltage_v, battery_drain_v_per_s)
+        self.realtime = bool(realtime)
+        self.events: list[SitlEvent] = []
+        self._schedule: list[tuple[float, str, Callable[[], None]]] = []
+        self._disturbance_until: float | None = None
+        self.fc = FlightController(self.bus, self.clock, self.esc_outputs,
+                                   self.position_sensor, self.battery, config,
+                                   mavlink_url=mavlink_url)
+        self.motors = SimEscMotors(self.esc_outputs, self.fc.propulsion, self.battery)
+        self._k_plant = 0
+        self.imu.set_truth(self.plant.specific_force_b, self.plant.omega_b, time_s=0.0)
+        self.record = SitlRecord()
+        self._fc_events_seen = 0
+        self._wall0: float | None = None
+        self.max_tilt_rad = 0.0
+        self.diverged = False
+        for name, value in (params or {}).items():
+            self.fc.params.set(name, value)
+
+    # ----------------------------------------------------------------- time
+    @property
+    def time_s(self) -> float:
+        """Simulation time [s]."""
+        return self.clock.now_s()
+
+    def _advance(self, t_from: float, t_to: float) -> None:
+        plant = self.plant
+        dt = plant.dt_s
+        imu = self.imu
+        while (self._k_plant + 1) * dt <= t_to + 1e-9:
+            self._k_plant += 1
+            t = self._k_plant * dt
+            self.battery.time_s = t
+            td = plant.step(self.motors.rotor_commands_rad_s())
+            f, w = plant.specific_force_b, plant.omega_b
+            if f[0] - f[0] != 0.0 or f[2] - f[2] != 0.0 or w[0] - w[0] != 0.0:
+                self.diverged = True
+                f, w = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+            imu.set_truth(f, w, time_s=t)
+            self.position_sensor.sample(t, plant.s)
+            if td is not None:
+                hard = td.vertical_speed_m_s < -2.0 or td.tilt_rad > math.radians(30.0)
+                self.log(t, (f"{'crash' if hard else 'touchdown'}: vz "
+                             f"{td.vertical_speed_m_s:.2f} m/s, vh "
+                             f"{td.horizontal_speed_m_s:.2f} m/s, tilt "
+                             f"{math.degrees(td.tilt_rad):.0f} deg"))
+        if self.realtime:
+            if self._wall0 is None:
+                self._wall0 = time.monotonic() - t_to
+            wait = self._wall0 + t_to - time.monotonic()
+            if wait > 0:
+                time.sleep(wait)
+
+    # ----------------------------------------------------------------- running
+    def log(self, time_s: float, text: str) -> None:
+        """Add a harness event."""
+        self.events.append(SitlEvent(float(time_s), text))
+
+    def step(self) -> None:
+        """One control tick of the flight controller (the plant follows on the clock)."""
+        t_now = self.clock.now_s()
+        while self._schedule and self._schedule[0][0] <= t_now + 1e-9:
+            _, what, fn = self._schedule.pop(0)
+            self.log(t_now, what)
+            fn()
+        if self._disturbance_until is not None and t_now >= self._disturbance_until:
+            self.plant.set_disturbance()
+            self._disturbance_until = None
+            self.log(t_now, "disturbance removed")
+        self.fc.step()
+        fc = self.fc
+        for ev in fc.events[self._fc_events_seen:]:
+            self.events.append(SitlEvent(ev.time_s, ev.text))
+        self._fc_events_seen = len(fc.events)
+        self._record()
+
+    def _record(self) -> None:
+        fc = self.fc
+        plant = self.plant
+        st = fc.machine.state
+        e = fc.estimate
+        self.record.append((
+            self.clock.now_s(), int(st), plant.s.tolist(),
+            fc.reference_e.tolist() if fc.controller_active else _NAN3,
+            fc.nav.x[:, 0].tolist(),
+            (e.roll, e.pitch, e.yaw) if e is not None else _NAN3,
+            not plant.on_ground,
+            st is FlightState.FLYING and fc.mission_started_s is not None
+            and not fc.mission_complete,
+            fc.pulses_us))
+        tilt = plant.tilt_rad
+        if tilt > self.max_tilt_rad:
+            self.max_tilt_rad = tilt
+
+    def run_for(self, duration_s: float, progress: Callable[[float], None] | None = None
+                ) -> None:
+        """Run ticks for ``duration_s`` [s] of simulated time."""
+        t_end = self.clock.now_s() + duration_s
+        k = 0
+        while self.clock.now_s() < t_end - 1e-9:
+            self.step()
+            k += 1
+            if progress is not None and k % 250 == 0:
+                progress(self.clock.now_s())
+
+    def run_until(self, predicate: Callable[[Sitl], bool], timeout_s: float) -> bool:
+        """Run ticks until ``predicate(self)`` is true (returns True) or ``timeout_s`` of
+        simulated time passed (returns False)."""
+        t_end = self.clock.now_s() + timeout_s
+        while self.clock.now_s() < t_end:
+            if predicate(self):
+                return True
+            self.step()
+        return predicate(self)
+
+    def close(self) -> None:
+        """Close the flight controller's telemetry link."""
+        self.fc.close()
+
+    # ----------------------------------------------------------------- faults
+    def at(self, time_s: float, what: str, fn: Callable[[], None]) -> None:
+        """Schedule ``fn`` at simulated ``time_s`` [s] (logged as ``what``)."""
+        self._schedule.append((float(time_s), what, fn))
+        self._schedule.sort(key=lambda e: e[0])
+
+    def inject_imu_bus_error(self, kind: str = "nack") -> None:
+        """Every IMU data read fails on the bus (until :meth:`clear_imu_faults`)."""
+        self.log(self.time_s, f"fault: IMU bus {kind}")
+        self.bus.inject_fault(kind, address=reg.DEFAULT_ADDRESS, count=None)
+
+    def inject_imu_stuck(self) -> None:
+        """The IMU's data registers stick at the positive rail (implausible data)."""
+        self.log(self.time_s, "fault: IMU stuck at full scale")
+        self._imu_port.stuck = True
+
+    def inject_imu_reset(self) -> None:
+        """Brown-out: the IMU resets to its power-on state (asleep, reads zeros)."""
+        self.log(self.time_s, "fault: IMU reset (brown-out)")
+        self.imu.write(reg.PWR_MGMT_1, bytes([reg.DEVICE_RESET]))
+
+    def clear_imu_faults(self) -> None:
+        self.bus.clear_faults()
+        self._imu_port.stuck = False
+
+    def set_battery_voltage(self, voltage_v: float | None) -> None:
+        """Force the battery voltage [V] (None: back to the model)."""
+        self.log(self.time_s, f"fault: battery at {voltage_v} V")
+        self.battery.override_v = None if voltage_v is None else float(voltage_v)
+
+    def disturb(self, torque_b=(0.0, 0.0, 0.0), force_e=(0.0, 0.0, 0.0),
+                duration_s: float = 0.1) -> None:
+        """Apply an external torque (body) [N·m] and force (Earth) [N] for ``duration_s``."""
+        self.log(self.time_s, f"fault: disturbance torque {tuple(torque_b)} N.m, force "
+                              f"{tuple(force_e)} N for {duration_s} s")
+        self.plant.set_disturbance(force_e, torque_b)
+        self._disturbance_until = self.time_s + float(duration_s)
+
+    def fail_rotor(self, index: int) -> None:
+        """Rotor ``index`` stops."""
+        self.log(self.time_s, f"fault: rotor {index + 1} failed")
+        self.plant.fail_rotor(index)
+
+    def emergency_stop(self) -> None:
+        """The operator's emergency-stop switch."""
+        self.log(self.time_s, "operator emergency stop")
+        self.fc.machine.emergency_stop(self.time_s, reason="operator emergency stop")
+
+    # ----------------------------------------------------------------- metrics
+    def attitude_rms_error_deg(self, mask=None) -> tuple[float, float]:
+        """RMS of the estimated minus true roll and pitch [°] over the airborne ticks
+        (or ``mask``)."""
+        r = self.record
+        if not len(r):
+            return (0.0, 0.0)
+        est = r.euler_estimate_rad
+        true = r.euler_rad
+        m = r.airborne if mask is None else np.asarray(mask, bool)
+        m = m & np.all(np.isfinite(est), axis=1)
+        if not m.any():
+            return (0.0, 0.0)
+        err = np.degrees(est[m, :2] - true[m, :2])
+        return (float(np.sqrt(np.mean(err[:, 0] ** 2))),
+                float(np.sqrt(np.mean(err[:, 1] ** 2))))
+
+    def max_abs_error_m(self, mask=None) -> tuple[float, float, float]:
+        """Largest |reference − true position| per axis [m] over the mission ticks (or
+        ``mask``)."""
+        r = self.record
+        if not len(r):
+            return (0.0, 0.0, 0.0)
+        ref = r.reference_e
+        pos = r.position_e
+        m = r.mission if mask is None else np.asarray(mask, bool)
+        m = m & np.all(np.isfinite(ref), axis=1)
+        if not m.any():
+            return (0.0, 0.0, 0.0)
+        e = np.max(np.abs(ref[m] - pos[m]), axis=0)
+        return (float(e[0]), float(e[1]), float(e[2]))
+
+    def states_seen(self) -> list[FlightState]:
+        """Flight states in the order they were entered (consecutive repeats removed)."""
+        out: list[FlightState] = []
+        for s in self.record.state:
+            if not out or out[-1] != s:
+                out.append(FlightState(s))
+        return out
