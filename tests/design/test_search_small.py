@@ -361,14 +361,15 @@ def test_missing_or_bad_column_names_table_row_and_column():
         search(cat, rotors=[4])
 
 
-def test_full_throttle_table_and_direct_computation_agree_exactly(monkeypatch):
+def test_full_throttle_table_and_direct_computation_agree(monkeypatch):
     # Full throttle does not depend on the masses; the search tabulates it per (U_b, R_e)
     # group unless the table would be too large. Both paths call the same physics on the
-    # same numbers, so the results are identical bit for bit.
+    # same numbers (the kernel may replace a division by a loop-invariant number with a
+    # multiplication by its reciprocal, ≤ 1 ulp): same sets and counts, values to 1e-12.
     import copterlab.design.search as search_module
 
     options = DesignOptions.thesis()
     tabulated = search(SMALL, rotors=[3, 4], options=options).to_json_dict()
     monkeypatch.setattr(search_module, "FULL_THROTTLE_TABLE_ENTRIES", 0)
     direct = search(SMALL, rotors=[3, 4], options=options).to_json_dict()
-    assert tabulated == direct
+    _assert_same(tabulated, direct)

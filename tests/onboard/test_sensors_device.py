@@ -185,3 +185,18 @@ def test_specific_force_closed_forms():
     # IMU 0.1 m ahead of the centre of mass, yawing at 2 rad/s: centripetal −ω²·r on x
     f = specific_force_body(ZERO, np.eye(3), omega_b=(0, 0, 2.0), lever_arm_b=(0.1, 0, 0))
     assert f == pytest.approx((-0.4, 0.0, GRAVITY), abs=1e-12)
+
+
+def test_sitl_rig_feeds_the_chip_from_simulator_state():
+    from copterlab.onboard.sim.imu_rig import SimImuRig
+
+    clock = SimClock()
+    rig = SimImuRig.create(clock, imperfections=MPU6050Imperfections.ideal(), reset=False)
+    rig.driver.initialize()
+    R = euler_zxy_to_matrix([5 * DEG, -3 * DEG, 1.0])
+    # hovering tilted while accelerating horizontally at g·tan: the chip sees R_ebᵀ·(a + g·e3)
+    a_e = np.array([1.0, -0.5, 0.0])
+    rig.feed(0.0, R, a_e, (0.1, 0.0, -0.2))
+    s = rig.driver.read()
+    assert s.accel_mps2 == pytest.approx(R.T @ (a_e + [0, 0, GRAVITY]), abs=GRAVITY / 4096)
+    assert s.gyro_rad_s == pytest.approx((0.1, 0.0, -0.2), abs=DEG / 65.5)

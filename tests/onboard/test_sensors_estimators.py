@@ -153,3 +153,23 @@ def test_ekf_starts_at_its_steady_state_covariance():
         AttitudeEKF(accel_noise_density_mps2_rthz=0.0)
     with pytest.raises(EstimatorError):
         ComplementaryFilter(tau_s=-1.0)
+
+
+@pytest.fixture(scope="module")
+def square_flight_truth():
+    from copterlab.flight.simulate import simulate
+    from copterlab.flight.trajectory import smooth_square
+    from copterlab.flight.vehicle import thesis_vehicle
+    from copterlab.onboard.sim.synthetic import truth_from_flight
+
+    flight = simulate(thesis_vehicle(), smooth_square())
+    return truth_from_flight(flight, rest_s=5.0, vibration_mps2=3.0)
+
+
+@pytest.mark.parametrize("name", list(ESTIMATORS))
+def test_square_flown_by_the_simulator_within_2_degrees(square_flight_truth, name):
+    # open loop (the controller flies on true attitude): the sensor chain on the motion of
+    # the simulated thesis vehicle along the smooth 10 m square (tilts up to 13°)
+    assert np.max(np.abs(square_flight_truth.euler[:, :2])) > 10 * DEG
+    res = run_sensor_chain(square_flight_truth, ESTIMATORS[name](), seed=1)
+    assert res.roll_rms_deg <= 2.0 and res.pitch_rms_deg <= 2.0

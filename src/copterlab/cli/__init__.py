@@ -21,6 +21,9 @@ from copterlab.cli import calibrate as _calibrate  # noqa: E402,F401
 from copterlab.cli import validate as _validate  # noqa: E402,F401
 from copterlab.cli import evaluate as _evaluate  # noqa: E402,F401
 from copterlab.cli import design as _design  # noqa: E402,F401
+from copterlab.cli import imu as _imu  # noqa: E402,F401
+from copterlab.cli import mission as _mission  # noqa: E402,F401
+from copterlab.cli import sitl as _sitl  # noqa: E402,F401
 
 def main() -> None:
     """Entry point of the ``copterlab`` script."""

@@ -169,7 +169,7 @@ def grid_last_index(theta_max, step):
     return kk
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", fastmath={"arcp"})
 def search_blocks(
     rotors, thesis_mode, battery_in_factor, theta_method, opt,
     p_d, p_ct, p_cm, p_mass, p_cost, p_af_mass, p_area,

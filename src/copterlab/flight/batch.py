@@ -188,6 +188,10 @@ class MonteCarloRanges:
                                  "inertia_scale must be > 0")
 
 
+def _max(a):
+    return float(np.max(a)) if a.size else None
+
+
 _GAIN_SLOTS = (list(range(C.C_KPX, C.C_KIZ + 1)) + list(range(C.C_KPA_X, C.C_KDA_Z + 1))
                + [C.C_ROTOR_FB])
 
@@ -234,8 +238,9 @@ class MonteCarloResult:
 
     def to_dict(self) -> dict:
         """The JSON of ``copterlab montecarlo --json``."""
-        ok = ~self.batch.failed
-        z = self.batch.max_abs_error_m[ok, 2]
+        b = self.batch
+        ok = ~b.failed
+        z = b.max_abs_error_m[ok, 2]
         pct = self.horizontal_error_percentiles()
         return {
             "vehicles": self.vehicles,
@@ -245,6 +250,10 @@ class MonteCarloResult:
             "max_altitude_error_m": {
                 "p50": float(np.percentile(z, 50)) if z.size else None,
                 "p95": float(np.percentile(z, 95)) if z.size else None},
+            "after_settle": {  # worst vehicle from settle_time_s (3 s) on
+                "max_horizontal_error_m": _max(b.max_horizontal_error_after_settle_m[ok]),
+                "max_altitude_error_m": _max(b.max_abs_error_after_settle_m[ok, 2]),
+            },
             "exit_status_counts": {s.value: int(sum(1 for x in self.batch.exit_status
                                                     if x is s)) for s in ExitStatus},
             "seed": self.seed,

@@ -140,6 +140,11 @@ class ThesisQuirks:
                                for f in fields(self)})
 
 
+THESIS_CONTROLLER_ONLY_QUIRKS = ("start_up_ramp_motor", "integral_without_dt",
+                                 "finite_difference_attitude_rates")
+"""Quirks of the thesis controller's code; thesis mode with the default controller keeps
+every other quirk (plant, integration, references, mixer units, limits)."""
+
 # ------------------------------------------------------------------------ record layout
 (R_T, R_X, R_Y, R_Z, R_VX, R_VY, R_VZ, R_PHI, R_THETA, R_PSI, R_P, R_Q, R_R,
  R_XD, R_YD, R_ZD, R_PSID, R_PHIC, R_THETAC, R_PSIC, R_F, R_TX, R_TY, R_TZ, R_MHAT) = range(25)
@@ -528,6 +533,8 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
         raise CopterlabError(f"controller must be 'default' or 'thesis', got {controller!r}")
     if quirks is None:
         quirks = ThesisQuirks.all() if mode == "thesis" else ThesisQuirks.none()
+        if mode == "thesis" and controller == "default":
+            quirks = quirks.without(*THESIS_CONTROLLER_ONLY_QUIRKS)
     if not math.isfinite(payload_kg) or payload_kg < 0:
         raise CopterlabError(f"payload_kg must be ≥ 0, got {payload_kg!r}")
     kind = C.THESIS if controller == "thesis" else C.DEFAULT
@@ -537,10 +544,9 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
         raise CopterlabError("the thesis controller needs ThesisGains")
     if kind == C.DEFAULT and not isinstance(gains, C.DefaultGains):
         raise CopterlabError("the default controller needs DefaultGains")
-    if kind == C.DEFAULT and (quirks.start_up_ramp_motor or quirks.integral_without_dt or
-                              quirks.finite_difference_attitude_rates):
-        raise CopterlabError("the quirks start_up_ramp_motor, integral_without_dt and "
-                             "finite_difference_attitude_rates apply to the thesis controller")
+    if kind == C.DEFAULT and any(getattr(quirks, q) for q in THESIS_CONTROLLER_ONLY_QUIRKS):
+        raise CopterlabError(f"the quirks {', '.join(THESIS_CONTROLLER_ONLY_QUIRKS)} apply to "
+                             "the thesis controller only")
     if attitude_rate_hz is None:
         attitude_rate_hz = 100.0 if mode == "thesis" or kind == C.THESIS else 500.0
     if position_rate_hz is None:

@@ -145,3 +145,115 @@ def steady_tilt(build, mass_kg: float, air_speed_m_s: float) -> float:
         else:
             hi = mid
     return 0.5 * (lo + hi)
+
+
+@dataclass(frozen=True)
+class RadiusResult:
+    """Largest delivery radius found by simulation, beside the static estimate.
+
+    Attributes
+    ----------
+    payload_kg : float
+    radius_m : float
+        Largest distance whose mission completed (within ``tolerance_m``) [m].
+    failed_radius_m : float
+        Smallest distance tried that did not complete [m].
+    tolerance_m : float
+    simulations : int
+        Full mission simulations run.
+    static : StaticRadius
+        The design model's estimates.
+    completed_result, failed_result : MissionResult
+        The missions at ``radius_m`` and ``failed_radius_m``.
+    """
+
+    payload_kg: float
+    radius_m: float
+    failed_radius_m: float
+    tolerance_m: float
+    simulations: int
+    static: StaticRadius
+    completed_result: object = None
+    failed_result: object = None
+
+    def to_dict(self) -> dict:
+        out = {"payload_kg": self.payload_kg, "radius_m": self.radius_m,
+               "failed_radius_m": self.failed_radius_m, "tolerance_m": self.tolerance_m,
+               "simulations": self.simulations, "static": self.static.to_dict()}
+        if self.completed_result is not None:
+            out["at_radius"] = self.completed_result.to_dict()
+        if self.failed_result is not None:
+            out["beyond_radius"] = self.failed_result.to_dict()
+        return out
+
+
+def max_radius(build, payload_kg: float, spec=None, *, tolerance_m: float = 10.0,
+               lower_m: float = 50.0, upper_m: float | None = None, progress=None,
+               **simulate_kwargs) -> RadiusResult:
+    """Largest delivery distance that completes, by bisection on full mission simulations.
+
+    Parameters
+    ----------
+    build : BuildVehicle
+    payload_kg : float
+        Payload carried out and released [kg].
+    spec : MissionSpec, optional
+        Template mission (altitudes, speeds, wind, bearing); its distance and payload are
+        replaced. Waypoint missions are not supported here.
+    tolerance_m : float
+        Stop when the bracket is narrower than this [m].
+    lower_m : float
+        A distance that must complete (else the result is radius 0) [m].
+    upper_m : float, optional
+        A distance that must fail; default 1.5 × the static delivery estimate, doubled
+        until a mission fails.
+    progress : callable(done, lo_m, hi_m) or None
+        Called after each simulation.
+    **simulate_kwargs
+        Passed to :func:`copterlab.mission.simulate.simulate_mission`.
+    """
+    import dataclasses
+
+    from copterlab.mission.plan import MissionSpec
+    from copterlab.mission.simulate import simulate_mission
+
+    if not (math.isfinite(tolerance_m) and tolerance_m > 0):
+        raise CopterlabError(f"tolerance_m must be > 0, got {tolerance_m!r}")
+    spec = MissionSpec() if spec is None else spec
+    if spec.waypoints_e is not None:
+        raise CopterlabError("the radius search flies straight out and back: give a bearing, "
+                             "not waypoints")
+    static = static_radius(build, payload_kg)
+    count = 0
+
+    def fly(distance):
+        nonlocal count
+        s = dataclasses.replace(spec, distance_m=float(distance), payload_kg=float(payload_kg))
+        r = simulate_mission(build, s, **simulate_kwargs)
+        count += 1
+        return r
+
+    lo = float(lower_m)
+    r_lo = fly(lo)
+    if not r_lo.completed:
+        return RadiusResult(float(payload_kg), 0.0, lo, tolerance_m, count, static, None, r_lo)
+    hi = float(upper_m) if upper_m is not None else max(1.5 * static.delivery_m, 2.0 * lo)
+    r_hi = fly(hi)
+    while r_hi.completed:
+        lo, r_lo = hi, r_hi
+        hi *= 2.0
+        r_hi = fly(hi)
+        if hi > 1e6:
+            raise CopterlabError("the radius search found no failing distance below 1000 km")
+    if progress is not None:
+        progress(count, lo, hi)
+    while hi - lo > tolerance_m:
+        mid = 0.5 * (lo + hi)
+        r = fly(mid)
+        if r.completed:
+            lo, r_lo = mid, r
+        else:
+            hi, r_hi = mid, r
+        if progress is not None:
+            progress(count, lo, hi)
+    return RadiusResult(float(payload_kg), lo, hi, float(tolerance_m), count, static, r_lo, r_hi)

@@ -434,6 +434,8 @@ class MissionResult:
     sim_time_s : float
         Wall-clock time of the kernel [s].
     steps : int
+    min_charge_fraction : float
+        BMCF of the battery [-].
     """
 
     time_s: np.ndarray
@@ -474,6 +476,7 @@ class MissionResult:
     build_label: str = ""
     sim_time_s: float = 0.0
     steps: int = 0
+    min_charge_fraction: float = 0.2
 
     @property
     def completed(self) -> bool:
@@ -687,4 +690,4 @@ def _wrap(build, plan, energy, rec, summary, status, steps, wall, tol) -> Missio
         reserve_hover_time_s=max(0.0, usable - q) / hover_i,
         exit_position_e=exit_pos, distance_from_home_m=home_dist, phase=phase,
         saturation_events=int(summary[S_SAT]), plan=plan, build_label=build.label,
-        sim_time_s=wall, steps=steps)
+        sim_time_s=wall, steps=steps, min_charge_fraction=energy.min_charge_fraction)

@@ -335,11 +335,16 @@ class FlightControllerConfig:
     position_noise_m : float
         1-σ noise the navigation filter assumes for a position fix [m].
     accel_noise_density_mps2_rthz : float
-        Process noise: white acceleration error density [m/s²/√Hz].
+        Process noise: white acceleration error density [m/s²/√Hz]. Small, because the
+        accelerometer is good (400 µg/√Hz) and its bias is a state: a large value makes
+        the velocity follow the position noise, and the position loop's D term turns
+        that into tilt commands (0.3 gives ±3° of attitude noise with 2 cm fixes).
     accel_bias_walk_mps3_rthz : float
         Random walk of the accelerometer bias states [m/s³/√Hz].
     takeoff_speed_m_s, return_speed_m_s : float
         Peak climb speed of the take-off, peak speed of a return [m/s].
+    landing_accel_m_s2 : float
+        Vertical acceleration with which the landing reaches ``LAND_SPEED`` [m/s²].
     landed_altitude_m, landed_speed_m_s, landed_time_s : float
         Landing detector: estimated height above home below this, speed below this and
         thrust command below half the weight (or motors idle), for this long.
@@ -358,8 +363,9 @@ class FlightControllerConfig:
     estimator: str = "ekf"
     accel_compensation: bool = True
     position_noise_m: float = 0.02
-    accel_noise_density_mps2_rthz: float = 0.3
-    accel_bias_walk_mps3_rthz: float = 0.01
+    accel_noise_density_mps2_rthz: float = 0.02
+    accel_bias_walk_mps3_rthz: float = 0.005
+    landing_accel_m_s2: float = 1.0
     takeoff_speed_m_s: float = 2.0
     return_speed_m_s: float = 3.0
     landed_altitude_m: float = 0.25
@@ -482,12 +488,17 @@ class _Reference:
 
 
 class _LandingReference:
-    """Descend at a constant speed; horizontally follow ``xy`` (a reference or a point)."""
+    """Descend at ``speed`` reached with a constant acceleration ``accel`` (no step in the
+    velocity reference: a sudden drop to minimum thrust would leave no attitude
+    authority); horizontally follow ``xy`` (a reference, or a fixed point (2,))."""
 
-    def __init__(self, xy, z0: float, speed: float, t0: float, yaw: float):
+    def __init__(self, xy, z0: float, speed: float, t0: float, yaw: float,
+                 accel: float = 1.0):
         self.xy = xy
         self.z0 = float(z0)
         self.speed = float(speed)
+        self.ramp_s = self.speed / float(accel)
+        self.accel = float(accel)
         self.t0 = float(t0)
         self.yaw = float(yaw)
         self.end_s = math.inf
@@ -499,9 +510,15 @@ class _LandingReference:
             out[12] = self.yaw
         else:
             self.xy.sample(t, out)
-        out[2] = self.z0 - self.speed * max(t - self.t0, 0.0)
-        out[5] = -self.speed
-        out[8] = 0.0
+        tau = max(t - self.t0, 0.0)
+        if tau < self.ramp_s:
+            out[2] = self.z0 - 0.5 * self.accel * tau * tau
+            out[5] = -self.accel * tau
+            out[8] = -self.accel
+        else:
+            out[2] = self.z0 - 0.5 * self.speed * self.ramp_s - self.speed * (tau - self.ramp_s)
+            out[5] = -self.speed
+            out[8] = 0.0
         out[11] = 0.0
 
 
@@ -850,7 +867,8 @@ class FlightController:
                 xy = self._reference
             else:
                 xy = np.array([pos[0], pos[1]])
-            self._reference = _LandingReference(xy, pos[2], speed, t, yaw)
+            self._reference = _LandingReference(xy, pos[2], speed, t, yaw,
+                                                self.config.landing_accel_m_s2)
         elif new in (FlightState.DISARMED, FlightState.EMERGENCY_STOP, FlightState.ARMED):
             self._reference = None
 

@@ -189,6 +189,52 @@ def truth_from_states(time_s, R_eb, accel_e, omega_b, *, temperature_c: float = 
                           np.full(len(t), float(temperature_c)), float(rest_s), name)
 
 
+def truth_from_flight(result, *, rest_s: float = 5.0, rate_hz: float = 1000.0,
+                      vibration_mps2: float = 3.0, rotor_hz: float = HOVER_ROTOR_HZ,
+                      temperature_c: float = 25.0, seed: int = 0) -> SyntheticTruth:
+    """A true motion from a simulated flight (:class:`copterlab.flight.simulate.FlightResult`),
+    preceded by ``rest_s`` seconds standing level (motors off) for the calibration.
+
+    The flight's position and ZXY angles (recorded at the position-loop rate) are
+    interpolated by cubic splines; the body rates follow from the spline's Euler rates
+    and the specific force from its acceleration, f_b = R_ebᵀ·(a_e + g·e3), so attitude,
+    rates and specific force are mutually consistent (the accelerometer then sees what
+    the simulated vehicle's would, rotor drag included if the simulator models it).
+    Rotor vibration as in :func:`hover_truth` is added while flying.
+    """
+    from scipy.interpolate import CubicSpline
+
+    t_f = np.asarray(result.time_s, dtype=float)
+    euler = np.asarray(result.euler_rad, dtype=float).copy()
+    euler[:, 2] = np.unwrap(euler[:, 2])
+    pos = CubicSpline(t_f, np.asarray(result.position_e, dtype=float), axis=0)
+    att = CubicSpline(t_f, euler, axis=0)
+    t_fly = np.arange(t_f[0], t_f[-1], 1.0 / rate_hz)
+    n_rest = int(round(rest_s * rate_hz))
+    t = np.concatenate([t_f[0] - rest_s + np.arange(n_rest) / rate_hz, t_fly]) + rest_s - t_f[0]
+    e_fly, de_fly = att(t_fly), att(t_fly, 1)
+    a_fly = pos(t_fly, 2)
+    e0 = np.zeros((n_rest, 3))
+    e0[:, 2] = euler[0, 2]
+    eul = np.vstack([e0, e_fly])
+    deul = np.vstack([np.zeros((n_rest, 3)), de_fly])
+    acc = np.vstack([np.zeros((n_rest, 3)), a_fly])
+    R = euler_zxy_to_matrix(eul)
+    f = np.einsum("nji,nj->ni", R, acc + np.array([0.0, 0.0, GRAVITY]))
+    omega = euler_rates_to_body_rates(eul, deul)
+    truth = SyntheticTruth(t, eul, omega, f, np.full(len(t), float(temperature_c)),
+                           float(rest_s), "flight")
+    if vibration_mps2 > 0.0:
+        rng = np.random.default_rng(seed)
+        phase = rng.uniform(0.0, 2.0 * np.pi, (2, 3))
+        weights = np.array([0.6, 0.6, 1.0])
+        vib = (np.sin(2 * np.pi * rotor_hz * t[:, None] + phase[0])
+               + 0.6 * np.sin(2 * np.pi * 2 * rotor_hz * t[:, None] + phase[1]))
+        truth.specific_force_b += np.where((t >= rest_s)[:, None],
+                                           vibration_mps2 * weights * vib, 0.0)
+    return truth
+
+
 @dataclass
 class ChainResult:
     """Output of :func:`run_sensor_chain`.

@@ -1,0 +1,95 @@
+"""``copterlab imu``: run a synthetic motion through the simulated MPU6050, its driver, the
+calibration at rest and the attitude estimators, and report the roll/pitch errors."""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from copterlab.cli import app
+
+
+@app.command()
+def imu(
+    truth: Annotated[str, typer.Option(
+        help="Synthetic motion: 'hover' (wander and rotor vibration) or 'manoeuvre' "
+             "(±20° roll/pitch swings at constant altitude).")] = "manoeuvre",
+    estimator: Annotated[str, typer.Option(
+        help="'complementary', 'ekf' or 'both'.")] = "both",
+    duration: Annotated[float, typer.Option(help="Flight time after the 5 s rest [s].")] = 20.0,
+    seed: Annotated[int, typer.Option(
+        help="Seed of the simulated chip (its errors within the datasheet bands, its "
+             "noise).")] = 1,
+    vibration: Annotated[float, typer.Option(
+        help="Rotor vibration amplitude on z [m/s²].")] = 3.0,
+    plot: Annotated[Path | None, typer.Option(
+        help="Write a PNG of true/estimated roll and pitch here.")] = None,
+    csv: Annotated[Path | None, typer.Option(
+        help="Write the per-sample table here (one file per estimator: NAME_<estimator>.csv "
+             "when 'both').")] = None,
+) -> None:
+    """Roll/pitch accuracy of the onboard sensor chain on synthetic truth."""
+    from copterlab.errors import CopterlabError
+
+    try:
+        results = _run(truth, estimator, duration, seed, vibration)
+    except CopterlabError as e:
+        typer.echo(str(e), err=True)
+        raise typer.Exit(2) from None
+    first = next(iter(results.values()))
+    cal = first.calibration
+    typer.echo(f"{truth}, {duration:g} s after a 5 s rest, chip seed {seed}")
+    from copterlab.units import DEG
+
+    bias = ", ".join(f"{v / DEG:.3f}" for v in cal.gyro_bias_rad_s)
+    offset = ", ".join(f"{v:.3f}" for v in cal.accel_offset_mps2)
+    typer.echo(f"calibration: gyro bias {bias} °/s, accel offset {offset} m/s², "
+               f"still: {cal.still}")
+    for name, r in results.items():
+        typer.echo(f"{name:14s} roll RMS {r.roll_rms_deg:.3f}° max {r.roll_max_deg:.3f}°   "
+                   f"pitch RMS {r.pitch_rms_deg:.3f}° max {r.pitch_max_deg:.3f}°")
+    if plot is not None:
+        from copterlab.report.onboard_sensors_plots import plot_sensor_chain
+
+        typer.echo(f"wrote {plot_sensor_chain(results, plot, title=f'{truth}, seed {seed}')}")
+    if csv is not None:
+        for name, r in results.items():
+            path = csv if len(results) == 1 else csv.with_name(f"{csv.stem}_{name}{csv.suffix}")
+            _write_csv_atomic(r.to_dataframe(), path)
+            typer.echo(f"wrote {path}")
+
+
+def _run(truth, estimator, duration, seed, vibration):
+    from copterlab.errors import CopterlabError
+    from copterlab.onboard.estimators import AttitudeEKF, ComplementaryFilter
+    from copterlab.onboard.sim.synthetic import hover_truth, manoeuvre_truth, run_sensor_chain
+
+    makers = {"hover": hover_truth, "manoeuvre": manoeuvre_truth}
+    if truth not in makers:
+        raise CopterlabError(f"--truth must be one of {sorted(makers)}, got {truth!r}")
+    kinds = {"complementary": ComplementaryFilter, "ekf": AttitudeEKF}
+    names = list(kinds) if estimator == "both" else [estimator]
+    if any(n not in kinds for n in names):
+        raise CopterlabError(f"--estimator must be 'complementary', 'ekf' or 'both', "
+                             f"got {estimator!r}")
+    if not duration > 0.0:
+        raise CopterlabError(f"--duration must be > 0 s, got {duration}")
+    if not vibration >= 0.0:
+        raise CopterlabError(f"--vibration must be >= 0 m/s², got {vibration}")
+    motion = makers[truth](duration_s=duration, vibration_mps2=vibration)
+    return {n: run_sensor_chain(motion, kinds[n](), seed=seed) for n in names}
+
+
+def _write_csv_atomic(df, path: Path) -> None:
+    import os
+    import tempfile
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".csv", dir=path.parent)
+    os.close(fd)
+    try:
+        df.to_csv(tmp, index=False)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

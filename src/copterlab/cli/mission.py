@@ -1,0 +1,181 @@
+"""``copterlab mission``: fly a delivery mission with a build, or find its largest radius."""
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from copterlab.cli import app
+
+
+class DesignMode(StrEnum):
+    default = "default"
+    thesis = "thesis"
+
+
+def _write_json(path: Path, payload: dict) -> None:
+    import json
+    import os
+    import tempfile
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(payload, f, indent=2)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _best_build(catalog, rotors: int, options) -> tuple[dict, str]:
+    """The search's best set by the criterion P for ``rotors``; (ids, note)."""
+    from rich.progress import Progress
+
+    from copterlab.design.search import search
+
+    with Progress(transient=True) as progress:
+        task = progress.add_task(f"searching the catalog (n = {rotors})", total=None)
+
+        def on_chunk(done, total):
+            progress.update(task, completed=done, total=total)
+
+        result = search(catalog, rotors=(rotors,), options=options, progress=on_chunk)
+    best = result.rotors[rotors].best.get("best_criterion")
+    if best is None:
+        from copterlab.errors import CopterlabError
+
+        raise CopterlabError(f"the search found no feasible set with {rotors} rotors")
+    ids = {"rotors": rotors, "battery": best.battery, "esc": best.esc, "motor": best.motor,
+           "propeller": best.propeller}
+    return ids, f"best by the criterion P (P = {best.criterion:.4f}) of the catalog search"
+
+
+@app.command()
+def mission(
+    build: Annotated[str, typer.Option(
+        help='The build: "rotors=4,battery=32,esc=1,motor=37,propeller=20", or "best" for '
+             "the search's pick by the criterion P.")] = "best",
+    rotors: Annotated[int, typer.Option(help="Rotor count for --build best.")] = 4,
+    payload_kg: Annotated[float, typer.Option("--payload-kg", help="Payload delivered [kg].")]
+        = 1.0,
+    distance_m: Annotated[float, typer.Option("--distance-m", help="Distance to the "
+                                              "destination [m].")] = 1000.0,
+    bearing_deg: Annotated[float, typer.Option("--bearing-deg", help="Bearing of the "
+                                               "destination, clockwise from north [deg].")]
+        = 0.0,
+    wind_m_s: Annotated[float, typer.Option("--wind-m-s", help="Steady wind speed [m/s].")]
+        = 0.0,
+    wind_from_deg: Annotated[float | None, typer.Option(
+        "--wind-from-deg", help="Direction the wind blows FROM, clockwise from north [deg] "
+                                "(default: from the destination, a headwind out).")] = None,
+    cruise_altitude_m: Annotated[float, typer.Option("--cruise-altitude-m")] = 30.0,
+    cruise_speed_m_s: Annotated[float | None, typer.Option(
+        "--cruise-speed-m-s", help="Cruise ground speed [m/s] (default: the design model's "
+                                   "range-optimal speed per leg).")] = None,
+    max_radius: Annotated[bool, typer.Option(
+        "--max-radius", help="Find the largest delivery distance by repeated simulation.")]
+        = False,
+    tolerance_m: Annotated[float, typer.Option("--tolerance-m",
+                                               help="Radius search tolerance [m].")] = 10.0,
+    design_mode: Annotated[DesignMode, typer.Option("--design-mode",
+                                                    help="Design-model mode.")] =
+        DesignMode.default,
+    plots: Annotated[Path | None, typer.Option(
+        "--plots", help="Write the path and time-series PNGs into this folder.")] = None,
+    json_path: Annotated[Path | None, typer.Option(
+        "--json", help="Write the result as JSON to this file.")] = None,
+) -> None:
+    """Turn a build into a vehicle and fly a delivery mission with its battery in the loop."""
+    from copterlab.errors import CopterlabError
+
+    try:
+        import math
+
+        from copterlab.catalog import load_catalog
+        from copterlab.design.options import DesignOptions
+        from copterlab.mission.plan import MissionSpec
+        from copterlab.mission.vehicle_from_build import parse_build, vehicle_from_build
+
+        options = DesignOptions(mode=design_mode.value)
+        catalog = load_catalog()
+        if build.strip().lower() == "best":
+            ids, note = _best_build(catalog, rotors, options)
+        else:
+            ids, note = parse_build(build), "as given"
+        bv = vehicle_from_build(catalog, ids["battery"], ids["esc"], ids["motor"],
+                                ids["propeller"], ids["rotors"], options)
+        v = bv.vehicle
+        typer.echo(f"build {bv.label} ({note})")
+        typer.echo(f"  vehicle: m = {v.mass_kg:.4f} kg + payload {payload_kg:g} kg, "
+                   f"J = ({v.inertia_kg_m2[0]:.5f}, {v.inertia_kg_m2[1]:.5f}, "
+                   f"{v.inertia_kg_m2[2]:.5f}) kg·m², arm {v.arm_length_m * 1e3:.1f} mm, "
+                   f"c_T = {v.thrust_coefficient_n_s2:.4e} N/(rad/s)², "
+                   f"c_M = {v.torque_coefficient_nm_s2:.4e} N·m/(rad/s)²")
+        typer.echo(f"  design: hover {bv.design.hover_endurance_min:.2f} min at "
+                   f"{bv.hover_current_a:.2f} A, full throttle "
+                   f"{bv.full_throttle_speed_rad_s * 60 / (2 * math.pi):,.0f} rpm, payload "
+                   f"{bv.design.payload_kg:.3f} kg, Z_max {bv.design.max_distance_m:,.0f} m")
+        wind = (0.0, 0.0, 0.0)
+        if wind_m_s:
+            frm = bearing_deg if wind_from_deg is None else wind_from_deg
+            a = math.radians(frm)
+            wind = (-wind_m_s * math.sin(a), -wind_m_s * math.cos(a), 0.0)
+        spec = MissionSpec(distance_m=distance_m, bearing_deg=bearing_deg,
+                           payload_kg=payload_kg, cruise_altitude_m=cruise_altitude_m,
+                           cruise_speed_m_s=cruise_speed_m_s, wind_e=wind)
+        if max_radius:
+            from rich.progress import Progress
+
+            from copterlab.mission.radius import max_radius as find_radius
+
+            with Progress(transient=True) as progress:
+                task = progress.add_task("bisecting the delivery radius", total=None)
+                res = find_radius(bv, payload_kg, spec, tolerance_m=tolerance_m,
+                                  progress=lambda n, lo, hi: progress.update(
+                                      task, description=f"radius in [{lo:.0f}, {hi:.0f}] m "
+                                                        f"({n} missions)"))
+            st = res.static
+            typer.echo(f"largest delivery radius with {payload_kg:g} kg: {res.radius_m:,.0f} m "
+                       f"by simulation ({res.simulations} missions, ±{tolerance_m:g} m)")
+            typer.echo(f"  static estimate (design model): {st.delivery_m:,.0f} m loaded out "
+                       f"and empty back, {st.both_ways_m:,.0f} m with the payload both ways "
+                       f"(Z_max {st.loaded.max_distance_m:,.0f} m loaded, "
+                       f"{st.empty.max_distance_m:,.0f} m empty)")
+            if res.failed_result is not None:
+                typer.echo(f"  at {res.failed_radius_m:,.0f} m: {res.failed_result.reason}")
+            if plots is not None and res.completed_result is not None:
+                for p in res.completed_result.plot(plots, prefix="mission_max_radius"):
+                    typer.echo(f"  wrote {p}")
+            if json_path is not None:
+                d = res.to_dict()
+                d["build"] = bv.label
+                _write_json(json_path, d)
+            return
+        from copterlab.mission.simulate import simulate_mission
+
+        r = simulate_mission(bv, spec)
+        d = r.to_dict()
+        verdict = "completed" if r.completed else "NOT completed"
+        typer.echo(f"mission {distance_m:g} m, {payload_kg:g} kg: {verdict}: {r.reason}")
+        typer.echo(f"  flight {d['flight_time_s']:.1f} s, energy {d['energy_wh']:.2f} Wh, "
+                   f"charge {d['charge_used_mah']:.0f} mAh, reserve "
+                   f"{100 * d['reserve_fraction']:.1f} % of the usable charge "
+                   f"(≈ {d['reserve_hover_time_s']:.0f} s of hover)")
+        typer.echo(f"  min voltage {d['min_voltage_v']:.2f} V, max current "
+                   f"{d['max_current_a']:.1f} A, max tracking error "
+                   f"{d['max_tracking_error_m']:.2f} m, altitude error after the release "
+                   f"{d['release_max_altitude_error_m']:.2f} m, cruise "
+                   f"{d['cruise_speed_out_m_s']:.2f}/{d['cruise_speed_back_m_s']:.2f} m/s")
+        typer.echo(f"  {r.steps:,} plant steps in {r.sim_time_s:.2f} s")
+        if plots is not None:
+            for p in r.plot(plots):
+                typer.echo(f"  wrote {p}")
+        if json_path is not None:
+            _write_json(json_path, d)
+    except CopterlabError as exc:
+        typer.echo(str(exc), err=True)
+        raise typer.Exit(2) from None

@@ -1,0 +1,94 @@
+"""``copterlab sitl``: the onboard flight controller flown against the simulator."""
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from copterlab.cli import app
+
+
+class SitlScenario(StrEnum):
+    hover = "hover"
+    square = "square"
+    idle = "idle"
+
+
+def _write_json(path: Path, payload: dict) -> None:
+    import json
+    import os
+    import tempfile
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(payload, f, indent=2)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+@app.command()
+def sitl(
+    scenario: Annotated[SitlScenario, typer.Option(
+        help="hover: take off, hold 10 s, land; square: the Table 27 square with smooth "
+             "legs; idle: wait for a ground station (needs --duration).")] =
+        SitlScenario.hover,
+    mavlink: Annotated[str | None, typer.Option(
+        "--mavlink", help="Telemetry link, e.g. udpout:127.0.0.1:14550 (runs in real "
+                          "time so that a ground station can follow).")] = None,
+    duration: Annotated[float | None, typer.Option(
+        "--duration", help="Simulated-time limit, s (default: until the script ends).")] =
+        None,
+    altitude_m: Annotated[float | None, typer.Option(
+        "--altitude-m", help="Take-off altitude above home, m (default TKOFF_ALT, 10).")] =
+        None,
+    seed: Annotated[int, typer.Option(help="Seed of the IMU chip and the sensor noise.")] = 0,
+    json_path: Annotated[Path | None, typer.Option(
+        "--json", help="Write the summary as JSON to this file.")] = None,
+) -> None:
+    """Run the onboard flight controller (MPU6050 driver, calibration, EKF, modes,
+    failsafes, ESC arming, telemetry) in the loop with the flight simulator."""
+    from copterlab.errors import CopterlabError
+
+    try:
+        from rich.progress import BarColumn, Progress, TextColumn
+
+        from copterlab.sitl.harness import Sitl
+        from copterlab.sitl.scenario import run_scenario
+
+        if mavlink is None and scenario is SitlScenario.idle and duration is None:
+            raise CopterlabError("--scenario idle waits for a ground station: give --mavlink "
+                                 "and --duration")
+        sim = Sitl(seed=seed, mavlink_url=mavlink, realtime=mavlink is not None)
+        try:
+            with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(),
+                          TextColumn("{task.completed:.1f} s simulated"),
+                          transient=True) as progress:
+                task = progress.add_task(f"sitl {scenario.value}", total=duration)
+                result = run_scenario(sim, scenario.value, duration_s=duration,
+                                      altitude_m=altitude_m,
+                                      progress=lambda t: progress.update(task, completed=t))
+        except KeyboardInterrupt:
+            typer.echo("interrupted", err=True)
+            raise typer.Exit(130) from None
+        finally:
+            sim.close()
+        d = result.to_dict()
+        a, e = d["attitude_rms_error_deg"], d["max_abs_error_m"]
+        typer.echo(f"sitl {scenario.value}: {d['exit_status']} ({d['exit_reason']}) after "
+                   f"{d['sim_time_s']:.1f} s simulated in {d['wall_time_s']:.1f} s")
+        typer.echo(f"  attitude estimate RMS error roll {a['roll']:.3f}°, pitch "
+                   f"{a['pitch']:.3f}°; max |tracking error| x {e['x']:.3f} m, "
+                   f"y {e['y']:.3f} m, z {e['z']:.3f} m; max tilt {d['max_tilt_deg']:.1f}°")
+        for ev in d["events"]:
+            typer.echo(f"  {ev['time_s']:8.3f} s  {ev['event']}")
+        if json_path is not None:
+            _write_json(json_path, d)
+    except CopterlabError as exc:
+        typer.echo(str(exc), err=True)
+        raise typer.Exit(2) from None

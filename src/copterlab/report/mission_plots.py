@@ -1,0 +1,109 @@
+"""Plots of a simulated delivery mission: the path, altitude, battery voltage and state of
+charge against time. PNG files, matplotlib with the Agg backend, written atomically."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _phase_lines(ax, result):
+    for p in result.plan.phases[1:]:
+        if p.start_s <= result.flight_time_s:
+            ax.axvline(p.start_s, color="0.8", lw=0.8, zorder=0)
+
+
+def plot_mission(result, directory, prefix: str = "mission") -> list[Path]:
+    """Write the figures of a :class:`~copterlab.mission.simulate.MissionResult`.
+
+    Files (in ``directory``): ``{prefix}_path.png`` (ground track, east/north, with home,
+    destination and where the flight ended) and ``{prefix}_timeseries.png`` (altitude
+    against its reference, battery terminal voltage and current, state of charge with the
+    minimum-charge line, against time; thin vertical lines mark the phases).
+
+    Returns
+    -------
+    list of Path
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    directory = Path(directory)
+    title = f"{result.build_label} — {result.reason}"
+    spec = result.plan.spec
+    paths = []
+
+    fig, ax = plt.subplots(figsize=(7, 7))
+    ax.plot(result.reference_position_e[:, 0], result.reference_position_e[:, 1], "--",
+            color="0.5", label="planned path")
+    ax.plot(result.position_e[:, 0], result.position_e[:, 1], label="flown path")
+    dest = spec.destination_e
+    ax.plot([0.0], [0.0], "ks", label="home")
+    ax.plot([dest[0]], [dest[1]], "g^", label="destination (release)")
+    ax.plot([result.exit_position_e[0]], [result.exit_position_e[1]], "rx", ms=10,
+            label=f"end: {result.status.value}")
+    w = spec.wind_e
+    if w[0] or w[1]:
+        ax.annotate("", xy=(0.12 + 0.06 * w[0] / max(abs(w[0]), abs(w[1])),
+                            0.88 + 0.06 * w[1] / max(abs(w[0]), abs(w[1]))),
+                    xytext=(0.12, 0.88), xycoords="axes fraction",
+                    arrowprops={"arrowstyle": "->"})
+        ax.text(0.05, 0.95, f"wind {(w[0]**2 + w[1]**2) ** 0.5:.1f} m/s",
+                transform=ax.transAxes, fontsize=8)
+    ax.set_xlabel("east x [m]")
+    ax.set_ylabel("north y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    paths.append(_save(fig, directory / f"{prefix}_path.png"))
+    plt.close(fig)
+
+    t = result.time_s
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    ax = axes[0]
+    ax.plot(t, result.reference_position_e[:, 2], "--", color="0.5", label="reference")
+    ax.plot(t, result.position_e[:, 2], label="altitude")
+    ax.set_ylabel("altitude z [m]")
+    ax.legend(loc="best", fontsize=8)
+    ax = axes[1]
+    ax.plot(t, result.terminal_voltage_v, label="terminal voltage")
+    ax.set_ylabel("battery voltage [V]")
+    ax2 = ax.twinx()
+    ax2.plot(t, result.battery_current_a, color="tab:orange", lw=0.8, label="current")
+    ax2.set_ylabel("battery current [A]")
+    ax.legend(loc="upper left", fontsize=8)
+    ax2.legend(loc="upper right", fontsize=8)
+    ax = axes[2]
+    ax.plot(t, 100.0 * result.state_of_charge, label="state of charge")
+    bmcf = result.min_charge_fraction
+    ax.axhline(100.0 * bmcf, color="r", ls=":", label="minimum charge (BMCF)")
+    ax.set_ylabel("state of charge [%]")
+    ax.set_xlabel("time [s]")
+    ax.legend(loc="best", fontsize=8)
+    for ax in axes:
+        _phase_lines(ax, result)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    paths.append(_save(fig, directory / f"{prefix}_timeseries.png"))
+    plt.close(fig)
+    return paths
