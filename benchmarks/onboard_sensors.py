@@ -57,8 +57,15 @@ def main() -> None:
     out["device_set_truth_us"] = _per_call_us(step, n)
     out["driver_read_us"] = _per_call_us(drv.read, n)
 
+    from copterlab.flight.simulate import simulate
+    from copterlab.flight.trajectory import smooth_square
+    from copterlab.flight.vehicle import thesis_vehicle
+    from copterlab.onboard.sim.synthetic import truth_from_flight
+
+    square = truth_from_flight(simulate(thesis_vehicle(), smooth_square()))
+    square.name = "square"
     seeds = (1,) if args.quick else (1, 2, 3)
-    for truth in (hover_truth(), manoeuvre_truth()):
+    for truth in (hover_truth(), manoeuvre_truth(), square):
         for name, cls in (("complementary", ComplementaryFilter), ("ekf", AttitudeEKF)):
             rms, mx = [], []
             t0 = time.perf_counter()
@@ -82,7 +89,7 @@ def main() -> None:
               "driver_read_us"):
         print(f"  {k:28s} {out[k]:8.2f} µs")
     print(f"roll/pitch error through the full chain (worst of {len(seeds)} chips):")
-    for truth in ("hover", "manoeuvre"):
+    for truth in ("hover", "manoeuvre", "square"):
         for name in ("complementary", "ekf"):
             key = f"{truth}_{name}"
             print(f"  {key:24s} RMS {out[key + '_tilt_rms_deg_worst']:.3f}°  "

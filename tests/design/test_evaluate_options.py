@@ -78,11 +78,14 @@ def test_altitude_and_temperature_change_density(catalog, reference):
 
 
 def test_mode_does_not_change_metrics(catalog):
-    # Mode only adds the cannot_hover check (semantics, step 5).
+    # Mode adds the cannot_hover check (semantics, step 5) and, in thesis mode, the
+    # program's K_T = 9.55·K_E[V/rpm], 7.05e-5 above the exact K_T = K_E: currents move by
+    # at most that fraction, so every metric agrees to 2e-4 relative.
     a = evaluate_build(catalog, battery=1, esc=4, motor=3, propeller=30, rotors=4)
     b = evaluate_build(catalog, battery=1, esc=4, motor=3, propeller=30, rotors=4,
                        options=DesignOptions(mode="thesis"))
-    assert a.metrics_dict() == b.metrics_dict()
+    assert a.metrics_dict() == pytest.approx(b.metrics_dict(), rel=2e-4)
+    assert a.metrics_dict() != b.metrics_dict()
 
 
 def test_scalar_and_array_calls_agree(catalog):

@@ -65,13 +65,10 @@ def test_quadrotor_picks_and_published_values(thesis_run, objective):
     assert m["cost_usd"] == pytest.approx(ref["cost"], abs=0.2)
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "the spec's counts come from K_T = 9.55·K_E[V/rpm] (the thesis's rounded factor); "
-    "copterlab.physics.motor uses the exact 60/2π, which moves one marginal set per n "
-    "(two for n = 6) across a limit: 177,529 / 135,919 / 84,988, the same counts as "
-    "one-build evaluation"))
 @pytest.mark.parametrize("n, count", [(3, 177_530), (4, 135_920), (6, 84_990)])
 def test_feasible_counts_of_the_spec(thesis_run, n, count):
+    # spec: "found 135,920 feasible quadrotor sets (177,530 tricopter, 84,990 hexacopter)";
+    # thesis mode uses the thesis's K_T = 9.55·K_E[V/rpm] (DesignOptions.torque_constant_factor)
     assert thesis_run[0].rotors[n].feasible_sets == count
 
 

@@ -19,6 +19,7 @@ from copterlab.physics.constants import (
     BodyDragConstants,
     PropellerConstants,
 )
+from copterlab.physics.motor import THESIS_TORQUE_CONSTANT_FACTOR
 
 MODES = ("thesis", "default")
 """Feasibility semantics: ``"thesis"`` keeps sets that cannot hover (zero payload, pitch,
@@ -143,6 +144,11 @@ class DesignOptions:
     def thesis_mode(self) -> bool:
         """True in thesis mode (sets that cannot hover stay feasible)."""
         return self.mode == "thesis"
+
+    @property
+    def torque_constant_factor(self) -> float:
+        """K_T/K_E in SI: the thesis's rounded 9.55 in thesis mode, exactly 1 otherwise."""
+        return THESIS_TORQUE_CONSTANT_FACTOR if self.thesis_mode else 1.0
 
     @property
     def battery_in_factor(self) -> bool:

@@ -415,7 +415,9 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
     rm = _column(m, "resistance_ohm", "motors")
     ke = np.ascontiguousarray(motor.back_emf_constant(kv, im0, um0, rm), float)
     mot = {
-        "ke": ke, "kt": np.ascontiguousarray(motor.torque_constant(ke), float),
+        "ke": ke,
+        "kt": np.ascontiguousarray(motor.torque_constant(ke, options.torque_constant_factor),
+                                   float),
         "im0": im0, "rm": rm,
         "mass": _column(m, "mass_kg", "motors"), "cost": _column(m, "cost_usd", "motors"),
         "wmax": _column(m, "max_speed_rpm", "motors") * RPM,

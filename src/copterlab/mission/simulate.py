@@ -49,9 +49,10 @@ from copterlab.mission.energy import (
 from copterlab.mission.plan import MissionPlan, MissionSpec, plan_mission
 from copterlab.units import MAH, RPM, WATT_HOUR
 
-MISSION_GAINS = F.DefaultGains(tilt_max_rad=math.radians(60.0))
+MISSION_GAINS = F.DefaultGains(tilt_max_rad=math.radians(60.0), mass_ratio_limits=(0.1, 3.0))
 """Default-controller gains for missions: the flight default with a 60° vector tilt limit
-(range-optimal cruise needs 40-45° of tilt with the thesis drag model)."""
+(range-optimal cruise needs 40-45° of tilt with the thesis drag model) and a hover-thrust
+estimate allowed down to 0.1 × the take-off mass (a released payload can be most of it)."""
 
 
 class MissionStatus(enum.Enum):
@@ -648,13 +649,17 @@ def _wrap(build, plan, energy, rec, summary, status, steps, wall, tol) -> Missio
     phase = plan.phase_at(t_exit)
     st = _STATUS[status]
     if st is MissionStatus.COMPLETED:
-        miss = float(np.linalg.norm(exit_pos))
+        end = np.asarray(plan.trajectory.sample(plan.trajectory.end_time_s).position_e)
+        miss = float(np.linalg.norm(exit_pos - end))
+        at_home = bool(np.linalg.norm(end) < 1e-9)
         if miss > tol:
             st = MissionStatus.NOT_AT_HOME
             reason = (f"the plan ended at {t_exit:.1f} s with the vehicle {miss:.1f} m from its "
-                      f"landing spot (tolerance {tol:g} m)")
-        else:
+                      f"end point (tolerance {tol:g} m)")
+        elif at_home:
             reason = f"landed at home at {t_exit:.1f} s"
+        else:
+            reason = f"reached the end of the plan at {t_exit:.1f} s"
     else:
         where = f"at {t_exit:.1f} s, {home_dist:.0f} m from home ({phase})"
         reason = {

@@ -321,7 +321,8 @@ class FlightControllerConfig:
     position_divider : int
         Position loop every this many ticks (250 Hz / 2 = 125 Hz).
     gyro_range_dps, accel_range_g, dlpf_hz : int
-        MPU6050 configuration (±1000 °/s so that a tumble is still measured, ±8 g, 42 Hz).
+        MPU6050 configuration (±2000 °/s so that a tumble or a hit is still measured
+        and the tilt failsafe sees it, ±8 g, 42 Hz DLPF).
     calibration_samples : int
         Samples averaged at rest for the gyro bias and accelerometer offset (appendix H:
         2000), one per tick, with the vehicle standing level.
@@ -356,7 +357,7 @@ class FlightControllerConfig:
     gains: DefaultGains = field(default_factory=_onboard_gains)
     loop_rate_hz: float = 250.0
     position_divider: int = 2
-    gyro_range_dps: int = 1000
+    gyro_range_dps: int = 2000
     accel_range_g: int = 8
     dlpf_hz: int = 42
     calibration_samples: int = 2000

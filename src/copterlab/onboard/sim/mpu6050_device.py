@@ -298,6 +298,7 @@ class SimMPU6050:
         if temperature_c is not None:
             self.temperature_c = float(temperature_c)
         dt = 0.0
+        first_timed = time_s is not None and self.time_s is None
         if time_s is not None:
             if self.time_s is not None:
                 dt = float(time_s) - self.time_s
@@ -305,7 +306,7 @@ class SimMPU6050:
                     raise ValueError(f"SimMPU6050.set_truth: time went backwards "
                                      f"({self.time_s} s → {time_s} s)")
             self.time_s = float(time_s)
-        if time_s is None or not self._primed:
+        if time_s is None or first_timed or not self._primed:
             if not self.asleep:
                 self._prime()
             return

@@ -1,0 +1,71 @@
+"""The motor/ESC/battery chain in the loop against the design model (eqs 3.12-3.18)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from copterlab.mission.energy import EnergyParameters, battery_state
+from copterlab.units import RPM
+
+
+@pytest.fixture(scope="module")
+def energy(best_quad):
+    return EnergyParameters.from_build(best_quad)
+
+
+def test_without_sag_the_chain_is_the_design_hover_chain(best_quad, energy):
+    # σ = U_e0/U_b (the design model's ESC): the battery current at the hover speed is the
+    # design's hover current I_b = 8.2514 A, identical equations, rel 1e-12
+    e = dataclasses.replace(energy, esc_at_terminal_voltage=False)
+    w = best_quad.design.hover_speed_rpm * RPM
+    st = battery_state(e, [w] * 4)
+    assert st["battery_current_a"] == pytest.approx(best_quad.hover_current_a, rel=1e-12)
+    assert best_quad.hover_current_a == pytest.approx(8.2514, abs=1e-4)
+
+
+def test_with_sag_the_esc_power_is_conserved(best_quad, energy):
+    # power balance: U_t·(I_b − I_other) = Σ U_e0·I_m = U_b·(I_b,design − I_other), and
+    # U_t = U_b − I_b·R_b (eq 3.17); rel 1e-9 (fixed point converged)
+    w = best_quad.design.hover_speed_rpm * RPM
+    st = battery_state(energy, [w] * 4)
+    i_other = energy.other_current_a
+    u_b = energy.battery_voltage_v
+    lhs = st["terminal_voltage_v"] * (st["battery_current_a"] - i_other)
+    rhs = u_b * (best_quad.hover_current_a - i_other)
+    assert lhs == pytest.approx(rhs, rel=1e-9)
+    assert st["terminal_voltage_v"] == pytest.approx(
+        u_b - st["battery_current_a"] * energy.battery_resistance_ohm, rel=1e-12)
+    # sag raises the current by about R_b·I_b/U_b ≈ 0.9 %
+    assert 1.0 < st["battery_current_a"] / best_quad.hover_current_a < 1.02
+
+
+def test_shaft_power_is_torque_times_speed(best_quad, energy):
+    # Σ M·ω with M = c_M·ω² (the flight model's rotor torque), rel 1e-12
+    w = np.array([700.0, 800.0, 900.0, 1000.0])
+    st = battery_state(energy, w)
+    assert st["shaft_power_w"] == pytest.approx(
+        float(np.sum(best_quad.vehicle.torque_coefficient_nm_s2 * w**3)), rel=1e-12)
+
+
+def test_available_speed_falls_with_the_voltage(best_quad, energy):
+    # at rest (I_b = I_other + no-load currents) the available speed is the full-throttle
+    # speed at a voltage just below U_b; a larger load sags the voltage and lowers it
+    low = battery_state(energy, [100.0] * 4)
+    high = battery_state(energy, [1500.0] * 4)
+    assert high["terminal_voltage_v"] < low["terminal_voltage_v"] < energy.battery_voltage_v
+    assert high["available_speed_rad_s"] < low["available_speed_rad_s"]
+    assert low["available_speed_rad_s"] < best_quad.full_throttle_speed_rad_s
+
+
+def test_stopped_rotors_draw_the_no_load_chain(energy):
+    # ω = 0: I_m = I_m0, U_e0 = (R_m + R_e)·I_m0 (eqs 3.12-3.13); I_b = n·σ·I_m0 + I_other
+    st = battery_state(energy, [0.0] * 4)
+    im0 = energy.no_load_current_a
+    ue0 = (energy.motor_resistance_ohm + energy.esc_resistance_ohm) * im0
+    expected = 4 * ue0 / st["terminal_voltage_v"] * im0 + energy.other_current_a
+    assert st["battery_current_a"] == pytest.approx(expected, rel=1e-9)
+    assert st["shaft_power_w"] == 0.0
+    # negative speeds count as stopped (no NaN, no negative power)
+    neg = battery_state(energy, [-50.0] * 4)
+    assert neg["battery_current_a"] == pytest.approx(st["battery_current_a"], rel=1e-12)
