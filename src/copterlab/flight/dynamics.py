@@ -205,7 +205,7 @@ def lag_factors(p, dt):
     return ah, ah * ah
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
     """Exact first-order lag of each rotor over one step with the command held:
     ω(τ) = ω_c + (ω_0 − ω_c)·e^(−τ/T_m) (``ah``, ``af`` from :func:`lag_factors`).
@@ -238,7 +238,7 @@ def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
     return f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _rk4_full(s, w_cmd, p, M, n, dt, ah, af):
     """RK4 step of the full model written on scalars (the simulator's hot path)."""
     f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1 = _rotor_wrenches(s, w_cmd, p, M, n, ah, af)
@@ -331,7 +331,7 @@ def _rk4_linear(s, w_cmd, p, M, n, dt, ah, af, work):
         s[i] += d6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def rk4_step(model, s, w_cmd, p, M, n, dt, ah, af, work):
     """One step of length ``dt`` [s] in place, rotor commands held.
 

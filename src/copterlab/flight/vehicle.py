@@ -199,7 +199,10 @@ class Vehicle:
         return dataclasses.replace(self, mass_kg=self.mass_kg + float(payload_kg))
 
     def replace(self, **changes) -> Vehicle:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again). Changing ``n_rotors``
+        without giving ``spin`` resets the spin directions to the alternating default."""
+        if "n_rotors" in changes and "spin" not in changes:
+            changes["spin"] = None
         return dataclasses.replace(self, **changes)
 
 

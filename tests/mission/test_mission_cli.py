@@ -1,0 +1,61 @@
+"""``copterlab mission``: JSON keys, plots, the radius search and bad input."""
+
+import json
+
+from typer.testing import CliRunner
+
+from copterlab.cli import app
+
+BUILD = "rotors=4,battery=32,esc=1,motor=37,propeller=20"
+KEYS = {"completed", "reason", "flight_time_s", "energy_wh", "charge_used_mah",
+        "reserve_fraction", "min_voltage_v", "max_tracking_error_m"}
+
+
+def test_mission_json_and_plots(tmp_path):
+    out = tmp_path / "m.json"
+    plots = tmp_path / "plots"
+    r = CliRunner().invoke(app, ["mission", "--build", BUILD, "--payload-kg", "1",
+                                 "--distance-m", "300", "--wind-m-s", "2", "--plots",
+                                 str(plots), "--json", str(out)])
+    assert r.exit_code == 0, r.output
+    d = json.loads(out.read_text())
+    assert KEYS <= set(d)
+    assert d["completed"] is True
+    assert 0.0 < d["reserve_fraction"] < 1.0
+    # the wind blows from the destination (north): towards −y
+    assert d["wind_e_m_s"][1] < 0.0
+    for name in ("mission_path.png", "mission_timeseries.png"):
+        assert (plots / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "completed" in r.output
+
+
+def test_mission_beyond_range_reports_the_reason(tmp_path):
+    out = tmp_path / "m.json"
+    r = CliRunner().invoke(app, ["mission", "--build", BUILD, "--payload-kg", "1",
+                                 "--distance-m", "2500", "--json", str(out)])
+    assert r.exit_code == 0, r.output
+    d = json.loads(out.read_text())
+    assert d["completed"] is False
+    assert d["reason"].startswith("battery reached minimum charge at")
+    assert "m from home" in d["reason"]
+
+
+def test_mission_max_radius(tmp_path):
+    out = tmp_path / "r.json"
+    r = CliRunner().invoke(app, ["mission", "--build", BUILD, "--max-radius", "--payload-kg",
+                                 "1", "--tolerance-m", "200", "--json", str(out)])
+    assert r.exit_code == 0, r.output
+    d = json.loads(out.read_text())
+    assert d["radius_m"] > 0 and d["failed_radius_m"] - d["radius_m"] <= 200
+    assert d["static"]["delivery_m"] > d["radius_m"]
+    assert "static estimate" in r.output
+
+
+def test_mission_bad_build_exits_2():
+    r = CliRunner().invoke(app, ["mission", "--build", "battery=32,esc=1,motor=37"])
+    assert r.exit_code == 2
+    assert "missing propeller" in r.output
+    r = CliRunner().invoke(app, ["mission", "--build", "rotors=3,battery=32,esc=1,motor=37,"
+                                                       "propeller=20"])
+    assert r.exit_code == 2
+    assert "even number of rotors" in r.output
