@@ -266,8 +266,12 @@ def test_interrupt_keeps_what_is_done():
     assert sum(r.rejected_by_check.values()) + r.feasible_sets == r.evaluated_sets
     assert 4 not in part.rotors
     assert calls[-1][0] == r.evaluated_sets
-    # The partial counts are those of the first sets in loop order.
+    # The partial counts are those of the first sets in loop order; the picks, P included,
+    # are over the sets done.
     assert r.feasible_sets <= full.rotors[3].feasible_sets
+    assert r.feasible_sets > 0 and r.best[CRITERION] is not None
+    assert r.best["max_distance"].metrics["max_distance_m"] <= (
+        full.rotors[3].best["max_distance"].metrics["max_distance_m"])
 
 
 def test_progress_reaches_the_total():

@@ -86,42 +86,57 @@ def test_counts_add_up(thesis_run, n):
 def test_counts_per_check_equal_one_build_evaluation_for_battery_32():
     # Every set with battery 32 (81,700 per n) through evaluate_sets: the same first
     # failing check for every set, hence the same counts.
+    # (in default mode battery 32 has sets that cannot hover, so check 8 is exercised)
     cat = Catalog(CATALOG.propellers, CATALOG.motors, CATALOG.escs,
                   CATALOG.batteries.loc[[32]], "battery 32")
     e, m, p = (np.asarray(getattr(cat, t).index) for t in ("escs", "motors", "propellers"))
-    for n in (4, 6):
+    # n = 4 in thesis mode, n = 6 in default mode (check 8, cannot_hover, counted too)
+    for n, options in ((4, THESIS), (6, DesignOptions())):
         arrays = evaluate_sets(cat, 32, e[:, None, None], m[None, :, None], p[None, None, :], n,
-                               THESIS)
+                               options)
         first = arrays.first_failed_check()
-        r = search(cat, rotors=[n], options=THESIS, pareto=None).rotors[n]
+        r = search(cat, rotors=[n], options=options, pareto=None).rotors[n]
         for c, name in enumerate(CHECK_NAMES):
             assert r.rejected_by_check[name] == int((first == c).sum()), (n, name)
         assert r.feasible_sets == int((first == -1).sum())
 
 
 def test_metrics_and_feasibility_equal_evaluate_build_on_random_sets(thesis_run):
+    # 200 random feasible sets and 200 random sets of the whole product: feasibility and
+    # every metric against one-build evaluation (evaluate_sets for all 400, evaluate_build
+    # for 60 of them), rel 1e-9 (docs/design-model.md).
     table = thesis_run[1].set_index(["rotors", "battery", "esc", "motor", "propeller"])
     rng = np.random.default_rng(20261213)
     feasible_keys = table.index.to_numpy()
-    # 150 random feasible sets and 150 random sets of the whole product
-    picks = [feasible_keys[i] for i in rng.choice(len(feasible_keys), 150, replace=False)]
-    for _ in range(150):
+    picks = [tuple(int(x) for x in feasible_keys[i])
+             for i in rng.choice(len(feasible_keys), 200, replace=False)]
+    for _ in range(200):
         picks.append((int(rng.choice([3, 4, 6])), int(rng.integers(1, 37)),
                       int(rng.integers(1, 39)), int(rng.integers(1, 51)),
                       int(rng.integers(1, 44))))
-    n_feasible = 0
-    for n, b, e, m, p in picks:
-        build = evaluate_build(CATALOG, b, e, m, p, n, THESIS)
-        key = (n, b, e, m, p)
-        assert build.feasible == (key in table.index), key
-        if build.feasible:
-            n_feasible += 1
+    keys = np.array(picks)
+    arrays = evaluate_sets(CATALOG, keys[:, 1], keys[:, 2], keys[:, 3], keys[:, 4], keys[:, 0],
+                           THESIS)
+    metrics = arrays.metrics()
+    in_search = np.array([key in table.index for key in picks])
+    assert np.array_equal(np.asarray(arrays.feasible), in_search)
+    assert in_search.sum() >= 200
+    for q, key in enumerate(picks):
+        if in_search[q]:
             row = table.loc[key]
+            for name in METRIC_NAMES:
+                assert row[name] == pytest.approx(float(metrics[name][q]), rel=1e-9,
+                                                  abs=1e-12), (key, name)
+    for q in list(range(0, 400, 7))[:60]:
+        key = picks[q]
+        build = evaluate_build(CATALOG, *key[1:], key[0], THESIS)
+        assert build.feasible == in_search[q], key
+        if build.feasible:
             expected = build.metrics_dict()
+            row = table.loc[key]
             for name in METRIC_NAMES:
                 assert row[name] == pytest.approx(expected[name], rel=1e-9, abs=1e-12), \
                     (key, name)
-    assert n_feasible >= 150
 
 
 def test_fast_theta_search_equals_linear_scan_on_every_thesis_set(thesis_run, tmp_path):
@@ -155,8 +170,9 @@ def test_flight_distance_is_unimodal_on_the_grid(thesis_run):
         params = build_parameters(CATALOG, row.battery, row.esc, row.motor, row.propeller,
                                   row.rotors, THESIS)
         kmax = int(math.floor(row.max_pitch_rad / 0.01 + 1e-12))
-        z = np.array([float(np.asarray(distance_at_pitch(params, k * 0.01, THESIS)[0]))
-                      for k in range(kmax + 1)])
+        z = np.asarray(distance_at_pitch(params, np.arange(kmax + 1) * 0.01, THESIS)[0],
+                       dtype=float).ravel()
+        assert len(z) == kmax + 1
         top = int(np.argmax(z))
         assert np.all(np.diff(z[: top + 1]) > 0)
         assert np.all(np.diff(z[top:]) <= 0)

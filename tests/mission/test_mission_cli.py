@@ -2,6 +2,7 @@
 
 import json
 
+import pytest
 from typer.testing import CliRunner
 
 from copterlab.cli import app
@@ -59,3 +60,15 @@ def test_mission_bad_build_exits_2():
                                                        "propeller=20"])
     assert r.exit_code == 2
     assert "even number of rotors" in r.output
+
+
+def test_mission_range_check(tmp_path):
+    out = tmp_path / "r.json"
+    r = CliRunner().invoke(app, ["mission", "--build", BUILD, "--range-check", "--payload-kg",
+                                 "0", "--json", str(out)])
+    assert r.exit_code == 0, r.output
+    d = json.loads(out.read_text())
+    assert KEYS <= set(d)
+    # design Z_max 5484.6 m (spec table 5484.84 m), flown within 3 % (sag)
+    assert d["design_max_distance_m"] == pytest.approx(5484.61, abs=0.01)
+    assert 0.97 < d["range_ratio"] < 1.0

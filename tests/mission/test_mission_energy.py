@@ -69,3 +69,21 @@ def test_stopped_rotors_draw_the_no_load_chain(energy):
     # negative speeds count as stopped (no NaN, no negative power)
     neg = battery_state(energy, [-50.0] * 4)
     assert neg["battery_current_a"] == pytest.approx(st["battery_current_a"], rel=1e-12)
+
+
+def test_sagged_full_throttle(best_quad, energy):
+    from copterlab.mission.energy import sagged_full_throttle
+
+    s = sagged_full_throttle(energy, 4)
+    # self-consistent: U_t = U_b − I_b·R_b (eq 3.17) at the full-throttle current, rel 1e-9
+    assert s.terminal_voltage_v == pytest.approx(
+        energy.battery_voltage_v - s.battery_current_a * energy.battery_resistance_ohm, rel=1e-9)
+    # without internal resistance it is the design's full throttle: payload 4.798 kg (spec
+    # table), rel 1e-9
+    ideal = sagged_full_throttle(dataclasses.replace(energy, battery_resistance_ohm=0.0), 4)
+    g = best_quad.options.gravity_m_s2
+    assert ideal.payload_kg(4, best_quad.mass_kg, g) == pytest.approx(
+        best_quad.design.payload_kg, rel=1e-9)
+    # with R_b = 16 mΩ at ≈ 107 A the voltage sags ≈ 1.7 V and the payload drops to ≈ 3.74 kg
+    assert s.payload_kg(4, best_quad.mass_kg, g) == pytest.approx(3.74, abs=0.01)
+    assert s.speed_rad_s < best_quad.full_throttle_speed_rad_s

@@ -19,9 +19,7 @@ def _phase(result, name):
 
 
 def _phase_energy_wh(result, name):
-    p = _phase(result, name)
-    e = np.interp([p.start_s, p.end_s], result.time_s, result.energy_wh)
-    return e[1] - e[0]
+    return {p["name"]: p for p in result.phase_summary()}[name]["energy_wh"]
 
 
 @pytest.fixture(scope="module")
@@ -55,6 +53,14 @@ def test_mission_inside_the_range_completes_with_its_reserve(best_quad, inside):
     # tracking stays within ~1 m (the accelerations of the cruise legs)
     assert inside.max_tracking_error_m < 2.0
     assert inside.min_voltage_v < best_quad.battery_voltage_v
+    # the phases partition the flight: their charges add up to the total, up to the < 10 ms
+    # between the plan's end and the last position-loop instant (rel 1e-4)
+    phases = inside.phase_summary()
+    assert [p["name"] for p in phases][0] == "takeoff"
+    assert sum(p["charge_mah"] for p in phases) == pytest.approx(inside.charge_total_mah,
+                                                                rel=1e-4)
+    df = inside.to_dataframe()
+    assert len(df) == len(inside.time_s) and "terminal_voltage_v" in df.columns
 
 
 def test_mission_beyond_the_range_stops_with_reason_time_and_place(best_quad, beyond):
@@ -97,7 +103,8 @@ def test_steady_cruise_matches_the_design_speed_at_its_tilt(best_quad, inside):
     # steady tilt of eq 3.33 at that speed (same drag model in flight): within 0.05°
     t = inside.time_s
     p = _phase(inside, "cruise_out")
-    mid = (t > p.start_s + 0.4 * (p.end_s - p.start_s)) & (t < p.start_s + 0.6 * (p.end_s - p.start_s))
+    span = p.end_s - p.start_s
+    mid = (t > p.start_s + 0.4 * span) & (t < p.start_s + 0.6 * span)
     speed = np.linalg.norm(inside.velocity_e[mid, :2], axis=1).mean()
     assert speed == pytest.approx(inside.plan.cruise_speed_out_m_s, rel=1e-4)
     expected = steady_tilt(best_quad, best_quad.mass_kg + 1.0, speed)
@@ -144,6 +151,10 @@ def test_plan_phases_in_order_and_release_inside_the_hold():
     # the destination at bearing 0 is due north (ENU: +y)
     mid = plan.trajectory.sample(hold.start_s)
     assert mid.position_e == pytest.approx([0.0, 500.0, spec.release_altitude_m], abs=1e-6)
+    # bearing 90° is due east (+x)
+    east = plan_mission(MissionSpec(distance_m=500.0, bearing_deg=90.0), 8.0)
+    p = east.trajectory.sample(east.phases[3].start_s).position_e
+    assert p == pytest.approx([500.0, 0.0, spec.release_altitude_m], abs=1e-6)
     # speed profile: the cruise speed is reached and never exceeded
     t = np.linspace(0, plan.duration_s, 20001)
     v = np.linalg.norm(plan.trajectory.sample(t).velocity_e[:, :2], axis=1)
@@ -160,3 +171,13 @@ def test_plan_phases_in_order_and_release_inside_the_hold():
 def test_bad_mission_spec(field, value, message):
     with pytest.raises(CopterlabError, match=message):
         MissionSpec(**{field: value})
+
+
+def test_payload_above_the_sagged_lift_cannot_take_off(best_quad):
+    # 4.5 kg is below the design's 4.80 kg maximum payload but above the 3.74 kg that full
+    # throttle lifts once the battery sags (energy.sagged_full_throttle): no take-off
+    r = simulate_mission(best_quad, MissionSpec(distance_m=200.0, payload_kg=4.5))
+    assert r.status is MissionStatus.CRASHED_GROUND
+    assert r.phase == "takeoff"
+    assert "voltage sag" in r.reason
+    assert r.min_voltage_v < best_quad.battery_voltage_v - 1.0

@@ -50,3 +50,22 @@ def test_radius_by_simulation_brackets_the_verdict(best_quad):
 def test_radius_search_refuses_waypoints(best_quad):
     with pytest.raises(CopterlabError, match="waypoints"):
         max_radius(best_quad, 1.0, MissionSpec(waypoints_e=((0.0, 100.0),)))
+
+
+def test_design_range_checked_by_flight(best_quad):
+    import dataclasses
+
+    from copterlab.mission.energy import EnergyParameters
+    from copterlab.mission.radius import range_by_flight
+
+    # a straight cruise at V(θ_Z) = 6.48 m/s from hover until the minimum charge flies the
+    # design's Z_max = 5484.6 m: with the design's ESC (no sag in σ) within 1 % (measured
+    # −0.2 %, the acceleration at the start), with the sagging terminal voltage within 3 %
+    # (measured −1.5 %: +1.1 % current from R_b·I_b/U_t)
+    ideal = range_by_flight(best_quad, 0.0, energy=dataclasses.replace(
+        EnergyParameters.from_build(best_quad), esc_at_terminal_voltage=False))
+    assert ideal.flown_distance_m == pytest.approx(ideal.static.max_distance_m, rel=0.01)
+    assert ideal.mean_current_a == pytest.approx(ideal.static.battery_current_a, rel=0.005)
+    sag = range_by_flight(best_quad, 0.0)
+    assert sag.flown_distance_m == pytest.approx(sag.static.max_distance_m, rel=0.03)
+    assert sag.flown_distance_m < ideal.flown_distance_m

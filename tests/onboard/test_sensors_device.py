@@ -50,11 +50,12 @@ def record(dev, drv, n, dt, f=LEVEL, w=ZERO, t0=0.0, temperature_c=None):
 def test_white_noise_matches_the_datasheet_density(dlpf_hz):
     # σ = N·√(π/2·f_c) for white noise of one-sided density N through a first-order
     # low-pass of bandwidth f_c (its equivalent noise bandwidth is π/2·f_c).
-    # N: 0.005 °/s/√Hz (gyro), 400 µg/√Hz (accel). 40 000 samples 2 ms apart, correlation
-    # time ≤ 3.8 ms: the σ estimate is good to a few %, 8 % tolerance.
+    # N: 0.005 °/s/√Hz (gyro), 400 µg/√Hz (accel). 15 000 samples 2 ms apart, correlation
+    # time ≤ 3.8 ms (ρ ≤ 0.59): about 7000 independent samples, so the σ estimate is good
+    # to ~1 %; 8 % tolerance.
     dev, drv = chip(MPU6050Imperfections.noise_only(), gyro_range_dps=250, accel_range_g=2,
                     dlpf_hz=dlpf_hz, sample_rate_hz=500)
-    acc, gyr = record(dev, drv, 40000, 0.002)
+    acc, gyr = record(dev, drv, 15000, 0.002)
     bw_a, bw_g = reg.DLPF_TABLE[reg.DLPF_CFG_FOR_GYRO_BANDWIDTH_HZ[dlpf_hz]][0::2][:2]
     sigma_g = 0.005 * DEG * math.sqrt(math.pi / 2 * bw_g)
     sigma_a = 400e-6 * GRAVITY * math.sqrt(math.pi / 2 * bw_a)
@@ -200,3 +201,24 @@ def test_sitl_rig_feeds_the_chip_from_simulator_state():
     s = rig.driver.read()
     assert s.accel_mps2 == pytest.approx(R.T @ (a_e + [0, 0, GRAVITY]), abs=GRAVITY / 4096)
     assert s.gyro_rad_s == pytest.approx((0.1, 0.0, -0.2), abs=DEG / 65.5)
+
+
+def test_truth_from_states_matches_the_specific_force_closed_form():
+    from copterlab.onboard.sim.synthetic import truth_from_states
+
+    e = np.array([[0.0, 0.0, 0.0], [10 * DEG, -20 * DEG, 0.5]])
+    R = euler_zxy_to_matrix(e)
+    a = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, -GRAVITY]])  # rest; free fall plus a push
+    tr = truth_from_states([0.0, 0.001], R, a, np.zeros((2, 3)))
+    assert tr.specific_force_b[0] == pytest.approx(LEVEL)
+    assert tr.specific_force_b[1] == pytest.approx(R[1].T @ np.array([1.0, 2.0, 0.0]))
+    assert tr.euler == pytest.approx(e, abs=1e-12)
+
+
+def test_advance_lets_time_pass_with_the_truth_held():
+    dev, drv = chip(MPU6050Imperfections.ideal(), dlpf_hz=42, gyro_range_dps=250)
+    dev.set_truth(LEVEL, ZERO, time_s=0.0)
+    dev.set_truth(LEVEL, (1.0, 0.0, 0.0), time_s=0.001)
+    dev.advance(0.009)  # 10 ms after the step in total
+    expected = 1.0 - math.exp(-2 * math.pi * 42 * 0.001) * math.exp(-2 * math.pi * 42 * 0.009)
+    assert drv.read().gyro_rad_s[0] == pytest.approx(expected, abs=DEG / 131)

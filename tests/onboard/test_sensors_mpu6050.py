@@ -7,6 +7,8 @@ Reference: InvenSense "MPU-6000 and MPU-6050 Register Map and Descriptions" rev 
 import math
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from copterlab.errors import CopterlabError
 from copterlab.onboard import mpu6050 as reg
@@ -279,3 +281,25 @@ def test_sample_rate_divider_with_the_filter_off():
     assert drv.sample_rate_hz == 1000.0
     assert drv.dlpf_delay_s == pytest.approx(0.98e-3)
     assert math.isclose(drv.accel_range_mps2, 8 * GRAVITY)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(-32768, 32767), min_size=7, max_size=7))
+def test_decode_burst_inverts_big_endian_packing(values):
+    # high byte first, two's complement (register map §4.17-4.19)
+    data = b"".join(((v >> 8) & 0xFF).to_bytes(1, "big") + (v & 0xFF).to_bytes(1, "big")
+                    for v in values)
+    assert decode_burst(data) == tuple(values)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(-70.0, 70.0), min_size=3, max_size=3),
+       st.lists(st.floats(-8.0, 8.0), min_size=3, max_size=3))
+def test_ideal_chip_round_trip_is_within_half_an_lsb(f, w):
+    # inside ±8 g and ±500 °/s (8.7 rad/s): only rounding to the LSB remains
+    _, _, dev, drv = rig(reset=False)
+    drv.initialize()
+    dev.set_truth(f, w)
+    s = drv.read()
+    assert s.accel_mps2 == pytest.approx(f, abs=0.5 * GRAVITY / 4096 + 1e-12)
+    assert s.gyro_rad_s == pytest.approx(w, abs=0.5 * DEG / 65.5 + 1e-12)

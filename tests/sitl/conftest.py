@@ -29,12 +29,15 @@ def make_sitl(seed: int = 1, params: dict | None = None, **kw) -> Sitl:
 
 
 def fly_to_mission(sitl: Sitl, mission: str = "hover", hover_s: float = 60.0,
-                   timeout_s: float = 30.0) -> Pilot:
-    """Calibrate, arm, take off to ALTITUDE_M and start the mission (returns the pilot)."""
+                   timeout_s: float = 30.0, each_tick=None) -> Pilot:
+    """Calibrate, arm, take off to ALTITUDE_M and start the mission (returns the pilot);
+    ``each_tick(sitl)`` runs before every tick (e.g. a ground station's heartbeat)."""
     sitl.fc.load_mission(mission_for(mission, hover_s=hover_s))
     pilot = Pilot(sitl, ALTITUDE_M)
 
     def started(s):
+        if each_tick is not None:
+            each_tick(s)
         pilot.update()
         return s.fc.mission_started_s is not None
 

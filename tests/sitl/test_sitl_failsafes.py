@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 import pytest
-from conftest import ALTITUDE_M, fly_to_mission
 
+from conftest import ALTITUDE_M, fly_to_mission
 from copterlab.onboard.modes import FlightState
 from copterlab.onboard.telemetry import mavlink2_connection, mavlink2_module
 
@@ -95,7 +95,7 @@ def test_lost_ground_station_link_returns_home(sitl_factory):
             return False
 
         sitl.run_until(heartbeat, 0.5)
-        pilot = fly_to_mission(sitl, "square")
+        pilot = fly_to_mission(sitl, "square", each_tick=heartbeat)
         wall = time.monotonic()
         sitl.run_until(lambda s: heartbeat(s) or s.time_s > s.fc.mission_started_s + 5.0, 6.0)
         assert sitl.fc.link.stats.gcs_heartbeats > 10
@@ -136,7 +136,7 @@ def test_implausible_imu_data_in_flight_cuts_the_motors(sitl_factory):
     t0 = sitl.time_s
     sitl.inject_imu_stuck()
     assert _run_until_state(sitl, FlightState.EMERGENCY_STOP, 0.5)
-    t_cut = _event_time(sitl, "implausible", t0 + 1e-3)
+    t_cut = _event_time(sitl, "IMU data implausible", t0)
     assert any(e.event == "IMU sample implausible" for e in sitl.events)
     assert sitl.fc.n_imu_implausible > 0
     _spin_down_checks(sitl, t_cut)

@@ -226,8 +226,15 @@ def design(
             console.print(_rotor_table(r, options.mode))
             console.print(_rejections(r), highlight=False)
             if r.pareto:
-                console.print(f"Pareto front ({', '.join(str(o) for o in result.pareto_objectives)}"
-                              f"): {len(r.pareto)} sets", highlight=False)
+                axes = ", ".join(str(o) for o in result.pareto_objectives)
+                if len(r.pareto) <= 25:
+                    first = result.pareto_objectives[0].metric
+                    console.print(_sets_table(
+                        f"Pareto front ({axes}): {len(r.pareto)} sets, by {first}",
+                        sorted(r.pareto, key=lambda s, _m=first: s.metrics[_m])))
+                else:
+                    console.print(f"Pareto front ({axes}): {len(r.pareto)} sets (listed in "
+                                  f"--json and --out)", highlight=False)
             if r.top:
                 console.print(_sets_table(f"top {len(r.top)} by {by}", r.top))
         total = sum(r.evaluated_sets for r in result.rotors.values())

@@ -79,6 +79,9 @@ def mission(
     max_radius: Annotated[bool, typer.Option(
         "--max-radius", help="Find the largest delivery distance by repeated simulation.")]
         = False,
+    range_check: Annotated[bool, typer.Option(
+        "--range-check", help="Fly the design's range Z_max (straight cruise at V(θ_Z) "
+                              "with the payload kept on board) and compare.")] = False,
     tolerance_m: Annotated[float, typer.Option("--tolerance-m",
                                                help="Radius search tolerance [m].")] = 10.0,
     design_mode: Annotated[DesignMode, typer.Option("--design-mode",
@@ -119,6 +122,12 @@ def mission(
                    f"{bv.hover_current_a:.2f} A, full throttle "
                    f"{bv.full_throttle_speed_rad_s * 60 / (2 * math.pi):,.0f} rpm, payload "
                    f"{bv.design.payload_kg:.3f} kg, Z_max {bv.design.max_distance_m:,.0f} m")
+        from copterlab.mission.energy import EnergyParameters, sagged_full_throttle
+
+        sag = sagged_full_throttle(EnergyParameters.from_build(bv), bv.rotors)
+        typer.echo(f"  with battery sag at full throttle ({sag.battery_current_a:.0f} A, "
+                   f"{sag.terminal_voltage_v:.2f} V): payload "
+                   f"{sag.payload_kg(bv.rotors, bv.mass_kg, options.gravity_m_s2):.3f} kg")
         wind = (0.0, 0.0, 0.0)
         if wind_m_s:
             frm = bearing_deg if wind_from_deg is None else wind_from_deg
@@ -127,6 +136,24 @@ def mission(
         spec = MissionSpec(distance_m=distance_m, bearing_deg=bearing_deg,
                            payload_kg=payload_kg, cruise_altitude_m=cruise_altitude_m,
                            cruise_speed_m_s=cruise_speed_m_s, wind_e=wind)
+        if range_check:
+            from copterlab.mission.radius import range_by_flight
+
+            rc = range_by_flight(bv, payload_kg, cruise_altitude_m)
+            typer.echo(f"range with {payload_kg:g} kg on board: flown {rc.flown_distance_m:,.0f} m "
+                       f"in {rc.flown_time_s:.0f} s at {rc.static.speed_m_s:.2f} m/s; design "
+                       f"Z_max {rc.static.max_distance_m:,.0f} m ({100 * (rc.ratio - 1):+.1f} %), "
+                       f"mean current {rc.mean_current_a:.2f} A vs design "
+                       f"{rc.static.battery_current_a:.2f} A")
+            if plots is not None:
+                for p in rc.result.plot(plots, prefix="mission_range"):
+                    typer.echo(f"  wrote {p}")
+            if json_path is not None:
+                d = rc.result.to_dict()
+                d.update(design_max_distance_m=rc.static.max_distance_m,
+                         flown_distance_m=rc.flown_distance_m, range_ratio=rc.ratio)
+                _write_json(json_path, d)
+            return
         if max_radius:
             from rich.progress import Progress
 
@@ -170,6 +197,10 @@ def mission(
                    f"{d['max_tracking_error_m']:.2f} m, altitude error after the release "
                    f"{d['release_max_altitude_error_m']:.2f} m, cruise "
                    f"{d['cruise_speed_out_m_s']:.2f}/{d['cruise_speed_back_m_s']:.2f} m/s")
+        for ph in d["phases"]:
+            typer.echo(f"    {ph['name']:<12} {ph['start_s']:7.1f}-{ph['end_s']:7.1f} s "
+                       f"{ph['energy_wh']:6.2f} Wh {ph['charge_mah']:6.0f} mAh "
+                       f"{ph['mean_current_a']:6.2f} A")
         typer.echo(f"  {r.steps:,} plant steps in {r.sim_time_s:.2f} s")
         if plots is not None:
             for p in r.plot(plots):

@@ -450,43 +450,6 @@ def search_blocks(
 
 
 @numba.njit(cache=True, error_model="numpy")
-def pareto_mask(values, order):
-    """Non-dominated rows of ``values`` (n, d), every column to be maximised.
-
-    A row is dominated when another row is ≥ in every column and > in at least one; equal
-    rows do not dominate each other (all copies stay). ``order`` visits the rows in
-    lexicographically descending order, so a dominating row always comes before the rows it
-    dominates and each row need only be compared with the front found so far (dominance is
-    transitive). O(n·f) with f the front size.
-    """
-    n, d = values.shape
-    front = np.empty(n, dtype=np.int64)
-    nf = 0
-    keep = np.zeros(n, dtype=np.bool_)
-    for a in range(n):
-        p = order[a]
-        dominated = False
-        for f in range(nf):
-            q = front[f]
-            ge = True
-            gt = False
-            for c in range(d):
-                if values[q, c] < values[p, c]:
-                    ge = False
-                    break
-                if values[q, c] > values[p, c]:
-                    gt = True
-            if ge and gt:
-                dominated = True
-                break
-        if not dominated:
-            front[nf] = p
-            nf += 1
-            keep[p] = True
-    return keep
-
-
-@numba.njit(cache=True, error_model="numpy")
 def full_throttle_table(group_voltage, group_resistance, p_d, p_cm, m_ke, m_kt, m_im0, m_rm,
                         rho):
     """Full-throttle speed, torque and motor current (step 2) for every battery voltage
@@ -545,3 +508,73 @@ def criterion_values(rows, weights, maxima, columns, cost_term):
             acc += coeff[q] * rows[i, columns[q]]
         out[i] = acc
     return out
+
+
+@numba.njit(cache=True)
+def pareto_insert(rows, row_index, start, columns, signs, front_values, front_index,
+                  front_rows, n_front):
+    """Merge ``rows[start:]`` into a Pareto front kept in ``front_*[:n_front]``.
+
+    Objective c of a row is ``signs[c]·rows[i, columns[c]]`` (every objective maximised). A
+    row enters when no front member dominates it (≥ in every objective, > in one); members
+    it dominates leave. Equal rows do not dominate each other (all copies stay). The
+    result does not depend on the order of the rows.
+
+    Returns
+    -------
+    (n_front, next_row) : the front size, and the first row not merged (``len(rows)`` when
+    done; less when the front arrays are full: enlarge them and call again from there).
+    """
+    d = columns.shape[0]
+    cap = front_values.shape[0]
+    v = np.empty(d)
+    for i in range(start, rows.shape[0]):
+        for c in range(d):
+            v[c] = signs[c] * rows[i, columns[c]]
+        dominated = False
+        for f in range(n_front):
+            ge = True
+            gt = False
+            for c in range(d):
+                a = front_values[f, c]
+                if a < v[c]:
+                    ge = False
+                    break
+                if a > v[c]:
+                    gt = True
+            if ge and gt:
+                dominated = True
+                break
+        if dominated:
+            continue
+        kept = 0
+        for f in range(n_front):
+            ge = True
+            gt = False
+            for c in range(d):
+                a = v[c]
+                b = front_values[f, c]
+                if a < b:
+                    ge = False
+                    break
+                if a > b:
+                    gt = True
+            if ge and gt:
+                continue
+            if kept != f:
+                for c in range(d):
+                    front_values[kept, c] = front_values[f, c]
+                for c in range(front_rows.shape[1]):
+                    front_rows[kept, c] = front_rows[f, c]
+                front_index[kept] = front_index[f]
+            kept += 1
+        n_front = kept
+        if n_front == cap:
+            return n_front, i
+        for c in range(d):
+            front_values[n_front, c] = v[c]
+        for c in range(front_rows.shape[1]):
+            front_rows[n_front, c] = rows[i, c]
+        front_index[n_front] = row_index[i]
+        n_front += 1
+    return n_front, rows.shape[0]

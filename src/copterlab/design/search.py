@@ -229,12 +229,12 @@ class SetResult:
         """(battery, ESC, motor, propeller) ids."""
         return (self.battery, self.esc, self.motor, self.propeller)
 
-    def to_dict(self) -> dict:
+    def to_dict(self, criterion: bool = True) -> dict:
         """``{"set": {...}, "metrics": {...}[, "criterion": P]}`` as in the JSON output."""
         out = {"set": {"rotors": self.rotors, "battery": self.battery, "esc": self.esc,
                        "motor": self.motor, "propeller": self.propeller},
                "metrics": dict(self.metrics)}
-        if self.criterion is not None:
+        if criterion and self.criterion is not None:
             out["criterion"] = self.criterion
         return out
 
@@ -304,7 +304,7 @@ class RotorSearchResult:
             "admissible_sets": self.admissible_sets,
             "rejected_by_check": dict(self.rejected_by_check),
             "best": {k: (None if v is None else v.to_dict()) for k, v in self.best.items()},
-            "pareto": [s.to_dict() for s in self.pareto],
+            "pareto": [s.to_dict(criterion=False) for s in self.pareto],
         }
         if self.top:
             out["top"] = [s.to_dict() for s in self.top]
@@ -628,15 +628,28 @@ def search(
             try:
                 kernel_run.run(on_rows_pass1, keep_rows=True)
             finally:
+                # Also after an interrupt: everything over the sets done.
                 kernel_run.finish(res)
-                res.pareto = front.results(prep, n)
+                # Decision criterion P: the maxima over all admissible sets of this n are
+                # known now; P is computed on the kept rows, or in a second pass when they
+                # overflowed.
+                maxima = _criterion_maxima(kernel_run.best_value, kernel_run.best_index)
+                res.criterion_maxima = dict(zip(CRITERION_TERMS, maxima.tolist(), strict=True))
+                res.pareto = front.results(prep, n, w, maxima)
                 res.sample = sample.table(prep, n)
-            # Decision criterion P: the maxima over all admissible sets of this n are known
-            # now; P is computed on the kept rows, or in a second pass when they overflowed.
-            maxima = _criterion_maxima(kernel_run.best_value, kernel_run.best_index)
-            res.criterion_maxima = dict(zip(CRITERION_TERMS, maxima.tolist(), strict=True))
-            best_p = _BestCriterion()
+                if not kernel_run.overflowed:
+                    best_p = _BestCriterion()
+                    r_all, idx_all = rows[:kernel_run.pos], row_index[:kernel_run.pos]
+                    if len(idx_all):
+                        p = _criterion(r_all, w, maxima)
+                        best_p.add(r_all, idx_all, p)
+                        if top_by == CRITERION:
+                            topk.add(r_all, idx_all, p)
+                    res.best[CRITERION] = best_p.result(prep, n)
+                if not (kernel_run.overflowed and top_by == CRITERION):
+                    res.top = topk.results(prep, n, w, maxima)
             if kernel_run.overflowed:
+                best_p = _BestCriterion()
                 topk_p = _TopK(top, top_by) if top_by == CRITERION else None
 
                 def on_rows_pass2(r, idx, _b=best_p, _t=topk_p, _m=maxima):
@@ -649,18 +662,12 @@ def search(
                 second = _KernelRun(K, prep, n, options, method, cons_metric, cons_op,
                                     cons_value, rows, row_index, blocks_per_call, progress,
                                     progress_state)
-                second.run(on_rows_pass2, keep_rows=False)
-                if topk_p is not None:
-                    topk = topk_p
-            else:
-                r_all, idx_all = rows[:kernel_run.pos], row_index[:kernel_run.pos]
-                if len(idx_all):
-                    p = _criterion(r_all, w, maxima)
-                    best_p.add(r_all, idx_all, p)
-                    if top_by == CRITERION:
-                        topk.add(r_all, idx_all, p)
-            res.best[CRITERION] = best_p.result(prep, n)
-            res.top = topk.results(prep, n, w, maxima)
+                try:
+                    second.run(on_rows_pass2, keep_rows=False)
+                finally:
+                    res.best[CRITERION] = best_p.result(prep, n)
+                    if topk_p is not None:
+                        res.top = topk_p.results(prep, n, w, maxima)
     except KeyboardInterrupt:
         complete = False
     finally:
@@ -839,8 +846,11 @@ class _TopK:
         else:
             v = _objective_values(self.by, rows)
         if len(v) > self.k:
-            # keep the k best of this batch first (value desc, index asc)
-            part = np.lexsort((idx, -v))[: self.k]
+            # candidates: every row at least as good as the k-th best of the batch (ties
+            # included), then the exact order (value desc, index asc) among those only
+            kth = np.partition(v, len(v) - self.k)[len(v) - self.k]
+            part = np.flatnonzero(v >= kth)
+            part = part[np.lexsort((idx[part], -v[part]))][: self.k]
             v, idx, rows = v[part], idx[part], rows[part]
         values = np.concatenate([self.values, v])
         index = np.concatenate([self.index, idx])
@@ -863,25 +873,40 @@ class _ParetoFront:
         self.objectives = tuple(objectives)
         self.cols = np.array([_M[o.metric] for o in self.objectives], dtype=np.int64)
         self.signs = np.array([1.0 if o.sense == "max" else -1.0 for o in self.objectives])
-        self.index = np.zeros(0, dtype=np.int64)
-        self.rows = np.zeros((0, len(METRIC_NAMES)))
+        self.n = 0
+        self._alloc(256)
+
+    def _alloc(self, cap: int) -> None:
+        d = max(1, len(self.objectives))
+        values = np.empty((cap, d))
+        index = np.empty(cap, dtype=np.int64)
+        rows = np.empty((cap, len(METRIC_NAMES)))
+        if self.n:
+            values[: self.n] = self.values[: self.n]
+            index[: self.n] = self.index[: self.n]
+            rows[: self.n] = self.rows[: self.n]
+        self.values, self.index, self.rows = values, index, rows
 
     def add(self, rows, idx) -> None:
         if not self.objectives:
             return
-        from copterlab.design._kernels import pareto_mask
+        from copterlab.design._kernels import pareto_insert
 
-        allrows = np.concatenate([self.rows, rows])
-        index = np.concatenate([self.index, idx])
-        values = np.ascontiguousarray(allrows[:, self.cols] * self.signs)
-        order = np.lexsort(tuple(-values[:, c] for c in range(values.shape[1] - 1, -1, -1)))
-        keep = pareto_mask(values, order.astype(np.int64))
-        sel = np.flatnonzero(keep)
-        sel = sel[np.argsort(index[sel], kind="stable")]
-        self.rows, self.index = allrows[sel], index[sel]
+        start = 0
+        while True:
+            self.n, start = pareto_insert(rows, idx, start, self.cols, self.signs, self.values,
+                                          self.index, self.rows, self.n)
+            if start >= len(idx):
+                return
+            self._alloc(2 * len(self.index))
 
-    def results(self, prep, n) -> list:
-        return [_set_result(prep, n, i, r) for i, r in zip(self.index, self.rows, strict=True)]
+    def results(self, prep, n, weights, maxima) -> list:
+        """The front in loop order, each set with its P."""
+        order = np.argsort(self.index[: self.n], kind="stable")
+        rows = self.rows[order]
+        p = _criterion(rows, weights, maxima) if len(order) else np.zeros(0)
+        return [_set_result(prep, n, self.index[q], rows[a], p[a])
+                for a, q in enumerate(order)]
 
 
 class _Sample:

@@ -205,7 +205,7 @@ def lag_factors(p, dt):
     return ah, ah * ah
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
     """Exact first-order lag of each rotor over one step with the command held:
     ω(τ) = ω_c + (ω_0 − ω_c)·e^(−τ/T_m) (``ah``, ``af`` from :func:`lag_factors`).
@@ -238,10 +238,35 @@ def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
     return f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _rk4_full(s, w_cmd, p, M, n, dt, ah, af):
-    """RK4 step of the full model written on scalars (the simulator's hot path)."""
-    f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1 = _rotor_wrenches(s, w_cmd, p, M, n, ah, af)
+    """RK4 step of the full model written on scalars (the simulator's hot path; the rotor
+    part of :func:`_rotor_wrenches` is repeated inline here because every call that
+    passes arrays costs reference counting)."""
+    f0 = x0 = y0 = z0 = 0.0
+    fh = xh = yh = zh = 0.0
+    f1 = x1 = y1 = z1 = 0.0
+    for i in range(n):
+        w0 = s[N_BODY + i]
+        c = w_cmd[i] if p[P_FROZEN_ROTORS] == 0.0 else w0
+        wh = c + (w0 - c) * ah
+        w1 = c + (w0 - c) * af
+        u0 = w0 * abs(w0)
+        uh = wh * abs(wh)
+        u1 = w1 * abs(w1)
+        f0 += M[0, i] * u0
+        x0 += M[1, i] * u0
+        y0 += M[2, i] * u0
+        z0 += M[3, i] * u0
+        fh += M[0, i] * uh
+        xh += M[1, i] * uh
+        yh += M[2, i] * uh
+        zh += M[3, i] * uh
+        f1 += M[0, i] * u1
+        x1 += M[1, i] * u1
+        y1 += M[2, i] * u1
+        z1 += M[3, i] * u1
+        s[N_BODY + i] = w1
     minv = 1.0 / p[P_MASS]
     c = p[P_DRAG]
     g = p[P_G]
@@ -331,7 +356,7 @@ def _rk4_linear(s, w_cmd, p, M, n, dt, ah, af, work):
         s[i] += d6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def rk4_step(model, s, w_cmd, p, M, n, dt, ah, af, work):
     """One step of length ``dt`` [s] in place, rotor commands held.
 

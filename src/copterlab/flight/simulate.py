@@ -39,6 +39,7 @@ from copterlab.flight.dynamics import (
     P_TM,
     P_WMAX,
     P_WMIN,
+    _rk4_full,
     lag_factors,
     plant_parameters,
     rk4_step,
@@ -192,13 +193,6 @@ def _measure_euler(model, s, R, w, euler, deuler):
     else:
         euler[0], euler[1], euler[2] = s[6], s[7], s[8]
         deuler[0], deuler[1], deuler[2] = s[9], s[10], s[11]
-
-
-@numba.njit(cache=True)
-def _tilt_cos(model, s):
-    if model == FULL:
-        return 1.0 - 2.0 * (s[7] * s[7] + s[8] * s[8])
-    return math.cos(s[6]) * math.cos(s[7])
 
 
 @numba.njit(cache=True)
@@ -396,6 +390,8 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
                         acc[i] += tmp[i]
                 for i in range(nst):
                     s[i] = acc[i] / (m2 + 1)
+        elif model == FULL:
+            _rk4_full(s, w_cmd, pp, Mp, n, dt, ah, af)  # direct: one call level less
         else:
             rk4_step(model, s, w_cmd, pp, Mp, n, dt, ah, af, work)
         # exit checks
@@ -403,7 +399,13 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
         for i in range(nst):
             total += s[i]
         finite = math.isfinite(total)
-        tc = _tilt_cos(model, s) if finite else 1.0
+        # cos(tilt) = b3·e3, written out (a call passing arrays costs reference counting)
+        if not finite:
+            tc = 1.0
+        elif model == FULL:
+            tc = 1.0 - 2.0 * (s[7] * s[7] + s[8] * s[8])
+        else:
+            tc = math.cos(s[6]) * math.cos(s[7])
         if tc < min_tilt_cos:
             min_tilt_cos = tc
         cpos += 1

@@ -256,3 +256,63 @@ def battery_state(params: EnergyParameters, speeds_rad_s) -> dict:
     return {"battery_current_a": float(ib), "terminal_voltage_v": float(u),
             "shaft_power_w": float(shaft), "max_throttle": float(smax),
             "available_speed_rad_s": float(available_speed(u, e))}
+
+
+@dataclass(frozen=True)
+class SaggedFullThrottle:
+    """Full throttle (σ = 1) with the battery's internal resistance in the loop.
+
+    Attributes
+    ----------
+    speed_rad_s : float
+        ω_f at the sagged terminal voltage [rad/s] (capped at N_max).
+    battery_current_a : float
+        I_b = n·I_m(ω_f) + I_other [A] (eqs 3.12, 3.16 with I_e = I_m at σ = 1).
+    terminal_voltage_v : float
+        U_t = U_b − I_b·R_b [V] (eq 3.17).
+    thrust_per_rotor_n : float
+        T(ω_f) [N] (eq 3.5).
+    """
+
+    speed_rad_s: float
+    battery_current_a: float
+    terminal_voltage_v: float
+    thrust_per_rotor_n: float
+
+    def payload_kg(self, rotors: int, mass_kg: float, gravity_m_s2: float) -> float:
+        """n·T/g − m, the largest payload that can hover with the sagged battery [kg]."""
+        return max(0.0, rotors * self.thrust_per_rotor_n / gravity_m_s2 - mass_kg)
+
+
+def sagged_full_throttle(params: EnergyParameters, rotors: int) -> SaggedFullThrottle:
+    """Full throttle of all ``rotors`` with the terminal voltage sagging under the current.
+
+    Fixed point U_t ← U_b − R_b·(n·I_m(ω_f(U_t)) + I_other), with ω_f the full-throttle
+    speed of :func:`copterlab.physics.powertrain.full_throttle_speed` at U_t; it contracts
+    because dI_b/dU_t·R_b < 1 for any practical battery (60 passes, converged to 1e-12 V
+    or an error).
+    """
+    from copterlab.errors import CopterlabError
+
+    e = params.vector()
+    u = params.battery_voltage_v
+    ib = w = 0.0
+    for _ in range(60):
+        w = float(available_speed(u, e))
+        m = float(_propeller.torque(params.torque_coeff, params.air_density_kg_m3, w,
+                                    params.diameter_m))
+        im = float(_motor.motor_current(m, params.torque_constant_nm_a,
+                                        params.no_load_current_a))
+        ib = float(_battery.battery_current(im, rotors, params.other_current_a))
+        u_new = float(_battery.terminal_voltage(params.battery_voltage_v, ib,
+                                                params.battery_resistance_ohm))
+        if u_new <= 0.0:
+            raise CopterlabError("full throttle collapses the battery voltage (R_b too large)")
+        if abs(u_new - u) < 1e-12:
+            u = u_new
+            break
+        u = u_new
+    thrust = float(_propeller.thrust(params.thrust_coeff, params.air_density_kg_m3, w,
+                                     params.diameter_m))
+    return SaggedFullThrottle(speed_rad_s=w, battery_current_a=ib, terminal_voltage_v=u,
+                              thrust_per_rotor_n=thrust)

@@ -13,6 +13,7 @@ import inspect
 import numba
 
 from copterlab.flight import controllers as _controllers
+from copterlab.flight import dynamics as _dynamics
 from copterlab.flight.controllers import (  # noqa: F401  (re-exported)
     C_FMAX,
     C_USQ_MAX,
@@ -34,7 +35,6 @@ from copterlab.flight.dynamics import (  # noqa: F401
     plant_parameters,
     rk4_step,
 )
-from copterlab.flight import dynamics as _dynamics
 from copterlab.flight.mixer import Mixer  # noqa: F401
 from copterlab.flight.simulate import reference_table  # noqa: F401
 from copterlab.flight.trajectory import PiecewisePolynomial  # noqa: F401

@@ -345,3 +345,23 @@ def hover_plan(duration_s: float, altitude_m: float = 10.0,
     b.phase("hover", 0.0)
     return MissionPlan(spec=spec, trajectory=b.trajectory(), release_time_s=math.inf,
                        phases=tuple(b.phases))
+
+
+def cruise_plan(distance_m: float, speed_m_s: float, altitude_m: float = 30.0,
+                bearing_deg: float = 0.0, max_acceleration_m_s2: float = 2.0,
+                spec: MissionSpec | None = None) -> MissionPlan:
+    """One straight cruise leg at ``altitude_m``, starting in hover at (0, 0, altitude): the
+    flight check of the design's range (accelerate, cruise at ``speed_m_s``, brake). The
+    payload of ``spec`` (default none) stays on board."""
+    if not (math.isfinite(distance_m) and distance_m > 0):
+        raise CopterlabError(f"distance_m must be > 0, got {distance_m!r}")
+    if not (math.isfinite(speed_m_s) and speed_m_s > 0):
+        raise CopterlabError(f"speed_m_s must be > 0, got {speed_m_s!r}")
+    spec = MissionSpec(payload_kg=0.0) if spec is None else spec
+    b = _Builder((0.0, 0.0, float(altitude_m)))
+    beta = math.radians(bearing_deg)
+    target = (distance_m * math.sin(beta), distance_m * math.cos(beta), float(altitude_m))
+    v = b.cruise(target, speed_m_s, max_acceleration_m_s2)
+    b.phase("cruise", 0.0)
+    return MissionPlan(spec=spec, trajectory=b.trajectory(), release_time_s=math.inf,
+                       phases=tuple(b.phases), cruise_speed_out_m_s=v, cruise_speed_back_m_s=v)

@@ -257,3 +257,55 @@ def max_radius(build, payload_kg: float, spec=None, *, tolerance_m: float = 10.0
         if progress is not None:
             progress(count, lo, hi)
     return RadiusResult(float(payload_kg), lo, hi, float(tolerance_m), count, static, r_lo, r_hi)
+
+
+@dataclass(frozen=True)
+class RangeCheck:
+    """The design's range flown: a straight cruise at V(θ_Z) until the minimum charge.
+
+    Attributes
+    ----------
+    payload_kg : float
+    static : StaticLeg
+        The design model's Z_max, θ_Z and V(θ_Z) at this mass.
+    flown_distance_m : float
+        Horizontal distance from the start when the battery reached its minimum charge [m].
+    flown_time_s : float
+    mean_current_a : float
+        Mean battery current over the flight [A].
+    result : MissionResult
+    """
+
+    payload_kg: float
+    static: StaticLeg
+    flown_distance_m: float
+    flown_time_s: float
+    mean_current_a: float
+    result: object = None
+
+    @property
+    def ratio(self) -> float:
+        """Flown distance over Z_max [-]."""
+        return self.flown_distance_m / self.static.max_distance_m
+
+
+def range_by_flight(build, payload_kg: float = 0.0, altitude_m: float = 30.0,
+                    **simulate_kwargs) -> RangeCheck:
+    """Fly the design's range: from hover, one straight leg at the range-optimal speed
+    V(θ_Z) of the mass, twice as long as Z_max, until the battery stops it (no take-off, no
+    landing: the flight check of Z_max itself)."""
+    from copterlab.mission.plan import MissionSpec, cruise_plan
+    from copterlab.mission.simulate import MissionStatus, simulate_mission
+    from copterlab.units import MAH
+
+    leg = static_leg(build, build.mass_kg + payload_kg)
+    if leg.max_distance_m <= 0:
+        raise CopterlabError("the design model gives no range at this mass")
+    plan = cruise_plan(2.0 * leg.max_distance_m, leg.speed_m_s, altitude_m,
+                       spec=MissionSpec(payload_kg=float(payload_kg)))
+    r = simulate_mission(build, plan=plan, **simulate_kwargs)
+    if r.status is not MissionStatus.BATTERY_MIN_CHARGE:
+        raise CopterlabError(f"the range flight ended otherwise: {r.reason}")
+    return RangeCheck(payload_kg=float(payload_kg), static=leg,
+                      flown_distance_m=r.distance_from_home_m, flown_time_s=r.flight_time_s,
+                      mean_current_a=r.charge_total_mah * MAH / r.flight_time_s, result=r)

@@ -35,8 +35,8 @@ import numpy as np
 from copterlab.errors import CopterlabError
 from copterlab.mission import flight_adapter as F
 from copterlab.mission.energy import (
-    E_CAP_C,
     E_BMCF,
+    E_CAP_C,
     E_UB,
     E_V_CUTOFF,
     START_ITERATIONS,
@@ -53,6 +53,10 @@ MISSION_GAINS = F.DefaultGains(tilt_max_rad=math.radians(60.0), mass_ratio_limit
 """Default-controller gains for missions: the flight default with a 60° vector tilt limit
 (range-optimal cruise needs 40-45° of tilt with the thesis drag model) and a hover-thrust
 estimate allowed down to 0.1 × the take-off mass (a released payload can be most of it)."""
+
+
+THRUST_FRACTION = 0.8
+"""Steady cruise may use at most this fraction of the full-throttle thrust [-]."""
 
 
 class MissionStatus(enum.Enum):
@@ -333,26 +337,40 @@ def drag_feedforward(ref, times_s, mass_before_kg, mass_after_kg, release_time_s
     return np.ascontiguousarray(out)
 
 
+def cruise_tilt_limit(build, mass_kg: float, max_tilt_rad: float,
+                      thrust_fraction: float = THRUST_FRACTION) -> float:
+    """Largest steady cruise tilt [rad]: ``max_tilt`` and the tilt at which the collective
+    thrust m·g/cos θ reaches ``thrust_fraction`` of the full-throttle thrust n·T_max (the rest
+    is kept for control); 0 when even hover needs more than that fraction."""
+    v = build.vehicle
+    ratio = mass_kg * v.gravity_m_s2 / (thrust_fraction * v.max_thrust_n)
+    if ratio >= 1.0:
+        return 0.0
+    return min(max_tilt_rad, math.acos(ratio))
+
+
 def cruise_speed_for_leg(build, mass_kg: float, direction_e, wind_e, wanted_m_s: float,
                          max_tilt_rad: float) -> float:
     """The largest ground speed ≤ ``wanted`` along a horizontal direction whose steady tilt in
-    the wind stays ≤ ``max_tilt`` (bisection on the speed; 0.5 m/s at least) [m/s]."""
+    the wind stays within :func:`cruise_tilt_limit` (bisection on the speed; 0.5 m/s at
+    least) [m/s]."""
     from copterlab.mission.radius import steady_tilt
 
     u = np.asarray(direction_e, dtype=float)
     u = u / np.linalg.norm(u)
     w = np.asarray(wind_e, dtype=float)
+    limit = cruise_tilt_limit(build, mass_kg, max_tilt_rad)
 
     def tilt(v):
         va = v * np.array([u[0], u[1], 0.0]) - w
         return steady_tilt(build, mass_kg, float(np.linalg.norm(va)))
 
-    if tilt(wanted_m_s) <= max_tilt_rad:
+    if tilt(wanted_m_s) <= limit:
         return float(wanted_m_s)
     lo, hi = 0.0, float(wanted_m_s)
     for _ in range(40):
         mid = 0.5 * (lo + hi)
-        if tilt(mid) <= max_tilt_rad:
+        if tilt(mid) <= limit:
             lo = mid
         else:
             hi = mid
@@ -512,6 +530,7 @@ class MissionResult:
             "distance_m": float(self.plan.spec.path_length_m),
             "wind_e_m_s": list(self.plan.spec.wind_e),
             "build": self.build_label,
+            "phases": self.phase_summary(),
             "steps": int(self.steps),
             "sim_time_s": float(self.sim_time_s),
         }
@@ -534,6 +553,23 @@ class MissionResult:
                     mass_estimate_kg=self.mass_estimate_kg,
                     mean_rotor_speed_rad_s=self.mean_rotor_speed_rad_s)
         return pd.DataFrame(cols)
+
+    def phase_summary(self) -> list[dict]:
+        """Per phase flown (up to the verdict): ``name``, ``start_s``, ``end_s``,
+        ``energy_wh``, ``charge_mah`` and ``mean_current_a`` (from the 100 Hz series, linear
+        interpolation at the phase limits)."""
+        out = []
+        for p in self.plan.phases:
+            if p.start_s >= self.flight_time_s:
+                break
+            end = min(p.end_s, self.flight_time_s)
+            e = np.interp([p.start_s, end], self.time_s, self.energy_wh)
+            q = np.interp([p.start_s, end], self.time_s, self.charge_used_mah)
+            dur = end - p.start_s
+            out.append({"name": p.name, "start_s": float(p.start_s), "end_s": float(end),
+                        "energy_wh": float(e[1] - e[0]), "charge_mah": float(q[1] - q[0]),
+                        "mean_current_a": float((q[1] - q[0]) * MAH / dur) if dur > 0 else 0.0})
+        return out
 
     def plot(self, directory, prefix: str = "mission"):
         """Write the mission figures as PNGs into ``directory``; returns the paths."""
@@ -603,7 +639,8 @@ def simulate_mission(build, spec: MissionSpec | None = None, *, plan: MissionPla
     ref = F.reference_table(plan.trajectory, 0.0, pos_every * dt, n_pos + 1)
     times = pos_every * dt * np.arange(n_pos + 1)
     if drag_feedforward_on:
-        ref = drag_feedforward(ref, times, loaded.mass_kg, vehicle.mass_kg, plan.release_time_s,
+        after = vehicle.mass_kg if math.isfinite(plan.release_time_s) else loaded.mass_kg
+        ref = drag_feedforward(ref, times, loaded.mass_kg, after, plan.release_time_s,
                                build, spec.wind_e)
     pp = F.plant_parameters(loaded)
     Mp = np.ascontiguousarray(vehicle.mixer.matrix)
@@ -621,7 +658,8 @@ def simulate_mission(build, spec: MissionSpec | None = None, *, plan: MissionPla
     aero[A_CD2] = o.drag_constants.tilted
     aero[A_WX:A_WZ + 1] = spec.wind_e
     aero[A_PAYLOAD] = spec.payload_kg
-    aero[A_RELEASE_STEP] = (round(plan.release_time_s / dt) if spec.payload_kg > 0
+    aero[A_RELEASE_STEP] = (round(plan.release_time_s / dt)
+                            if spec.payload_kg > 0 and math.isfinite(plan.release_time_s)
                             else n_steps + 10)
     aero[A_GROUND_Z] = ground_z_m
     aero[A_TILT_EXIT_COS] = math.cos(math.radians(tilt_exit_deg))
@@ -671,6 +709,20 @@ def _wrap(build, plan, energy, rec, summary, status, steps, wall, tol) -> Missio
             MissionStatus.LOST_TRACK: f"lost track of the reference {where}",
             MissionStatus.DIVERGED: f"the simulation diverged {where}",
         }[st]
+    if st in (MissionStatus.CRASHED_GROUND, MissionStatus.LOST_TRACK,
+              MissionStatus.TILT_LIMIT_EXCEEDED):
+        from copterlab.mission.energy import sagged_full_throttle
+
+        try:
+            sag = sagged_full_throttle(energy, build.rotors)
+        except CopterlabError:
+            sag = None
+        g = build.vehicle.gravity_m_s2
+        if sag is not None and (build.mass_kg + plan.spec.payload_kg) * g >= (
+                build.rotors * sag.thrust_per_rotor_n):
+            reason += (f"; the loaded vehicle is heavier than the "
+                       f"{sag.payload_kg(build.rotors, build.mass_kg, g):.2f} kg payload that "
+                       f"full throttle lifts with the battery's voltage sag")
     reserve = max(0.0, 1.0 - q / usable)
     cap = energy.capacity_c
     hover_i = build.hover_current_a

@@ -9,9 +9,9 @@ Two estimators with the same interface, ``update(sample, dt_s) -> AttitudeEstima
   For small errors the tilt error decays with the time constant τ = 1/k_P.
 * :class:`AttitudeEKF` - a multiplicative (error-state) extended Kalman filter: nominal
   quaternion and gyro bias, a 6-state error (body-frame attitude error δθ, bias error
-  δb) with covariance P; the accelerometer is a measurement of g·R̂ᵀ·e3 whose noise
-  variance is inflated when |f| differs from g (the vehicle accelerates, so f is not
-  only gravity).
+  δb) with covariance P; the accelerometer (low-passed) is a measurement of g·R̂ᵀ·e3
+  whose noise variance is inflated when |f| differs from g (the vehicle accelerates, so
+  f is not only gravity).
 
 Frames and conventions are those of :mod:`copterlab.physics.rotation`: the quaternion
 [w, x, y, z] represents R_eb (body → z-up Earth), Euler angles are ZXY [roll, pitch,
@@ -74,8 +74,9 @@ class AttitudeEstimate:
         Weight given to the accelerometer in this update, 0-1 [-] (complementary filter:
         the gain factor; EKF: σ_nominal² / σ_used²).
     tilt_std_rad : float
-        EKF: 1-σ of the roll/pitch error, √(P_xx + P_yy)/√2 [rad]; complementary filter:
-        0.0 (it carries no covariance).
+        EKF: 1-σ of the attitude error about the body x and y axes, √((P_xx + P_yy)/2)
+        [rad] (equal to the roll/pitch error when level; when tilted it includes part of
+        the yaw uncertainty); complementary filter: 0.0 (it carries no covariance).
     """
 
     time_s: float

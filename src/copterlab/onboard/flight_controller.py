@@ -903,6 +903,9 @@ class FlightController:
             self.controller_active = False
             self.thrust_command_n = 0.0
             return None
+        if not self.controller_active and self.machine.state is FlightState.TAKING_OFF:
+            # a take-off commanded during the ESC hold starts its climb now, from here
+            self._on_state_change(t, FlightState.ARMED, FlightState.TAKING_OFF)
         self._reference_at(t)
         self.controller_active = True
         self._pos[:] = self.nav.x[:, 0]

@@ -256,6 +256,7 @@ class MPU6050:
         self.smplrt_div = int(round(divider)) - 1
         self.sample_rate_hz = gyro_rate_hz / (1 + self.smplrt_div)
         self.R_bs = check_rotation(R_bs)
+        self._identity_mount = self.R_bs == IDENTITY_3
         self.clock: Clock = clock if clock is not None else SystemClock()
         self.reset = reset
         # SI per LSB
@@ -347,15 +348,16 @@ class MPU6050:
             )
         ka = self.accel_mps2_per_lsb
         kg = self.gyro_rad_s_per_lsb
-        saturated = any(v in (-32768, 32767) for v in (ax, ay, az, gx, gy, gz))
-        R = self.R_bs
-        return ImuSample(
-            time_s=t,
-            accel_mps2=_rotate(R, ax * ka, ay * ka, az * ka),
-            gyro_rad_s=_rotate(R, gx * kg, gy * kg, gz * kg),
-            temperature_c=temperature_from_raw_c(temp),
-            saturated=saturated,
-        )
+        saturated = (max(ax, ay, az, gx, gy, gz) == 32767
+                     or min(ax, ay, az, gx, gy, gz) == -32768)
+        if self._identity_mount:
+            accel = (ax * ka, ay * ka, az * ka)
+            gyro = (gx * kg, gy * kg, gz * kg)
+        else:
+            accel = _rotate(self.R_bs, ax * ka, ay * ka, az * ka)
+            gyro = _rotate(self.R_bs, gx * kg, gy * kg, gz * kg)
+        return ImuSample(t, accel, gyro, temp / TEMP_SENSITIVITY_LSB_PER_C + TEMP_OFFSET_C,
+                         saturated)
 
     @property
     def accel_range_mps2(self) -> float:

@@ -9,7 +9,8 @@ Who runs at what rate (docs/sitl.md):
   nonlinear 6-DOF body, RK4 at 1 kHz, rotor lag T_m, flat ground;
 * the **simulated MPU6050** on the simulated I2C bus gets the true specific force and body
   rate after every plant step (its DLPF, noise, bias, quantisation run at 1 kHz); the
-  flight controller reads it over the bus at its tick rate;
+  flight controller reads it over the bus at its tick rate; rotor vibration (imbalance at
+  the rotor frequency, blade passing at twice it) is added to the true specific force;
 * the **position sensor** (GPS/motion-capture-like): true position plus white Gaussian
   noise, at 50 Hz, no latency (:class:`SimPositionSensor`);
 * the **ESC outputs** record the pulses; each plant step turns the latest pulse into a rotor
@@ -35,6 +36,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from copterlab.errors import CopterlabError
@@ -52,13 +54,23 @@ from copterlab.onboard.sim.bus import SimI2CBus
 from copterlab.onboard.sim.clock import SimClock
 from copterlab.onboard.sim.esc_outputs import RecordingEscOutputs
 from copterlab.onboard.sim.mpu6050_device import MPU6050Imperfections, SimMPU6050
-from copterlab.physics.rotation import quat_to_euler_zxy
+from copterlab.physics.rotation import nb_quat_to_euler_zxy
 from copterlab.sitl.plant import Plant
 
 __all__ = ["SimBattery", "SimEscMotors", "SimPositionSensor", "Sitl", "SitlEvent",
            "SitlRecord"]
 
 _NAN3 = (math.nan, math.nan, math.nan)
+
+
+@numba.njit(cache=True)
+def _euler_rows(Q):
+    """ZXY angles of each quaternion row (never raises at gimbal lock, unlike the numpy
+    front end)."""
+    out = np.empty((Q.shape[0], 3))
+    for i in range(Q.shape[0]):
+        out[i] = nb_quat_to_euler_zxy(Q[i])
+    return out
 
 PLANT_DT_S = 1e-3
 """Plant step [s] (1 kHz fixed-step RK4)."""
@@ -233,7 +245,7 @@ class SitlRecord:
             s = np.array(cols[2], dtype=float)
             a["position_e"] = s[:, 0:3]
             a["velocity_e"] = s[:, 3:6]
-            a["euler_rad"] = quat_to_euler_zxy(s[:, 6:10])
+            a["euler_rad"] = _euler_rows(np.ascontiguousarray(s[:, 6:10]))
             a["rotor_speed_rad_s"] = s[:, 13:]
             a["reference_e"] = np.array(cols[3], dtype=float)
             a["position_estimate_e"] = np.array(cols[4], dtype=float)
@@ -309,6 +321,9 @@ class Sitl:
         Pace the simulation on the wall clock.
     params : dict, optional
         Parameter values set before the first tick (name → value).
+    vibration_mps2 : float
+        Rotor-vibration amplitude on the accelerometer at the hover speed [m/s²] (3 m/s²
+        at the rotor frequency, 78 Hz in hover, plus 0.6 of it at twice that; 0: off).
     """
 
     def __init__(self, vehicle=None, config: FlightControllerConfig | None = None, *,
@@ -317,7 +332,8 @@ class Sitl:
                  imu_spread: float = 0.5, position_rate_hz: float = 50.0,
                  position_noise_m: float = 0.02, battery_voltage_v: float = 16.0,
                  battery_drain_v_per_s: float = 0.0, mavlink_url: str | None = None,
-                 realtime: bool = False, params: dict | None = None) -> None:
+                 realtime: bool = False, params: dict | None = None,
+                 vibration_mps2: float = 3.0) -> None:
         from copterlab.flight.vehicle import thesis_vehicle
 
         vehicle = thesis_vehicle() if vehicle is None else vehicle
@@ -351,6 +367,9 @@ class Sitl:
         self._wall0: float | None = None
         self.max_tilt_rad = 0.0
         self.diverged = False
+        self.vibration_mps2 = float(vibration_mps2)
+        self._rotor_phase = 0.0
+        self._w_hover = self.plant.vehicle.hover_rotor_speed_rad_s
         for name, value in (params or {}).items():
             self.fc.params.set(name, value)
 
@@ -373,6 +392,8 @@ class Sitl:
             if f[0] - f[0] != 0.0 or f[2] - f[2] != 0.0 or w[0] - w[0] != 0.0:
                 self.diverged = True
                 f, w = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+            elif self.vibration_mps2 > 0.0:
+                f = self._vibrate(f, dt)
             imu.set_truth(f, w, time_s=t)
             self.position_sensor.sample(t, plant.s)
             if td is not None:
@@ -387,6 +408,23 @@ class Sitl:
             wait = self._wall0 + t_to - time.monotonic()
             if wait > 0:
                 time.sleep(wait)
+
+    def _vibrate(self, f, dt):
+        """Rotor vibration on the accelerometer: imbalance at the rotor frequency (along
+        body x and z) and blade passing at twice it (along y and z), amplitudes
+        ``vibration_mps2`` and 0.6 of it at the hover speed, scaling with ω² (imbalance
+        force ∝ ω²)."""
+        rotor = self.plant.s[13:]
+        w = float(rotor.mean())
+        if w <= 0.0:
+            return f
+        self._rotor_phase = (self._rotor_phase + w * dt) % (2.0 * math.pi)
+        ph = self._rotor_phase
+        a1 = self.vibration_mps2 * (w / self._w_hover) ** 2
+        a2 = 0.6 * a1
+        s1, c1 = math.sin(ph), math.cos(ph)
+        s2 = math.sin(2.0 * ph + 0.7)
+        return (f[0] + a1 * s1, f[1] + a2 * s2, f[2] + a1 * c1 + a2 * s2)
 
     # ----------------------------------------------------------------- running
     def log(self, time_s: float, text: str) -> None:
