@@ -144,6 +144,10 @@ def test_duplicate_id(thesis_copy):
     ("-4", 'id "-4" must be a positive integer'),
     ("four", 'id "four" is not a number'),
     ("", "empty id cell"),
+    # beyond 2^53 a float64 id is no longer exact, beyond int64 it used to crash with
+    # OverflowError (review finding 1)
+    ("1e30", f'id "1e30" is too large (ids must be at most 2^53 = {2**53})'),
+    (str(2**53 + 2), f'id "{2**53 + 2}" is too large (ids must be at most 2^53 = {2**53})'),
 ])
 def test_broken_id_names_the_line(thesis_copy, text, message):
     thesis_copy.set("batteries", 30, "id", text)
@@ -151,6 +155,31 @@ def test_broken_id_names_the_line(thesis_copy, text, message):
     assert_located(problem, "batteries.csv", None, 31, "id")
     assert problem.message == message
     assert str(problem) == f"batteries.csv, line 31, column id: {message}"
+
+
+def test_huge_values_in_memory_tables_are_rejected_not_wrapped():
+    # review finding 1: int beyond int64 in a DataFrame (the calibrate path) is a problem
+    from copterlab.catalog import catalog_from_tables, load_catalog as load
+
+    thesis = load()
+    tables = {name: thesis.table(name).reset_index() for name in TABLES}
+    for name, column, value in (("propellers", "blades", 10**20), ("motors", "id", 10**30)):
+        tables[name][column] = tables[name][column].astype(object)
+        tables[name].loc[0, column] = value
+    with pytest.raises(CatalogValidationError) as info:
+        catalog_from_tables(tables)
+    columns = {(p.file, p.column) for p in info.value.problems}
+    assert columns == {("propellers", "blades"), ("motors", "id")}, str(info.value)
+
+
+def test_designation_with_too_many_blades(thesis_copy):
+    thesis_copy.set("propellers", 9, "blades", "")
+    huge = "10x4.5x99999999999999999999"
+    thesis_copy.add_column("propellers", "designation", {9: huge})
+    problems = validate_catalog(thesis_copy.path)
+    blades = [p for p in problems if p.column == "blades"]
+    assert [(p.row_id, p.line) for p in blades] == [(9, 10)], problems
+    assert "2 to 12 are allowed" in blades[0].message
 
 
 def test_whole_number_written_as_float_is_accepted(thesis_copy):
@@ -164,8 +193,11 @@ def test_whole_number_written_as_float_is_accepted(thesis_copy):
 
 @pytest.mark.parametrize(("text", "message"), [
     ("2.5", 'value "2.5" is not a whole number'),
-    ("1", 'value "1" must be a whole number >= 2'),
-    ("0", 'value "0" must be a whole number >= 2'),
+    ("1", 'value "1" must be a whole number from 2 to 12'),
+    ("0", 'value "0" must be a whole number from 2 to 12'),
+    ("13", 'value "13" must be a whole number from 2 to 12'),
+    # 1e20 is beyond int64: it used to wrap round to -9.2e18 (review finding 1)
+    ("1e20", 'value "1e20" must be a whole number from 2 to 12'),
 ])
 def test_bad_blade_count(thesis_copy, text, message):
     thesis_copy.set("propellers", 9, "blades", text)

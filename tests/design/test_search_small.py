@@ -377,3 +377,18 @@ def test_full_throttle_table_and_direct_computation_agree(monkeypatch):
     monkeypatch.setattr(search_module, "FULL_THROTTLE_TABLE_ENTRIES", 0)
     direct = search(SMALL, rotors=[3, 4], options=options).to_json_dict()
     _assert_same(tabulated, direct)
+
+
+@pytest.mark.parametrize("buffer_rows", [10**6, 30])
+def test_two_threads_give_the_same_result(tmp_path, buffer_rows):
+    # threads=2 runs the next chunk on a second thread into its own arrays and merges it
+    # after the current one: the same counts, picks, P, Pareto front, top-k and Parquet rows
+    # (also when the row buffer overflows and P takes a second pass).
+    options = DesignOptions.thesis()
+    kwargs = dict(rotors=[3, 4], options=options, chunk_sets=40, top=5, top_by=CRITERION,
+                  criterion_buffer_rows=buffer_rows)
+    one = search(SMALL, parquet_path=tmp_path / "one.parquet", **kwargs)
+    two = search(SMALL, parquet_path=tmp_path / "two.parquet", threads=2, **kwargs)
+    assert one.to_json_dict() == two.to_json_dict()
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "one.parquet"),
+                                  pd.read_parquet(tmp_path / "two.parquet"))

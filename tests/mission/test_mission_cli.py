@@ -72,3 +72,33 @@ def test_mission_range_check(tmp_path):
     # design Z_max 5484.6 m (spec table 5484.84 m), flown within 3 % (sag)
     assert d["design_max_distance_m"] == pytest.approx(5484.61, abs=0.01)
     assert 0.97 < d["range_ratio"] < 1.0
+
+
+def test_mission_build_best_from_a_small_catalog(tmp_path):
+    # a 2 × 2 × 2 × 2 subset of the thesis catalog (real CSV files, ids kept): --build best
+    # runs the search and flies its pick by the criterion P
+    import shutil
+    from pathlib import Path
+
+    import pandas as pd
+
+    from copterlab.catalog import loader
+
+    src = Path(loader.__file__).parent / "data"
+    keep = {"batteries": [31, 32], "escs": [1, 6], "motors": [37, 41], "propellers": [3, 20]}
+    for f in src.iterdir():
+        if f.suffix == ".csv" and f.stem in keep:
+            df = pd.read_csv(f)
+            df[df["id"].isin(keep[f.stem])].to_csv(tmp_path / f.name, index=False)
+        elif f.is_file():
+            shutil.copy(f, tmp_path / f.name)
+    out = tmp_path / "m.json"
+    r = CliRunner().invoke(app, ["mission", "--build", "best", "--catalog", str(tmp_path),
+                                 "--payload-kg", "0.5", "--distance-m", "200", "--json",
+                                 str(out)])
+    assert r.exit_code == 0, r.output
+    assert "best by the criterion P" in r.output
+    d = json.loads(out.read_text())
+    ids = dict(kv.split("=") for kv in d["build"].split(","))
+    assert int(ids["battery"]) in keep["batteries"] and int(ids["motor"]) in keep["motors"]
+    assert KEYS <= set(d)

@@ -47,6 +47,10 @@ def test_mission_inside_the_range_completes_with_its_reserve(best_quad, inside):
     # back on the spot within the landing tolerance (1 m)
     assert np.linalg.norm(inside.exit_position_e) < 1.0
     assert inside.time_to_min_charge_s is None
+    # predicted: flight time + remaining usable charge / design hover current (empty)
+    left_c = (usable_mah - inside.charge_total_mah) * MAH
+    assert inside.predicted_time_to_min_charge_s == pytest.approx(
+        inside.flight_time_s + left_c / best_quad.hover_current_a, rel=1e-12)
     # the charge is the integral of the current (trapezoid at 100 Hz vs 1 kHz: rel 1e-3)
     q = np.trapezoid(inside.battery_current_a, inside.time_s) / MAH
     assert q == pytest.approx(inside.charge_total_mah, rel=1e-3)
@@ -78,6 +82,7 @@ def test_mission_beyond_the_range_stops_with_reason_time_and_place(best_quad, be
     assert beyond.distance_from_home_m == pytest.approx(
         math.hypot(*beyond.exit_position_e[:2]), rel=1e-12)
     assert beyond.time_to_min_charge_s == beyond.flight_time_s
+    assert beyond.predicted_time_to_min_charge_s == beyond.flight_time_s
     assert beyond.phase == "cruise_out"  # 2.5 km loaded: the battery is empty on the way out
     assert beyond.flight_time_s < beyond.plan.duration_s
 

@@ -111,3 +111,18 @@ def test_parse_build():
         parse_build("battery=32,esc=1,motor=37")
     with pytest.raises(CopterlabError, match="motor must be an integer"):
         parse_build("battery=32,esc=1,motor=x,propeller=20")
+
+
+def test_hexacopter_build(catalog):
+    # the search's best hexacopter (32, 6, 41, 3): mass split adds up, symmetric closed form
+    b = vehicle_from_build(catalog, 32, 6, 41, 3, 6)
+    i = b.inertia
+    assert i.total_mass_kg == pytest.approx(b.design.mass_kg, rel=1e-12)
+    n, R, w, d = 6, i.arm_length_m, i.arm_width_m, i.arm_thickness_m
+    jxy = n * i.rotor_point_mass_kg * R**2 / 2 + i.airframe_mass_kg * (
+        R**2 / 6 + w**2 / 24 + d**2 / 12)
+    assert b.vehicle.inertia_kg_m2[0] == pytest.approx(jxy, rel=1e-12)
+    assert b.vehicle.inertia_kg_m2[1] == pytest.approx(jxy, rel=1e-12)
+    assert b.vehicle.n_rotors == 6
+    # R = 0.6·D/sin(π/6) = 1.2·D (eq 3.6)
+    assert R == pytest.approx(1.2 * b.diameter_m, rel=1e-12)

@@ -20,9 +20,9 @@ FAST_PARAMS = {"ESC_HOLD_S": 0.5, "ESC_SPOOL_S": 0.2, "LAND_SPEED": 1.5}
 ALTITUDE_M = 3.0
 
 
-def make_sitl(seed: int = 1, params: dict | None = None, **kw) -> Sitl:
+def make_sitl(seed: int = 1, params: dict | None = None, config=None, **kw) -> Sitl:
     v = thesis_vehicle()
-    cfg = FlightControllerConfig(v, calibration_samples=500)
+    cfg = FlightControllerConfig(v, calibration_samples=500) if config is None else config
     p = dict(FAST_PARAMS)
     p.update(params or {})
     return Sitl(v, cfg, seed=seed, params=p, **kw)

@@ -116,16 +116,23 @@ def test_lost_ground_station_link_returns_home(sitl_factory):
         gcs.close()
 
 
-def test_imu_bus_error_in_flight_cuts_the_motors(sitl_factory):
+@pytest.mark.parametrize("fault", ["nack", "timeout", "brown-out"])
+def test_imu_failure_in_flight_cuts_the_motors(sitl_factory, fault):
     sitl = sitl_factory()
     fly_to_mission(sitl)
     t0 = sitl.time_s
-    sitl.inject_imu_bus_error("nack")
+    if fault == "brown-out":
+        sitl.inject_imu_reset()  # the chip is asleep again: all-zero samples
+    else:
+        sitl.inject_imu_bus_error(fault)
     assert _run_until_state(sitl, FlightState.EMERGENCY_STOP, 0.5)
     t_cut = _event_time(sitl, "IMU timeout", t0)
     timeout = sitl.fc.params.get_float("FS_IMU_TIMEOUT")
     assert timeout < t_cut - t0 <= timeout + 2 * TICK_S + 1e-9
-    assert any("IMU read failed" in e.event and "0x68" in e.event for e in sitl.events)
+    why = "asleep" if fault == "brown-out" else ("not acknowledged" if fault == "nack"
+                                                  else "timed out")
+    assert any("IMU read failed" in e.event and "0x68" in e.event and why in e.event
+               for e in sitl.events)
     _spin_down_checks(sitl, t_cut)
     assert sitl.plant.velocity_e[2] < -1.0 or sitl.plant.on_ground  # falling, no thrust
 

@@ -65,6 +65,17 @@ def test_hover_holds_position_with_estimate_within_1_deg(hover_run):
     assert r.max_abs_error_m == pytest.approx(tuple(err.max(axis=0)))
 
 
+def test_hover_with_the_ekf_meets_the_same_bounds():
+    from copterlab.flight.vehicle import thesis_vehicle as tv
+
+    cfg = FlightControllerConfig(tv(), calibration_samples=500, estimator="ekf")
+    sitl = make_sitl(seed=5, config=cfg)
+    r = run_scenario(sitl, "hover", altitude_m=ALTITUDE_M)
+    assert r.exit_status == "completed", r.exit_reason
+    assert max(r.attitude_rms_error_deg) <= 1.0  # acceptance criterion
+    assert max(r.max_abs_error_m) <= 0.1  # 5σ of the 2 cm position noise
+
+
 def test_hover_flies_the_whole_state_sequence(hover_run):
     sitl, r = hover_run
     seq = sitl.states_seen()
@@ -169,6 +180,17 @@ def test_gain_parameters_round_trip_in_their_units():
     assert len(store) == 28 and list(store)[0] == "POS_XY_P"
 
 
+def test_gain_parameter_write_reaches_the_controller():
+    from copterlab.flight import controllers as fc
+
+    sitl = make_sitl(seed=7)
+    sitl.fc.params.set("ATT_RLL_P", 2.04)  # N·m/rad
+    # the controller's k_p is per unit inertia: 2.04 / J_xx (0.0034 kg·m², Table 25) = 600
+    assert sitl.fc._cp[fc.C_KPA_X] == pytest.approx(600.0, rel=1e-6)
+    sitl.fc.params.set("POS_Z_I", 1.0)
+    assert sitl.fc._cp[fc.C_KIZ] == pytest.approx(1.0)
+
+
 def test_flight_controller_rejects_wrong_channel_count():
     from copterlab.onboard.sim.bus import SimI2CBus
     from copterlab.onboard.sim.clock import SimClock
@@ -191,3 +213,14 @@ def test_wrong_who_am_i_keeps_the_vehicle_disarmed():
     assert any("WHO_AM_I" in e.event and "MPU6500" in e.event for e in sitl.events)
     assert sitl.fc.machine.state is FlightState.DISARMED
     assert sitl.esc_outputs.last_pulses_us == (1000,) * 4
+
+
+def test_realtime_pacing_waits_for_the_wall_clock():
+    # with realtime=True (what --mavlink selects) simulated time never runs ahead of the
+    # wall clock: a lower bound only (a loaded machine may be slower than real time)
+    sitl = make_sitl(seed=6, realtime=True)
+    import time
+
+    t0 = time.monotonic()
+    sitl.run_for(0.3)
+    assert time.monotonic() - t0 >= 0.3 - 0.02

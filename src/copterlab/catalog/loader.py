@@ -1,7 +1,5 @@
 """Loading, validating and saving catalogs."""
 
-import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
@@ -15,6 +13,7 @@ from copterlab.catalog.readers import FORMATS, locate_tables, read_frame, read_t
 from copterlab.catalog.schema import TABLES
 from copterlab.catalog.validation import ValidatedTable, validate_table
 from copterlab.errors import CatalogError
+from copterlab.io import check_writable, write_file
 
 
 @dataclass(frozen=True, eq=False)
@@ -211,12 +210,13 @@ def save_catalog(catalog: Catalog, path, format: str = "csv") -> Path:
     CatalogError
         For an unknown format, or a folder that already holds a table in another format
         (the result would not load).
+    CopterlabError
+        When the folder or a file cannot be written.
     """
     path = Path(path)
     if format == "workbook":
         if path.suffix.lower() != ".xlsx":
             raise CatalogError(f"{path}: a workbook must end in .xlsx")
-        path.parent.mkdir(parents=True, exist_ok=True)
 
         def write_workbook(tmp: Path) -> None:
             with pd.ExcelWriter(tmp, engine="openpyxl") as writer:
@@ -224,13 +224,13 @@ def save_catalog(catalog: Catalog, path, format: str = "csv") -> Path:
                     catalog.table(name).reset_index().to_excel(writer, sheet_name=name,
                                                                index=False)
 
-        _atomic(path, write_workbook)
+        write_file(path, write_workbook)
         return path
     suffix = f".{format}"
     if suffix not in FORMATS:
         raise CatalogError(f"unknown catalog format {format!r}; use csv, xlsx, parquet or "
                            "workbook")
-    path.mkdir(parents=True, exist_ok=True)
+    check_writable(path, folder=True)
     for name in TABLES:
         for other in FORMATS:
             clash = path / f"{name}{other}"
@@ -245,18 +245,5 @@ def save_catalog(catalog: Catalog, path, format: str = "csv") -> Path:
                                                             engine="openpyxl"),
             ".parquet": lambda tmp, f=frame: f.to_parquet(tmp, index=False),
         }[suffix]
-        _atomic(path / f"{name}{suffix}", writer)
+        write_file(path / f"{name}{suffix}", writer)
     return path
-
-
-def _atomic(target: Path, write) -> None:
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix,
-                                    dir=target.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
-        write(tmp)
-        os.replace(tmp, target)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise

@@ -149,9 +149,11 @@ def _sheet_names(path: Path) -> list[str]:
         wb.close()
 
 
-def read_table(source: TableSource) -> RawTable:
-    """Read one table's cells; an unreadable file gives a table with a problem and no rows."""
-    suffix = source.path.suffix.lower()
+def read_table(source: TableSource, suffix: str | None = None) -> RawTable:
+    """Read one table's cells; an unreadable file gives a table with a problem and no rows.
+
+    ``suffix`` overrides the format given by the file name (``".csv"``, ...)."""
+    suffix = source.path.suffix.lower() if suffix is None else suffix
     reader = {".csv": _read_csv, ".xlsx": _read_xlsx, ".parquet": _read_parquet}[suffix]
     try:
         return reader(source)
@@ -164,17 +166,52 @@ def read_table(source: TableSource) -> RawTable:
         return table
 
 
+def read_csv_cells(path, label: str | None = None, name: str = "") -> RawTable:
+    """Read any CSV file (UTF-8, optional BOM) as a :class:`RawTable` with line numbers.
+
+    The one line-numbered CSV reader of copterlab (catalog tables and the measured side
+    files use it): blank lines are skipped but counted, so ``lines`` are the file's line
+    numbers; a quoted cell spanning lines is numbered by the line it starts on. An
+    unreadable file (missing, not UTF-8, not CSV) gives ``readable=False`` and one problem;
+    an empty file gives an empty ``header``.
+
+    Parameters
+    ----------
+    path : str or Path
+    label : str, optional
+        File label used in problems (default: the path as given).
+    name : str
+        Table name recorded in the result.
+    """
+    path = Path(path)
+    return read_table(TableSource(name, path, str(path) if label is None else label),
+                      suffix=".csv")
+
+
+def csv_records(f, comments: bool = False):
+    """``(line number, cells)`` of each non-blank record of an open CSV text file.
+
+    Blank records are skipped but counted, so the numbers are the file's lines (a quoted
+    cell spanning lines is numbered by the line it starts on). With ``comments`` a record
+    whose first cell starts with ``#`` is skipped too. Open the file with ``newline=""``.
+    """
+    reader = csv.reader(f)
+    previous_end = 0
+    for record in reader:
+        start = previous_end + 1
+        previous_end = reader.line_num
+        if all(is_empty(c) for c in record):
+            continue
+        if comments and record[0].strip().startswith("#"):
+            continue
+        yield start, record
+
+
 def _read_csv(source: TableSource) -> RawTable:
     table = RawTable(source.name, source.label, [], [], [], "line")
     with open(source.path, newline="", encoding="utf-8-sig") as f:
-        reader = csv.reader(f)
-        previous_end = 0
         header_found = False
-        for record in reader:
-            start = previous_end + 1
-            previous_end = reader.line_num
-            if all(is_empty(c) for c in record):
-                continue
+        for start, record in csv_records(f):
             if not header_found:
                 header_found = True
                 _set_header(table, record, start)

@@ -14,6 +14,14 @@ MIN_BLADES = 2
 """Fewest blades a propeller may have (the blade-element constants of Table 2 are for
 two- to four-bladed propellers; a 1 is far more likely a typo than a one-bladed prop)."""
 
+MAX_BLADES = 12
+"""Most blades a propeller may have: a plausibility bound (small-UAV propellers have 2-6
+blades; 12 leaves room for ducted fans) that also keeps the count far inside int64."""
+
+MAX_ID = 2**53
+"""Largest component id: above it a float64 no longer holds every integer exactly (and
+int64 overflows soon after), so such an id cannot be stored faithfully."""
+
 
 @dataclass(frozen=True)
 class Column:
@@ -50,8 +58,8 @@ class Column:
         return {
             "positive": "> 0",
             "non-negative": ">= 0",
-            "id": "unique integer >= 1",
-            "blades": f"integer >= {MIN_BLADES}",
+            "id": "unique integer 1..2^53",
+            "blades": f"integer {MIN_BLADES}..{MAX_BLADES}",
             "none": "any text",
         }[self.rule]
 

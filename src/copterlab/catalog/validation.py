@@ -2,7 +2,7 @@
 
 The rules are those of :mod:`copterlab.catalog.schema` (documented in docs/catalog.md):
 missing column, empty cell, value that is not a number, not finite, not whole (id,
-blades), outside its rule (> 0, >= 0, >= 2 blades), duplicate id, a propeller designation
+blades), outside its rule (> 0, >= 0, 2..12 blades, id 1..2^53), duplicate id, a propeller designation
 that cannot be read or disagrees with the dimensions, and two cross-column rules of the
 motor model (eq 3.12). No row is dropped silently: a row with a problem is reported and
 left out of the table only for display purposes; :func:`load_catalog` refuses the catalog.
@@ -21,6 +21,8 @@ from copterlab.catalog.problems import CatalogProblem
 from copterlab.catalog.readers import RawTable, is_empty
 from copterlab.catalog.schema import (
     DESIGNATION_TOLERANCE_M,
+    MAX_BLADES,
+    MAX_ID,
     MIN_BLADES,
     SCHEMAS,
     Column,
@@ -61,8 +63,11 @@ def _empty(cell) -> str:
     return "empty cell (NaN)" if isinstance(cell, float) else "empty cell"
 
 
-def _number(cell) -> tuple[float | None, str | None]:
-    """Parse a numeric cell: (value, None) or (None, what is wrong)."""
+def parse_number(cell) -> tuple[float | None, str | None]:
+    """Parse a numeric cell: ``(value, None)`` or ``(None, what is wrong)``.
+
+    Accepts ints, floats and number text (no ``_`` separators); refuses empty cells,
+    booleans, non-finite values and decimal commas (with a hint)."""
     if is_empty(cell):
         return None, _empty(cell)
     if isinstance(cell, bool):
@@ -93,10 +98,12 @@ def _check_rule(column: Column, value: float, cell) -> str | None:
         return f"value {show(cell)} must be > 0"
     if column.rule == "non-negative" and not value >= 0:
         return f"value {show(cell)} must be >= 0"
-    if column.rule == "blades" and value < MIN_BLADES:
-        return f"value {show(cell)} must be a whole number >= {MIN_BLADES}"
+    if column.rule == "blades" and not MIN_BLADES <= value <= MAX_BLADES:
+        return f"value {show(cell)} must be a whole number from {MIN_BLADES} to {MAX_BLADES}"
     if column.rule == "id" and value < 1:
         return f"id {show(cell)} must be a positive integer"
+    if column.rule == "id" and value > MAX_ID:
+        return f"id {show(cell)} is too large (ids must be at most 2^53 = {MAX_ID})"
     return None
 
 
@@ -184,7 +191,7 @@ def validate_table(raw: RawTable, schema: TableSchema | None = None) -> Validate
                 problem(row_id, line, column.name, _empty(cell))
                 record[column.name] = None
                 continue
-            value, error = _number(cell)
+            value, error = parse_number(cell)
             if error is None:
                 error = _check_rule(column, value, cell)
             if error is not None:
@@ -235,8 +242,8 @@ def _clean_column(cells: list, column: Column) -> np.ndarray | None:
     ok = {
         "positive": lambda v: v > 0,
         "non-negative": lambda v: v >= 0,
-        "blades": lambda v: v >= MIN_BLADES,
-        "id": lambda v: v >= 1,
+        "blades": lambda v: (v >= MIN_BLADES) & (v <= MAX_BLADES),
+        "id": lambda v: (v >= 1) & (v <= MAX_ID),
         "none": lambda v: np.ones(v.shape, dtype=bool),
     }[column.rule](values)
     return values if ok.all() else None
@@ -261,7 +268,7 @@ def _row_id(cells, position, schema, line, problem) -> int | None:
     if is_empty(cell):
         problem(None, line, "id", _empty(cell).replace("cell", "id cell"))
         return None
-    value, error = _number(cell)
+    value, error = parse_number(cell)
     if error is not None:
         problem(None, line, "id", error.replace("value", "id", 1))
         return None
@@ -303,10 +310,10 @@ def _propeller_dimensions(record, has_designation, row_id, line, problem) -> Non
     blades = record["blades"]
     if blades is None:
         if size is not None and size.blades is not None:
-            if size.blades < MIN_BLADES:
+            if not MIN_BLADES <= size.blades <= MAX_BLADES:
                 problem(row_id, line, "blades",
                         f"designation \"{designation}\" gives {size.blades} blade(s); "
-                        f"at least {MIN_BLADES} are required")
+                        f"{MIN_BLADES} to {MAX_BLADES} are allowed")
                 record["blades"] = np.nan
             else:
                 record["blades"] = float(size.blades)

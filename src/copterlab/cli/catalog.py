@@ -21,8 +21,11 @@ def catalog(
     """List a catalog's components and report every problem in it (exit code 2 if any)."""
     from copterlab.catalog import inspect_catalog
     from copterlab.errors import CopterlabError
+    from copterlab.io import check_writable
 
     try:
+        if json_path is not None:
+            check_writable(json_path)
         inspection = inspect_catalog(directory)
     except CopterlabError as e:
         typer.echo(str(e), err=True)
@@ -37,7 +40,11 @@ def catalog(
     else:
         typer.echo(f"\nno problems in {inspection.source}")
     if json_path is not None:
-        _write_json(json_path, inspection)
+        try:
+            _write_json(json_path, inspection)
+        except CopterlabError as e:
+            typer.echo(str(e), err=True)
+            raise typer.Exit(2) from None
     if problems:
         raise typer.Exit(2)
 
@@ -105,25 +112,13 @@ def _cell(value) -> str:
 
 
 def _write_json(path: Path, inspection) -> None:
-    import json
-    import os
-    import tempfile
+    from copterlab.io import write_json
 
-    payload = {
+    write_json(path, {
         "source": inspection.source,
         "ok": inspection.ok,
         "rows_read": inspection.rows_read,
         "valid_rows": {name: len(t.frame) for name, t in inspection.tables.items()},
         "problem_count": len(inspection.problems),
         "problems": [p.to_dict() for p in inspection.problems],
-    }
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(payload, f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    })

@@ -11,25 +11,6 @@ PAYLOAD_PNG = "endurance_vs_payload.png"
 BATTERIES_PNG = "endurance_vs_batteries.png"
 
 
-def _write_json_atomic(path: Path, data: dict) -> None:
-    import json
-    import os
-    import tempfile
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            json.dump(data, handle, indent=2, allow_nan=False)
-            handle.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def _component_table(catalog, perf):
     from rich.table import Table
 
@@ -141,9 +122,14 @@ def evaluate(
     from copterlab.design.evaluate import evaluate_build
     from copterlab.design.options import DesignOptions
     from copterlab.errors import CopterlabError
+    from copterlab.io import check_writable, write_json
 
     console = Console()
     try:
+        if json_path is not None:
+            check_writable(json_path)
+        if plots is not None:
+            check_writable(plots, folder=True)
         options = DesignOptions(mode=mode, mass_model=mass_model, altitude_m=altitude_m,
                                 temperature_c=temperature_c, min_charge_fraction=bmcf,
                                 other_current_a=other_current_a)
@@ -163,7 +149,7 @@ def evaluate(
             for check in perf.failed_checks:
                 console.print(f"  - {check.name}: {escape(check.message)}", highlight=False)
         if json_path is not None:
-            _write_json_atomic(json_path, perf.to_dict())
+            write_json(json_path, perf.to_dict())
             console.print(f"wrote {escape(str(json_path))}")
         if plots is not None:
             from copterlab.design.curves import endurance_vs_batteries, endurance_vs_payload

@@ -60,21 +60,23 @@ def mission(
         help='The build: "rotors=4,battery=32,esc=1,motor=37,propeller=20", or "best" for '
              "the search's pick by the criterion P.")] = "best",
     rotors: Annotated[int, typer.Option(help="Rotor count for --build best.")] = 4,
-    payload_kg: Annotated[float, typer.Option("--payload-kg", help="Payload delivered [kg].")]
+    catalog_path: Annotated[Path | None, typer.Option(
+        "--catalog", help="Catalog folder or workbook (default: the thesis catalog).")] = None,
+    payload_kg: Annotated[float, typer.Option("--payload-kg", help="Payload delivered (kg).")]
         = 1.0,
     distance_m: Annotated[float, typer.Option("--distance-m", help="Distance to the "
-                                              "destination [m].")] = 1000.0,
+                                              "destination (m).")] = 1000.0,
     bearing_deg: Annotated[float, typer.Option("--bearing-deg", help="Bearing of the "
-                                               "destination, clockwise from north [deg].")]
+                                               "destination, clockwise from north (deg).")]
         = 0.0,
-    wind_m_s: Annotated[float, typer.Option("--wind-m-s", help="Steady wind speed [m/s].")]
+    wind_m_s: Annotated[float, typer.Option("--wind-m-s", help="Steady wind speed (m/s).")]
         = 0.0,
     wind_from_deg: Annotated[float | None, typer.Option(
-        "--wind-from-deg", help="Direction the wind blows FROM, clockwise from north [deg] "
+        "--wind-from-deg", help="Direction the wind blows FROM, clockwise from north (deg) "
                                 "(default: from the destination, a headwind out).")] = None,
     cruise_altitude_m: Annotated[float, typer.Option("--cruise-altitude-m")] = 30.0,
     cruise_speed_m_s: Annotated[float | None, typer.Option(
-        "--cruise-speed-m-s", help="Cruise ground speed [m/s] (default: the design model's "
+        "--cruise-speed-m-s", help="Cruise ground speed (m/s) (default: the design model's "
                                    "range-optimal speed per leg).")] = None,
     max_radius: Annotated[bool, typer.Option(
         "--max-radius", help="Find the largest delivery distance by repeated simulation.")]
@@ -83,7 +85,7 @@ def mission(
         "--range-check", help="Fly the design's range Z_max (straight cruise at V(θ_Z) "
                               "with the payload kept on board) and compare.")] = False,
     tolerance_m: Annotated[float, typer.Option("--tolerance-m",
-                                               help="Radius search tolerance [m].")] = 10.0,
+                                               help="Radius search tolerance (m).")] = 10.0,
     design_mode: Annotated[DesignMode, typer.Option("--design-mode",
                                                     help="Design-model mode.")] =
         DesignMode.default,
@@ -104,7 +106,7 @@ def mission(
         from copterlab.mission.vehicle_from_build import parse_build, vehicle_from_build
 
         options = DesignOptions(mode=design_mode.value)
-        catalog = load_catalog()
+        catalog = load_catalog(catalog_path)
         if build.strip().lower() == "best":
             ids, note = _best_build(catalog, rotors, options)
         else:

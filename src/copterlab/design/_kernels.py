@@ -31,6 +31,36 @@ from copterlab.physics import propeller as _propeller
 from copterlab.units import MINUTE, RPM
 
 
+def _drop_stale_cache() -> None:
+    """Delete this module's numba cache when a physics module it inlines has changed.
+
+    numba's cache is keyed on this file only; an edit of :mod:`copterlab.physics` would
+    otherwise leave stale compiled kernels. A digest of the physics sources is kept beside
+    the cache; when it differs, the cached kernels are removed (they recompile once).
+    """
+    import hashlib
+    from pathlib import Path
+
+    try:
+        digest = hashlib.sha256()
+        for module in (_airframe, _battery, _drag, _esc, _motor, _powertrain, _propeller):
+            digest.update(Path(module.__file__).read_bytes())
+        digest.update(Path(__file__).read_bytes())
+        cache_dir = Path(__file__).with_name("__pycache__")
+        stamp = cache_dir / "_kernels.physics.sha256"
+        if stamp.exists() and stamp.read_text() == digest.hexdigest():
+            return
+        for path in cache_dir.glob("_kernels.*.nb[ic]"):
+            path.unlink(missing_ok=True)
+        cache_dir.mkdir(exist_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:  # read-only install: numba falls back to its own cache directory
+        pass
+
+
+_drop_stale_cache()
+
+
 def _inline(fn, **callees):
     """``fn`` compiled for inlining, its global names ``callees`` bound to compiled callees."""
     if callees:
@@ -118,25 +148,37 @@ def _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
 
 
 @numba.njit(inline="always")
+def _descends(k, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub, rotors,
+              other_current_a):
+    """Z(θ_k) ≥ Z(θ_{k+1}) for one set, as u_k·I_b(k+1) ≥ u_{k+1}·I_b(k) (no division).
+
+    Z(θ_k) = V(θ_k)·t(θ_k) ∝ u_k / I_b(θ_k): u_k = forward_speed(θ_k, 1, 1, 1, 1)
+    (``speed_shape``; V(θ) = sqrt(m·g/(ρ·S))·u(θ), eq 3.33) and t ∝ 1/I_b (eq 3.18).
+    """
+    i0 = _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub, rotors,
+                            other_current_a)
+    i1 = _surrogate_current(k + 1, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
+                            rotors, other_current_a)
+    return speed_shape[k] * i1 >= speed_shape[k + 1] * i0
+
+
+@numba.njit(inline="always")
 def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
                  rotors, other_current_a):
-    """First maximiser of Z over k = 0..kmax by bisection on the sign of Z(k+1) − Z(k).
+    """First maximiser of Z over k = 0..kmax: the first k with Z(k) ≥ Z(k+1).
 
-    Z(θ_k) = V(θ_k)·t(θ_k) ∝ u_k / I_b(θ_k) for one set, u_k = forward_speed(θ_k, 1, 1, 1, 1)
-    (``speed_shape``; V(θ) = sqrt(m·g/(ρ·S))·u(θ), eq 3.33) and t ∝ 1/I_b (eq 3.18). Z is
-    strictly increasing up to its first maximiser and non-increasing after it (unimodal,
-    tested against :func:`_argmax_scan` on every thesis set), so the first k with
-    Z(k) ≥ Z(k+1) is the first maximiser. Compares u_k·I_b(k+1) ≥ u_{k+1}·I_b(k) (no division).
+    Z is strictly increasing up to its first maximiser and non-increasing after it
+    (unimodal; tested against :func:`_argmax_scan` on every thesis set), so the predicate
+    "Z(k) ≥ Z(k+1)" (true at kmax by definition) is false before the first maximiser and
+    true from it on; bisection on it is exact. (Galloping from the previous set's answer
+    was tried: no measurable gain.)
     """
     lo = 0
     hi = kmax
     while lo < hi:
         mid = (lo + hi) >> 1
-        i0 = _surrogate_current(mid, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
-                                rotors, other_current_a)
-        i1 = _surrogate_current(mid + 1, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
-                                      rotors, other_current_a)
-        if speed_shape[mid] * i1 >= speed_shape[mid + 1] * i0:
+        if _descends(mid, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
+                     rotors, other_current_a):
             hi = mid
         else:
             lo = mid + 1
@@ -169,7 +211,7 @@ def grid_last_index(theta_max, step):
     return kk
 
 
-@numba.njit(cache=True, error_model="numpy", fastmath={"arcp"})
+@numba.njit(cache=True, error_model="numpy", fastmath={"arcp"}, nogil=True)
 def search_blocks(
     rotors, thesis_mode, battery_in_factor, theta_method, opt,
     p_d, p_ct, p_cm, p_mass, p_cost, p_af_mass, p_area,
@@ -501,9 +543,12 @@ def criterion_values(rows, weights, maxima, columns, cost_term):
         elif maxima[q] > 0.0:
             coeff[q] = weights[q] / (maxima[q] * total_weight)
     cost_col = columns[cost_term]
+    cost_weight = weights[cost_term] / total_weight
     out = np.empty(n)
     for i in range(n):
-        acc = cost_coeff / rows[i, cost_col]
+        cost = rows[i, cost_col]
+        # min_cost/cost; a set that costs nothing is the cheapest (term 1), never 0/0
+        acc = cost_coeff / cost if cost > 0.0 else cost_weight
         for q in range(m):
             acc += coeff[q] * rows[i, columns[q]]
         out[i] = acc

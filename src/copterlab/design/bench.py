@@ -118,20 +118,11 @@ class BenchTable:
         }
 
     def write_json(self, path) -> Path:
-        """Write :meth:`to_dict` as JSON atomically (temp file, then rename)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                json.dump(self.to_dict(), f, indent=2)
-                f.write("\n")
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        """Write :meth:`to_dict` as JSON atomically (temp file, then rename); a path that
+        cannot be written raises :class:`~copterlab.errors.CopterlabError`."""
+        from copterlab.io import write_json
+
+        return write_json(path, self.to_dict())
 
 
 def _check(supply_voltage_v, air_density_kg_m3, esc_resistance_ohm):
@@ -267,7 +258,7 @@ def setup_from_catalog(catalog, motor_id: int, propeller_id: int, esc_id: int | 
     if esc_id not in catalog.escs.index:
         raise CopterlabError(f"catalog {catalog.source} has no ESC with id {esc_id}")
     erow = catalog.escs.loc[esc_id]
-    tmap = read_throttle_maps(folder).get(int(esc_id))
+    tmap = read_throttle_maps(folder, catalog.escs.index).get(int(esc_id))
     return BenchSetup(motor, model, float(erow["resistance_ohm"]), tmap,
                       _label(erow, "ESC", esc_id), _model_of(model))
 

@@ -488,9 +488,10 @@ def _take_buffer(rows: int, columns: int):
     return np.empty((rows, columns)), np.empty(rows, dtype=np.int64)
 
 
-def _return_buffer(rows, row_index) -> None:
-    """Keep one buffer for the next search (bounded: the pool holds at most one)."""
-    _BUFFER_POOL[:] = [(rows, row_index)]
+def _return_buffer(rows, row_index, keep: int = 2) -> None:
+    """Keep the buffer for the next search (bounded: the pool holds at most ``keep``)."""
+    _BUFFER_POOL.insert(0, (rows, row_index))
+    del _BUFFER_POOL[max(keep, 1):]
 
 
 def _parse_list(items, cls):
@@ -517,6 +518,7 @@ def search(
     criterion_buffer_rows: int = CRITERION_BUFFER_ROWS,
     sample_rows: int = 0,
     seed: int = 0,
+    threads: int = 1,
 ) -> SearchResult:
     """Evaluate every set of ``catalog`` for each rotor count and aggregate the results.
 
@@ -552,6 +554,9 @@ def search(
         (all of them when there are fewer), e.g. for scatter plots; 0: none.
     seed : int
         Seed of that sample.
+    threads : int
+        1 (default) or 2: evaluate the next chunk on a second thread while the current one
+        runs (same results; a bonus over the single-threaded design target).
 
     Returns
     -------
@@ -584,6 +589,8 @@ def search(
     if top and top_by not in OBJECTIVES and top_by != CRITERION:
         raise CopterlabError(f"unknown objective {top_by!r} for top; known: "
                              f"{', '.join(OBJECTIVES + (CRITERION,))}")
+    if threads not in (1, 2):
+        raise CopterlabError(f"threads must be 1 or 2, got {threads!r}")
     if theta_search not in ("fast", "scan"):
         raise CopterlabError(f"theta_search must be 'fast' or 'scan', got {theta_search!r}")
     method = K.THETA_FAST if theta_search == "fast" else K.THETA_SCAN
@@ -626,7 +633,7 @@ def search(
                     writer.write(_n, r, idx, prep.ids, (ne, nm, npr))
 
             try:
-                kernel_run.run(on_rows_pass1, keep_rows=True)
+                kernel_run.run(on_rows_pass1, keep_rows=True, threads=threads)
             finally:
                 # Also after an interrupt: everything over the sets done.
                 kernel_run.finish(res)
@@ -663,7 +670,7 @@ def search(
                                     cons_value, rows, row_index, blocks_per_call, progress,
                                     progress_state)
                 try:
-                    second.run(on_rows_pass2, keep_rows=False)
+                    second.run(on_rows_pass2, keep_rows=False, threads=threads)
                 finally:
                     res.best[CRITERION] = best_p.result(prep, n)
                     if topk_p is not None:
@@ -726,33 +733,28 @@ class _KernelRun:
         self.pos = 0
         self.overflowed = False
 
-    def run(self, on_rows, keep_rows: bool) -> None:
-        """Every block through the kernel; ``on_rows(rows, index)`` after each call.
-
-        With ``keep_rows`` the admissible rows accumulate in the buffer (``self.pos`` rows)
-        until it is full (``self.overflowed``); otherwise each call writes from row 0.
-        """
+    def _call(self, b, stop, counts, best_value, best_index, best_rows, rows, row_index, start):
         K, p, o = self.K, self.prep, self.options
-        nb, ne = len(p.ids[0]), len(p.ids[1])
-        blocks_total = nb * ne
-        b = 0
-        while b < blocks_total:
-            stop = min(blocks_total, b + self.blocks_per_call)
-            before = int(self.counts.sum())
+        return K.search_blocks(
+            self.n, o.thesis_mode, o.battery_in_factor, self.method, p.opt,
+            p.prop["d"], p.prop["ct"], p.prop["cm"], p.prop["mass"], p.prop["cost"],
+            self.airframe_mass, self.area,
+            p.motor["ke"], p.motor["kt"], p.motor["im0"], p.motor["rm"], p.motor["mass"],
+            p.motor["cost"], p.motor["wmax"],
+            p.esc["re"], p.esc["imax"], p.esc["mass"], p.esc["cost"],
+            p.battery["cb"], p.battery["ub"], p.battery["ibmax"], p.battery["mass"],
+            p.battery["cost"],
+            self.pair_start, self.pair_motor, p.speed_shape, p.sec, p.sqrt_sec, p.cos_grid,
+            *p.full_throttle,
+            *self.cons, b, stop, counts, best_value, best_index, best_rows, rows, row_index,
+            start)
+
+    def _run_range(self, b, stop, on_rows, keep_rows) -> None:
+        """Blocks [b, stop) in order on this thread, into the row buffer."""
+        while b < stop:
             start = self.pos if (keep_rows and not self.overflowed) else 0
-            b, end = K.search_blocks(
-                self.n, o.thesis_mode, o.battery_in_factor, self.method, p.opt,
-                p.prop["d"], p.prop["ct"], p.prop["cm"], p.prop["mass"], p.prop["cost"],
-                self.airframe_mass, self.area,
-                p.motor["ke"], p.motor["kt"], p.motor["im0"], p.motor["rm"], p.motor["mass"],
-                p.motor["cost"], p.motor["wmax"],
-                p.esc["re"], p.esc["imax"], p.esc["mass"], p.esc["cost"],
-                p.battery["cb"], p.battery["ub"], p.battery["ibmax"], p.battery["mass"],
-                p.battery["cost"],
-                self.pair_start, self.pair_motor, p.speed_shape, p.sec, p.sqrt_sec, p.cos_grid,
-                *p.full_throttle,
-                *self.cons, b, stop, self.counts, self.best_value, self.best_index,
-                self.best_rows, self.rows, self.row_index, start)
+            b, end = self._call(b, stop, self.counts, self.best_value, self.best_index,
+                                self.best_rows, self.rows, self.row_index, start)
             if end > start:
                 on_rows(self.rows[start:end], self.row_index[start:end])
             if keep_rows and not self.overflowed:
@@ -760,9 +762,88 @@ class _KernelRun:
                 if b < stop:  # the buffer is full: P needs a second pass
                     self.overflowed = True
                     self.pos = 0
-            self.progress_state["done"] += int(self.counts.sum()) - before
-            if self.progress is not None:
-                self.progress(self.progress_state["done"], self.progress_state["total"])
+
+    def _report(self, before: int) -> None:
+        self.progress_state["done"] += int(self.counts.sum()) - before
+        if self.progress is not None:
+            self.progress(self.progress_state["done"], self.progress_state["total"])
+
+    def run(self, on_rows, keep_rows: bool, threads: int = 1) -> None:
+        """Every block through the kernel; ``on_rows(rows, index)`` after each call.
+
+        With ``keep_rows`` the admissible rows accumulate in the buffer (``self.pos`` rows)
+        until it is full (``self.overflowed``); otherwise each call writes from row 0.
+        With ``threads=2`` the next chunk runs on a second thread (the kernel releases the
+        GIL) into its own arrays and is merged after the current one, so every result is
+        the same as with one thread.
+        """
+        p = self.prep
+        blocks_total = len(p.ids[0]) * len(p.ids[1])
+        b = 0
+        if threads <= 1:
+            while b < blocks_total:
+                before = int(self.counts.sum())
+                stop = min(blocks_total, b + self.blocks_per_call)
+                self._run_range(b, stop, on_rows, keep_rows)
+                b = stop
+                self._report(before)
+            return
+        import threading
+
+        K = self.K
+        scratch_rows, scratch_index = _take_buffer(self.rows.shape[0], K.N_METRICS)
+        worker = None
+        try:
+            while b < blocks_total:
+                before = int(self.counts.sum())
+                stop_a = min(blocks_total, b + self.blocks_per_call)
+                stop_b = min(blocks_total, stop_a + self.blocks_per_call)
+                other = {"counts": np.zeros_like(self.counts),
+                         "value": np.full(K.N_OBJECTIVES, -np.inf),
+                         "index": np.full(K.N_OBJECTIVES, -1, dtype=np.int64),
+                         "rows": np.zeros((K.N_OBJECTIVES, K.N_METRICS))}
+
+                def work(_o=other, _b=stop_a, _s=stop_b):
+                    _o["next"], _o["end"] = self._call(
+                        _b, _s, _o["counts"], _o["value"], _o["index"], _o["rows"],
+                        scratch_rows, scratch_index, 0)
+
+                worker = threading.Thread(target=work, daemon=True) if stop_a < stop_b else None
+                if worker is not None:
+                    worker.start()
+                try:
+                    self._run_range(b, stop_a, on_rows, keep_rows)
+                finally:
+                    if worker is not None:
+                        worker.join()
+                b = stop_a
+                if worker is not None:
+                    self._merge(other, scratch_rows, scratch_index, on_rows, keep_rows)
+                    b = other["next"]
+                self._report(before)
+        finally:
+            if worker is None or not worker.is_alive():  # never pool a buffer still in use
+                _return_buffer(scratch_rows, scratch_index)
+
+    def _merge(self, other, rows, row_index, on_rows, keep_rows) -> None:
+        """Fold the results of a later chunk into this run (strictly better replaces)."""
+        self.counts += other["counts"]
+        better = other["value"] > self.best_value
+        self.best_value[better] = other["value"][better]
+        self.best_index[better] = other["index"][better]
+        self.best_rows[better] = other["rows"][better]
+        end = other["end"]
+        if end == 0:
+            return
+        on_rows(rows[:end], row_index[:end])
+        if keep_rows and not self.overflowed:
+            if self.pos + end <= self.rows.shape[0]:
+                self.rows[self.pos:self.pos + end] = rows[:end]
+                self.row_index[self.pos:self.pos + end] = row_index[:end]
+                self.pos += end
+            else:
+                self.overflowed = True
+                self.pos = 0
 
     def finish(self, res: RotorSearchResult) -> None:
         c = self.counts

@@ -28,13 +28,12 @@ so. Every file is written atomically.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from copterlab.io import check_writable, write_text
 from copterlab.measured import MeasuredDataError
 from copterlab.measured.measured_propeller import (
     MEASURED_FILE,
@@ -43,6 +42,7 @@ from copterlab.measured.measured_propeller import (
 )
 from copterlab.measured.motor_fit import Calibration
 from copterlab.measured.operating import ThrottleMap
+from copterlab.physics import motor as mot
 from copterlab.units import INCH, RPM
 
 THROTTLE_MAP_FILE = "throttle_maps.csv"
@@ -79,49 +79,74 @@ class CalibratedCatalog:
 
 
 def atomic_write_text(path: Path, text: str) -> None:
-    """Write text to a file atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write text to a file atomically (see :func:`copterlab.io.write_text`)."""
+    write_text(path, text)
 
 
-def read_throttle_maps(directory) -> dict[int, ThrottleMap]:
+def read_throttle_maps(directory, esc_ids=None) -> dict[int, ThrottleMap]:
     """Throttle maps of a catalog folder (``throttle_maps.csv``), keyed by ESC id; empty
-    if the folder has none."""
-    import pandas as pd
+    if the folder has none.
+
+    Parameters
+    ----------
+    directory : path or None
+        Catalog folder.
+    esc_ids : iterable of int, optional
+        ESC ids of the catalog: a map for any other id is an error (None: not checked).
+
+    Raises
+    ------
+    MeasuredDataError
+        Naming file, line and column: unreadable or empty file (not UTF-8, no header),
+        missing column, empty or non-numeric cell, ``esc_id`` not a whole number >= 1 or
+        not an ESC of the catalog, a map that is not increasing.
+    """
+    from copterlab.catalog.readers import read_csv_cells
+    from copterlab.catalog.validation import parse_number, show
 
     if directory is None:
         return {}
     path = Path(directory) / THROTTLE_MAP_FILE
     if not path.is_file():
         return {}
-    frame = pd.read_csv(path)
-    missing = [c for c in ("esc_id", "throttle", "voltage_fraction") if c not in frame.columns]
+    raw = read_csv_cells(path, name="throttle_maps")
+    if raw.problems:
+        raise MeasuredDataError(str(raw.problems[0]))
+    columns = ("esc_id", "throttle", "voltage_fraction")
+    if not raw.header:
+        raise MeasuredDataError(f"{path}: the file is empty (expected the header "
+                                f"{','.join(columns)})")
+    missing = [c for c in columns if c not in raw.header]
     if missing:
         raise MeasuredDataError(f"{path}, line 1: missing column(s) {', '.join(missing)}")
-    for col in ("esc_id", "throttle", "voltage_fraction"):
-        values = pd.to_numeric(frame[col], errors="coerce")
-        bad = values.isna() | ~np.isfinite(values.to_numpy(float, na_value=np.nan))
-        if bad.any():
-            i = int(np.argmax(bad.to_numpy()))
-            raise MeasuredDataError(f"{path}, line {i + 2}, column {col}: "
-                                    f"{frame[col].iloc[i]!r} is not a finite number")
-        frame[col] = values
+    position = {c: raw.header.index(c) for c in columns}
+    known = None if esc_ids is None else {int(k) for k in esc_ids}
+    knots: dict[int, tuple[list[float], list[float]]] = {}
+    for cells, line in zip(raw.rows, raw.lines, strict=True):
+        values = {}
+        for c in columns:
+            value, error = parse_number(cells[position[c]])
+            if error is not None:
+                raise MeasuredDataError(f"{path}, line {line}, column {c}: {error}")
+            values[c] = value
+        esc = values["esc_id"]
+        if esc != round(esc) or esc < 1:
+            raise MeasuredDataError(f"{path}, line {line}, column esc_id: value "
+                                    f"{show(cells[position['esc_id']])} is not a whole "
+                                    f"number >= 1")
+        esc = int(esc)
+        if known is not None and esc not in known:
+            raise MeasuredDataError(f"{path}, line {line}, column esc_id: no ESC with id "
+                                    f"{esc} in the catalog")
+        u, sigma = knots.setdefault(esc, ([], []))
+        u.append(values["throttle"])
+        sigma.append(values["voltage_fraction"])
     maps = {}
-    for esc_id, rows in frame.groupby("esc_id", sort=False):
+    for esc, (u, sigma) in knots.items():
         try:
-            maps[int(esc_id)] = ThrottleMap(rows["throttle"].to_numpy(),
-                                            rows["voltage_fraction"].to_numpy(), str(path))
+            maps[esc] = ThrottleMap(np.array(u), np.array(sigma), str(path))
         except MeasuredDataError as e:
-            raise MeasuredDataError(f"{path}, esc_id {int(esc_id)}: {e}") from None
+            raise MeasuredDataError(f"{path}, esc_id {esc}: {e}") from None
     return maps
 
 
@@ -177,7 +202,8 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
     max_speed_rpm : float or None
         N_max [rpm]; None: the highest measured speed rounded up to 100 rpm.
     """
-    from copterlab.catalog import load_catalog, thesis_catalog_dir
+    from copterlab.catalog import catalog_from_tables, load_catalog, thesis_catalog_dir
+    from copterlab.errors import CatalogError
 
     m = calibration.motor
     if not 0 <= esc_resistance_ohm <= m.resistance_ohm:
@@ -187,11 +213,12 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
     base_dir = Path(base) if base is not None else thesis_catalog_dir()
     cat = load_catalog(base)
     out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
+    check_writable(out, folder=True)
 
     run = calibration.points[calibration.points["running"]]
-    motor_current = (run["torque_nm"].to_numpy() + calibration.no_load_torque_nm) / \
-        m.back_emf_constant_v_s_rad
+    # I_m = M/K_T + I_m0 (eq 3.12) with the fitted I_m0 = α/K: I_m = (M + α)/K
+    motor_current = mot.motor_current(run["torque_nm"].to_numpy(), m.torque_constant_nm_a,
+                                      m.no_load_current_a)
     imax = motor_max_current_a if motor_max_current_a is not None else _ceil(
         float(motor_current.max()), 0.1)
     emax = esc_max_current_a if esc_max_current_a is not None else _ceil(1.2 * imax, 1.0)
@@ -238,6 +265,13 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
               "escs": _append(cat.escs, esc_id, esc_row),
               "propellers": _append(cat.propellers, prop_id, prop_row),
               "batteries": cat.batteries.copy()}
+    # the rows must pass the catalog's own validation before anything is written, else
+    # the folder would not load (e.g. a K_V0 <= 0 when I_m0·R_m >= U_m0, or blades < 2)
+    try:
+        catalog_from_tables(tables, source=f"calibrated rows for {out}")
+    except CatalogError as e:
+        raise MeasuredDataError(f"the calibrated rows would not make a valid catalog: {e}"
+                                ) from None
     for table, frame in tables.items():
         frame.index.name = "id"
         atomic_write_text(out / f"{table}.csv", frame.to_csv())
@@ -255,7 +289,7 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
                                       t.speed_rad_s, t.thrust_coeff, t.torque_coeff, t.source))
     write_measured_propellers(out / MEASURED_FILE, measured)
 
-    maps = read_throttle_maps(base_dir)
+    maps = read_throttle_maps(base_dir, cat.escs.index)
     maps[esc_id] = calibration.throttle_map
     lines = ["esc_id,throttle,voltage_fraction"]
     for eid, tm in maps.items():

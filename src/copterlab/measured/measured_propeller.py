@@ -25,8 +25,7 @@ of a catalog folder (UIUC shape, linked to catalog rows by ``name``).
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
+import io
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -205,8 +204,19 @@ class MeasuredPropeller:
             "speed_rpm": self.speed_rad_s / RPM,
             "thrust_coeff": self.thrust_coeff,
             "torque_coeff": self.torque_coeff,
-            "power_coeff": self.torque_coeff * 2.0 * np.pi,
+            "power_coeff": power_coefficient(self.torque_coeff),
         })
+
+
+def power_coefficient(torque_coeff):
+    """Power coefficient C_P = 2π·C_M of a static propeller [-] (P = C_P·ρ·n³·D⁵ with
+    P = M·ω = 2π·n·M; UIUC tables give C_P, the thesis model C_M, eq 3.5)."""
+    return prop.TWO_PI * torque_coeff
+
+
+def torque_coefficient_from_power(power_coeff):
+    """Torque coefficient C_M = C_P/(2π) [-]; the inverse of :func:`power_coefficient`."""
+    return power_coeff / prop.TWO_PI
 
 
 def formula_propeller(diameter_m: float, pitch_m: float, blades: int,
@@ -391,18 +401,30 @@ def read_catalog_measured(directory, propellers) -> dict[int, MeasuredPropeller]
     from copterlab.measured.uiuc import read_uiuc
 
     data = read_uiuc(path)
-    names = {}
+    names: dict[str, list[int]] = {}
     if "name" in propellers.columns:
         for pid, value in propellers["name"].items():
             if isinstance(value, str) and value.strip():
-                names[value.strip().lower()] = int(pid)
-    result = {}
+                names.setdefault(value.strip().lower(), []).append(int(pid))
+    result: dict[int, MeasuredPropeller] = {}
+    linked_by: dict[int, str] = {}
     for key in data.keys():
         m = data.propeller(key)
-        pid = names.get(m.name.strip().lower())
-        if pid is None:
+        pids = names.get(m.name.strip().lower())
+        if pids is None:
             raise MeasuredDataError(f"{path}: measured propeller {m.name!r} matches no "
                                     f"propeller name in the catalog")
+        if len(pids) > 1:
+            raise MeasuredDataError(
+                f"{path}: measured propeller {m.name!r} matches catalog propellers "
+                f"{' and '.join(f'id {p}' for p in pids)}, which share that name; give each "
+                f"catalog propeller a name of its own")
+        pid = pids[0]
+        if pid in linked_by:
+            raise MeasuredDataError(
+                f"{path}: measured tables {linked_by[pid]!r} and {key!r} both link to "
+                f"catalog propeller id {pid}; keep one")
+        linked_by[pid] = key
         row = propellers.loc[pid]
         for col, value in (("diameter_m", m.diameter_m), ("pitch_m", m.pitch_m)):
             if abs(float(row[col]) - value) > 0.5e-3:
@@ -422,25 +444,17 @@ def write_measured_propellers(path, propellers: list[MeasuredPropeller]) -> Path
 
     Returns the path written.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as f:
-            w = csv.writer(f)
-            w.writerow(UIUC_COLUMNS)
-            for m in propellers:
-                for s, ct, cm in zip(m.speed_rad_s, m.thrust_coeff, m.torque_coeff,
-                                     strict=True):
-                    w.writerow(["", m.name, m.name, "", m.blades, f"{m.diameter_m / INCH:.6g}",
-                                f"{m.pitch_m / INCH:.6g}", 0.0, f"{s / RPM:.6g}",
-                                f"{ct:.6g}", f"{cm * 2.0 * np.pi:.6g}", 0.0])
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    from copterlab.io import write_text
+
+    buffer = io.StringIO()
+    w = csv.writer(buffer)
+    w.writerow(UIUC_COLUMNS)
+    for m in propellers:
+        for s, ct, cm in zip(m.speed_rad_s, m.thrust_coeff, m.torque_coeff, strict=True):
+            w.writerow(["", m.name, m.name, "", m.blades, f"{m.diameter_m / INCH:.6g}",
+                        f"{m.pitch_m / INCH:.6g}", 0.0, f"{s / RPM:.6g}",
+                        f"{ct:.6g}", f"{power_coefficient(cm):.6g}", 0.0])
+    return write_text(path, buffer.getvalue())
 
 
 @dataclass(frozen=True, eq=False)

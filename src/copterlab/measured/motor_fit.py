@@ -36,7 +36,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from copterlab.measured import MeasuredDataError
-from copterlab.measured.measured_propeller import ConstantPropeller, MeasuredPropeller
+from copterlab.measured.measured_propeller import (
+    ConstantPropeller,
+    MeasuredPropeller,
+    power_coefficient,
+)
 from copterlab.measured.operating import (
     SEA_LEVEL_AIR_DENSITY,
     MotorConstants,
@@ -46,7 +50,10 @@ from copterlab.measured.operating import (
     operating_at_voltage_fraction,
 )
 from copterlab.measured.thrust_stand import ThrustStandSweep
-from copterlab.units import RPM
+from copterlab.physics import esc as esc_model
+from copterlab.physics import motor as mot
+from copterlab.physics import propeller as prop
+from copterlab.units import INCH, RPM
 
 MIN_RUNNING_POINTS = 4
 """Fewest points with the rotor turning that a calibration needs."""
@@ -136,7 +143,7 @@ class Calibration:
             "no_load_torque_nm": self.no_load_torque_nm,
             "thrust_coeff": self.propeller.thrust_coeff,
             "torque_coeff": self.propeller.torque_coeff,
-            "power_coeff": self.propeller.torque_coeff * 2.0 * np.pi,
+            "power_coeff": power_coefficient(self.propeller.torque_coeff),
             "full_throttle_command_us": self.full_throttle_command_us,
             "command_range_us": [self.command_min_us, self.command_max_us],
             "throttle_map": self.throttle_map.to_dataframe().to_dict(orient="list"),
@@ -222,16 +229,18 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
     current = sweep.current_a[run]
     volts = (np.full(w.shape, supply_voltage_v) if sweep.voltage_v is None
              else sweep.voltage_v[run])
-    n = w / (2.0 * np.pi)
     d = diameter_m
     rho = air_density_kg_m3
 
-    # 1. propeller
-    ct_i = thrust / (rho * n**2 * d**4)
-    cm_i = torque / (rho * n**2 * d**5)
-    ct = _relative_lsq_scale(rho * n**2 * d**4, thrust)
-    cm = _relative_lsq_scale(rho * n**2 * d**5, torque)
-    label = name or f"{d / 0.0254:g}x{pitch_m / 0.0254:g} ({file})"
+    # 1. propeller: T = C_T·ρ·n²·D⁴, M = C_M·ρ·n²·D⁵ (eq 3.5), so the unit-coefficient
+    # thrust and torque are the regressors
+    thrust_unit = prop.thrust(1.0, rho, w, d)
+    torque_unit = prop.torque(1.0, rho, w, d)
+    ct_i = thrust / thrust_unit
+    cm_i = torque / torque_unit
+    ct = _relative_lsq_scale(thrust_unit, thrust)
+    cm = _relative_lsq_scale(torque_unit, torque)
+    label = name or f"{d / INCH:g}x{pitch_m / INCH:g} ({file})"
     constant = ConstantPropeller(label, float(d), float(pitch_m), int(blades), ct, cm,
                                  "calibration")
     table = MeasuredPropeller.from_samples(label, d, pitch_m, blades, w, ct_i, cm_i, file)
@@ -277,8 +286,10 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
             f"{file}: commands {sweep.command_us.min():g}-{sweep.command_us.max():g} µs lie "
             f"outside the ESC command range {command_min_us:g}-{command_max_us:g} µs (set "
             f"--command-min/--command-max)")
-    motor_current = (torque + alpha) / k
-    sigma_i = (k * w + resistance * motor_current) / volts
+    # I_m = M/K_T + I_m0 with I_m0 = α/K (eq 3.12); σ = (K_E·ω + R·I_m)/U (eqs 3.13-3.14)
+    motor_current = mot.motor_current(torque, motor.torque_constant_nm_a,
+                                      motor.no_load_current_a)
+    sigma_i = esc_model.throttle(mot.motor_voltage(w, motor_current, k, resistance), volts)
     u_i = command_to_throttle(c, command_min_us, command_max_us)
     commands = np.unique(c)
     knots_u = [float(u) for u in command_to_throttle(commands, command_min_us, command_max_us)]

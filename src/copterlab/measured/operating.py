@@ -20,13 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from copterlab.measured import MeasuredDataError
+from copterlab.physics import esc as esc_model
 from copterlab.physics import motor as mot
 from copterlab.physics import propeller as prop
+from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 from copterlab.physics.powertrain import full_throttle_speed
 from copterlab.units import RPM
 
-SEA_LEVEL_AIR_DENSITY = 1.225
-"""ISA sea-level air density, the default of a thrust stand [kg/m³]."""
 
 _MAX_ITERATIONS = 200
 _TOLERANCE = 1e-12
@@ -241,8 +241,8 @@ def operating_at_speed(speed_rad_s, propeller, motor: MotorConstants, supply_vol
     current = mot.motor_current(torque, motor.torque_constant_nm_a, motor.no_load_current_a)
     esc_voltage = mot.motor_voltage(w, current, motor.back_emf_constant_v_s_rad,
                                     motor.resistance_ohm + esc_resistance_ohm)
-    sigma = esc_voltage / supply_voltage_v
-    supply = sigma * current
+    sigma = esc_model.throttle(esc_voltage, supply_voltage_v)  # eq 3.14
+    supply = esc_model.esc_input_current(sigma, current)  # eq 3.15
     return OperatingPoints(*(np.asarray(a, float)[()] for a in (
         esc_voltage, sigma, w, thrust, torque, current, supply, supply * supply_voltage_v)))
 
@@ -265,6 +265,6 @@ def operating_at_voltage_fraction(voltage_fraction, propeller, motor: MotorConst
     stalled = np.asarray(w) <= 0
     stall_current = u / series if series > 0 else np.zeros_like(u)
     current = np.where(stalled, stall_current, p.motor_current_a)
-    supply = sigma * current
+    supply = esc_model.esc_input_current(sigma, current)  # eq 3.15
     return OperatingPoints(*(np.asarray(a, float)[()] for a in (
         u, sigma, w, p.thrust_n, p.torque_nm, current, supply, supply * supply_voltage_v)))

@@ -242,10 +242,16 @@ def refit(data, propeller_ids=None, exclude_doubtful: bool = True,
     d = pts["diameter_m"].to_numpy()
     h = pts["pitch_m"].to_numpy()
     b = pts["blades"].to_numpy(float)
-    log_ct = np.log(pts["thrust_coeff"].to_numpy())
-    log_cm = np.log(pts["torque_coeff"].to_numpy())
-    if not (np.all(np.isfinite(log_ct)) and np.all(np.isfinite(log_cm))):
-        raise MeasuredDataError("refit needs positive measured C_T and C_P at every point")
+    ct_measured = pts["thrust_coeff"].to_numpy(float)
+    cm_measured = pts["torque_coeff"].to_numpy(float)
+    for label, values in (("C_T", ct_measured), ("C_P", cm_measured)):
+        bad = ~(np.isfinite(values) & (values > 0))
+        if bad.any():  # checked before np.log, which would warn on them
+            line = int(pts["line"].to_numpy()[np.argmax(bad)])
+            raise MeasuredDataError(f"{data.source}, line {line}: refit needs positive "
+                                    f"measured {label} at every point")
+    log_ct = np.log(ct_measured)
+    log_cm = np.log(cm_measured)
     counts = pts.groupby("propeller")["propeller"].transform("size").to_numpy(float)
     weight = 1.0 / np.sqrt(counts)
 

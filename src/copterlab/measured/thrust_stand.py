@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from copterlab.catalog.readers import csv_records
 from copterlab.measured import MeasuredDataError
 from copterlab.units import INCH, RPM
 
@@ -232,17 +233,7 @@ def _normal(name: str) -> str:
 
 def _read_csv(path: Path, file: str):
     with open(path, newline="", encoding="utf-8-sig") as f:
-        reader = csv.reader(f)
-        records = []
-        previous_end = 0
-        for record in reader:
-            start = previous_end + 1
-            previous_end = reader.line_num
-            if all(c.strip() == "" for c in record):
-                continue
-            if record[0].strip().startswith("#"):
-                continue
-            records.append((start, record))
+        records = list(csv_records(f, comments=True))
     if not records:
         return [], [], False
     header_line, header = records[0]

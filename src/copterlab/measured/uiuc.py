@@ -38,8 +38,12 @@ from pathlib import Path
 
 import numpy as np
 
+from copterlab.catalog.readers import csv_records
 from copterlab.measured import MeasuredDataError
-from copterlab.measured.measured_propeller import MeasuredPropeller
+from copterlab.measured.measured_propeller import (
+    MeasuredPropeller,
+    torque_coefficient_from_power,
+)
 from copterlab.units import INCH, RPM
 
 REQUIRED = ("PropName", "B", "D", "P", "N", "CT", "CP")
@@ -153,7 +157,7 @@ def read_uiuc(path) -> UiucData:
         raise MeasuredDataError(f"{file}: no such file")
     try:
         with open(path, newline="", encoding="utf-8-sig") as f:
-            records = list(_records(f))
+            records = list(csv_records(f))
     except UnicodeDecodeError as e:
         raise MeasuredDataError(f"{file}: not a text file ({e})") from None
     if not records:
@@ -177,7 +181,8 @@ def read_uiuc(path) -> UiucData:
         for c in _NUMERIC:
             if c in col and not (c == "eta" and record[col[c]].strip() == ""):
                 values[c] = _number(record[col[c]], file, line, c)
-        for c, rule in (("D", "> 0"), ("P", "> 0"), ("N", "> 0"), ("CP", "> 0")):
+        for c, rule in (("D", "> 0"), ("P", "> 0"), ("N", "> 0"), ("CT", "> 0"),
+                        ("CP", "> 0")):
             if not values[c] > 0:
                 raise MeasuredDataError(f"{file}, line {line}, column {c}: {values[c]:g} must "
                                         f"be {rule}")
@@ -237,20 +242,9 @@ def read_uiuc(path) -> UiucData:
     props = pd.DataFrame(prop_rows).set_index("propeller")
     pts = pd.DataFrame([{
         "propeller": pid, "line": r[0], "run": run, "speed_rpm": r[7], "thrust_coeff": r[8],
-        "power_coeff": r[9], "torque_coeff": r[9] / (2.0 * np.pi)} for pid, r, run in point_rows])
+        "power_coeff": r[9], "torque_coeff": torque_coefficient_from_power(r[9])}
+        for pid, r, run in point_rows])
     pts = pts.join(props[["key", "volume", "name", "family", "blades", "diameter_m", "pitch_m",
                           "pitch_ratio"]], on="propeller")
     pts = pts.sort_values(["propeller", "line"], kind="stable").reset_index(drop=True)
     return UiucData(file, pts, props)
-
-
-def _records(f):
-    """(line number, cells) of each non-empty CSV record."""
-    reader = csv.reader(f)
-    previous_end = 0
-    for record in reader:
-        start = previous_end + 1
-        previous_end = reader.line_num
-        if all(c.strip() == "" for c in record):
-            continue
-        yield start, record

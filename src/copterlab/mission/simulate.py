@@ -501,6 +501,14 @@ class MissionResult:
     def completed(self) -> bool:
         return self.status is MissionStatus.COMPLETED
 
+    @property
+    def predicted_time_to_min_charge_s(self) -> float:
+        """When the minimum charge is (or would be) reached: the time it was reached, else
+        the flight time plus the hover time left on the usable charge [s]."""
+        if self.time_to_min_charge_s is not None:
+            return float(self.time_to_min_charge_s)
+        return float(self.flight_time_s + self.reserve_hover_time_s)
+
     def to_dict(self) -> dict:
         """The ``copterlab mission --json`` document (the eight issue keys first)."""
         return {
@@ -518,6 +526,7 @@ class MissionResult:
             "time_to_min_charge_s": (None if self.time_to_min_charge_s is None
                                      else float(self.time_to_min_charge_s)),
             "reserve_hover_time_s": float(self.reserve_hover_time_s),
+            "predicted_time_to_min_charge_s": float(self.predicted_time_to_min_charge_s),
             "max_current_a": float(self.max_current_a),
             "max_throttle": float(self.max_throttle),
             "release_max_altitude_error_m": float(self.release_max_altitude_error_m),
@@ -634,6 +643,9 @@ def simulate_mission(build, spec: MissionSpec | None = None, *, plan: MissionPla
                              "rate must be a multiple of the position rate")
     dt = 1.0 / plant_rate_hz
     duration = plan.duration_s + float(extra_time_s)
+    # memory bound for very long plans: no flight can average less than half the empty
+    # vehicle's hover current, so the battery ends it before usable/(½·I_hover)
+    duration = min(duration, energy.usable_charge_c / (0.5 * build.hover_current_a) + 10.0)
     n_pos = int(math.ceil(duration * position_rate_hz - 1e-9))
     n_steps = n_pos * pos_every
     ref = F.reference_table(plan.trajectory, 0.0, pos_every * dt, n_pos + 1)

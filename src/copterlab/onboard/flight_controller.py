@@ -7,7 +7,8 @@ One :meth:`FlightController.step` per control tick does, in this order (docs/sit
 2. poll the ground-station link (MAVLink 2, optional);
 3. read the MPU6050 over I2C (a bus error or an implausible sample is counted, never
    raised); at start-up collect the calibration samples at rest (appendix H: 2000), then
-   apply the calibration and update the attitude estimator (EKF by default);
+   apply the calibration and update the attitude estimator (complementary filter by
+   default, EKF optional);
 4. navigation: a Kalman filter per Earth axis (position, velocity, accelerometer bias)
    driven by the accelerometer rotated with the *estimated* attitude and corrected by the
    position sensor;
@@ -32,7 +33,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -67,7 +67,7 @@ from copterlab.physics import motor as _motor_model
 from copterlab.physics import powertrain as _powertrain
 from copterlab.physics import propeller as _propeller_model
 from copterlab.physics.constants import AIR_DENSITY_0C
-from copterlab.physics.rotation import nb_quat_to_matrix
+from copterlab.physics.rotation import nb_quat_integrate, nb_quat_to_matrix
 
 __all__ = [
     "BatteryMonitor",
@@ -326,8 +326,12 @@ class FlightControllerConfig:
     calibration_samples : int
         Samples averaged at rest for the gyro bias and accelerometer offset (appendix H:
         2000), one per tick, with the vehicle standing level.
-    estimator : {"ekf", "complementary"}
-        Attitude estimator.
+    estimator : {"complementary", "ekf"}
+        Attitude estimator. The complementary filter is the default: in SITL the EKF
+        learns a spurious z gyro bias while the vehicle flies tilted and accelerating
+        (0.2-0.4 °/s on the square) and its yaw drifts by degrees, which turns into
+        cross-track error; the complementary filter's yaw stays within 0.1°
+        (docs/sitl.md).
     accel_compensation : bool
         Subtract the navigation filter's acceleration, rotated into the body frame, from
         the accelerometer before the attitude update, so that the estimator sees gravity
@@ -361,7 +365,7 @@ class FlightControllerConfig:
     accel_range_g: int = 8
     dlpf_hz: int = 42
     calibration_samples: int = 2000
-    estimator: str = "ekf"
+    estimator: str = "complementary"
     accel_compensation: bool = True
     position_noise_m: float = 0.02
     accel_noise_density_mps2_rthz: float = 0.02
@@ -570,6 +574,8 @@ class FlightController:
         Telemetry link, e.g. ``"udpout:127.0.0.1:14550"`` (None: no link).
     params : ParameterStore, optional
         Parameter store (default :func:`onboard_parameter_store`).
+    propulsion : PropulsionModel, optional
+        Rotor speed ↔ throttle map (default :meth:`PropulsionModel.thesis_build`).
     """
 
     def __init__(self, bus: I2CBus, clock: Clock, esc_outputs: EscOutputs,
@@ -619,6 +625,8 @@ class FlightController:
         self._speed_ss = np.zeros(self.n)
         self._R = np.eye(3)
         self._omega = np.zeros(3)
+        self._q_est = np.array([1.0, 0.0, 0.0, 0.0])
+        self._w_tmp = np.zeros(3)
         self._pos = np.zeros(3)
         self._vel = np.zeros(3)
         self._acc_e = np.zeros(3)
@@ -647,6 +655,7 @@ class FlightController:
         self.mission_started_s: float | None = None
         self.mission_complete = False
         self._reference = None
+        self._takeoff_top: np.ndarray | None = None
         self._state = FlightState.DISARMED
         self._landed_since: float | None = None
         self.landed = True
@@ -690,7 +699,7 @@ class FlightController:
         self.mission_complete = False
 
     def log(self, time_s: float, text: str) -> None:
-        """Add an event to :attr:`events` (and send it to the ground station)."""
+        """Add an event to :attr:`events`."""
         self.events.append(FcEvent(float(time_s), text))
 
     def close(self) -> None:
@@ -759,10 +768,20 @@ class FlightController:
         s = self.calibration.apply(sample)
         f = s.accel_mps2
         g = self.vehicle.gravity_m_s2
-        R = self._R
-        if self.config.accel_compensation and self.nav.initialized:
-            # a_e = R̂·f − g·e3 − b̂ (the navigation filter's bias state is where position
-            # fixes put a tilt error); the estimator gets f − R̂ᵀ·a_e, i.e. gravity only
+        dt = (t - self._last_sample_t) if self._last_sample_t is not None else \
+            1.0 / self.config.loop_rate_hz
+        dt = min(max(dt, 0.0), 0.1)
+        if self.config.accel_compensation and self.nav.initialized and \
+                self.estimate is not None:
+            # â_e = R̂·f − g·e3 − b̂ (the navigation filter's bias state is where position
+            # fixes put a tilt error); the estimator gets f − R̂ᵀ·â_e, i.e. gravity only.
+            # R̂ is the attitude propagated to this sample with the bias-corrected gyro,
+            # the one the estimator compares the measurement with.
+            b = self.estimate.gyro_bias_rad_s
+            gy = s.gyro_rad_s
+            w = self._w_tmp
+            w[0], w[1], w[2] = gy[0] - b[0], gy[1] - b[1], gy[2] - b[2]
+            R = nb_quat_to_matrix(nb_quat_integrate(self._q_est, w, dt))
             ax = R[0, 0] * f[0] + R[0, 1] * f[1] + R[0, 2] * f[2] - self.nav.x[0, 2]
             ay = R[1, 0] * f[0] + R[1, 1] * f[1] + R[1, 2] * f[2] - self.nav.x[1, 2]
             az = R[2, 0] * f[0] + R[2, 1] * f[1] + R[2, 2] * f[2] - g - self.nav.x[2, 2]
@@ -771,13 +790,12 @@ class FlightController:
                            f[1] - (R[0, 1] * ax + R[1, 1] * ay + R[2, 1] * az),
                            f[2] - (R[0, 2] * ax + R[1, 2] * ay + R[2, 2] * az)),
                           s.gyro_rad_s, s.temperature_c, s.saturated)
-        dt = (t - self._last_sample_t) if self._last_sample_t is not None else \
-            1.0 / self.config.loop_rate_hz
-        dt = min(max(dt, 0.0), 0.1)
         est = self.estimator.update(s, dt)
         self._last_sample_t = t
         self.estimate = est
-        R[:] = nb_quat_to_matrix(np.asarray(est.quaternion))
+        self._q_est[:] = est.quaternion
+        R = self._R
+        R[:] = nb_quat_to_matrix(self._q_est)
         self._omega[:] = est.omega_b
         self.yaw_rad = est.yaw
         # Earth-frame acceleration for the navigation filter: R̂·f − g·e3
@@ -878,7 +896,7 @@ class FlightController:
         ref = self._reference
         if st is FlightState.FLYING and ref is not None and t >= ref.end_s:
             if self.mission is not None and self.mission_started_s is None:
-                origin = self.nav.x[:, 0].copy() if not hasattr(self, "_takeoff_top") \
+                origin = self.nav.x[:, 0].copy() if self._takeoff_top is None \
                     else self._takeoff_top
                 self._reference = _Reference(self.mission, t, origin)
                 self.mission_started_s = t
@@ -998,7 +1016,3 @@ def _imu_rate(loop_rate_hz: float, dlpf_hz: int) -> float:
     div = max(1, min(256, round(base / loop_rate_hz)))
     return base / div
 
-
-def as_tuple3(v: Sequence[float]) -> tuple[float, float, float]:
-    """(float, float, float) of a 3-sequence."""
-    return (float(v[0]), float(v[1]), float(v[2]))

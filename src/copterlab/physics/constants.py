@@ -8,6 +8,9 @@ GRAVITY = 9.81
 AIR_DENSITY_0C = 1.293
 """Air density at 0 °C and sea level, ρ0 of eq 3.2 [kg/m³]."""
 
+SEA_LEVEL_AIR_DENSITY = 1.225
+"""ISA sea-level air density (15 °C, 101325 Pa), the default of a thrust stand [kg/m³]."""
+
 
 @dataclass(frozen=True)
 class PropellerConstants:

@@ -6,8 +6,6 @@ target folder, then rename).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 
@@ -21,22 +19,9 @@ def _figure():
 
 
 def _save(fig, path) -> Path:
-    import matplotlib.pyplot as plt
+    from copterlab.io import save_figure
 
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".png", dir=target.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            fig.savefig(handle, format="png")
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    finally:
-        plt.close(fig)
-    return target
+    return save_figure(fig, path, tight=False)
 
 
 def _empty_note(ax, text: str) -> None:

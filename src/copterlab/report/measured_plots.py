@@ -4,8 +4,6 @@ tests (``copterlab validate propellers``) and a thrust-stand calibration
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -21,23 +19,9 @@ def _figure(rows: int, cols: int, size=(11.0, 8.0)):
 
 
 def _save(fig, path) -> Path:
-    import matplotlib.pyplot as plt
+    from copterlab.io import save_figure
 
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".png", dir=target.parent)
-    try:
-        fig.tight_layout()
-        with os.fdopen(fd, "wb") as handle:
-            fig.savefig(handle, format="png")
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    finally:
-        plt.close(fig)
-    return target
+    return save_figure(fig, path, tight=True)
 
 
 def plot_propeller_validation(report, path) -> Path:

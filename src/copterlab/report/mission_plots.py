@@ -40,13 +40,15 @@ def plot_mission(result, directory, prefix: str = "mission") -> list[Path]:
     -------
     list of Path
     """
+    import textwrap
+
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     directory = Path(directory)
-    title = f"{result.build_label} — {result.reason}"
+    title = result.build_label + "\n" + "\n".join(textwrap.wrap(result.reason, 80))
     spec = result.plan.spec
     paths = []
 

@@ -404,7 +404,7 @@ class Sitl:
                              f"{math.degrees(td.tilt_rad):.0f} deg"))
         if self.realtime:
             if self._wall0 is None:
-                self._wall0 = time.monotonic() - t_to
+                self._wall0 = time.monotonic() - t_from
             wait = self._wall0 + t_to - time.monotonic()
             if wait > 0:
                 time.sleep(wait)

@@ -1,0 +1,156 @@
+"""Writing output files atomically: one implementation for text, JSON, figures and tables.
+
+Every output of copterlab (JSON results, CSV catalogs, PNG plots) is written to a temporary
+file in the target's folder and then renamed over the target with :func:`os.replace`, so a
+reader never sees a half-written file and an interrupted run leaves the old file intact.
+A path that cannot be written (its folder is a file, no permission, disk full) raises a
+:class:`~copterlab.errors.CopterlabError` ``"cannot write PATH: reason"``, which the command
+line shows as a one-line message. :func:`check_writable` makes the same check up front, so a
+command can refuse a bad output path before it starts long work.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+from copterlab.errors import CopterlabError
+
+__all__ = ["check_writable", "save_figure", "write_file", "write_json", "write_text"]
+
+
+def _reason(error: BaseException) -> str:
+    if isinstance(error, OSError) and error.strerror:
+        where = f" ({error.filename})" if error.filename else ""
+        return f"{error.strerror}{where}"
+    return str(error) or type(error).__name__
+
+
+def _folder(target: Path) -> None:
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except (OSError, ValueError) as e:
+        raise CopterlabError(f"cannot write {target}: {_reason(e)}") from None
+    if target.is_dir():
+        raise CopterlabError(f"cannot write {target}: it is a folder")
+
+
+def write_file(path, write: Callable[[Path], None]) -> Path:
+    """Write a file atomically with ``write(temporary_path)``, then rename it to ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        Target file; missing parent folders are created.
+    write : callable
+        Writes the whole content to the path it is given (e.g. a pandas ``to_csv``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    CopterlabError
+        ``"cannot write PATH: reason"`` for any OSError or ValueError while writing; the
+        temporary file is removed and an existing target is left unchanged.
+    """
+    target = Path(path)
+    _folder(target)
+    tmp: Path | None = None
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
+                                        dir=target.parent)
+        os.close(fd)
+        tmp = Path(tmp_name)
+        write(tmp)
+        os.replace(tmp, target)
+        tmp = None
+    except (OSError, ValueError) as e:
+        raise CopterlabError(f"cannot write {target}: {_reason(e)}") from None
+    finally:
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
+    return target
+
+
+def write_text(path, text: str) -> Path:
+    """Write ``text`` (UTF-8, line endings as given) to ``path`` atomically.
+
+    Raises :class:`CopterlabError` when the path cannot be written (see
+    :func:`write_file`)."""
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+
+    return write_file(path, write)
+
+
+def write_json(path, data, indent: int = 2) -> Path:
+    """Write ``data`` as JSON (one trailing newline) to ``path`` atomically.
+
+    NaN and infinities are refused (``allow_nan=False``: they are not JSON and copterlab
+    results never hold them); that and an unwritable path raise :class:`CopterlabError`.
+    """
+    try:
+        text = json.dumps(data, indent=indent, allow_nan=False) + "\n"
+    except ValueError as e:
+        raise CopterlabError(f"cannot write {path}: {e}") from None
+    return write_text(path, text)
+
+
+def save_figure(fig, path, tight: bool = False) -> Path:
+    """Save a matplotlib figure as PNG to ``path`` atomically and close it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or Path
+        Target ``.png`` file; missing folders are created.
+    tight : bool
+        Apply ``fig.tight_layout()`` first.
+    """
+    import matplotlib.pyplot as plt
+
+    try:
+        if tight:
+            fig.tight_layout()
+        return write_file(path, lambda tmp: fig.savefig(tmp, format="png"))
+    finally:
+        plt.close(fig)
+
+
+def check_writable(path, folder: bool = False) -> Path:
+    """Check, before long work, that ``path`` can be written; create missing folders.
+
+    Parameters
+    ----------
+    path : str or Path
+        A file to be written (``folder=False``) or a folder to write files into.
+    folder : bool
+        Whether ``path`` is a folder.
+
+    Raises
+    ------
+    CopterlabError
+        ``"cannot write PATH: reason"`` when the folder cannot be created or written to, or
+        when a file target is an existing folder.
+    """
+    target = Path(path)
+    where = target if folder else target.parent
+    try:
+        where.mkdir(parents=True, exist_ok=True)
+        if not where.is_dir():
+            raise NotADirectoryError(20, "Not a directory", str(where))
+        fd, tmp = tempfile.mkstemp(prefix=".copterlab-check.", dir=where)
+        os.close(fd)
+        os.unlink(tmp)
+    except (OSError, ValueError) as e:
+        raise CopterlabError(f"cannot write {target}: {_reason(e)}") from None
+    if not folder and target.is_dir():
+        raise CopterlabError(f"cannot write {target}: it is a folder")
+    return target
