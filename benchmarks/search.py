@@ -69,6 +69,8 @@ def main(argv=None) -> int:
     parser.add_argument("--synthetic-sets", type=float, default=0.0,
                         help="run once on a synthetic catalog of about this many sets")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--threads", type=int, default=1, choices=(1, 2),
+                        help="2: the bonus two-thread mode (the target is single-threaded)")
     args = parser.parse_args(argv)
     rotors = [int(t) for t in args.rotors.split(",")]
     options = DesignOptions(mode=args.mode)
@@ -80,7 +82,7 @@ def main(argv=None) -> int:
                pareto=None)
         rss_before = _peak_rss_mb()
         wall, cpu = time.perf_counter(), time.thread_time()
-        result = search(catalog, rotors=rotors, options=options)
+        result = search(catalog, rotors=rotors, options=options, threads=args.threads)
         wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
         sets = sum(r.evaluated_sets for r in result.rotors.values())
         out = {
@@ -93,18 +95,20 @@ def main(argv=None) -> int:
         }
     else:
         catalog = load_catalog()
-        search(catalog, rotors=rotors, options=options, pareto=None)  # warm: JIT, caches
+        search(catalog, rotors=rotors, options=options, pareto=None,
+               threads=args.threads)  # warm: JIT, caches
         best_wall, best_cpu = math.inf, math.inf
         for _ in range(args.repeats):
             wall, cpu = time.perf_counter(), time.thread_time()
-            result = search(catalog, rotors=rotors, options=options, pareto=None)
+            result = search(catalog, rotors=rotors, options=options, pareto=None,
+                            threads=args.threads)
             best_wall = min(best_wall, time.perf_counter() - wall)
             best_cpu = min(best_cpu, time.thread_time() - cpu)
         sets = sum(r.evaluated_sets for r in result.rotors.values())
         out = {
             "catalog": "thesis", "rotors": rotors, "mode": args.mode, "sets": sets,
             "seconds": best_wall, "sets_per_second": sets / best_wall,
-            "thread_cpu_seconds": best_cpu, "repeats": args.repeats,
+            "thread_cpu_seconds": best_cpu, "repeats": args.repeats, "threads": args.threads,
             "feasible_sets": {str(n): r.feasible_sets for n, r in result.rotors.items()},
             "load_average_1min": os.getloadavg()[0],
         }

@@ -90,14 +90,15 @@ def write_text(path, text: str) -> Path:
     return write_file(path, write)
 
 
-def write_json(path, data, indent: int = 2) -> Path:
+def write_json(path, data, indent: int = 2, default=None) -> Path:
     """Write ``data`` as JSON (one trailing newline) to ``path`` atomically.
 
     NaN and infinities are refused (``allow_nan=False``: they are not JSON and copterlab
     results never hold them); that and an unwritable path raise :class:`CopterlabError`.
+    ``default`` converts objects JSON does not know (as in :func:`json.dumps`).
     """
     try:
-        text = json.dumps(data, indent=indent, allow_nan=False) + "\n"
+        text = json.dumps(data, indent=indent, allow_nan=False, default=default) + "\n"
     except ValueError as e:
         raise CopterlabError(f"cannot write {path}: {e}") from None
     return write_text(path, text)

@@ -160,6 +160,23 @@ def test_imu_failure_on_the_ground_disarms(sitl_factory):
     assert sitl.esc_outputs.last_pulses_us == (1000,) * 4
 
 
+def test_imu_brown_out_on_the_ground_is_recovered(sitl_factory):
+    sitl = sitl_factory()
+    assert sitl.run_until(lambda s: s.fc.calibrated, 5.0)
+    assert sitl.fc.machine.arm(sitl.time_s).accepted
+    sitl.run_for(0.1)
+    t0 = sitl.time_s
+    sitl.inject_imu_reset()
+    assert _run_until_state(sitl, FlightState.DISARMED, 0.5)  # IMU failsafe on the ground
+    # the driver configures the chip again (WHO_AM_I, reset, verified writes) and the
+    # calibration, which describes the chip and not its power state, still applies
+    assert sitl.run_until(lambda s: s.fc.imu_initialized and s.fc.last_imu_time_s > t0 + 0.2,
+                          2.0)
+    assert sum(e.event == "IMU initialised" for e in sitl.events) == 2
+    sitl.run_for(0.1)
+    assert sitl.fc.machine.arm(sitl.time_s).accepted
+
+
 def test_tilt_beyond_limit_cuts_the_motors(sitl_factory):
     sitl = sitl_factory()
     fly_to_mission(sitl)

@@ -7,10 +7,15 @@ vectorised physics and numba kernels). The arrays are writable C-contiguous copi
 changing them does not change the catalog.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:  # only for the type hint: importing this module needs no pandas
+    import pandas as pd
 
 
 @dataclass(frozen=True)

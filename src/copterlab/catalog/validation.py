@@ -2,9 +2,9 @@
 
 The rules are those of :mod:`copterlab.catalog.schema` (documented in docs/catalog.md):
 missing column, empty cell, value that is not a number, not finite, not whole (id,
-blades), outside its rule (> 0, >= 0, 2..12 blades, id 1..2^53), duplicate id, a propeller designation
-that cannot be read or disagrees with the dimensions, and two cross-column rules of the
-motor model (eq 3.12). No row is dropped silently: a row with a problem is reported and
+blades), outside its rule (> 0, >= 0, 2..12 blades, id 1..2^53), duplicate id, a propeller
+designation that cannot be read or disagrees with the dimensions, and two cross-column rules
+of the motor model (eq 3.12). No row is dropped silently: a row with a problem is reported and
 left out of the table only for display purposes; :func:`load_catalog` refuses the catalog.
 """
 

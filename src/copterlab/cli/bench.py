@@ -6,6 +6,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 
 
 def _floats(text: str, what: str) -> list[float]:
@@ -41,7 +42,8 @@ def bench(
         "--propeller-model", help="auto (measured table if the catalog has one, else "
         "formula), formula, refit or measured.")] = "auto",
     air_density: Annotated[float, typer.Option(
-        "--air-density", help="Air density in kg/m³ (ISA sea level).")] = 1.225,
+        "--air-density", help="Air density in kg/m³ (ISA sea level).")
+    ] = SEA_LEVEL_AIR_DENSITY,
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Write the table as JSON to this file.")] = None,
 ) -> None:
@@ -57,8 +59,11 @@ def bench(
     try:
         from copterlab.catalog import load_catalog
         from copterlab.design.bench import bench_catalog
+        from copterlab.io import check_writable
         from copterlab.units import RPM
 
+        if json_path is not None:
+            check_writable(json_path)
         cat = load_catalog(catalog)
         speed_values = None if speeds is None else [s * RPM for s in _floats(speeds, "speeds")]
         result = bench_catalog(cat, motor, propeller, voltage, esc_id=esc,

@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 
 
 @app.command()
@@ -25,7 +26,8 @@ def calibrate(
         "--pitch-in", help="Propeller pitch in inches (default: from the file name).")] = None,
     blades: Annotated[int, typer.Option("--blades", help="Propeller blades.")] = 2,
     air_density: Annotated[float, typer.Option(
-        "--air-density", help="Air density during the test in kg/m³.")] = 1.225,
+        "--air-density", help="Air density during the test in kg/m³.")
+    ] = SEA_LEVEL_AIR_DENSITY,
     command_min: Annotated[float, typer.Option(
         "--command-min", help="ESC command in µs at throttle 0.")] = 1000.0,
     command_max: Annotated[float, typer.Option(
@@ -65,13 +67,22 @@ def calibrate(
 
     console = Console()
     try:
-        import json
-
-        from copterlab.measured.catalog_rows import atomic_write_text, write_calibrated_catalog
+        from copterlab.catalog.schema import MAX_BLADES, MIN_BLADES
+        from copterlab.io import check_writable, write_json
+        from copterlab.measured.catalog_rows import write_calibrated_catalog
         from copterlab.measured.motor_fit import calibrate as fit
         from copterlab.measured.thrust_stand import propeller_size_from_name, read_thrust_stand
         from copterlab.units import INCH
 
+        if not MIN_BLADES <= blades <= MAX_BLADES:
+            raise CopterlabError(f"--blades {blades}: a propeller has {MIN_BLADES} to "
+                                 f"{MAX_BLADES} blades (the catalog's rule)")
+        if out is not None:
+            check_writable(out, folder=True)
+        if plot is not None and not no_plot:
+            check_writable(plot)
+        if json_path is not None:
+            check_writable(json_path)
         sweep = read_thrust_stand(file, format)
         size = propeller_size_from_name(str(file))
         if diameter_in is None or pitch_in is None:
@@ -152,7 +163,7 @@ def calibrate(
         if json_path is not None:
             doc = cal.summary()
             doc["points"] = cal.points.to_dict(orient="records")
-            atomic_write_text(json_path, json.dumps(doc, indent=2, default=float) + "\n")
+            write_json(json_path, doc, default=float)
             console.print(f"wrote {json_path}")
     except CopterlabError as e:
         typer.echo(str(e), err=True)

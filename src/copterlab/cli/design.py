@@ -61,11 +61,16 @@ def _rotor_table(r, mode: str):
     table = Table(title=title, title_justify="left", padding=(0, 1))
     table.add_column("objective", no_wrap=True)
     table.add_column("set (b,e,m,p)", no_wrap=True)
+    theta_header = "θ_max\n\\[°]" + ("*" if mode == "thesis" else "")
     for name in ("t_hover\n\\[min]", "η\n\\[%]", "T_max\n\\[N]", "payload\n\\[kg]",
-                 "θ_max\n\\[°]", "V_max\n\\[m/s]", "Z_max\n\\[m]", "mass\n\\[kg]",
+                 theta_header, "V_max\n\\[m/s]", "Z_max\n\\[m]", "mass\n\\[kg]",
                  "cost\n\\[USD]", "P"):
         table.add_column(name, justify="right", no_wrap=True)
     import math
+
+    # thesis mode shows θ_max as the thesis does: rounded to 0.01 rad, then in degrees
+    def pitch(rad):
+        return round(rad, 2) if mode == "thesis" else rad
 
     for name, s in r.best.items():
         label = _OBJECTIVE_LABELS.get(name, name)
@@ -77,7 +82,7 @@ def _rotor_table(r, mode: str):
             label, f"{s.battery},{s.esc},{s.motor},{s.propeller}",
             f"{m['hover_endurance_min']:.2f}", f"{100 * m['efficiency']:.2f}",
             f"{m['max_thrust_per_rotor_n']:.2f}", f"{m['payload_kg']:.3f}",
-            f"{math.degrees(m['max_pitch_rad']):.2f}", f"{m['max_speed_m_s']:.2f}",
+            f"{math.degrees(pitch(m['max_pitch_rad'])):.2f}", f"{m['max_speed_m_s']:.2f}",
             f"{m['max_distance_m']:.1f}", f"{m['mass_kg']:.4f}", f"{m['cost_usd']:.2f}",
             "" if s.criterion is None else f"{s.criterion:.3f}")
     return table
@@ -178,6 +183,9 @@ def design(
     theta_search: Annotated[str, typer.Option(
         "--theta-search", help="fast (exact bisection) or scan (reference linear scan).")
     ] = "fast",
+    threads: Annotated[int, typer.Option(
+        "--threads", help="1, or 2 to run the next chunk on a second thread (same results).")
+    ] = 1,
 ) -> None:
     """Search every (battery, ESC, motor, propeller) set of a catalog for each rotor count
     and print the best set per objective (the thesis's component optimisation)."""
@@ -208,7 +216,7 @@ def design(
         result = search(cat, rotors=rotor_list, options=options, weights=weights,
                         requirements=require or (), pareto=pareto or None, top=top,
                         top_by=by, parquet_path=parquet_path, progress=progress,
-                        theta_search=theta_search,
+                        theta_search=theta_search, threads=threads,
                         sample_rows=200_000 if out is not None else 0)
         progress.close()
         console.print(f"catalog: {escape(cat.source)}")
@@ -224,6 +232,9 @@ def design(
                           highlight=False)
         for r in result.rotors.values():
             console.print(_rotor_table(r, options.mode))
+            if options.thesis_mode:
+                console.print("* θ_max rounded to 0.01 rad, then in degrees, as the thesis "
+                              "tables show it (--json has the exact angle)", highlight=False)
             console.print(_rejections(r), highlight=False)
             if r.pareto:
                 axes = ", ".join(str(o) for o in result.pareto_objectives)

@@ -14,7 +14,7 @@ BATTERIES_PNG = "endurance_vs_batteries.png"
 def _component_table(catalog, perf):
     from rich.table import Table
 
-    from copterlab.units import INCH
+    from copterlab.units import GRAM, INCH
 
     b = catalog.batteries.loc[perf.battery]
     e = catalog.escs.loc[perf.esc]
@@ -28,18 +28,18 @@ def _component_table(catalog, perf):
     table.add_column("cost \\[USD]", justify="right", min_width=10)
     table.add_row("battery", str(perf.battery),
                   f"{b.capacity_mah:g} mAh, {b.voltage_v:g} V, {b.max_discharge_c:g} C, "
-                  f"{b.resistance_ohm:g} Ω", f"{1000 * b.mass_kg:.1f}", f"{b.cost_usd:.2f}")
+                  f"{b.resistance_ohm:g} Ω", f"{b.mass_kg / GRAM:.1f}", f"{b.cost_usd:.2f}")
     table.add_row("ESC", str(perf.esc),
                   f"{e.max_current_a:g} A max, {e.resistance_ohm:g} Ω",
-                  f"{1000 * e.mass_kg:.1f}", f"{e.cost_usd:.2f}")
+                  f"{e.mass_kg / GRAM:.1f}", f"{e.cost_usd:.2f}")
     table.add_row("motor", str(perf.motor),
                   f"{m.kv_rpm_per_v:g} rpm/V, {m.max_current_a:g} A max, "
                   f"{m.max_speed_rpm:,.0f} rpm max, I0 {m.no_load_current_a:g} A, "
-                  f"{m.resistance_ohm:g} Ω", f"{1000 * m.mass_kg:.1f}", f"{m.cost_usd:.2f}")
+                  f"{m.resistance_ohm:g} Ω", f"{m.mass_kg / GRAM:.1f}", f"{m.cost_usd:.2f}")
     table.add_row("propeller", str(perf.propeller),
                   f"{p.diameter_m / INCH:g}×{p.pitch_m / INCH:g} in "
                   f"({p.diameter_m:.4f}×{p.pitch_m:.4f} m), {p.blades:g} blades",
-                  f"{1000 * p.mass_kg:.1f}", f"{p.cost_usd:.2f}")
+                  f"{p.mass_kg / GRAM:.1f}", f"{p.cost_usd:.2f}")
     return table
 
 

@@ -44,9 +44,13 @@ def propellers(
             raise CopterlabError(
                 f"no UIUC data: give --uiuc PATH or set {UIUC_ENV} to the UIUC static "
                 f"propeller CSV (copterlab does not bundle it)")
-        import json
-
+        from copterlab.io import check_writable, write_json
         from copterlab.measured.propeller_fit import validate_propellers
+
+        if plot is not None and not no_plot:
+            check_writable(plot)
+        if json_path is not None:
+            check_writable(json_path)
         from copterlab.measured.uiuc import read_uiuc
 
         data = read_uiuc(uiuc)
@@ -95,9 +99,7 @@ def propellers(
 
             console.print(f"wrote {plot_propeller_validation(report, plot)}")
         if json_path is not None:
-            from copterlab.measured.catalog_rows import atomic_write_text
-
-            atomic_write_text(json_path, json.dumps(report.to_dict(), indent=2) + "\n")
+            write_json(json_path, report.to_dict())
             console.print(f"wrote {json_path}")
     except CopterlabError as e:
         typer.echo(str(e), err=True)

@@ -14,9 +14,6 @@ The propeller may use the thesis formula, the UIUC refit or a measured table
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 

@@ -27,8 +27,8 @@ from copterlab.design.evaluate import (
     BuildArrays,
     BuildPerformance,
     PowertrainParameters,
-    _check_rotors,
-    _rows,
+    check_rotors,
+    component_rows,
     evaluate_arrays,
     evaluate_build,
     operating_point,
@@ -206,10 +206,11 @@ class BatteryCurve:
 def _params(catalog, build_set, options, battery=None) -> PowertrainParameters:
     s = build_set
     return PowertrainParameters.from_tables(
-        _rows(catalog, "propeller", s["propeller"]), _rows(catalog, "motor", s["motor"]),
-        _rows(catalog, "esc", s["esc"]),
-        battery if battery is not None else _rows(catalog, "battery", s["battery"]),
-        _check_rotors(s["rotors"]), options)
+        component_rows(catalog, "propeller", s["propeller"]),
+        component_rows(catalog, "motor", s["motor"]),
+        component_rows(catalog, "esc", s["esc"]),
+        battery if battery is not None else component_rows(catalog, "battery", s["battery"]),
+        check_rotors(s["rotors"]), options)
 
 
 def endurance_vs_payload(catalog, build, options: DesignOptions | None = None,
@@ -288,7 +289,7 @@ def endurance_vs_batteries(catalog, build, options: DesignOptions | None = None,
             or not 1 <= max_batteries <= 1000):
         raise CopterlabError(f"max_batteries must be an integer in 1..1000, got {max_batteries!r}")
     build_set = _set_of(build)
-    one = _rows(catalog, "battery", build_set["battery"])
+    one = component_rows(catalog, "battery", build_set["battery"])
     k = np.arange(1, int(max_batteries) + 1)
     battery = dict(one)
     battery["capacity_mah"] = one["capacity_mah"] * k

@@ -18,7 +18,6 @@ same code evaluates one set (:func:`evaluate_build`) or a broadcast batch
 from __future__ import annotations
 
 import dataclasses
-import math
 import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -32,6 +31,7 @@ from copterlab.physics import battery as _battery
 from copterlab.physics import drag as _drag
 from copterlab.physics import esc as _esc
 from copterlab.physics import motor as _motor
+from copterlab.physics import performance as _performance
 from copterlab.physics import propeller as _propeller
 from copterlab.physics.powertrain import full_throttle_speed
 from copterlab.units import DEG, MINUTE, RPM
@@ -186,6 +186,8 @@ class PowertrainParameters:
         ac = options.airframe_constants
         thrust_coeff = _propeller.thrust_coefficient(p["diameter_m"], p["pitch_m"], p["blades"], pc)
         torque_coeff = _propeller.torque_coefficient(p["diameter_m"], p["pitch_m"], p["blades"], pc)
+        for symbol, coeff in (("C_T", thrust_coeff), ("C_M", torque_coeff)):
+            _check_coefficient(symbol, np.asarray(coeff, dtype=float), p, propeller)
         ke = _motor.back_emf_constant(m["kv_rpm_per_v"], m["no_load_current_a"],
                                       m["no_load_voltage_v"], m["resistance_ohm"])
         kt = _motor.torque_constant(ke, options.torque_constant_factor)
@@ -222,6 +224,24 @@ class PowertrainParameters:
             cost_usd=np.asarray(cost, dtype=float),
             air_density_kg_m3=options.air_density_kg_m3,
         )
+
+
+def _check_coefficient(symbol: str, coeff: np.ndarray, p: dict, propeller: Mapping) -> None:
+    """C_T and C_M must be finite and > 0 (eqs 3.3-3.5): else every metric is NaN."""
+    bad = ~(np.isfinite(coeff) & (coeff > 0))
+    if not bad.any():
+        return
+    k = np.unravel_index(int(np.argmax(bad)), bad.shape) if bad.ndim else ()
+    try:
+        ids = np.broadcast_to(np.asarray(propeller["id"]), bad.shape)
+        which = f"propeller id {int(ids[k])}"
+    except (KeyError, IndexError, TypeError, ValueError):
+        which = "a propeller"
+    raise CopterlabError(
+        f"{which} (D = {float(p['diameter_m'][k]):g} m, H = {float(p['pitch_m'][k]):g} m, "
+        f"B = {float(p['blades'][k]):g}): the propeller constants give {symbol} = "
+        f"{float(coeff[k]):.4g}; it must be > 0 (eqs 3.3-3.5; check zero_lift_angle_rad "
+        f"and the other propeller constants)")
 
 
 def _columns(table: Mapping, names: tuple[str, ...], table_name: str) -> dict[str, np.ndarray]:
@@ -380,12 +400,10 @@ def manoeuvre(params: PowertrainParameters, max_thrust_n, options: DesignOptions
     """Payload, θ_max and V_max from the maximum thrust per rotor (eqs 3.26-3.33)."""
     p = params
     g = options.gravity_m_s2
-    lift = p.rotors * max_thrust_n
-    ratio = lift / (p.mass_kg * g)
+    ratio = _performance.lift_ratio(max_thrust_n, p.rotors, p.mass_kg, g)
     can = ratio > 1.0
-    payload = np.where(can, lift / g - p.mass_kg, 0.0)
-    safe_ratio = np.where(can, ratio, 1.0)
-    pitch = np.where(can, np.arccos(1.0 / safe_ratio), 0.0)
+    payload = _performance.payload_mass(max_thrust_n, p.rotors, p.mass_kg, g)
+    pitch = _performance.max_pitch(max_thrust_n, p.rotors, p.mass_kg, g)
     speed = _speed(params, pitch, options)
     speed = np.where(can, speed, 0.0)
     return Manoeuvre(lift_ratio=ratio, payload_kg=payload, max_pitch_rad=pitch,
@@ -597,8 +615,22 @@ def evaluate_arrays(params: PowertrainParameters, options: DesignOptions) -> Bui
         if name == "cannot_hover" and options.thesis_mode:
             continue
         feasible = feasible & checks[name][2]
-    return BuildArrays(params=params, options=options, hover=hover, full=full, manoeuvre=man,
-                       distance=dist, checks=checks, feasible=feasible)
+    result = BuildArrays(params=params, options=options, hover=hover, full=full,
+                         manoeuvre=man, distance=dist, checks=checks, feasible=feasible)
+    _check_finite(result)
+    return result
+
+
+def _check_finite(arrays: BuildArrays) -> None:
+    """No NaN or infinity may reach a result (ARCHITECTURE.md): a last guard behind the
+    input rules (catalog validation, option sign rules, C_T, C_M > 0)."""
+    for name, values in arrays.metrics().items():
+        bad = ~np.isfinite(np.asarray(values, dtype=float))
+        if bad.any():
+            raise CopterlabError(
+                f"metric {name} is not finite for {int(bad.sum())} of {bad.size} set(s) "
+                f"(first at batch index {np.unravel_index(int(np.argmax(bad)), bad.shape)}); "
+                f"the inputs are outside the model's range")
 
 
 # --------------------------------------------------------------------------------------
@@ -614,26 +646,67 @@ def _check_options(options) -> DesignOptions:
     return options
 
 
-def _check_rotors(rotors):
-    values = np.asarray(rotors)
-    if values.dtype == bool or not np.issubdtype(values.dtype, np.integer):
-        if not (np.issubdtype(values.dtype, np.floating) and np.all(np.isfinite(values))
-                and np.all(values == np.round(values))):
-            raise CopterlabError(f"number of rotors must be an integer >= 3, got {rotors!r}")
+def integer_array(value, message: str) -> np.ndarray:
+    """``value`` (int or array of ints; whole floats accepted) as an int64 array.
+
+    Parameters
+    ----------
+    value : int, float or array_like
+        Integers, or floats that are whole numbers of magnitude at most 2^53.
+    message : str
+        The start of the error message (``"battery id must be an integer"``).
+
+    Raises
+    ------
+    CopterlabError
+        ``"<message>, got <value>"`` for booleans, text, NaN, fractions, numbers beyond
+        int64 or 2^53.
+    """
+    try:
+        values = np.asarray(value)
+    except (OverflowError, ValueError):
+        raise CopterlabError(f"{message}, got {value!r}") from None
+    if values.dtype != bool and np.issubdtype(values.dtype, np.integer):
+        return values.astype(np.int64)
+    if (values.dtype != bool and np.issubdtype(values.dtype, np.floating)
+            and np.all(np.isfinite(values)) and np.all(values == np.round(values))
+            and np.all(np.abs(values) <= 2.0**53)):
+        return values.astype(np.int64)
+    raise CopterlabError(f"{message}, got {value!r}")
+
+
+def check_rotors(rotors) -> np.ndarray:
+    """Numbers of rotors as an int64 array; CopterlabError unless whole and >= 3."""
+    message = "number of rotors must be an integer >= 3"
+    values = integer_array(rotors, message)
     if np.any(values < 3):
-        raise CopterlabError(f"number of rotors must be an integer >= 3, got {rotors!r}")
-    return values.astype(np.int64)
+        raise CopterlabError(f"{message}, got {rotors!r}")
+    return values
 
 
-def _rows(catalog, kind: str, ids):
+def component_rows(catalog, kind: str, ids) -> dict[str, np.ndarray]:
+    """The model's columns of catalog rows, shaped like ``ids``.
+
+    Parameters
+    ----------
+    catalog : Catalog
+    kind : {"battery", "esc", "motor", "propeller"}
+    ids : int or array of int
+        Catalog ids.
+
+    Returns
+    -------
+    dict of str to ndarray
+        Every column of :data:`PROPELLER_COLUMNS` (etc.) as float64, plus ``"id"`` (int64).
+
+    Raises
+    ------
+    CopterlabError
+        An id that is not an integer or not in the table (named with the table).
+    """
     table_name = _TABLES[kind]
     table = getattr(catalog, table_name)
-    values = np.asarray(ids)
-    if values.dtype == bool or not np.issubdtype(values.dtype, np.integer):
-        if not (np.issubdtype(values.dtype, np.floating) and np.all(np.isfinite(values))
-                and np.all(values == np.round(values))):
-            raise CopterlabError(f"{kind} id must be an integer, got {ids!r}")
-        values = values.astype(np.int64)
+    values = integer_array(ids, f"{kind} id must be an integer")
     flat = values.ravel()
     missing = sorted(set(flat.tolist()) - set(table.index.tolist()))
     if missing:
@@ -651,7 +724,12 @@ def _rows(catalog, kind: str, ids):
         column = table[name].to_numpy(dtype=float)
         positions = table.index.get_indexer(flat)
         out[name] = column[positions].reshape(values.shape)
+    out["id"] = values
     return out
+
+
+_check_rotors = check_rotors  # former private names, kept for existing callers
+_rows = component_rows
 
 
 def evaluate_sets(catalog, battery, esc, motor, propeller, rotors,
@@ -934,13 +1012,13 @@ def _build_from_arrays(arrays: BuildArrays, ids: dict[str, int]) -> BuildPerform
 
 
 def _scalar_id(kind: str, value) -> int:
-    if isinstance(value, bool):
-        raise CopterlabError(f"{kind} must be an integer, got {value!r}")
-    if isinstance(value, numbers.Integral):
-        return int(value)
-    if isinstance(value, numbers.Real) and math.isfinite(value) and float(value).is_integer():
-        return int(value)
-    raise CopterlabError(f"{kind} must be an integer, got {value!r}")
+    message = f"{kind} must be an integer"
+    if not isinstance(value, numbers.Real):
+        raise CopterlabError(f"{message}, got {value!r}")
+    values = integer_array(value, message)
+    if values.ndim != 0:
+        raise CopterlabError(f"{message}, got {value!r}")
+    return int(values)
 
 
 def evaluate_build(catalog, battery: int, esc: int, motor: int, propeller: int, rotors: int,
@@ -988,5 +1066,9 @@ def build_parameters(catalog, battery: int, esc: int, motor: int, propeller: int
 
 
 def replace_parameters(params: PowertrainParameters, **changes) -> PowertrainParameters:
-    """A copy of ``params`` with some fields replaced (arrays broadcast to the new shape)."""
+    """A copy of ``params`` with some fields replaced, as given.
+
+    Nothing is broadcast or recomputed: give each new value the batch shape (``mass_kg``
+    defines :attr:`PowertrainParameters.shape`), and replace derived fields (e.g.
+    ``mass_kg`` after a change of component masses) yourself."""
     return dataclasses.replace(params, **changes)

@@ -42,12 +42,57 @@ def _positive_finite(name: str, value: float) -> None:
         raise CopterlabError(f"design option {name} must be a finite number > 0, got {value!r}")
 
 
+MIN_PITCH_STEP_RAD = 1e-4
+"""Smallest pitch step of the flight-distance grid [rad]: θ_max < π/2 then needs at most
+~16,000 evaluations per set (a tiny step would make the search loop without bound)."""
+
+_RULES: dict[str, tuple[str, float, float]] = {
+    # field: (rule text, lower bound, upper bound); "> a" excludes a, ">= a" includes it
+    # propeller (eqs 3.3-3.5): every factor of C_T and C_M positive, so they are > 0
+    "aspect_ratio": ("> 0", 0.0, math.inf),
+    "downwash_correction": ("> 0", 0.0, math.inf),
+    "chord_ratio": ("> 0", 0.0, math.inf),
+    "span_fraction": ("in (0, 1]", 0.0, 1.0),
+    "oswald_efficiency": ("> 0", 0.0, math.inf),
+    "zero_lift_drag": (">= 0", 0.0, math.inf),
+    "zero_lift_angle_rad": ("in (-π/2, π/2)", -math.pi / 2, math.pi / 2),
+    "lift_slope": ("> 0", 0.0, math.inf),
+    # airframe (eqs 3.6-3.11, 3.19): positive sizes and mass
+    "arm_factor": ("> 0", 0.0, math.inf),
+    "arm_width_ratio": ("> 0", 0.0, math.inf),
+    "arm_thickness_m": ("> 0", 0.0, math.inf),
+    "material_density_kg_m3": ("> 0", 0.0, math.inf),
+    "mass_factor": ("> 0", 0.0, math.inf),
+    # body drag (eq 3.32): C_D(θ) > 0 needs C_D1 > 0 (θ = 0), C_D2 >= 0
+    "level": ("> 0", 0.0, math.inf),
+    "tilted": (">= 0", 0.0, math.inf),
+}
+"""Sign rule of every model constant (docs/design-model.md, "Options"). The propeller
+angle α0 may make C_T ≤ 0 for a flat propeller; that is caught per propeller when the
+coefficients are computed."""
+
+
+def _within(rule: str, value: float, low: float, high: float) -> bool:
+    if rule.startswith(">="):
+        return value >= low
+    if rule.startswith(">"):
+        return value > low
+    if rule.startswith("in ("):
+        upper_ok = value <= high if rule.endswith("]") else value < high
+        return value > low and upper_ok
+    raise AssertionError(rule)
+
+
 def _check_constants(name: str, constants) -> None:
     for f in fields(constants):
         value = getattr(constants, f.name)
         if not _is_number(value):
             raise CopterlabError(
                 f"design option {name}.{f.name} must be a finite number, got {value!r}")
+        rule, low, high = _RULES[f.name]
+        if not _within(rule, value, low, high):
+            raise CopterlabError(
+                f"design option {name}.{f.name} must be {rule}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -75,11 +120,13 @@ class DesignOptions:
     gravity_m_s2 : float
         g [m/s²] (the thesis's 9.81).
     pitch_step_rad : float
-        Step of the pitch grid of the flight-distance search [rad] (0.01).
+        Step of the pitch grid of the flight-distance search [rad] (0.01; at least
+        :data:`MIN_PITCH_STEP_RAD` = 1e-4).
     esc_current_margin : float
         Required ratio of ESC to motor maximum current, I_eMAX ≥ margin·I_mMAX [-] (1.2).
     propeller_constants : PropellerConstants
-        Blade-element constants of eqs 3.3-3.5 (Table 2).
+        Blade-element constants of eqs 3.3-3.5 (Table 2). Each constant of the three
+        constant sets must obey its sign rule (:data:`_RULES`, docs/design-model.md).
     airframe_constants : AirframeConstants
         Airframe geometry and the 1.25 mass factor (eqs 3.6-3.9, 3.19).
     drag_constants : BodyDragConstants
@@ -129,6 +176,10 @@ class DesignOptions:
                 f"got {current!r}")
         _positive_finite("gravity_m_s2", self.gravity_m_s2)
         _positive_finite("pitch_step_rad", self.pitch_step_rad)
+        if self.pitch_step_rad < MIN_PITCH_STEP_RAD:
+            raise CopterlabError(
+                f"design option pitch_step_rad must be >= {MIN_PITCH_STEP_RAD:g} rad, got "
+                f"{self.pitch_step_rad!r}")
         _positive_finite("esc_current_margin", self.esc_current_margin)
         if not isinstance(self.propeller_constants, PropellerConstants):
             raise CopterlabError("design option propeller_constants must be PropellerConstants")
@@ -162,7 +213,8 @@ class DesignOptions:
 
     @property
     def air_pressure_pa(self) -> float:
-        """P_a at the design altitude and temperature, eq 3.1 [Pa]."""
+        """P_a at the design altitude and temperature, eq 3.1 [Pa] (public, for reports;
+        the model itself needs only the density)."""
         return float(air_pressure(self.altitude_m, self.temperature_c))
 
     @classmethod

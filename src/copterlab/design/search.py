@@ -598,7 +598,8 @@ def search(
     prep = _prepare(catalog, options)
     nb, ne, nm, npr = (len(x) for x in prep.ids)
     per_n_sets = nb * ne * nm * npr
-    blocks_per_call = max(1, chunk_sets // max(1, nm * npr))
+    # two threads: half-size chunks, so that both threads have work (measured best)
+    blocks_per_call = max(1, (chunk_sets // threads) // max(1, nm * npr))
     # One row buffer: the admissible rows of a rotor count stay in it for P (no copies)
     # until it is full; then P takes a second pass. np.empty touches no page until written.
     cap = max(int(criterion_buffer_rows), nm * npr, 1)

@@ -27,7 +27,6 @@ from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 from copterlab.physics.powertrain import full_throttle_speed
 from copterlab.units import RPM
 
-
 _MAX_ITERATIONS = 200
 _TOLERANCE = 1e-12
 

@@ -21,7 +21,6 @@ Rows with zero speed (motor stopped) are kept and marked by :attr:`ThrustStandSw
 
 from __future__ import annotations
 
-import csv
 import math
 import re
 from dataclasses import dataclass
@@ -121,10 +120,13 @@ class ThrustStandSweep:
 def propeller_size_from_name(name: str) -> tuple[float, float] | None:
     """Diameter and pitch [m] from a ``DxP`` designation in inches inside a name.
 
-    ``"thrust_stand_KDE2814XF-775_10x3.3_3S.txt"`` gives (0.254, 0.08382); None when the
-    name holds no such designation.
+    ``"thrust_stand_KDE2814XF-775_10x3.3_3S.txt"`` and ``"sweep_10x3.3.csv"`` give
+    (0.254, 0.08382); None when the name holds no such designation.
     """
-    m = re.search(r"(?<![\d.])(\d+(?:\.\d+)?)[xX](\d+(?:\.\d+)?)(?![\d.])", Path(name).name)
+    # the size may end the name right before the extension ("sweep_10x4.5.csv"): a point
+    # after it ends the number unless a digit follows
+    m = re.search(r"(?<![\d.])(\d+(?:\.\d+)?)[xX](\d+(?:\.\d+)?)(?!\d|\.\d)",
+                  Path(name).name)
     if m is None:
         return None
     return float(m.group(1)) * INCH, float(m.group(2)) * INCH

@@ -31,12 +31,9 @@ or a geometry that changes within a propeller.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from copterlab.catalog.readers import csv_records
 from copterlab.measured import MeasuredDataError

@@ -83,6 +83,10 @@ __all__ = [
 ]
 
 
+IMU_INIT_RETRY_S = 1.0
+"""Interval between attempts to initialise an absent or failed MPU6050 [s]."""
+
+
 class FlightControllerError(CopterlabError):
     """The flight controller was configured inconsistently."""
 
@@ -647,6 +651,7 @@ class FlightController:
         self.n_imu_implausible = 0
         self._last_sample_t: float | None = None
         self._imu_error_logged = False
+        self._next_init_s = -math.inf
         self.battery_reading = BatteryReading(math.nan)
         # modes and references
         self.home_e: np.ndarray | None = None
@@ -728,6 +733,9 @@ class FlightController:
 
     def _read_imu(self, t: float) -> ImuSample | None:
         if not self.imu_initialized:
+            if t < self._next_init_s:
+                return None
+            self._next_init_s = t + IMU_INIT_RETRY_S
             try:
                 self.driver.initialize()
             except (MPU6050Error, BusError) as e:
@@ -747,6 +755,11 @@ class FlightController:
             if not self._imu_error_logged:
                 self._status(t, f"IMU read failed: {e}"[:200], 3)
                 self._imu_error_logged = True
+            if isinstance(e, MPU6050Error) and not self.machine.armed:
+                # the chip reset (brown-out): configure it again, on the ground only (the
+                # 100 ms reset wait would stall the loop; in the air the IMU failsafe acts)
+                self.imu_initialized = False
+                self._next_init_s = t
             return None
         self._imu_error_logged = False
         ok = imu_sample_plausible(sample.accel_mps2, sample.gyro_rad_s,

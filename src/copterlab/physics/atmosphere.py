@@ -23,7 +23,8 @@ def air_pressure(altitude_m, temperature_c):
     float or array
         Pressure [Pa]. Table 1: h = 200 m, T_t = 40 °C gives 99132.49 Pa.
     """
-    return STANDARD_PRESSURE * (1.0 - 0.0065 * altitude_m / (ZERO_CELSIUS + temperature_c)) ** 5.2561
+    return (STANDARD_PRESSURE
+            * (1.0 - 0.0065 * altitude_m / (ZERO_CELSIUS + temperature_c)) ** 5.2561)
 
 
 def air_density(altitude_m, temperature_c, density_0c=AIR_DENSITY_0C):
@@ -46,7 +47,8 @@ def air_density(altitude_m, temperature_c, density_0c=AIR_DENSITY_0C):
         Density [kg/m³]. Table 1: 1.103 kg/m³ at 200 m and 40 °C.
     """
     pressure = air_pressure(altitude_m, temperature_c)
-    return ZERO_CELSIUS * pressure / (STANDARD_PRESSURE * (ZERO_CELSIUS + temperature_c)) * density_0c
+    return (ZERO_CELSIUS * pressure / (STANDARD_PRESSURE * (ZERO_CELSIUS + temperature_c))
+            * density_0c)
 
 
 def check_atmosphere(altitude_m, temperature_c):

@@ -200,4 +200,5 @@ def run_scenario(sitl: Sitl, name: str, *, duration_s: float | None = None,
         attitude_rms_error_deg=sitl.attitude_rms_error_deg(),
         max_abs_error_m=sitl.max_abs_error_m(),
         max_tilt_deg=math.degrees(sitl.max_tilt_rad), ticks=k,
-        events=tuple((e.time_s, e.event) for e in sitl.events))
+        events=tuple((e.time_s, e.event) for e in sorted(sitl.events,
+                                                         key=lambda e: e.time_s)))
