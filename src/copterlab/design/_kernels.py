@@ -31,36 +31,6 @@ from copterlab.physics import propeller as _propeller
 from copterlab.units import MINUTE, RPM
 
 
-def _drop_stale_cache() -> None:
-    """Delete this module's numba cache when a physics module it inlines has changed.
-
-    numba's cache is keyed on this file only; an edit of :mod:`copterlab.physics` would
-    otherwise leave stale compiled kernels. A digest of the physics sources is kept beside
-    the cache; when it differs, the cached kernels are removed (they recompile once).
-    """
-    import hashlib
-    from pathlib import Path
-
-    try:
-        digest = hashlib.sha256()
-        for module in (_airframe, _battery, _drag, _esc, _motor, _powertrain, _propeller):
-            digest.update(Path(module.__file__).read_bytes())
-        digest.update(Path(__file__).read_bytes())
-        cache_dir = Path(__file__).with_name("__pycache__")
-        stamp = cache_dir / "_kernels.physics.sha256"
-        if stamp.exists() and stamp.read_text() == digest.hexdigest():
-            return
-        for path in cache_dir.glob("_kernels.*.nb[ic]"):
-            path.unlink(missing_ok=True)
-        cache_dir.mkdir(exist_ok=True)
-        stamp.write_text(digest.hexdigest())
-    except OSError:  # read-only install: numba falls back to its own cache directory
-        pass
-
-
-_drop_stale_cache()
-
-
 def _inline(fn, **callees):
     """``fn`` compiled for inlining, its global names ``callees`` bound to compiled callees."""
     if callees:
