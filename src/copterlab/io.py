@@ -23,10 +23,22 @@ __all__ = ["check_writable", "save_figure", "write_file", "write_json", "write_t
 
 
 def _reason(error: BaseException) -> str:
+    if isinstance(error, (FileExistsError, NotADirectoryError)) and error.filename:
+        blocker = _file_in_the_way(Path(error.filename))
+        if blocker is not None:
+            return f"{blocker} is a file, not a folder"
     if isinstance(error, OSError) and error.strerror:
         where = f" ({error.filename})" if error.filename else ""
         return f"{error.strerror}{where}"
     return str(error) or type(error).__name__
+
+
+def _file_in_the_way(path: Path) -> Path | None:
+    """The first existing non-folder among ``path`` and its parents (None if none)."""
+    for candidate in (path, *path.parents):
+        if candidate.exists():
+            return None if candidate.is_dir() else candidate
+    return None
 
 
 def _folder(target: Path) -> None:

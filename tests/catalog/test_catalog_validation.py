@@ -159,7 +159,8 @@ def test_broken_id_names_the_line(thesis_copy, text, message):
 
 def test_huge_values_in_memory_tables_are_rejected_not_wrapped():
     # review finding 1: int beyond int64 in a DataFrame (the calibrate path) is a problem
-    from copterlab.catalog import catalog_from_tables, load_catalog as load
+    from copterlab.catalog import catalog_from_tables
+    from copterlab.catalog import load_catalog as load
 
     thesis = load()
     tables = {name: thesis.table(name).reset_index() for name in TABLES}

@@ -16,6 +16,13 @@ README_COMMAND = ["evaluate", "--rotors", "4", "--battery", "32", "--esc", "1", 
                   "37", "--propeller", "20"]
 
 
+def assert_clean_exit(result):
+    # CliRunner captures exceptions: a crash shows as result.exception (an exception other
+    # than SystemExit), never as a "Traceback" in the output
+    assert result.exception is None or isinstance(result.exception, SystemExit), (
+        repr(result.exception))
+
+
 def _run(args):
     return runner.invoke(app, args, catch_exceptions=False)
 
@@ -110,10 +117,23 @@ def test_bad_input_exits_2_with_one_line(tmp_path, args, message):
     result = runner.invoke(app, ["evaluate", *args])
     assert result.exit_code == 2
     assert message in result.output
-    assert "Traceback" not in result.output
+    assert_clean_exit(result)
 
 
 def test_missing_catalog_folder(tmp_path):
     result = runner.invoke(app, ["evaluate", "--catalog", str(tmp_path / "nope")])
     assert result.exit_code == 2
-    assert "Traceback" not in result.output
+    assert_clean_exit(result)
+
+
+@pytest.mark.parametrize("option", ["--json", "--plots"])
+def test_unwritable_output_path_is_a_one_line_error(tmp_path, option):
+    # Review finding 3: a file where a folder is needed used to crash with
+    # FileExistsError; it is refused before the evaluation, with exit code 2.
+    blocker = tmp_path / "f"
+    blocker.write_text("")
+    result = runner.invoke(app, [*README_COMMAND, option, str(blocker / "x.json")])
+    assert result.exit_code == 2, result.output
+    assert_clean_exit(result)
+    assert f"cannot write {blocker / 'x.json'}" in result.output
+    assert len(result.output.strip().splitlines()) == 1

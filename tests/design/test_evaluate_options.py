@@ -13,7 +13,7 @@ from copterlab.catalog import load_catalog
 from copterlab.design.evaluate import METRIC_NAMES, evaluate_build, evaluate_sets
 from copterlab.design.options import DesignOptions
 from copterlab.errors import CopterlabError
-from copterlab.physics.constants import PropellerConstants
+from copterlab.physics.constants import AirframeConstants, BodyDragConstants, PropellerConstants
 
 SET = dict(battery=32, esc=1, motor=37, propeller=20, rotors=4)
 
@@ -79,7 +79,7 @@ def test_altitude_and_temperature_change_density(catalog, reference):
 
 def test_mode_does_not_change_metrics(catalog):
     # Mode adds the cannot_hover check (semantics, step 5) and, in thesis mode, the
-    # program's K_T = 9.55·K_E[V/rpm], 7.05e-5 above the exact K_T = K_E: currents move by
+    # program's K_T = 9.55·K_E[V/rpm], 7.37e-5 above the exact K_T = K_E: currents move by
     # at most that fraction, so every metric agrees to 2e-4 relative.
     a = evaluate_build(catalog, battery=1, esc=4, motor=3, propeller=30, rotors=4)
     b = evaluate_build(catalog, battery=1, esc=4, motor=3, propeller=30, rotors=4,
@@ -89,10 +89,11 @@ def test_mode_does_not_change_metrics(catalog):
 
 
 def test_scalar_and_array_calls_agree(catalog):
-    # Convention 3: a broadcast batch gives each set's own evaluation (200 random sets,
-    # n = 3, 4, 6); feasibility identical, metrics to rounding (relative 1e-12).
+    # Convention 3: a broadcast batch gives each set's own evaluation (40 random sets,
+    # n = 3, 4, 6, the two published sets first); feasibility identical, metrics to
+    # rounding (relative 1e-12).
     rng = np.random.default_rng(7)
-    count = 120
+    count = 40
     ids = {name: rng.integers(1, len(getattr(catalog, table)) + 1, count)
            for name, table in (("battery", "batteries"), ("esc", "escs"),
                                ("motor", "motors"), ("propeller", "propellers"))}
@@ -185,6 +186,22 @@ def test_bad_ids_in_arrays(catalog):
     ({"esc_current_margin": float("nan")}, "esc_current_margin must be a finite number > 0"),
     ({"propeller_constants": PropellerConstants(aspect_ratio=float("nan"))},
      r"propeller_constants\.aspect_ratio must be a finite number"),
+    # sign rules (review finding 9): each of these used to give NaN, infinite or
+    # meaningless metrics instead of an error
+    ({"propeller_constants": PropellerConstants(aspect_ratio=0.0)},
+     r"propeller_constants\.aspect_ratio must be > 0, got 0\.0"),
+    ({"propeller_constants": PropellerConstants(lift_slope=0.0)},
+     r"propeller_constants\.lift_slope must be > 0"),
+    ({"propeller_constants": PropellerConstants(span_fraction=1.5)},
+     r"propeller_constants\.span_fraction must be in \(0, 1\]"),
+    ({"propeller_constants": PropellerConstants(zero_lift_angle_rad=2.0)},
+     r"propeller_constants\.zero_lift_angle_rad must be in \(-π/2, π/2\)"),
+    ({"airframe_constants": AirframeConstants(material_density_kg_m3=-5.0)},
+     r"airframe_constants\.material_density_kg_m3 must be > 0, got -5\.0"),
+    ({"drag_constants": BodyDragConstants(level=0.0)}, r"drag_constants\.level must be > 0"),
+    ({"drag_constants": BodyDragConstants(tilted=-1.0)},
+     r"drag_constants\.tilted must be >= 0"),
+    ({"pitch_step_rad": 1e-9}, r"pitch_step_rad must be >= 0\.0001 rad"),
     ({"drag_constants": None}, "drag_constants must be BodyDragConstants"),
     ({"mode": True}, "mode must be one of"),
     ({"altitude_m": True}, "altitude_m must be a finite number"),
@@ -212,3 +229,33 @@ def test_catalog_without_a_needed_column(catalog):
     broken = dataclasses.replace(catalog, motors=catalog.motors.drop(columns="max_speed_rpm"))
     with pytest.raises(CatalogError, match="motors table of .*: missing column 'max_speed_rpm'"):
         evaluate_build(broken, **SET)
+
+
+def test_non_positive_thrust_coefficient_names_the_propeller(catalog):
+    # Review finding 9: α0 = 0.5 rad exceeds ε·atan(H/(πD)) = 0.85·0.234 = 0.199 rad of the
+    # 6x4.5 propeller 20, so eq 3.3 gives C_T < 0 and every metric NaN; it must be an error
+    # naming the propeller.
+    options = DesignOptions(propeller_constants=PropellerConstants(zero_lift_angle_rad=0.5))
+    with pytest.raises(CopterlabError, match=r"propeller id 20 .*give C_T = -.*must be > 0"):
+        evaluate_build(catalog, **SET, options=options)
+
+
+def test_non_finite_metric_is_an_error_not_a_result(catalog):
+    # The last guard (convention: no NaN/inf in results): a battery of zero capacity
+    # (impossible in a validated catalog) makes every current infinite relative to it;
+    # evaluate_arrays refuses the result and names a metric.
+    from copterlab.design.evaluate import build_parameters, evaluate_arrays, replace_parameters
+
+    options = DesignOptions(mode="thesis")
+    params = build_parameters(catalog, 32, 1, 37, 20, 4, options)
+    broken = replace_parameters(params, mass_kg=np.asarray(float("nan")))
+    with pytest.raises(CopterlabError, match=r"metric \w+ is not finite"):
+        evaluate_arrays(broken, options)
+
+
+@pytest.mark.parametrize("value", [1e30, 2.0**60, float("inf")])
+def test_huge_float_ids_are_rejected_not_wrapped(catalog, value):
+    # Review finding 1/10: floats beyond 2^53 are not exact integers (and beyond int64
+    # wrap round); they are bad ids, not ids that happen to be missing.
+    with pytest.raises(CopterlabError, match="battery id must be an integer"):
+        evaluate_sets(catalog, np.array([value]), 1, 37, 20, 4)

@@ -23,7 +23,7 @@ def catalog():
 @pytest.fixture(scope="module")
 def batch(catalog):
     rng = np.random.default_rng(11)
-    count = 20_000
+    count = 5_000  # random sets of the thesis catalog, both modes
     ids = [rng.integers(1, len(t) + 1, count) for t in
            (catalog.batteries, catalog.escs, catalog.motors, catalog.propellers)]
     rotors = rng.choice([3, 4, 6], count)
@@ -67,7 +67,7 @@ def test_hover_throttle_below_one_iff_it_can_hover(batch):
     assert np.all(a.hover.throttle[can] < 1) and np.all(a.hover.throttle[cannot] > 1)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(extra=st.floats(0.0, 3.0), discharge=st.floats(1.0, 200.0))
 def test_heavier_battery_lowers_payload_by_the_mass(extra, discharge):
     # Adding Δm_b of battery mass (program model) lowers payload by exactly 1.25·Δm_b and

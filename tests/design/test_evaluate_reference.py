@@ -11,8 +11,14 @@ import math
 import pytest
 
 from copterlab.catalog import load_catalog
-from copterlab.design.evaluate import METRIC_NAMES, evaluate_build
+from copterlab.design.evaluate import (
+    METRIC_NAMES,
+    build_parameters,
+    evaluate_build,
+    operating_point,
+)
 from copterlab.design.options import DesignOptions
+from copterlab.units import RPM
 
 REFERENCE = {
     # (battery, esc, motor, propeller): t_hover [min], η [%], T_max [N], m_load [kg],
@@ -46,7 +52,7 @@ def test_published_row(catalog, build):
 @pytest.mark.parametrize("build", list(REFERENCE))
 def test_default_mode_gives_the_same_numbers(catalog, build):
     # Both published sets can hover, so default mode rejects nothing (semantics, step 5);
-    # its exact K_T = K_E (vs the program's 9.55·K_E[V/rpm], 7.05e-5 larger) moves every
+    # its exact K_T = K_E (vs the program's 9.55·K_E[V/rpm], 7.37e-5 larger) moves every
     # metric by less than 2e-4 relative, inside the published rounding.
     thesis = evaluate_build(catalog, *build, rotors=4, options=DesignOptions(mode="thesis"))
     default = evaluate_build(catalog, *build, rotors=4)
@@ -54,19 +60,30 @@ def test_default_mode_gives_the_same_numbers(catalog, build):
     assert default.metrics_dict() == pytest.approx(thesis.metrics_dict(), rel=2e-4)
 
 
-def test_reference_internal_consistency(catalog):
-    # Conservation: payload = n·T_max/g − m, cos θ_max = m·g/(n·T_max) (eqs 3.26-3.27).
-    perf = evaluate_build(catalog, 32, 1, 37, 20, 4, DesignOptions(mode="thesis"))
-    lift = 4 * perf.max_thrust_per_rotor_n
-    assert perf.payload_kg == pytest.approx(lift / 9.81 - perf.mass_kg, rel=1e-12)
-    assert math.cos(perf.max_pitch_rad) == pytest.approx(perf.mass_kg * 9.81 / lift, rel=1e-12)
+def test_payload_and_max_pitch_need_exactly_full_throttle(catalog):
+    # Independent route (closed form of eqs 3.26-3.27): carrying the maximum payload in
+    # hover, or hovering level-flight at θ_max, needs exactly T_max per rotor, so the hover
+    # chain (eq 3.5 inverted, eqs 3.12-3.14) must come out at throttle σ = 1 — the root that
+    # the full-throttle quadratic (physics.powertrain) found by another route (1e-9).
+    options = DesignOptions(mode="thesis")
+    perf = evaluate_build(catalog, 32, 1, 37, 20, 4, options)
+    params = build_parameters(catalog, 32, 1, 37, 20, 4, options)
+    g = options.gravity_m_s2
+    loaded = operating_point(params, (perf.mass_kg + perf.payload_kg) * g / 4, options)
+    tilted = operating_point(params, perf.mass_kg * g / (4 * math.cos(perf.max_pitch_rad)),
+                             options)
+    assert float(loaded.throttle) == pytest.approx(1.0, rel=1e-9)
+    assert float(tilted.throttle) == pytest.approx(1.0, rel=1e-9)
+    assert float(loaded.speed_rad_s) / RPM == pytest.approx(perf.full_throttle_speed_rpm,
+                                                            rel=1e-9)
     # the distance-optimal angle lies on the 0.01 rad grid below θ_max
     k = perf.max_distance_pitch_rad / 0.01
     assert k == pytest.approx(round(k), abs=1e-9)
     assert perf.max_distance_pitch_rad <= perf.max_pitch_rad
-    # hover current and endurance (eq 3.18 with BMCF 0.2, 3700 mAh)
+    # hover endurance, eq 3.18 with the battery's 3700 mAh and BMCF 0.2: 1 mAh = 3.6 C, so
+    # t [min] = 3.6·3700·0.8/(60·I_b)
     assert perf.hover_endurance_min == pytest.approx(
-        0.06 * 3700 * 0.8 / perf.hover_current_a, rel=1e-12)
+        3.6 * 3700 * 0.8 / (60 * perf.hover_current_a), rel=1e-12)
 
 
 def test_json_shape(catalog):

@@ -50,13 +50,25 @@ def test_validate_needs_the_uiuc_path(monkeypatch):
 
 
 def test_validate_cli_with_env_var(shared_data_dir, tmp_path, monkeypatch):
-    uiuc = shared_data_dir / "measured" / "uiuc_static_propellers.csv"
+    # every 4th propeller of the UIUC file (a real subset; the whole-file figures are
+    # checked once in test_measured_propeller_fit.py, here only the command is tested)
+    source = shared_data_dir / "measured" / "uiuc_static_propellers.csv"
+    lines = source.read_text(encoding="utf-8").splitlines()
+    header = lines[0].split(",")
+    name_col, volume_col = header.index("PropName"), header.index("volume")
+    keys = list(dict.fromkeys((c[volume_col], c[name_col])
+                              for c in (line.split(",") for line in lines[1:])))
+    chosen = set(keys[::4])
+    rows = [line for line in lines[1:]
+            if tuple(line.split(",")[i] for i in (volume_col, name_col)) in chosen]
+    uiuc = tmp_path / "uiuc_subset.csv"
+    uiuc.write_text("\n".join([lines[0], *rows]) + "\n", encoding="utf-8")
     monkeypatch.setenv("COPTERLAB_UIUC", str(uiuc))
     plot, out = tmp_path / "val.png", tmp_path / "val.json"
     r = runner.invoke(app, ["validate", "propellers", "--plot", str(plot), "--json", str(out),
                             "--folds", "3"])
     assert r.exit_code == 0, r.output
-    assert "239 propellers, 3903 points" in " ".join(r.output.split())
+    assert f"{len(chosen)} propellers, {len(rows)} points" in " ".join(r.output.split())
     assert plot.stat().st_size > 10_000
     doc = json.loads(out.read_text())
     formula, cv = doc["models"][0], doc["models"][2]

@@ -144,8 +144,10 @@ def test_example_bench_reproduces_measured_thrust_and_current(example, example_c
 
 
 def test_example_constant_coefficients_errors(example_calibration):
-    # the constant C_T misses the low-speed (low Reynolds number) points: documented
-    # figures of docs/measured-data.md, measured on the example file (±0.3 %-points)
+    # the constant C_T misses the low-speed (low Reynolds number) points. Regression
+    # snapshot: copterlab's own figures on the example file, quoted in
+    # docs/measured-data.md (±0.3 %-points); the independent check is
+    # test_example_thrust_error_from_the_closed_form below.
     rms = example_calibration.rms_errors()
     assert rms["current_at_speed"] == pytest.approx(0.031, abs=0.003)
     assert rms["thrust_at_speed"] == pytest.approx(0.062, abs=0.003)
@@ -153,6 +155,21 @@ def test_example_constant_coefficients_errors(example_calibration):
     assert rms["speed_at_command"] < 0.01
     # K_V under load close to the 775 rpm/V the KDE2814XF-775 is named after (±3 %)
     assert example_calibration.motor.kv_rpm_per_v == pytest.approx(775, rel=0.03)
+
+
+def test_example_thrust_error_from_the_closed_form(shared_data_dir, example_calibration):
+    # Independent route: parse the sweep with numpy (command, torque, thrust, rpm, current
+    # per line), r_i = ρ·(N/60)²·D⁴/T_i for the running points; the constant C_T that
+    # minimises Σ(C_T·r_i − 1)² is Σr/Σr² (closed form), and the thrust error at the
+    # measured speed is C_T·r_i − 1. Its RMS and C_T must equal the calibration's (1e-9).
+    raw = np.loadtxt(shared_data_dir / "measured" / EXAMPLE)
+    run = raw[:, 3] > 0
+    thrust, rpm = raw[run, 2], raw[run, 3]
+    r = 1.225 * (rpm / 60.0) ** 2 * (10 * 0.0254) ** 4 / thrust
+    ct = r.sum() / (r * r).sum()
+    assert example_calibration.propeller.thrust_coeff == pytest.approx(ct, rel=1e-9)
+    rms = np.sqrt(np.mean((ct * r - 1.0) ** 2))
+    assert example_calibration.rms_errors()["thrust_at_speed"] == pytest.approx(rms, rel=1e-9)
 
 
 def test_calibrated_catalog_rows_round_trip(example_calibration, tmp_path):
@@ -257,7 +274,8 @@ def test_bench_energy_conservation_and_units():
 def test_bench_saturation_and_signs():
     table = bench(TRUE_MOTOR, TRUE_PROP, 11.1, throttle=[0.0, 0.01, 1.0])
     p = table.points
-    # throttle 0: nothing turns, nothing flows; 1 % (0.111 V < R·I0 = 0.066 V? no: above)
+    # throttle 0: nothing turns, nothing flows; at 1 % the ESC gives 0.111 V, above
+    # R·I0 = 0.12 Ω × 0.55 A = 0.066 V, so the rotor turns
     assert p.speed_rad_s[0] == 0 and p.current_a[0] == 0 and table.efficiency_g_per_w[0] == 0
     assert np.all(np.diff(p.speed_rad_s) > 0) and np.all(p.thrust_n >= 0)
     # 0.004 V cannot overcome R·I0 = 0.066 V: stalled, current U/R through the winding

@@ -35,12 +35,39 @@ def report(uiuc):
 def test_formula_error_over_the_whole_set(report):
     s = report.formula.summary()
     assert s["propellers"] == 239 and s["points"] == 3903
-    # the formula over-predicts both coefficients for nearly every propeller
+    # the formula over-predicts both coefficients for nearly every propeller.
+    # Regression snapshot: the figures below are copterlab's own output on the UIUC file
+    # (quoted in docs/measured-data.md), not an outside reference; the independent check
+    # is test_formula_point_errors_computed_from_the_raw_file.
     assert s["thrust"]["median"] == pytest.approx(0.576, abs=0.01)
     assert s["thrust"]["p90"] == pytest.approx(1.196, abs=0.02)
     assert s["torque"]["median"] == pytest.approx(0.656, abs=0.01)
     assert s["torque"]["p90"] == pytest.approx(1.065, abs=0.02)
     assert s["thrust"]["bias"] > 0.5 and s["torque"]["bias"] > 0.5
+
+
+def test_formula_point_errors_computed_from_the_raw_file(shared_data_dir, report):
+    # Independent route: read the UIUC CSV with the csv module (not copterlab's reader),
+    # convert D, P from inches (1 in = 0.0254 m) and C_M = C_P/(2π), evaluate the thesis
+    # formula (eqs 3.3-3.5) at every point and take the median of |model/measured − 1|
+    # over all points; it must equal the reported point medians (to rounding, 1e-12).
+    import csv
+    import math
+
+    with open(shared_data_dir / "measured" / "uiuc_static_propellers.csv",
+              newline="", encoding="utf-8") as f:
+        rows = [r for r in csv.DictReader(f) if any(v.strip() for v in r.values())]
+    assert len(rows) == 3903
+    d = np.array([float(r["D"]) for r in rows]) * 0.0254
+    h = np.array([float(r["P"]) for r in rows]) * 0.0254
+    b = np.array([float(r["B"]) for r in rows])
+    ct = np.array([float(r["CT"]) for r in rows])
+    cm = np.array([float(r["CP"]) for r in rows]) / (2 * math.pi)
+    thrust = np.median(np.abs(prop.thrust_coefficient(d, h, b) / ct - 1))
+    torque = np.median(np.abs(prop.torque_coefficient(d, h, b) / cm - 1))
+    s = report.formula.summary()
+    assert s["thrust"]["point_median"] == pytest.approx(thrust, rel=1e-12)
+    assert s["torque"]["point_median"] == pytest.approx(torque, rel=1e-12)
 
 
 def test_formula_error_grows_with_pitch_ratio(report):
@@ -55,6 +82,8 @@ def test_refit_is_better_in_and_out_of_sample(report):
     f = report.formula.summary()
     cv = report.refit_cross_validated.summary()
     ins = report.refit_in_sample.summary()
+    # regression snapshot of copterlab's own cross-validated refit (docs/measured-data.md);
+    # the relations below (refit at least 2.5× better, CV close to in-sample) are the check
     assert cv["thrust"]["median"] == pytest.approx(0.111, abs=0.01)
     assert cv["torque"]["median"] == pytest.approx(0.131, abs=0.01)
     assert cv["thrust"]["p90"] == pytest.approx(0.303, abs=0.02)

@@ -46,6 +46,21 @@ def test_propeller_size_from_file_name():
     assert propeller_size_from_name("no_size_here.txt") is None
 
 
+@pytest.mark.parametrize(("name", "size_in"), [
+    # review finding 8: a size just before the extension used to be missed
+    ("sweep_10x4.5.csv", (10, 4.5)),
+    ("ok_10x3.txt", (10, 3)),
+    ("10x3.3", (10, 3.3)),
+    ("data/KDE_12.5x4.csv", (12.5, 4)),
+])
+def test_propeller_size_at_the_end_of_the_name(name, size_in):
+    assert propeller_size_from_name(name) == pytest.approx(tuple(v * INCH for v in size_in))
+
+
+def test_propeller_size_needs_a_complete_number():
+    assert propeller_size_from_name("x_10x4.5.5.csv") is None
+
+
 def _as_csv(sweep, path, header=("ESC signal (µs)", "Torque (N·m)", "Thrust (N)",
                                  "Motor Electrical Speed (rpm)", "Current (A)"), extra=True):
     cols = list(header) + (["Time (s)"] if extra else [])

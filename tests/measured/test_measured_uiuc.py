@@ -92,6 +92,25 @@ def test_uiuc_missing_column_names_file_and_line(tmp_path):
         read_uiuc(path)
 
 
+@pytest.mark.parametrize("ct", ["0.0", "-0.11"])
+def test_uiuc_non_positive_thrust_coefficient(tmp_path, ct):
+    # Review finding 5: a static propeller turning at N > 0 makes thrust, C_T > 0; a zero
+    # or negative C_T is bad data, named by file, line and column (and no np.log warning
+    # from a later refit can occur).
+    rows = list(ROWS)
+    rows[1] = rows[1].replace(",0.11,", f",{ct},")
+    with pytest.raises(MeasuredDataError,
+                       match=rf"props\.csv, line 3, column CT: {float(ct):g} must be > 0"):
+        read_uiuc(_write(tmp_path, [HEADER] + rows))
+
+
+def test_uiuc_blank_lines_keep_the_line_numbers(tmp_path):
+    # the shared line-numbered CSV reader counts skipped blank lines
+    rows = [ROWS[0], "", ROWS[1].replace("0.11", "abc")]
+    with pytest.raises(MeasuredDataError, match=r"props\.csv, line 4, column CT"):
+        read_uiuc(_write(tmp_path, [HEADER] + rows))
+
+
 def test_uiuc_non_numeric_cell(tmp_path):
     rows = list(ROWS)
     rows[1] = rows[1].replace("0.11", "abc")

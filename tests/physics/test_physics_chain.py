@@ -62,8 +62,6 @@ def test_full_throttle_without_resistance_is_no_load_speed():
     assert omega == pytest.approx(12.0 / 0.006, rel=1e-14)
 
 
-
-
 @settings(max_examples=200, deadline=None)
 @given(ub=st.floats(1.0, 60.0), cm=st.floats(1e-3, 0.5), d=st.floats(0.02, 0.8),
        ke=st.floats(5e-4, 0.2), i0=st.floats(0.0, 3.0), rm=st.floats(0.0, 1.0),

@@ -8,7 +8,6 @@ number of decimals is read from each printed value), except where stated.
 
 import math
 
-import numpy as np
 import pandas as pd
 import pytest
 
@@ -133,19 +132,30 @@ def test_printed_back_emf_constant(catalog):
 
 
 def test_printed_torque_constant_thesis_factor(catalog):
-    # Appendix B prints K_T = 9.55·K_E [N·m/A]; all 50 reproduce at printed precision.
+    # Appendix B prints the program's K_T = 9.55·K_E[V/rpm] [N·m/A]: the thesis-mode
+    # torque constant (torque_constant with THESIS_TORQUE_CONSTANT_FACTOR) reproduces all
+    # 50 at printed precision.
     printed = _printed("motors_printed_constants.csv")
     column = printed["torque_constant_nm_per_a"]
-    error = (9.55 * _back_emf_v_per_rpm(catalog.motors) - column.astype(float)).abs()
-    assert (error <= _half_ulp(column) + 1e-15).all(), error.idxmax()
-
-
-def test_si_torque_constant_is_exact_conversion(catalog):
-    # copterlab uses K_T = K_E in SI, i.e. the exact 60/2π = 9.5493 instead of 9.55:
-    # ratio to the thesis's value is (60/2π)/9.55 to rounding (closed form).
     m = catalog.motors
     ke = motor.back_emf_constant(m.kv_rpm_per_v, m.no_load_current_a, m.no_load_voltage_v,
                                  m.resistance_ohm)
-    kt = motor.torque_constant(ke)
-    ratio = kt / (9.55 * _back_emf_v_per_rpm(m))
-    np.testing.assert_allclose(ratio, 60.0 / (2.0 * math.pi) / 9.55, rtol=1e-13)
+    kt = motor.torque_constant(ke, motor.THESIS_TORQUE_CONSTANT_FACTOR)
+    error = (kt - column.astype(float)).abs()
+    assert (error <= _half_ulp(column) + 1e-15).all(), error.idxmax()
+
+
+def test_si_torque_constant_is_below_the_printed_one(catalog):
+    # Default mode: K_T = K_E exactly in SI (eq 3.12, power balance K_E·ω·I = K_T·I·ω), so
+    # every printed K_T (9.55 instead of 60/2π = 9.5493) exceeds it by 9.55·2π/60 − 1 =
+    # 7.37e-5 relative; the printed 4-5 digits cannot resolve that, so only the sign and
+    # the size of the gap against the printed column are checked (within print precision).
+    printed = _printed("motors_printed_constants.csv")
+    column = printed["torque_constant_nm_per_a"].astype(float)
+    m = catalog.motors
+    kt = motor.torque_constant(motor.back_emf_constant(
+        m.kv_rpm_per_v, m.no_load_current_a, m.no_load_voltage_v, m.resistance_ohm))
+    gap = 9.55 * 2.0 * math.pi / 60.0 - 1.0
+    assert gap == pytest.approx(7.37e-5, rel=1e-3)
+    error = (column - kt * (1.0 + gap)).abs()
+    assert (error <= _half_ulp(printed["torque_constant_nm_per_a"]) + 1e-15).all()
