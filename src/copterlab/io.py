@@ -80,6 +80,7 @@ def write_file(path, write: Callable[[Path], None]) -> Path:
         os.close(fd)
         tmp = Path(tmp_name)
         write(tmp)
+        os.chmod(tmp, _new_file_mode())  # mkstemp makes 0600; give the usual umask mode
         os.replace(tmp, target)
         tmp = None
     except (OSError, ValueError) as e:
@@ -88,6 +89,13 @@ def write_file(path, write: Callable[[Path], None]) -> Path:
         if tmp is not None:
             tmp.unlink(missing_ok=True)
     return target
+
+
+def _new_file_mode() -> int:
+    """Permission bits of a newly created file under the process umask (0o666 & ~umask)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
 
 
 def write_text(path, text: str) -> Path:
