@@ -124,7 +124,7 @@ def write_json(path, data, indent: int = 2, default=None) -> Path:
     return write_text(path, text)
 
 
-def save_figure(fig, path, tight: bool = False) -> Path:
+def save_figure(fig, path, tight: bool = False, dpi: float | None = None) -> Path:
     """Save a matplotlib figure as PNG to ``path`` atomically and close it.
 
     Parameters
@@ -134,13 +134,16 @@ def save_figure(fig, path, tight: bool = False) -> Path:
         Target ``.png`` file; missing folders are created.
     tight : bool
         Apply ``fig.tight_layout()`` first.
+    dpi : float, optional
+        Resolution [dots per inch]; None: matplotlib's ``savefig.dpi`` setting.
     """
     import matplotlib.pyplot as plt
 
     try:
         if tight:
             fig.tight_layout()
-        return write_file(path, lambda tmp: fig.savefig(tmp, format="png"))
+        kwargs = {} if dpi is None else {"dpi": dpi}
+        return write_file(path, lambda tmp: fig.savefig(tmp, format="png", **kwargs))
     finally:
         plt.close(fig)
 

@@ -94,3 +94,57 @@ def test_bad_input_is_one_line_and_exit_code_2(small_dir, args, message):
     assert code == 2
     assert message in out
     assert "Traceback" not in out
+
+
+# Unwritable outputs (code review): refused before the search with one line and exit code 2.
+
+def _refused(result, message):
+    assert result.exit_code == 2, result.output
+    assert isinstance(result.exception, SystemExit)  # no traceback, a clean exit
+    assert result.stderr.splitlines() == [message]
+    assert "Traceback" not in result.output
+
+
+def test_unwritable_json_is_refused_before_the_search(tmp_path):
+    blocker = tmp_path / "f"
+    blocker.write_text("")
+    out_dir = tmp_path / "out"
+    # the thesis catalog: the search would take a while; it must not start
+    result = CliRunner().invoke(app, ["design", "--json", str(blocker / "x.json"),
+                                      "--out", str(out_dir)])
+    _refused(result, f"cannot write {blocker / 'x.json'}: {blocker} is a file, not a folder")
+    assert result.stdout == ""  # not even the catalog line, printed after the search
+    assert not out_dir.exists()  # no table or plot written
+
+
+def test_unwritable_out_folder_is_refused(small_dir, tmp_path):
+    blocker = tmp_path / "f"
+    blocker.write_text("")
+    result = CliRunner().invoke(app, ["design", "--catalog", str(small_dir), "--out",
+                                      str(blocker / "out")])
+    _refused(result, f"cannot write {blocker / 'out'}: {blocker} is a file, not a folder")
+
+
+def test_parquet_target_that_is_a_folder_is_refused(small_dir, tmp_path):
+    out_dir = tmp_path / "out"
+    (out_dir / "feasible_sets.parquet").mkdir(parents=True)
+    result = CliRunner().invoke(app, ["design", "--catalog", str(small_dir), "--out",
+                                      str(out_dir), "--parquet"])
+    _refused(result, f"cannot write {out_dir / 'feasible_sets.parquet'}: it is a folder")
+    assert sorted(p.name for p in out_dir.iterdir()) == ["feasible_sets.parquet"]
+
+
+def test_written_files_have_the_usual_mode(small_dir, tmp_path):
+    import os
+    import stat
+
+    umask = os.umask(0)
+    os.umask(umask)
+    out_dir = tmp_path / "out"
+    code, out = _run("--catalog", small_dir, "--rotors", "4", "--out", out_dir, "--parquet",
+                     "--json", out_dir / "r.json")
+    assert code == 0, out
+    files = sorted(out_dir.iterdir())
+    assert {p.suffix for p in files} == {".json", ".csv", ".png", ".parquet"}
+    for p in files:  # 0o666 & ~umask, as open() would make them (mkstemp makes 0600)
+        assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~umask, p.name

@@ -102,3 +102,18 @@ def test_mission_build_best_from_a_small_catalog(tmp_path):
     ids = dict(kv.split("=") for kv in d["build"].split(","))
     assert int(ids["battery"]) in keep["batteries"] and int(ids["motor"]) in keep["motors"]
     assert KEYS <= set(d)
+
+
+@pytest.mark.parametrize("option, name", [("--json", "x.json"), ("--plots", "plots")])
+def test_mission_refuses_an_unwritable_output_before_flying(tmp_path, option, name):
+    # code review: one line "cannot write PATH: reason", exit code 2, no traceback
+    blocker = tmp_path / "f"
+    blocker.write_text("")
+    target = blocker / name
+    r = CliRunner().invoke(app, ["mission", "--build", BUILD, option, str(target)])
+    assert r.exit_code == 2, r.output
+    assert isinstance(r.exception, SystemExit)
+    assert r.stderr.splitlines() == [
+        f"cannot write {target}: {blocker} is a file, not a folder"]
+    assert r.stdout == ""  # refused before the catalog, the vehicle and the flight
+    assert "Traceback" not in r.output

@@ -30,25 +30,6 @@ _OBJECTIVE_LABELS = {
 }
 
 
-def _write_json_atomic(path: Path, data: dict) -> None:
-    import json
-    import os
-    import tempfile
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            json.dump(data, handle, indent=2, allow_nan=False)
-            handle.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def _rotor_table(r, mode: str):
     from rich.table import Table
 
@@ -181,7 +162,9 @@ def design(
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Write the results as JSON to this file.")] = None,
     theta_search: Annotated[str, typer.Option(
-        "--theta-search", help="fast (exact bisection) or scan (reference linear scan).")
+        "--theta-search", help="fast (bisection on the unimodal distance curve, verified "
+        "exact on the thesis catalog; use scan to check another catalog) or scan (reference "
+        "linear scan).")
     ] = "fast",
     threads: Annotated[int, typer.Option(
         "--threads", help="1, or 2 to run the next chunk on a second thread (same results).")
@@ -210,6 +193,13 @@ def design(
                                  f"{rotors!r}") from None
         if parquet and out is None:
             raise CopterlabError("--parquet needs --out DIR")
+        from copterlab.io import check_writable, write_json
+
+        # refuse an unwritable output before the search, not after it
+        if json_path is not None:
+            check_writable(json_path)
+        if out is not None:
+            check_writable(out, folder=True)
         options = DesignOptions(mode=mode, mass_model=mass_model)
         cat = load_catalog(catalog)
         parquet_path = out / "feasible_sets.parquet" if (parquet and out is not None) else None
@@ -253,7 +243,7 @@ def design(
         if not result.complete:
             console.print("[bold yellow]interrupted[/]: the results cover the sets done")
         if json_path is not None:
-            _write_json_atomic(json_path, result.to_json_dict())
+            write_json(json_path, result.to_json_dict())
             console.print(f"wrote {escape(str(json_path))}")
         if out is not None:
             from copterlab.report.search_plots import (

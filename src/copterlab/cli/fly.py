@@ -35,23 +35,6 @@ def _trajectory(scenario: "Scenario"):
     return tr.hover((0.0, 0.0, -10.0), 0.0, 20.0)  # the thesis start point (eq 4.36)
 
 
-def _write_json(path: Path, payload: dict) -> None:
-    import json
-    import os
-    import tempfile
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(payload, f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 @app.command()
 def fly(
     scenario: Annotated[Scenario, typer.Option(help="Reference trajectory.")] =
@@ -78,7 +61,12 @@ def fly(
 
         from copterlab.flight.simulate import simulate
         from copterlab.flight.vehicle import thesis_vehicle
+        from copterlab.io import check_writable, write_json
 
+        if plots is not None:
+            check_writable(plots, folder=True)
+        if json_path is not None:
+            check_writable(json_path)
         vehicle = thesis_vehicle()
         plant = None
         if motor_time_constant_s is not None:
@@ -102,7 +90,7 @@ def fly(
                                                 f"{controller.value}"):
                 typer.echo(f"  wrote {p}")
         if json_path is not None:
-            _write_json(json_path, d)
+            write_json(json_path, d)
     except CopterlabError as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(2) from None
@@ -138,7 +126,11 @@ def montecarlo(
         from rich.progress import Progress
 
         from copterlab.flight.batch import MonteCarloRanges, monte_carlo
+        from copterlab.io import check_writable, write_json
 
+        for path in (plot, json_path):
+            if path is not None:
+                check_writable(path)
         if threads is not None:
             numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
         ranges = MonteCarloRanges(
@@ -160,7 +152,7 @@ def montecarlo(
         if plot is not None:
             typer.echo(f"  wrote {result.plot(plot)}")
         if json_path is not None:
-            _write_json(json_path, d)
+            write_json(json_path, d)
     except CopterlabError as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(2) from None

@@ -32,10 +32,30 @@ def imu(
     from copterlab.errors import CopterlabError
 
     try:
-        results = _run(truth, estimator, duration, seed, vibration)
+        _report(truth, estimator, duration, seed, vibration, plot, csv)
     except CopterlabError as e:
         typer.echo(str(e), err=True)
         raise typer.Exit(2) from None
+
+
+def _csv_paths(csv: Path, names) -> dict:
+    """The CSV file of each estimator: ``csv`` itself for one, NAME_<estimator>.csv else."""
+    if len(names) == 1:
+        return {names[0]: csv}
+    return {n: csv.with_name(f"{csv.stem}_{n}{csv.suffix}") for n in names}
+
+
+def _report(truth, estimator, duration, seed, vibration, plot, csv) -> None:
+    from copterlab.io import check_writable, write_file
+
+    # refuse unwritable outputs before the run
+    names = ["complementary", "ekf"] if estimator == "both" else [estimator]
+    if plot is not None:
+        check_writable(plot)
+    if csv is not None:
+        for path in _csv_paths(csv, names).values():
+            check_writable(path)
+    results = _run(truth, estimator, duration, seed, vibration)
     first = next(iter(results.values()))
     cal = first.calibration
     typer.echo(f"{truth}, {duration:g} s after a 5 s rest, chip seed {seed}")
@@ -53,9 +73,9 @@ def imu(
 
         typer.echo(f"wrote {plot_sensor_chain(results, plot, title=f'{truth}, seed {seed}')}")
     if csv is not None:
-        for name, r in results.items():
-            path = csv if len(results) == 1 else csv.with_name(f"{csv.stem}_{name}{csv.suffix}")
-            _write_csv_atomic(r.to_dataframe(), path)
+        for name, path in _csv_paths(csv, list(results)).items():
+            df = results[name].to_dataframe()
+            write_file(path, lambda tmp, _df=df: _df.to_csv(tmp, index=False))
             typer.echo(f"wrote {path}")
 
 
@@ -79,17 +99,3 @@ def _run(truth, estimator, duration, seed, vibration):
     motion = makers[truth](duration_s=duration, vibration_mps2=vibration)
     return {n: run_sensor_chain(motion, kinds[n](), seed=seed) for n in names}
 
-
-def _write_csv_atomic(df, path: Path) -> None:
-    import os
-    import tempfile
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".csv", dir=path.parent)
-    os.close(fd)
-    try:
-        df.to_csv(tmp, index=False)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

@@ -14,23 +14,6 @@ class DesignMode(StrEnum):
     thesis = "thesis"
 
 
-def _write_json(path: Path, payload: dict) -> None:
-    import json
-    import os
-    import tempfile
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(payload, f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _best_build(catalog, rotors: int, options) -> tuple[dict, str]:
     """The search's best set by the criterion P for ``rotors``; (ids, note)."""
     from rich.progress import Progress
@@ -102,9 +85,14 @@ def mission(
 
         from copterlab.catalog import load_catalog
         from copterlab.design.options import DesignOptions
+        from copterlab.io import check_writable, write_json
         from copterlab.mission.plan import MissionSpec
         from copterlab.mission.vehicle_from_build import parse_build, vehicle_from_build
 
+        if plots is not None:
+            check_writable(plots, folder=True)
+        if json_path is not None:
+            check_writable(json_path)
         options = DesignOptions(mode=design_mode.value)
         catalog = load_catalog(catalog_path)
         if build.strip().lower() == "best":
@@ -154,7 +142,7 @@ def mission(
                 d = rc.result.to_dict()
                 d.update(design_max_distance_m=rc.static.max_distance_m,
                          flown_distance_m=rc.flown_distance_m, range_ratio=rc.ratio)
-                _write_json(json_path, d)
+                write_json(json_path, d)
             return
         if max_radius:
             from rich.progress import Progress
@@ -182,7 +170,7 @@ def mission(
             if json_path is not None:
                 d = res.to_dict()
                 d["build"] = bv.label
-                _write_json(json_path, d)
+                write_json(json_path, d)
             return
         from copterlab.mission.simulate import simulate_mission
 
@@ -208,7 +196,7 @@ def mission(
             for p in r.plot(plots):
                 typer.echo(f"  wrote {p}")
         if json_path is not None:
-            _write_json(json_path, d)
+            write_json(json_path, d)
     except CopterlabError as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(2) from None

@@ -15,23 +15,6 @@ class SitlScenario(StrEnum):
     idle = "idle"
 
 
-def _write_json(path: Path, payload: dict) -> None:
-    import json
-    import os
-    import tempfile
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(payload, f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 @app.command()
 def sitl(
     scenario: Annotated[SitlScenario, typer.Option(
@@ -58,9 +41,12 @@ def sitl(
     try:
         from rich.progress import BarColumn, Progress, TextColumn
 
+        from copterlab.io import check_writable, write_json
         from copterlab.sitl.harness import Sitl
         from copterlab.sitl.scenario import run_scenario
 
+        if json_path is not None:
+            check_writable(json_path)
         if mavlink is None and scenario is SitlScenario.idle and duration is None:
             raise CopterlabError("--scenario idle waits for a ground station: give --mavlink "
                                  "and --duration")
@@ -88,7 +74,7 @@ def sitl(
         for ev in d["events"]:
             typer.echo(f"  {ev['time_s']:8.3f} s  {ev['event']}")
         if json_path is not None:
-            _write_json(json_path, d)
+            write_json(json_path, d)
     except CopterlabError as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(2) from None

@@ -3,23 +3,13 @@ charge against time. PNG files, matplotlib with the Agg backend, written atomica
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
+from copterlab.io import save_figure
 
-def _save(fig, path: Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+
+def _save(fig, path) -> Path:
+    return save_figure(fig, path, dpi=110)
 
 
 def _phase_lines(ax, result):

@@ -14,11 +14,10 @@ Every file is written atomically (temp file, then rename).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 from copterlab.design.search import CRITERION, METRIC_UNITS, SearchResult
+from copterlab.io import save_figure, write_file
 
 _LABELS = {
     "hover_endurance_min": "hover endurance [min]",
@@ -34,18 +33,8 @@ def _label(metric: str) -> str:
     return _LABELS.get(metric, f"{metric} [{METRIC_UNITS[metric]}]")
 
 
-def _save(fig, path: Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+def _save(fig, path) -> Path:
+    return save_figure(fig, path, dpi=120)
 
 
 def _pyplot():
@@ -179,16 +168,7 @@ def plot_endurance_vs_payload(catalog, result: SearchResult, out_dir) -> Path | 
 
 
 def _write_csv(df, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".csv", dir=path.parent)
-    os.close(fd)
-    try:
-        df.to_csv(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    return write_file(path, lambda tmp: df.to_csv(tmp))
 
 
 def _sets_frame(sets):
