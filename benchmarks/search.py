@@ -2,13 +2,17 @@
 
 Default: the thesis catalog for 3, 4 and 6 rotors (8,823,600 sets, every metric including
 the flight-distance angle search, P and the 13 picks), warm (the JIT compiled and loaded
-before timing), best of ``--repeats`` runs, single-threaded.
+before timing), best of ``--repeats`` runs, single-threaded. No Pareto front is computed
+(``pareto=None``; ``copterlab design`` computes one by default, payload vs cost, which adds
+about 0.01 s on the thesis catalog).
 
 ``--synthetic-sets 1e9``: a seeded synthetic catalog of about that many sets over the rotor
 counts (thesis parts resampled with ±25 % log-normal jitter, so physically plausible), run
 once; reports time, counts and the peak resident memory of the process.
 
 ``--json`` prints one JSON object ``{"sets", "seconds", "sets_per_second", ...}``.
+``thread_cpu_seconds`` is the CPU time of the calling thread only: with ``--threads 2`` it
+leaves out the second thread's work, so compare it between single-threaded runs only.
 """
 
 from __future__ import annotations
@@ -109,6 +113,7 @@ def main(argv=None) -> int:
             "catalog": "thesis", "rotors": rotors, "mode": args.mode, "sets": sets,
             "seconds": best_wall, "sets_per_second": sets / best_wall,
             "thread_cpu_seconds": best_cpu, "repeats": args.repeats, "threads": args.threads,
+            "pareto_front": False,
             "feasible_sets": {str(n): r.feasible_sets for n, r in result.rotors.items()},
             "load_average_1min": os.getloadavg()[0],
         }

@@ -133,6 +133,29 @@ def test_ties_go_to_the_first_set_in_loop_order():
         assert r.best[name].ids == (1, 1, 1, 1), name
 
 
+def test_row_order_of_the_tables_does_not_matter(tmp_path):
+    # Sets are visited in ascending id order whatever the row order of a Catalog built
+    # through the library API (load_catalog sorts, a hand-made Catalog need not be): SMALL
+    # with every table's rows reversed gives the identical result (same inputs in the same
+    # order, so exact equality), and its exact ties (battery ids 1 = 3, propeller ids
+    # 2 = 5) still go to the smaller id.
+    def reverse(df):
+        return df.iloc[::-1]
+    rev = Catalog(propellers=reverse(SMALL.propellers), motors=reverse(SMALL.motors),
+                  escs=reverse(SMALL.escs), batteries=reverse(SMALL.batteries),
+                  source="SMALL reversed")
+    assert list(rev.batteries.index) == [4, 3, 2, 1]
+    kwargs = dict(rotors=[3, 4, 6], options=DesignOptions.thesis(), top=5, top_by=CRITERION)
+    ref = search(SMALL, parquet_path=tmp_path / "ref.parquet", **kwargs)
+    got = search(rev, parquet_path=tmp_path / "rev.parquet", **kwargs)
+    assert got.to_json_dict() == ref.to_json_dict()
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "rev.parquet"),
+                                  pd.read_parquet(tmp_path / "ref.parquet"))
+    picks = [b.ids for r in got.rotors.values() for b in r.best.values() if b is not None]
+    assert any(ids[0] == 1 for ids in picks)  # a tie between battery ids 1 and 3 was decided
+    assert not any(ids[0] == 3 or ids[3] == 5 for ids in picks)
+
+
 @pytest.mark.parametrize("costs, expected", [
     # (battery, ESC, motor, propeller unit costs of copies 1 and 2) → pick of min_cost.
     # n = 4, cost = c_b + 4·(c_e + c_m + c_p); the requirement cost ≥ 50 USD removes the

@@ -4,7 +4,14 @@ The kernels call the shared physics functions of :mod:`copterlab.physics`, compi
 ``numba.njit(inline="always")`` (one model, one place: no formula is re-typed here). A
 physics function that calls another physics function (``forward_speed`` calls
 ``drag_coefficient``) is compiled from its own code object with its global names bound to
-the compiled versions of its callees.
+the compiled versions of its callees. A physics function that uses ``np.where``
+(``payload_mass``, ``max_pitch``) is compiled with its ``np`` bound to numpy's namespace
+with a scalar ``where`` (:func:`_scalar_numpy`), so that a scalar call gives a float.
+
+No ``fastmath`` flag: the checks compare with non-strict limits (≤), and a flag that moves
+a value by an ulp could put a set exactly on a limit on the other side of it than
+:mod:`copterlab.design.evaluate` puts it. ``error_model="numpy"`` (x/0 gives ±inf or NaN
+as in numpy, no exception) changes no result.
 
 Layout of a metric row (``METRIC_NAMES`` of :mod:`copterlab.design.evaluate`, same order):
 0 hover_endurance_min, 1 hover_speed_rpm, 2 hover_torque_nm, 3 hover_current_a,
@@ -26,6 +33,7 @@ from copterlab.physics import battery as _battery
 from copterlab.physics import drag as _drag
 from copterlab.physics import esc as _esc
 from copterlab.physics import motor as _motor
+from copterlab.physics import performance as _performance
 from copterlab.physics import powertrain as _powertrain
 from copterlab.physics import propeller as _propeller
 from copterlab.units import MINUTE, RPM
@@ -39,6 +47,28 @@ def _inline(fn, **callees):
         fn = types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
     return numba.njit(inline="always")(fn)
 
+
+@numba.njit(inline="always")
+def _select(condition, x, y):
+    """``np.where`` on scalars: ``x`` if ``condition`` else ``y`` (a float, not a 0-d array)."""
+    return x if condition else y
+
+
+def _scalar_numpy():
+    """numpy's namespace with ``where`` on scalars, for the physics functions that use it.
+
+    numba's ``np.where`` on three scalars returns a 0-d array (a heap allocation per call);
+    the kernels call those functions on scalars only, so their ``np`` is bound to this
+    module, where ``where`` is :func:`_select` and every other name is numpy's. The formula
+    is still the physics module's own code, and its numpy results are unchanged.
+    """
+    module = types.ModuleType("copterlab_scalar_numpy")
+    module.__dict__.update({k: v for k, v in vars(np).items() if not k.startswith("__")})
+    module.where = _select
+    return module
+
+
+_NP_SCALAR = _scalar_numpy()
 
 speed_for_thrust = _inline(_propeller.speed_for_thrust)
 torque_for_thrust = _inline(_propeller.torque_for_thrust)
@@ -55,6 +85,9 @@ total_mass = _inline(_airframe.total_mass)
 drag_coefficient = _inline(_drag.drag_coefficient)
 forward_speed = _inline(_drag.forward_speed, drag_coefficient=drag_coefficient)
 full_throttle_speed = _inline(_powertrain.full_throttle_speed)
+lift_ratio = _inline(_performance.lift_ratio)
+payload_mass = _inline(_performance.payload_mass, np=_NP_SCALAR)
+max_pitch = _inline(_performance.max_pitch, np=_NP_SCALAR)
 
 N_METRICS = 16
 N_CHECKS = 11
@@ -181,7 +214,7 @@ def grid_last_index(theta_max, step):
     return kk
 
 
-@numba.njit(cache=True, error_model="numpy", fastmath={"arcp"}, nogil=True)
+@numba.njit(cache=True, error_model="numpy", nogil=True)
 def search_blocks(
     rotors, thesis_mode, battery_in_factor, theta_method, opt,
     p_d, p_ct, p_cm, p_mass, p_cost, p_af_mass, p_area,
@@ -346,11 +379,10 @@ def search_blocks(
                 m_f = v_mf[r]
                 ib_f = v_ibf[r]
                 t_max = thrust(ct, rho, w_f, d)
-                lift_ratio = n * t_max / (mass * g)
                 area = p_area[r]
-                if lift_ratio > 1.0:
-                    payload = n * t_max / g - mass
-                    theta_max = math.acos(1.0 / lift_ratio)
+                if lift_ratio(t_max, n, mass, g) > 1.0:
+                    payload = payload_mass(t_max, n, mass, g)  # eq 3.26
+                    theta_max = max_pitch(t_max, n, mass, g)  # eq 3.27
                     v_max = forward_speed(theta_max, mass, rho, area, g, cd1, cd2)
                 else:
                     if not thesis_mode:

@@ -398,6 +398,11 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
     for df, table in ((p, "propellers"), (m, "motors"), (e, "escs"), (b, "batteries")):
         if len(df) == 0:
             raise CatalogError(f"catalog table {table} is empty")
+    # Loop order (and so every tie) is by ascending id, whatever the tables' row order: a
+    # Catalog built through the library API need not be sorted (load_catalog sorts). Stable,
+    # so rows with equal ids keep their table order.
+    p, m, e, b = (df if df.index.is_monotonic_increasing else df.sort_index(kind="stable")
+                  for df in (p, m, e, b))
     pc = options.propeller_constants
     d = _column(p, "diameter_m", "propellers")
     h = _column(p, "pitch_m", "propellers")
@@ -525,7 +530,8 @@ def search(
     Parameters
     ----------
     catalog : copterlab.catalog.Catalog
-        Component tables (ids in the index).
+        Component tables (ids in the index). Sets are visited, and ties broken, in
+        ascending id order whatever the tables' row order.
     rotors : iterable of int
         Rotor counts n ≥ 3.
     options : DesignOptions
@@ -1031,15 +1037,25 @@ class _Sample:
 
 
 class _ParquetSink:
-    """Streams admissible rows to a Parquet file written atomically (temp file + rename)."""
+    """Streams admissible rows to a Parquet file written atomically (temp file + rename).
+
+    An unwritable path raises a CopterlabError ``"cannot write PATH: reason"`` here, before
+    the search starts; a write that fails later (disk full) raises one too and leaves the
+    target unchanged.
+    """
 
     def __init__(self, path):
         import pyarrow as pa
 
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", suffix=".tmp",
-                                   dir=self.path.parent)
+        from copterlab.io import check_writable
+
+        self.path = check_writable(path)
+        self.failed = False
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp",
+                                       dir=self.path.parent)
+        except OSError as e:
+            raise CopterlabError(f"cannot write {self.path}: {e.strerror or e}") from None
         os.close(fd)
         self.tmp = Path(tmp)
         fields = [pa.field(name, pa.int64()) for name in
@@ -1061,14 +1077,35 @@ class _ParquetSink:
                 ids[3][r]]
         cols += [rows[:, c].copy() for c in range(rows.shape[1])]
         table = pa.Table.from_arrays(cols, schema=self.schema)
-        if self.writer is None:
-            self.writer = pq.ParquetWriter(self.tmp, self.schema)
-        self.writer.write_table(table)
+        try:
+            if self.writer is None:
+                self.writer = pq.ParquetWriter(self.tmp, self.schema)
+            self.writer.write_table(table)
+        except OSError as e:
+            self._fail(e)
 
     def close(self) -> None:
         import pyarrow.parquet as pq
 
-        if self.writer is None:
-            self.writer = pq.ParquetWriter(self.tmp, self.schema)
-        self.writer.close()
-        os.replace(self.tmp, self.path)
+        from copterlab.io import _new_file_mode
+
+        if self.failed:  # the error was raised by write(); nothing left to finish
+            return
+        try:
+            if self.writer is None:
+                self.writer = pq.ParquetWriter(self.tmp, self.schema)
+            self.writer.close()
+            os.chmod(self.tmp, _new_file_mode())  # mkstemp makes 0600; the usual mode
+            os.replace(self.tmp, self.path)
+        except OSError as e:
+            self._fail(e)
+
+    def _fail(self, error: OSError) -> None:
+        self.failed = True
+        try:
+            if self.writer is not None:
+                self.writer.close()
+        except OSError:
+            pass
+        self.tmp.unlink(missing_ok=True)
+        raise CopterlabError(f"cannot write {self.path}: {error.strerror or error}") from None
