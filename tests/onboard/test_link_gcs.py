@@ -29,7 +29,7 @@ from copterlab.onboard.telemetry import (
 )
 
 mav = mavlink2_module()
-WALL_TIMEOUT_S = 3.0
+WALL_TIMEOUT_S = 20.0  # bounds a hang only (a first call may compile numba kernels)
 GCS_SYS, GCS_COMP = 255, 190
 
 

@@ -142,13 +142,27 @@ def test_bad_time_steps_are_rejected_and_zero_is_harmless(name):
 
 
 def test_ekf_starts_at_its_steady_state_covariance():
-    # tilt-only steady state: τ = N/(g·σ_g) = 0.0086/(9.81 · 0.005°/s) ≈ 10 s (the design
-    # figure of the default); the 2×2 DARE prior variance ≈ σ_g·N/g = (0.016°)²
-    ekf = AttitudeEKF()
-    P = ekf.steady_state_axis_covariance(0.002)
-    assert math.sqrt(P[0, 0]) / DEG == pytest.approx(
-        math.sqrt(0.005 * DEG * 0.0086 / GRAVITY) / DEG, rel=0.6)
-    assert ekf.P[0, 0] == P[0, 0] and ekf.P[2, 2] == pytest.approx((0.01 * DEG) ** 2)
+    # the filter's initial tilt/bias blocks are the fixed point of the discrete Riccati
+    # recursion of one level axis at rest (x = [δθ, δb], F = [[1, −dt], [0, 1]],
+    # H = [g, 0], Q = diag(σ_g², σ_b²)·dt, R = N²/dt, the defaults' densities):
+    # P = F P Fᵀ + Q − F P Hᵀ (H P Hᵀ + R)⁻¹ H P Fᵀ, exact up to rounding (residual
+    # ≤ 1e-9 of √(P_ii P_jj), solver rounding is ~1e-15); P symmetric positive definite
+    dt = 0.002
+    ekf = AttitudeEKF(nominal_dt_s=dt)
+    sigma_g, sigma_b, N = 0.005 * DEG, 2e-4 * DEG, 0.0086  # the constructor's defaults
+    F = np.array([[1.0, -dt], [0.0, 1.0]])
+    H = np.array([[GRAVITY, 0.0]])
+    Q = np.diag([sigma_g ** 2, sigma_b ** 2]) * dt
+    R = N ** 2 / dt
+    for axis in (0, 1):
+        idx = [axis, 3 + axis]
+        P = ekf.P[np.ix_(idx, idx)]
+        assert P[0, 1] == P[1, 0] and np.all(np.linalg.eigvalsh(P) > 0.0)
+        PHt = P @ H.T
+        residual = F @ P @ F.T + Q - (F @ PHt) @ (F @ PHt).T / ((H @ PHt).item() + R) - P
+        scale = np.sqrt(np.outer(np.diag(P), np.diag(P)))
+        assert np.all(np.abs(residual) <= 1e-9 * scale), residual / scale
+    assert ekf.P[2, 2] == pytest.approx((0.01 * DEG) ** 2)  # initial_yaw_std_rad 0.01°
     with pytest.raises(EstimatorError):
         AttitudeEKF(accel_noise_density_mps2_rthz=0.0)
     with pytest.raises(EstimatorError):

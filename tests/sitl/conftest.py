@@ -29,10 +29,11 @@ def make_sitl(seed: int = 1, params: dict | None = None, config=None, **kw) -> S
 
 
 def fly_to_mission(sitl: Sitl, mission: str = "hover", hover_s: float = 60.0,
-                   timeout_s: float = 30.0, each_tick=None) -> Pilot:
+                   timeout_s: float = 30.0, each_tick=None, **mission_kw) -> Pilot:
     """Calibrate, arm, take off to ALTITUDE_M and start the mission (returns the pilot);
-    ``each_tick(sitl)`` runs before every tick (e.g. a ground station's heartbeat)."""
-    sitl.fc.load_mission(mission_for(mission, hover_s=hover_s))
+    ``each_tick(sitl)`` runs before every tick (e.g. a ground station's heartbeat);
+    ``mission_kw``: ``side_m``, ``leg_s`` of the square."""
+    sitl.fc.load_mission(mission_for(mission, hover_s=hover_s, **mission_kw))
     pilot = Pilot(sitl, ALTITUDE_M)
 
     def started(s):

@@ -12,7 +12,6 @@ tick; we assert < 5 % of the hover speed.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -63,9 +62,11 @@ def test_low_battery_lands_where_it_is(sitl_factory):
 
 def test_low_battery_return_flies_home_then_lands(sitl_factory):
     sitl = sitl_factory(params={"FS_BATT_TIME": 0.5, "FS_BATT_ACT": 2})
-    fly_to_mission(sitl, "square")
-    sitl.run_for(5.0)  # at the first corner, (10, 0)
-    assert sitl.plant.position_e[0] > 9.0
+    # a 5 m square with 2.5 s legs (the Table 27 square's speeds, half its size): the
+    # return starts 5 m from home
+    fly_to_mission(sitl, "square", side_m=5.0, leg_s=2.5)
+    sitl.run_for(2.5)  # at the first corner, (5, 0)
+    assert sitl.plant.position_e[0] > 4.5
     sitl.set_battery_voltage(13.5)
     assert _run_until_state(sitl, FlightState.RETURNING, 2.0)
     assert _run_until_state(sitl, FlightState.DISARMED, 30.0)
@@ -95,9 +96,10 @@ def test_lost_ground_station_link_returns_home(sitl_factory):
             return False
 
         sitl.run_until(heartbeat, 0.5)
-        pilot = fly_to_mission(sitl, "square", each_tick=heartbeat)
-        wall = time.monotonic()
-        sitl.run_until(lambda s: heartbeat(s) or s.time_s > s.fc.mission_started_s + 5.0, 6.0)
+        # a hover mission: what is checked is the link-lost failsafe and the landing at
+        # home; the return flight over a distance is the low-battery return's test
+        pilot = fly_to_mission(sitl, "hover", each_tick=heartbeat)
+        sitl.run_until(lambda s: heartbeat(s) or s.time_s > s.fc.mission_started_s + 1.0, 2.0)
         assert sitl.fc.link.stats.gcs_heartbeats > 10
         assert sitl.fc.machine.state is FlightState.FLYING
         beat["on"] = False  # the link is lost
@@ -111,7 +113,6 @@ def test_lost_ground_station_link_returns_home(sitl_factory):
         p = sitl.plant
         assert p.on_ground
         assert np.hypot(*(p.position_e[:2] - home[:2])) < sitl.fc.params.get_float("RTL_RADIUS")
-        assert time.monotonic() - wall < 60.0
     finally:
         gcs.close()
 

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from conftest import ALTITUDE_M, make_sitl
+from copterlab.errors import CopterlabError
 from copterlab.flight.vehicle import thesis_vehicle
 from copterlab.onboard.esc import pulse_to_command
 from copterlab.onboard.flight_controller import (
@@ -32,8 +33,9 @@ from copterlab.onboard.flight_controller import (
 )
 from copterlab.onboard.modes import FlightState
 from copterlab.onboard.sim.esc_outputs import RecordingEscOutputs
+from copterlab.sitl.harness import Sitl
 from copterlab.sitl.plant import Plant
-from copterlab.sitl.scenario import run_scenario
+from copterlab.sitl.scenario import Pilot, run_scenario
 
 
 @pytest.fixture(scope="module")
@@ -70,8 +72,12 @@ def test_hover_with_the_ekf_meets_the_same_bounds():
 
     cfg = FlightControllerConfig(tv(), calibration_samples=500, estimator="ekf")
     sitl = make_sitl(seed=5, config=cfg)
-    r = run_scenario(sitl, "hover", altitude_m=ALTITUDE_M)
+    # a 4 s hold (the complementary filter's fixture holds 10 s): the EKF starts at its
+    # steady-state covariance, so there is no convergence phase that a short hold hides
+    r = run_scenario(sitl, "hover", altitude_m=ALTITUDE_M, hover_s=4.0)
     assert r.exit_status == "completed", r.exit_reason
+    assert sitl.record.mission.sum() / sitl.fc.config.loop_rate_hz == pytest.approx(
+        4.0, abs=0.01)
     assert max(r.attitude_rms_error_deg) <= 1.0  # acceptance criterion
     assert max(r.max_abs_error_m) <= 0.1  # 5σ of the 2 cm position noise
 
@@ -224,3 +230,52 @@ def test_realtime_pacing_waits_for_the_wall_clock():
     t0 = time.monotonic()
     sitl.run_for(0.3)
     assert time.monotonic() - t0 >= 0.3 - 0.02
+
+
+def test_bad_altitude_and_seed_are_refused_before_flying():
+    # TKOFF_ALT's range [0.5, 120] m (params.py); NaN is not "the default" for a user
+    sitl = make_sitl(seed=8)
+    for alt in (-5.0, 0.0, 0.49, 120.5, math.nan, math.inf, "ten", True):
+        with pytest.raises(CopterlabError, match="take-off altitude must be"):
+            run_scenario(sitl, "hover", altitude_m=alt)
+    assert sitl.time_s == 0.0  # nothing flown
+    for seed in (-1, 1.5, "1", True):
+        with pytest.raises(CopterlabError, match="seed must be an integer >= 0"):
+            Sitl(seed=seed)
+    with pytest.raises(CopterlabError, match="hover time must be > 0 s"):
+        run_scenario(sitl, "hover", hover_s=0.0)
+
+
+def test_denied_take_off_ends_the_script_with_its_reason():
+    # the flight controller DENIES an out-of-range altitude (no retry can help): the
+    # pilot logs why and stops at once, well before the 600 s limit
+    sitl = make_sitl(seed=9)
+    pilot = Pilot(sitl, -5.0)
+
+    def refused(s):
+        pilot.update()
+        return pilot.refused is not None
+
+    assert sitl.run_until(refused, 10.0)
+    assert "take-off refused: altitude -5 m outside [0.5, 120]" in pilot.refused
+    assert any(e.event == pilot.refused for e in sitl.events)
+    assert sitl.fc.machine.state is FlightState.ARMED
+
+
+def test_arm_rejected_for_good_is_reported_and_nothing_is_measured():
+    # battery at 13.5 V < FS_BATT_V 14 V: arming stays temporarily rejected; the script
+    # gives up after Pilot.RETRY_S of retries with exit status command_refused, and the
+    # never-flown run has no error figures (None, JSON null), not a perfect 0.0
+    sitl = make_sitl(seed=10)
+    sitl.set_battery_voltage(13.5)
+    r = run_scenario(sitl, "hover", altitude_m=ALTITUDE_M)
+    assert r.exit_status == "command_refused"
+    assert r.exit_reason.startswith("arm refused: arming denied") and "10 s" in r.exit_reason
+    assert r.exit_reason in [e for _, e in r.events]
+    t_cal = next(t for t, e in r.events if e.startswith("IMU calibrated"))
+    assert r.sim_time_s == pytest.approx(t_cal + Pilot.RETRY_S, abs=2 * 0.004)
+    assert r.attitude_rms_error_deg == (None, None)
+    assert r.max_abs_error_m == (None, None, None)
+    d = r.to_dict()
+    assert d["attitude_rms_error_deg"] == {"roll": None, "pitch": None}
+    assert d["max_abs_error_m"] == {"x": None, "y": None, "z": None}

@@ -3,9 +3,13 @@ UDP sockets), as QGroundControl would: heartbeat and attitude, the parameter lis
 parameter write, arm, take-off, landing, emergency stop, and garbage that is rejected.
 
 The SITL runs in a background thread faster than real time (``scenario idle``: nothing
-happens but what the ground station commands). Every wait has a wall-clock deadline, so
-nothing can hang. Expected values: the MAVLink common message set, the command and
-parameter microservices, and docs/onboard-link.md (state numbers, COMMAND_ACK results).
+happens but what the ground station commands), with no simulated-time limit. The ground
+station's heartbeats go out on the wall clock, so a stalled test thread (a loaded CI
+machine) is seconds of simulated silence: the link-lost failsafe is off here
+(``FS_GCS_ACT`` 0, none; it is tested in lock-step in test_sitl_failsafes.py). Every wait
+has a generous wall-clock deadline that only bounds a hang. Expected values: the MAVLink
+common message set, the command and parameter microservices, and docs/onboard-link.md
+(state numbers, COMMAND_ACK results).
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from copterlab.onboard.modes import FlightState
 from copterlab.onboard.telemetry import mavlink2_connection, mavlink2_module
 
 mav = mavlink2_module()
-DEADLINE_S = 20.0
+DEADLINE_S = 60.0
 
 
 class _Runner(threading.Thread):
@@ -33,7 +37,7 @@ class _Runner(threading.Thread):
 
     def run(self):
         try:
-            while not self.stop.is_set() and self.sitl.time_s < 600.0:
+            while not self.stop.is_set():
                 self.sitl.step()
         except BaseException as e:  # noqa: BLE001 - reported by the test
             self.error = e
@@ -88,7 +92,8 @@ class _Gcs:
 @pytest.fixture
 def rig():
     gcs = _Gcs()
-    sitl = make_sitl(seed=4, mavlink_url=f"udpout:127.0.0.1:{gcs.port}")
+    sitl = make_sitl(seed=4, mavlink_url=f"udpout:127.0.0.1:{gcs.port}",
+                     params={"FS_GCS_ACT": 0})
     runner = _Runner(sitl)
     runner.start()
     yield sitl, gcs, runner

@@ -15,6 +15,11 @@ class SitlScenario(StrEnum):
     idle = "idle"
 
 
+def _fmt(value, unit: str, digits: int = 3) -> str:
+    """A figure with its unit, or "n/a" when nothing was measured (JSON null)."""
+    return "n/a" if value is None else f"{value:.{digits}f}{unit}"
+
+
 @app.command()
 def sitl(
     scenario: Annotated[SitlScenario, typer.Option(
@@ -68,9 +73,10 @@ def sitl(
         a, e = d["attitude_rms_error_deg"], d["max_abs_error_m"]
         typer.echo(f"sitl {scenario.value}: {d['exit_status']} ({d['exit_reason']}) after "
                    f"{d['sim_time_s']:.1f} s simulated in {d['wall_time_s']:.1f} s")
-        typer.echo(f"  attitude estimate RMS error roll {a['roll']:.3f}°, pitch "
-                   f"{a['pitch']:.3f}°; max |tracking error| x {e['x']:.3f} m, "
-                   f"y {e['y']:.3f} m, z {e['z']:.3f} m; max tilt {d['max_tilt_deg']:.1f}°")
+        typer.echo(f"  attitude estimate RMS error roll {_fmt(a['roll'], '°')}, pitch "
+                   f"{_fmt(a['pitch'], '°')}; max |tracking error| x {_fmt(e['x'], ' m')}, "
+                   f"y {_fmt(e['y'], ' m')}, z {_fmt(e['z'], ' m')}; "
+                   f"max tilt {_fmt(d['max_tilt_deg'], '°', 1)}")
         for ev in d["events"]:
             typer.echo(f"  {ev['time_s']:8.3f} s  {ev['event']}")
         if json_path is not None:

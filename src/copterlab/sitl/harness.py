@@ -336,6 +336,8 @@ class Sitl:
                  vibration_mps2: float = 3.0) -> None:
         from copterlab.flight.vehicle import thesis_vehicle
 
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise CopterlabError(f"seed must be an integer >= 0, got {seed!r}")
         vehicle = thesis_vehicle() if vehicle is None else vehicle
         config = FlightControllerConfig(vehicle) if config is None else config
         self.vehicle = vehicle
@@ -383,13 +385,15 @@ class Sitl:
         plant = self.plant
         dt = plant.dt_s
         imu = self.imu
+        isfinite = math.isfinite
         while (self._k_plant + 1) * dt <= t_to + 1e-9:
             self._k_plant += 1
             t = self._k_plant * dt
             self.battery.time_s = t
             td = plant.step(self.motors.rotor_commands_rad_s())
             f, w = plant.specific_force_b, plant.omega_b
-            if f[0] - f[0] != 0.0 or f[2] - f[2] != 0.0 or w[0] - w[0] != 0.0:
+            if not (isfinite(f[0]) and isfinite(f[1]) and isfinite(f[2])
+                    and isfinite(w[0]) and isfinite(w[1]) and isfinite(w[2])):
                 self.diverged = True
                 f, w = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
             elif self.vibration_mps2 > 0.0:
@@ -414,8 +418,8 @@ class Sitl:
         body x and z) and blade passing at twice it (along y and z), amplitudes
         ``vibration_mps2`` and 0.6 of it at the hover speed, scaling with ω² (imbalance
         force ∝ ω²)."""
-        rotor = self.plant.s[13:]
-        w = float(rotor.mean())
+        rotor = self.plant.s[13:].tolist()  # plain arithmetic: numpy's mean is slow here
+        w = sum(rotor) / len(rotor)
         if w <= 0.0:
             return f
         self._rotor_phase = (self._rotor_phase + w * dt) % (2.0 * math.pi)
@@ -541,34 +545,35 @@ class Sitl:
         self.fc.machine.emergency_stop(self.time_s, reason="operator emergency stop")
 
     # ----------------------------------------------------------------- metrics
-    def attitude_rms_error_deg(self, mask=None) -> tuple[float, float]:
+    def attitude_rms_error_deg(self, mask=None) -> tuple[float | None, float | None]:
         """RMS of the estimated minus true roll and pitch [°] over the airborne ticks
-        (or ``mask``)."""
+        (or ``mask``); ``(None, None)`` when there is no such tick (nothing to measure:
+        never 0, which would read as a perfect estimate)."""
         r = self.record
         if not len(r):
-            return (0.0, 0.0)
+            return (None, None)
         est = r.euler_estimate_rad
         true = r.euler_rad
         m = r.airborne if mask is None else np.asarray(mask, bool)
         m = m & np.all(np.isfinite(est), axis=1)
         if not m.any():
-            return (0.0, 0.0)
+            return (None, None)
         err = np.degrees(est[m, :2] - true[m, :2])
         return (float(np.sqrt(np.mean(err[:, 0] ** 2))),
                 float(np.sqrt(np.mean(err[:, 1] ** 2))))
 
-    def max_abs_error_m(self, mask=None) -> tuple[float, float, float]:
+    def max_abs_error_m(self, mask=None) -> tuple[float | None, float | None, float | None]:
         """Largest |reference − true position| per axis [m] over the mission ticks (or
-        ``mask``)."""
+        ``mask``); ``(None, None, None)`` when there is no such tick."""
         r = self.record
         if not len(r):
-            return (0.0, 0.0, 0.0)
+            return (None, None, None)
         ref = r.reference_e
         pos = r.position_e
         m = r.mission if mask is None else np.asarray(mask, bool)
         m = m & np.all(np.isfinite(ref), axis=1)
         if not m.any():
-            return (0.0, 0.0, 0.0)
+            return (None, None, None)
         e = np.max(np.abs(ref[m] - pos[m]), axis=0)
         return (float(e[0]), float(e[1]), float(e[2]))
 

@@ -22,7 +22,6 @@ Frames: z-up Earth, body b3 along thrust, quaternion [w, x, y, z] of R_eb (docs/
 
 from __future__ import annotations
 
-import inspect
 import math
 from dataclasses import dataclass
 
@@ -41,27 +40,11 @@ from copterlab.flight.dynamics import (
     P_WMAX,
     derivative_full,
     initial_state,
+    lag_factors,
     plant_parameters,
     rk4_step,
 )
 from copterlab.physics.rotation import nb_quat_to_matrix, quat_to_euler_zxy, quat_to_matrix
-
-# The flight helper's rk4_step gained precomputed rotor-lag factors (ah, af); support both.
-_RK4_HAS_LAG_FACTORS = "ah" in inspect.signature(getattr(rk4_step, "py_func", rk4_step)).parameters
-
-if _RK4_HAS_LAG_FACTORS:
-    from copterlab.flight.dynamics import lag_factors as _lag_factors
-
-    @numba.njit(cache=True)
-    def _rk4(s, w_cmd, p, M, n, dt, ah, af, work):
-        rk4_step(FULL, s, w_cmd, p, M, n, dt, ah, af, work)
-else:  # pragma: no cover - the earlier signature
-    def _lag_factors(p, dt):
-        return 0.0, 0.0
-
-    @numba.njit(cache=True)
-    def _rk4(s, w_cmd, p, M, n, dt, ah, af, work):
-        rk4_step(FULL, s, w_cmd, p, M, n, dt, work)
 
 # layout of the kernel's output vector
 O_FX, O_FY, O_FZ, O_WX, O_WY, O_WZ, O_TOUCHDOWN, O_TD_VZ, O_TD_VH, O_TD_TILT = range(10)
@@ -80,7 +63,7 @@ def _plant_step(s, cmd, alive, w_cmd, p, M, n, dt, ah, af, work, ds, dist, groun
         c = cmd[i]
         w_cmd[i] = 0.0 if (alive[i] == 0.0 or not c > 0.0) else min(c, wmax)
     q0w, q0x, q0y, q0z = s[6], s[7], s[8], s[9]
-    _rk4(s, w_cmd, p, M, n, dt, ah, af, work)
+    rk4_step(FULL, s, w_cmd, p, M, n, dt, ah, af, work)
     m = p[P_MASS]
     out[O_TOUCHDOWN] = 0.0
     if on_ground[0] == 0.0:
@@ -191,7 +174,7 @@ class Plant:
         self._p = plant_parameters(vehicle)
         self._M = np.ascontiguousarray(vehicle.mixer.matrix)
         self._work = np.empty((5, self.s.shape[0]))
-        self._ah, self._af = (float(v) for v in _lag_factors(self._p, self.dt_s))
+        self._ah, self._af = (float(v) for v in lag_factors(self._p, self.dt_s))
         self._ds = np.empty(self.s.shape[0])
         self._dist = np.zeros(6)
         self._on_ground = np.array([1.0 if pos[2] <= self.ground_z_m else 0.0])

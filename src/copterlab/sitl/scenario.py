@@ -18,14 +18,17 @@ import time
 from dataclasses import dataclass
 
 from copterlab.errors import CopterlabError
-from copterlab.onboard.modes import FlightState
+from copterlab.onboard.modes import CommandStatus, FlightState
 from copterlab.sitl.harness import Sitl
 
 SCENARIOS = ("hover", "square", "idle")
 
 EXIT_STATUSES = ("completed", "crashed_ground", "diverged", "tilt_limit_exceeded",
-                 "emergency_stop", "duration_reached")
-"""``completed``: the script ended landed and disarmed; ``crashed_ground``: a touchdown
+                 "emergency_stop", "duration_reached", "command_refused")
+"""``completed``: the script ended landed and disarmed; ``command_refused``: the flight
+controller denied a scripted command (arm, take-off), or still rejected it after
+:attr:`Pilot.RETRY_S` of retries (the reason is the exit reason and an event);
+``crashed_ground``: a touchdown
 faster than 2 m/s or tilted more than 30°; ``diverged``: non-finite state or more than
 50 m from the reference; ``tilt_limit_exceeded``: tilt beyond 80° (the flight simulator's
 loss-of-control limit); ``emergency_stop``: the flight controller cut the motors;
@@ -49,11 +52,33 @@ def mission_for(name: str, hover_s: float = 10.0, side_m: float = 10.0,
 class Pilot:
     """The scenario's command script, one :meth:`update` per tick."""
 
+    RETRY_S = 10.0
+    """How long a temporarily rejected command is retried (every tick) [s] before the
+    script gives up; a denied (invalid) command is not retried."""
+
     def __init__(self, sitl: Sitl, altitude_m: float | None = None) -> None:
         self.sitl = sitl
         self.altitude_m = altitude_m
         self.phase = "calibrate"
         self.done = False
+        self.refused: str | None = None
+        """Why the script gave up on a command (denied, or still rejected after
+        :attr:`RETRY_S`), else None; the reason is also logged as an event."""
+        self._rejected_since: float | None = None
+
+    def _refused(self, what: str, r) -> None:
+        t = self.sitl.time_s
+        if r.status is CommandStatus.TEMPORARILY_REJECTED:
+            if self._rejected_since is None:
+                self._rejected_since = t
+            if t - self._rejected_since < self.RETRY_S - 1e-9:
+                return
+            self.refused = (f"{what} refused: {r.reason} (still rejected after "
+                            f"{self.RETRY_S:g} s of retries)")
+        else:
+            self.refused = f"{what} refused: {r.reason}"
+        self.sitl.log(t, self.refused)
+        self.phase = "refused"
 
     def update(self) -> None:
         s = self.sitl
@@ -63,10 +88,16 @@ class Pilot:
             r = m.arm(t)
             if r.accepted:
                 self.phase = "arming"
+                self._rejected_since = None
+            else:
+                self._refused("arm", r)
         elif self.phase == "arming" and s.fc.esc.ready:
             r = m.takeoff(t, self.altitude_m)
             if r.accepted:
                 self.phase = "flying"
+                self._rejected_since = None
+            else:
+                self._refused("take-off", r)
         elif self.phase == "flying" and s.fc.mission_complete:
             if m.land(t).accepted:
                 self.phase = "landing"
@@ -90,10 +121,12 @@ class SitlResult:
         Simulated time flown [s].
     wall_time_s : float
         Wall-clock time of the run [s].
-    attitude_rms_error_deg : (float, float)
-        RMS of the roll and pitch estimate errors while airborne [°].
-    max_abs_error_m : (float, float, float)
-        Largest |reference − true position| per axis during the mission [m].
+    attitude_rms_error_deg : (float or None, float or None)
+        RMS of the roll and pitch estimate errors while airborne [°]; None if the vehicle
+        never flew (JSON null, never a misleading 0).
+    max_abs_error_m : (float or None, float or None, float or None)
+        Largest |reference − true position| per axis during the mission [m]; None if no
+        mission tick was flown.
     max_tilt_deg : float
         Largest true tilt [°].
     ticks : int
@@ -106,8 +139,8 @@ class SitlResult:
     exit_reason: str
     sim_time_s: float
     wall_time_s: float
-    attitude_rms_error_deg: tuple[float, float]
-    max_abs_error_m: tuple[float, float, float]
+    attitude_rms_error_deg: tuple[float | None, float | None]
+    max_abs_error_m: tuple[float | None, float | None, float | None]
     max_tilt_deg: float
     ticks: int
     events: tuple
@@ -149,9 +182,32 @@ def _check_exit(sitl: Sitl) -> tuple[str, str] | None:
     return None
 
 
+def check_altitude(sitl: Sitl, altitude_m) -> None:
+    """Raise :class:`CopterlabError` unless ``altitude_m`` [m] is None (the ``TKOFF_ALT``
+    default) or a finite number in the range of the ``TKOFF_ALT`` parameter.
+
+    Stricter than the flight controller's take-off command, which reads NaN and 0 as "the
+    default" (the MAVLink convention for an unset parameter): a user who types an
+    altitude means that altitude.
+    """
+    if altitude_m is None:
+        return
+    spec = sitl.fc.params.spec("TKOFF_ALT")
+    try:
+        alt = float(altitude_m)
+    except (TypeError, ValueError):
+        raise CopterlabError(f"take-off altitude must be a number, got {altitude_m!r}"
+                             ) from None
+    if isinstance(altitude_m, bool) or not (
+            math.isfinite(alt) and spec.min_value <= alt <= spec.max_value):
+        raise CopterlabError(f"take-off altitude must be finite and within "
+                             f"[{spec.min_value:g}, {spec.max_value:g}] m (TKOFF_ALT range), "
+                             f"got {altitude_m!r}")
+
+
 def run_scenario(sitl: Sitl, name: str, *, duration_s: float | None = None,
                  altitude_m: float | None = None, max_duration_s: float = 600.0,
-                 progress=None) -> SitlResult:
+                 hover_s: float = 10.0, progress=None) -> SitlResult:
     """Fly scenario ``name`` on ``sitl`` until it ends, fails or ``duration_s`` [s] passes.
 
     Parameters
@@ -162,11 +218,17 @@ def run_scenario(sitl: Sitl, name: str, *, duration_s: float | None = None,
         Simulated-time limit [s] (``idle`` needs one). Default: until the script ends,
         at most ``max_duration_s``.
     altitude_m : float, optional
-        Take-off altitude above home [m] (default the ``TKOFF_ALT`` parameter, 10 m).
+        Take-off altitude above home [m] (default the ``TKOFF_ALT`` parameter, 10 m);
+        must be finite and within the ``TKOFF_ALT`` range (:func:`check_altitude`).
+    hover_s : float
+        Length of the ``hover`` scenario's hold [s] (10).
     progress : callable, optional
         Called with the simulated time every 250 ticks.
     """
-    mission = mission_for(name)
+    if not (math.isfinite(hover_s) and hover_s > 0):
+        raise CopterlabError(f"hover time must be > 0 s, got {hover_s!r}")
+    mission = mission_for(name, hover_s=hover_s)
+    check_altitude(sitl, altitude_m)
     if name == "idle" and duration_s is None:
         raise CopterlabError("the idle scenario needs a duration")
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
@@ -184,6 +246,9 @@ def run_scenario(sitl: Sitl, name: str, *, duration_s: float | None = None,
             pilot.update()
             if pilot.done:
                 status, reason = "completed", "landed and disarmed after the mission"
+                break
+            if pilot.refused is not None:
+                status, reason = "command_refused", pilot.refused
                 break
         sitl.step()
         k += 1

@@ -235,6 +235,8 @@ class SimMPU6050:
         # the per-step arithmetic is plain Python, faster than numpy on 3-vectors)
         self._M_accel = tuple(tuple(float(v) for v in row) for row in Ga @ self.R_bs.T)
         self._M_gyro = tuple(tuple(float(v) for v in row) for row in Gg @ self.R_bs.T)
+        self._M_accel_flat = sum(self._M_accel, ())  # row-major, for set_truth
+        self._M_gyro_flat = sum(self._M_gyro, ())
         self._b0 = [float(v) for v in (*m.accel_bias_mps2, *m.gyro_bias_rad_s)]
         self._kT = [float(v) for v in (*m.accel_bias_tempco_mps2_per_c,
                                        *m.gyro_bias_tempco_rad_s_per_c)]
@@ -288,13 +290,14 @@ class SimMPU6050:
         if total - total != 0.0:  # NaN or inf somewhere
             raise ValueError("set_truth: truth contains NaN or inf")
         self._truth_b = ((f0, f1, f2), (w0, w1, w2))
-        Ma, Mg = self._M_accel, self._M_gyro
-        self._truth = [Ma[0][0] * f0 + Ma[0][1] * f1 + Ma[0][2] * f2,
-                       Ma[1][0] * f0 + Ma[1][1] * f1 + Ma[1][2] * f2,
-                       Ma[2][0] * f0 + Ma[2][1] * f1 + Ma[2][2] * f2,
-                       Mg[0][0] * w0 + Mg[0][1] * w1 + Mg[0][2] * w2,
-                       Mg[1][0] * w0 + Mg[1][1] * w1 + Mg[1][2] * w2,
-                       Mg[2][0] * w0 + Mg[2][1] * w1 + Mg[2][2] * w2]
+        a00, a01, a02, a10, a11, a12, a20, a21, a22 = self._M_accel_flat
+        g00, g01, g02, g10, g11, g12, g20, g21, g22 = self._M_gyro_flat
+        self._truth = [a00 * f0 + a01 * f1 + a02 * f2,
+                       a10 * f0 + a11 * f1 + a12 * f2,
+                       a20 * f0 + a21 * f1 + a22 * f2,
+                       g00 * w0 + g01 * w1 + g02 * w2,
+                       g10 * w0 + g11 * w1 + g12 * w2,
+                       g20 * w0 + g21 * w1 + g22 * w2]
         if temperature_c is not None:
             self.temperature_c = float(temperature_c)
         dt = 0.0
@@ -306,11 +309,12 @@ class SimMPU6050:
                     raise ValueError(f"SimMPU6050.set_truth: time went backwards "
                                      f"({self.time_s} s → {time_s} s)")
             self.time_s = float(time_s)
+        asleep = self.registers[reg.PWR_MGMT_1] & reg.SLEEP
         if time_s is None or first_timed or not self._primed:
-            if not self.asleep:
+            if not asleep:
                 self._prime()
             return
-        if dt > 0.0 and not self.asleep:
+        if dt > 0.0 and not asleep:
             self._advance(dt)
 
     def advance(self, dt_s: float) -> None:
@@ -443,7 +447,12 @@ class SimMPU6050:
         self._primed = True
 
     def _advance(self, dt: float) -> None:
-        bw, sigma, _, _, cache = self._config()
+        # the hot path (every plant step): _input and _normals inlined, one pass over the
+        # six channels; the same arithmetic in the same order as they compute
+        cfg = self._config_key
+        if cfg is None:
+            cfg = self._config()
+        bw, sigma, rng, _, cache = cfg
         coef = cache.get(dt)
         if coef is None:
             a = [math.exp(-2.0 * math.pi * b * dt) for b in bw]
@@ -451,12 +460,25 @@ class SimMPU6050:
             if len(cache) < 64:
                 cache[dt] = coef
         a, g = coef
-        u = self._input()
-        w = self._normals()
+        dT = self.temperature_c - self._t_ref
+        t, b, k = self._truth, self._b0, self._kT
+        i = self._noise_i
+        if i >= len(self._noise_block):
+            self._noise_block = self._rng.standard_normal((1024, 6)).tolist()
+            i = 0
+        w = self._noise_block[i]
+        self._noise_i = i + 1
         x, n = self._x, self._n
         for i in range(6):
-            x[i] = u[i] + a[i] * (x[i] - u[i])
-            n[i] = a[i] * n[i] + g[i] * w[i]
+            u = t[i] + b[i] + k[i] * dT
+            r = rng[i]
+            if u > r:
+                u = r
+            elif u < -r:
+                u = -r
+            ai = a[i]
+            x[i] = u + ai * (x[i] - u)
+            n[i] = ai * n[i] + g[i] * w[i]
 
     def _normals(self) -> list[float]:
         if self._noise_i >= len(self._noise_block):
