@@ -57,7 +57,10 @@ class Vehicle:
     layout : str
         ``"x"`` or ``"+"`` (rotor azimuths, module docstring).
     n_rotors : int
-        Number of rotors n ≥ 3 (4 quadrotor, 6 hexacopter, …).
+        Number of rotors, an even n ≥ 4 (4 quadrotor, 6 hexacopter, 8 octocopter). Fixed
+        rotors of alternating spin can control yaw only when n is even; a tricopter needs a
+        tilting tail rotor, which this model does not have (its 4×3 mixer cannot reach
+        every thrust and torque), so n = 3 is refused.
     spin : tuple of n ints or None
         s_i = ±1, sign of rotor i's reaction torque about b3 (+1: rotor turns clockwise
         seen from above). ``None`` gives the alternating default +1, −1, …
