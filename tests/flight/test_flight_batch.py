@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+import math
 
 import numpy as np
 import pytest
@@ -15,8 +16,9 @@ from copterlab.flight.vehicle import thesis_vehicle
 
 
 def test_single_and_batched_runs_agree():
-    # Same kernel, same arithmetic: the statistics must agree to the last bit (we allow
-    # 1e-12 relative for the order of floating-point reductions, which is the same).
+    # The batched (tiled, vectorised) kernel calls the same scalar functions as the single
+    # kernel in the same order, without fastmath: the statistics must agree to the last bit
+    # (we allow 1e-12 relative; measured difference 0).
     v = thesis_vehicle()
     traj = smooth_square()
     setup = build_setup(v, traj)
@@ -38,6 +40,36 @@ def test_single_and_batched_runs_agree():
     plant = v.replace(motor_time_constant_s=0.11).with_payload(0.5)
     r = simulate(v, traj, plant_vehicle=plant, record=False)
     np.testing.assert_allclose(b.max_abs_error_m[1], r.max_abs_error_m, rtol=1e-12)
+
+
+@pytest.mark.parametrize("limits", [{"tilt_exit_rad": math.radians(4.0)},
+                                    {"divergence_distance_m": 0.01},
+                                    {"ground_z_m": -10.002}])
+def test_batched_exits_agree_with_single_runs(limits):
+    # Exits in the tiled kernel (tilt, distance, ground) at the same step with the same
+    # statistics as single runs; 37 vehicles in chunks of 20 (tiles of 16 lanes: full and
+    # padded tiles, two thread groups in the first chunk).
+    v = thesis_vehicle()
+    setup = build_setup(v, smooth_square(), **limits)
+    nv = 37
+    rng = np.random.default_rng(3)
+    PP = np.repeat(setup.plant_params[None], nv, axis=0)
+    CP = np.repeat(setup.controller_params[None], nv, axis=0)
+    PP[:, P_MASS] += rng.uniform(0.0, 1.0, nv)
+    PP[:, P_TM] = rng.uniform(0.06, 0.12, nv)
+    CP[:, 9:12] *= rng.uniform(0.9, 1.1, (nv, 3))
+    b = run_batch(setup, PP, CP, chunk=20)
+    assert sum(s is not ExitStatus.COMPLETED for s in b.exit_status) >= 1
+    for i in range(nv):
+        single = run_setup(dataclasses.replace(setup, plant_params=PP[i],
+                                               controller_params=CP[i]), record=False)
+        assert b.exit_status[i] is single.exit_status
+        assert b.steps[i] == single.steps
+        np.testing.assert_allclose(b.max_abs_error_m[i], single.max_abs_error_m, rtol=1e-12)
+        np.testing.assert_allclose(b.rms_error_m[i], single.rms_error_m, rtol=1e-12)
+        np.testing.assert_allclose(b.max_abs_error_after_settle_m[i],
+                                   single.max_abs_error_after_settle_m, rtol=1e-12)
+        assert b.max_tilt_rad[i] == pytest.approx(single.max_tilt_rad, rel=1e-12)
 
 
 def test_monte_carlo_failure_rate_small_sample(tmp_path):

@@ -1,11 +1,16 @@
 """Batched simulation of many vehicles and Monte-Carlo studies.
 
-Every vehicle runs the same kernel as :func:`copterlab.flight.simulate.simulate`
-(:func:`~copterlab.flight.simulate.run_kernel`), without time series: only the exit status
-and the error statistics are kept, so memory stays at a few hundred bytes per vehicle.
-Vehicles differ by their plant parameters (mass, inertia, motor lag, …) and their
-controller parameters (gains); the trajectory, the rates and the mixers are shared.
-Vehicles run in parallel over numba threads (``numba.set_num_threads`` picks how many).
+Every vehicle flies the same model and controller as :func:`copterlab.flight.simulate.simulate`,
+without time series: only the exit status and the error statistics are kept, so memory stays
+at a few hundred bytes per vehicle. Vehicles differ by their plant parameters (mass,
+inertia, motor lag, …) and their controller parameters (gains); the trajectory, the rates
+and the mixers are shared. Vehicles run in parallel over numba threads
+(``numba.set_num_threads`` picks how many).
+
+Two kernels: the full model with the default controller runs the tiled structure-of-arrays
+kernel below (vehicles in tiles of ``LANES``, loops over the lanes vectorised, the same
+scalar functions as the single kernel, results identical to the last bit); every other
+configuration runs :func:`~copterlab.flight.simulate.run_kernel` per vehicle.
 """
 
 from __future__ import annotations
@@ -18,13 +23,43 @@ import numpy as np
 
 from copterlab.errors import CopterlabError
 from copterlab.flight import controllers as C
-from copterlab.flight.dynamics import P_JX, P_JY, P_JZ, P_MASS, P_TM
+from copterlab.flight import mixer as MX
+from copterlab.flight.dynamics import (
+    FULL,
+    N_BODY,
+    P_DRAG,
+    P_FROZEN_ROTORS,
+    P_G,
+    P_JX,
+    P_JY,
+    P_JZ,
+    P_MASS,
+    P_TM,
+    P_WMAX,
+    P_WMIN,
+    _rk4_body,
+    _rotor_lag,
+    lag_factors,
+)
+from copterlab.flight.mixer import nb_allocate_priority
 from copterlab.flight.simulate import (
     _STATUS,
+    EXIT_DISTANCE,
+    EXIT_NONFINITE,
+    EXIT_RATE,
     N_REC_FIXED,
     N_SUMMARY,
+    O_CLAMP_NEG_ONLY,
+    O_GROUND_Z,
+    O_MAX_DIST,
+    O_MAX_RATE,
+    O_MEAN2,
+    O_RAMP,
+    O_SETTLE_T,
     O_T0,
+    O_TILT_EXIT_COS,
     S_COUNT,
+    S_EXIT_DETAIL,
     S_MAX_H,
     S_MAX_H_SET,
     S_MAX_TILT,
@@ -32,13 +67,25 @@ from copterlab.flight.simulate import (
     S_MAXE_SET_Z,
     S_MAXE_X,
     S_MAXE_Z,
+    S_SAT_EVENTS,
     S_SSQ_X,
     S_SSQ_Z,
+    ST_COMPLETED,
+    ST_DIVERGED,
+    ST_GROUND,
+    ST_TILT,
     ExitStatus,
     SimulationSetup,
+    _errors,
     build_setup,
     run_kernel,
 )
+from copterlab.physics.rotation import _quat_to_matrix_core
+
+# R_eb of a quaternion: the same function as the single kernel's (physics.rotation), compiled
+# without the zero-division check so that the loops over vehicles vectorise.
+_quat_to_matrix = numba.njit(cache=True, error_model="numpy", inline="always")(
+    _quat_to_matrix_core)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -56,6 +103,506 @@ def _batch_kernel(model, S0, PP, Mp, ctrl, CP, Mc, inv, ref, dt, n_steps, pos_ev
         steps[v] = k
         for i in range(N_SUMMARY):
             summary[v, i] = summ[i]
+
+
+# ------------------------------------------------------------------ tiled (SIMD) kernel
+#
+# The common case — full model, default controller, no thesis integration quirks — runs a
+# structure-of-arrays kernel: vehicles are packed in tiles of ``LANES`` and every per-field
+# value of a tile is contiguous (``X[tile, field, lane]`` flattened), so the loops over the
+# lanes of a tile vectorise (AVX2: 4 vehicles per instruction). Fixed field offsets are
+# compile-time constants, which lets LLVM prove that the fields do not overlap. The loops call
+# the same scalar functions as the single-vehicle kernel (``dynamics._rk4_body``,
+# ``dynamics._rotor_lag``, ``controllers.attitude_torque``, ``controllers.rotor_feedback``,
+# ``mixer.nb_allocate_priority``, ``controllers.default_position_update``) in the same
+# order, so a batched vehicle reproduces its single run to the last bit.
+
+LANES = 16
+"""Vehicles per tile."""
+TILES_PER_GROUP = 2
+"""Tiles one thread flies through the whole time loop before the next (cache-sized)."""
+
+# tile field layout (fixed part); rotor fields follow at X_ROT
+(X_PX, X_PY, X_PZ, X_VX, X_VY, X_VZ, X_QW, X_QX, X_QY, X_QZ, X_WX, X_WY, X_WZ) = range(13)
+X_WRENCH = 13  # 12 sums: (f, τx, τy, τz) at τ = 0, dt/2, dt
+(X_MINV, X_DRAG, X_G, X_JX, X_JY, X_JZ, X_IJX, X_IJY, X_IJZ, X_AH, X_AF,
+ X_ALIVE, X_MINTC, X_NEWST, X_DETAIL, X_TOTAL, X_WMIN, X_WMAX) = range(25, 43)
+X_RD = 43  # R_d, 9 entries row-major
+(X_WDX, X_WDY, X_WDZ, X_FD, X_CJX, X_CJY, X_CJZ, X_KPAX, X_KPAY, X_KPAZ, X_KDAX, X_KDAY,
+ X_KDAZ, X_TAUXY, X_TAUZ, X_TX, X_TY, X_TZ, X_KFB, X_WMINC, X_WMAXC) = range(52, 73)
+X_USQLO, X_USQHI, X_SATN = 73, 74, 75
+X_ROT = 76
+"""Then n rotor speeds, n rotor commands, n allocated ω² per tile."""
+
+
+def _n_fields(n):
+    return X_ROT + 3 * n
+
+
+@numba.njit(cache=True)
+def _state_field(i):
+    """Tile field of entry i of the single-vehicle state vector."""
+    return i if i < N_BODY else X_ROT + (i - N_BODY)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _wrench_add(w, m, u0, uh, u1):
+    """The 12 wrench sums plus one rotor's column m = M[:, i] times ω|ω| at τ = 0, dt/2, dt
+    (the same additions, in the same order, as ``dynamics._rk4_full``)."""
+    return (w[0] + m[0] * u0, w[1] + m[1] * u0, w[2] + m[2] * u0, w[3] + m[3] * u0,
+            w[4] + m[0] * uh, w[5] + m[1] * uh, w[6] + m[2] * uh, w[7] + m[3] * uh,
+            w[8] + m[0] * u1, w[9] + m[1] * u1, w[10] + m[2] * u1, w[11] + m[3] * u1)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_steps,
+               pos_every, att_every, opt, S0, status, steps, summary):
+    L = LANES
+    nst = N_BODY + n
+    sbuf = np.empty(nst)
+    pos = np.empty(3)
+    vel = np.empty(3)
+    R = np.empty((3, 3))
+    rotor = np.empty(n)
+    ucmd = np.empty(n)
+    dt_pos = dt * pos_every
+    t0 = opt[O_T0]
+    settle_t = opt[O_SETTLE_T]
+    ground_z = opt[O_GROUND_Z]
+    tilt_exit_cos = opt[O_TILT_EXIT_COS]
+    max_dist2 = opt[O_MAX_DIST] ** 2
+    max_rate2 = opt[O_MAX_RATE] ** 2
+    jlast = ref.shape[0] - 1
+    cos_psi = 1.0
+    sin_psi = 0.0
+    tan_tilt = np.empty(CP.shape[0])
+    for v in range(ta * L, tb * L):
+        tan_tilt[v] = math.tan(CP[v, C.C_TILT_MAX])
+    # the plant mixer's columns as scalars (loads from an array the loops also store to
+    # could alias; locals keep the fused n = 4 loop vectorisable)
+    m4 = ((Mp[0, 0], Mp[1, 0], Mp[2, 0], Mp[3, 0]), (Mp[0, 1], Mp[1, 1], Mp[2, 1], Mp[3, 1]),
+          (Mp[0, 2], Mp[1, 2], Mp[2, 2], Mp[3, 2]), (Mp[0, 3], Mp[1, 3], Mp[2, 3], Mp[3, 3])) \
+        if n == 4 else ((0.0, 0.0, 0.0, 0.0),) * 4
+    a4 = ((inv[0, 0], inv[0, 1], inv[0, 2], inv[0, 3]), (inv[1, 0], inv[1, 1], inv[1, 2],
+          inv[1, 3]), (inv[2, 0], inv[2, 1], inv[2, 2], inv[2, 3]),
+          (inv[3, 0], inv[3, 1], inv[3, 2], inv[3, 3])) if n == 4 else ((0.0,) * 4,) * 4
+    fr0 = X_ROT * L  # offsets of the rotor blocks inside a tile
+    fc0 = (X_ROT + n) * L
+    fu0 = (X_ROT + 2 * n) * L
+    cpos = 0
+    catt = 0
+    j = 0
+    for k in range(n_steps):
+        t = t0 + k * dt
+        pos_now = cpos == 0
+        att_now = catt == 0
+        jr = min(j + 1 if cpos + 1 == pos_every else j, jlast)  # reference row after the step
+        rx, ry, rz = ref[jr, 0], ref[jr, 1], ref[jr, 2]
+        ref_ready = False
+        for tt in range(ta, tb):
+            if alive_count[tt] == 0:
+                continue
+            T = X[tt * nf * L:(tt + 1) * nf * L]  # one tile (a view: fields do not alias)
+            # ---- position loop (scalar per vehicle)
+            if pos_now:
+                if not ref_ready:  # the shared trajectory: once per tick for all vehicles
+                    cos_psi = math.cos(ref[j, 12])
+                    sin_psi = math.sin(ref[j, 12])
+                    ref_ready = True
+                for b in range(L):
+                    if T[X_ALIVE * L + b] == 0.0:
+                        continue
+                    v = tt * L + b
+                    for i in range(nst):
+                        sbuf[i] = T[_state_field(i) * L + b]
+                    for i in range(3):
+                        pos[i] = sbuf[i]
+                        vel[i] = sbuf[3 + i]
+                    r = _quat_to_matrix(sbuf[6], sbuf[7], sbuf[8], sbuf[9])
+                    R[0, 0], R[0, 1], R[0, 2] = r[0], r[1], r[2]
+                    R[1, 0], R[1, 1], R[1, 2] = r[3], r[4], r[5]
+                    R[2, 0], R[2, 1], R[2, 2] = r[6], r[7], r[8]
+                    for i in range(n):
+                        rotor[i] = sbuf[N_BODY + i]
+                    mv = mem[v]
+                    C._position_update(pos, vel, R, rotor, Mc, ref[j], CP[v], mv, dt_pos, n,
+                                       tan_tilt[v], cos_psi, sin_psi, False)
+                    _errors(summary[v], t, sbuf, ref[j], settle_t, FULL)
+                    for i in range(9):
+                        T[(X_RD + i) * L + b] = mv[C.M_RD + i]
+                    T[X_WDX * L + b] = mv[C.M_WX_D]
+                    T[X_WDY * L + b] = mv[C.M_WY_D]
+                    T[X_WDZ * L + b] = mv[C.M_WZ_D]
+                    T[X_FD * L + b] = mv[C.M_F_D]
+            # ---- attitude loop: torque (vectorised), allocation (scalar), feedback
+            if att_now and n == 4:  # the whole attitude update lane-wise (vectorised)
+                for b in range(L):
+                    i0 = b
+                    tx, ty, tz = C.attitude_torque(
+                        _quat_to_matrix(T[i0 + X_QW * L], T[i0 + X_QX * L],
+                                        T[i0 + X_QY * L], T[i0 + X_QZ * L]),
+                        (T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L]),
+                        (T[i0 + (X_RD + 0) * L], T[i0 + (X_RD + 1) * L],
+                         T[i0 + (X_RD + 2) * L], T[i0 + (X_RD + 3) * L],
+                         T[i0 + (X_RD + 4) * L], T[i0 + (X_RD + 5) * L],
+                         T[i0 + (X_RD + 6) * L], T[i0 + (X_RD + 7) * L],
+                         T[i0 + (X_RD + 8) * L]),
+                        (T[i0 + X_WDX * L], T[i0 + X_WDY * L], T[i0 + X_WDZ * L]),
+                        (T[i0 + X_CJX * L], T[i0 + X_CJY * L], T[i0 + X_CJZ * L]),
+                        (T[i0 + X_KPAX * L], T[i0 + X_KPAY * L], T[i0 + X_KPAZ * L]),
+                        (T[i0 + X_KDAX * L], T[i0 + X_KDAY * L], T[i0 + X_KDAZ * L]),
+                        T[i0 + X_TAUXY * L], T[i0 + X_TAUZ * L])
+                    f = T[i0 + X_FD * L]
+                    lo = T[i0 + X_USQLO * L]
+                    hi = T[i0 + X_USQHI * L]
+                    # mixer.nb_allocate_priority, rotors unrolled, the same steps
+                    v0 = a4[0][1] * tx + a4[0][2] * ty
+                    v1 = a4[1][1] * tx + a4[1][2] * ty
+                    v2 = a4[2][1] * tx + a4[2][2] * ty
+                    v3 = a4[3][1] * tx + a4[3][2] * ty
+                    mn = min(min(min(min(1e300, v0), v1), v2), v3)
+                    mx = max(max(max(max(-1e300, v0), v1), v2), v3)
+                    sc, cut = MX.alloc_rp_scale(mn, mx, lo, hi)
+                    v0 *= sc  # × 1.0 (exact) when nothing is cut
+                    v1 *= sc
+                    v2 *= sc
+                    v3 *= sc
+                    klo, khi = MX.alloc_k_bounds(-1e300, 1e300, a4[0][0], v0, lo, hi)
+                    klo, khi = MX.alloc_k_bounds(klo, khi, a4[1][0], v1, lo, hi)
+                    klo, khi = MX.alloc_k_bounds(klo, khi, a4[2][0], v2, lo, hi)
+                    klo, khi = MX.alloc_k_bounds(klo, khi, a4[3][0], v3, lo, hi)
+                    kc, cut2 = MX.alloc_k(f, klo, khi)
+                    v0 += kc * a4[0][0]
+                    v1 += kc * a4[1][0]
+                    v2 += kc * a4[2][0]
+                    v3 += kc * a4[3][0]
+                    lam = MX.alloc_yaw_bound(1.0, a4[0][3] * tz, v0, lo, hi)
+                    lam = MX.alloc_yaw_bound(lam, a4[1][3] * tz, v1, lo, hi)
+                    lam = MX.alloc_yaw_bound(lam, a4[2][3] * tz, v2, lo, hi)
+                    lam = MX.alloc_yaw_bound(lam, a4[3][3] * tz, v3, lo, hi)
+                    cut = cut | cut2 | (1 if lam < 1.0 else 0)
+                    alive = T[i0 + X_ALIVE * L] != 0.0
+                    T[i0 + X_SATN * L] += 1.0 if (alive and cut != 0) else 0.0
+                    # controllers.rotor_feedback, then the plant's speed limits
+                    K = T[i0 + X_KFB * L]
+                    wlo = T[i0 + X_WMINC * L]
+                    whi = T[i0 + X_WMAXC * L]
+                    pl = T[i0 + X_WMIN * L]
+                    ph = T[i0 + X_WMAX * L]
+                    u = MX.alloc_final(v0, lam, a4[0][3], tz, lo, hi)
+                    c = C.rotor_feedback(u, T[fr0 + b], K, wlo, whi)
+                    T[fr0 + 4 * L + b] = min(max(c, pl), ph)
+                    u = MX.alloc_final(v1, lam, a4[1][3], tz, lo, hi)
+                    c = C.rotor_feedback(u, T[fr0 + L + b], K, wlo, whi)
+                    T[fr0 + 5 * L + b] = min(max(c, pl), ph)
+                    u = MX.alloc_final(v2, lam, a4[2][3], tz, lo, hi)
+                    c = C.rotor_feedback(u, T[fr0 + 2 * L + b], K, wlo, whi)
+                    T[fr0 + 6 * L + b] = min(max(c, pl), ph)
+                    u = MX.alloc_final(v3, lam, a4[3][3], tz, lo, hi)
+                    c = C.rotor_feedback(u, T[fr0 + 3 * L + b], K, wlo, whi)
+                    T[fr0 + 7 * L + b] = min(max(c, pl), ph)
+            elif att_now:  # any rotor count: torque lane-wise, allocation per vehicle
+                for b in range(L):
+                    i0 = b
+                    tx, ty, tz = C.attitude_torque(
+                        _quat_to_matrix(T[i0 + X_QW * L], T[i0 + X_QX * L],
+                                        T[i0 + X_QY * L], T[i0 + X_QZ * L]),
+                        (T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L]),
+                        (T[i0 + (X_RD + 0) * L], T[i0 + (X_RD + 1) * L],
+                         T[i0 + (X_RD + 2) * L], T[i0 + (X_RD + 3) * L],
+                         T[i0 + (X_RD + 4) * L], T[i0 + (X_RD + 5) * L],
+                         T[i0 + (X_RD + 6) * L], T[i0 + (X_RD + 7) * L],
+                         T[i0 + (X_RD + 8) * L]),
+                        (T[i0 + X_WDX * L], T[i0 + X_WDY * L], T[i0 + X_WDZ * L]),
+                        (T[i0 + X_CJX * L], T[i0 + X_CJY * L], T[i0 + X_CJZ * L]),
+                        (T[i0 + X_KPAX * L], T[i0 + X_KPAY * L], T[i0 + X_KPAZ * L]),
+                        (T[i0 + X_KDAX * L], T[i0 + X_KDAY * L], T[i0 + X_KDAZ * L]),
+                        T[i0 + X_TAUXY * L], T[i0 + X_TAUZ * L])
+                    T[i0 + X_TX * L] = tx
+                    T[i0 + X_TY * L] = ty
+                    T[i0 + X_TZ * L] = tz
+                for b in range(L):
+                    if T[X_ALIVE * L + b] == 0.0:
+                        continue
+                    v = tt * L + b
+                    cut = nb_allocate_priority(inv, T[X_FD * L + b], T[X_TX * L + b],
+                                               T[X_TY * L + b], T[X_TZ * L + b],
+                                               CP[v, C.C_USQ_MIN], CP[v, C.C_USQ_MAX], ucmd)
+                    if cut:
+                        summary[v, S_SAT_EVENTS] += 1.0
+                    for i in range(n):
+                        T[fu0 + i * L + b] = ucmd[i]
+                for i in range(n):
+                    fr = fr0 + i * L
+                    fc = fc0 + i * L
+                    fu = fu0 + i * L
+                    for b in range(L):
+                        c = C.rotor_feedback(T[fu + b], T[fr + b], T[X_KFB * L + b],
+                                             T[X_WMINC * L + b], T[X_WMAXC * L + b])
+                        T[fc + b] = min(max(c, T[X_WMIN * L + b]), T[X_WMAX * L + b])
+            # ---- plant: rotor lag in closed form, then RK4 of the body (vectorised)
+            if n != 4:  # generic rotor count: wrench sums in the tile
+                for q in range(12):
+                    for b in range(L):
+                        T[(X_WRENCH + q) * L + b] = 0.0
+                for i in range(n):
+                    m0, m1, m2, m3 = Mp[0, i], Mp[1, i], Mp[2, i], Mp[3, i]
+                    fr = fr0 + i * L
+                    fc = fc0 + i * L
+                    for b in range(L):
+                        i0 = b
+                        u0, uh, u1, w1 = _rotor_lag(T[fr + b], T[fc + b], T[i0 + X_AH * L],
+                                                    T[i0 + X_AF * L])
+                        T[i0 + (X_WRENCH + 0) * L] += m0 * u0
+                        T[i0 + (X_WRENCH + 1) * L] += m1 * u0
+                        T[i0 + (X_WRENCH + 2) * L] += m2 * u0
+                        T[i0 + (X_WRENCH + 3) * L] += m3 * u0
+                        T[i0 + (X_WRENCH + 4) * L] += m0 * uh
+                        T[i0 + (X_WRENCH + 5) * L] += m1 * uh
+                        T[i0 + (X_WRENCH + 6) * L] += m2 * uh
+                        T[i0 + (X_WRENCH + 7) * L] += m3 * uh
+                        T[i0 + (X_WRENCH + 8) * L] += m0 * u1
+                        T[i0 + (X_WRENCH + 9) * L] += m1 * u1
+                        T[i0 + (X_WRENCH + 10) * L] += m2 * u1
+                        T[i0 + (X_WRENCH + 11) * L] += m3 * u1
+                        T[fr + b] = w1
+            if n == 4:  # rotors unrolled, wrench sums in registers (one fused, vectorised loop)
+                for b in range(L):
+                    ah = T[X_AH * L + b]
+                    af = T[X_AF * L + b]
+                    acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+                    u0, uh, u1, w1 = _rotor_lag(T[fr0 + b], T[fr0 + 4 * L + b], ah, af)
+                    acc = _wrench_add(acc, m4[0], u0, uh, u1)
+                    T[fr0 + b] = w1
+                    u0, uh, u1, w1 = _rotor_lag(T[fr0 + L + b], T[fr0 + 5 * L + b], ah, af)
+                    acc = _wrench_add(acc, m4[1], u0, uh, u1)
+                    T[fr0 + L + b] = w1
+                    u0, uh, u1, w1 = _rotor_lag(T[fr0 + 2 * L + b], T[fr0 + 6 * L + b], ah, af)
+                    acc = _wrench_add(acc, m4[2], u0, uh, u1)
+                    T[fr0 + 2 * L + b] = w1
+                    u0, uh, u1, w1 = _rotor_lag(T[fr0 + 3 * L + b], T[fr0 + 7 * L + b], ah, af)
+                    acc = _wrench_add(acc, m4[3], u0, uh, u1)
+                    T[fr0 + 3 * L + b] = w1
+                    T[(X_WRENCH + 0) * L + b] = acc[0]
+                    T[(X_WRENCH + 1) * L + b] = acc[1]
+                    T[(X_WRENCH + 2) * L + b] = acc[2]
+                    T[(X_WRENCH + 3) * L + b] = acc[3]
+                    T[(X_WRENCH + 4) * L + b] = acc[4]
+                    T[(X_WRENCH + 5) * L + b] = acc[5]
+                    T[(X_WRENCH + 6) * L + b] = acc[6]
+                    T[(X_WRENCH + 7) * L + b] = acc[7]
+                    T[(X_WRENCH + 8) * L + b] = acc[8]
+                    T[(X_WRENCH + 9) * L + b] = acc[9]
+                    T[(X_WRENCH + 10) * L + b] = acc[10]
+                    T[(X_WRENCH + 11) * L + b] = acc[11]
+            for b in range(L):
+                i0 = b
+                (dpx, dpy, dpz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy,
+                 nwz) = _rk4_body(
+                    T[i0 + X_VX * L], T[i0 + X_VY * L], T[i0 + X_VZ * L],
+                    T[i0 + X_QW * L], T[i0 + X_QX * L], T[i0 + X_QY * L], T[i0 + X_QZ * L],
+                    T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L],
+                    (T[i0 + (X_WRENCH + 0) * L], T[i0 + (X_WRENCH + 1) * L],
+                     T[i0 + (X_WRENCH + 2) * L], T[i0 + (X_WRENCH + 3) * L]),
+                    (T[i0 + (X_WRENCH + 4) * L], T[i0 + (X_WRENCH + 5) * L],
+                     T[i0 + (X_WRENCH + 6) * L], T[i0 + (X_WRENCH + 7) * L]),
+                    (T[i0 + (X_WRENCH + 8) * L], T[i0 + (X_WRENCH + 9) * L],
+                     T[i0 + (X_WRENCH + 10) * L], T[i0 + (X_WRENCH + 11) * L]),
+                    (T[i0 + X_MINV * L], T[i0 + X_DRAG * L], T[i0 + X_G * L],
+                     T[i0 + X_JX * L], T[i0 + X_JY * L], T[i0 + X_JZ * L],
+                     T[i0 + X_IJX * L], T[i0 + X_IJY * L], T[i0 + X_IJZ * L]), dt)
+                T[i0 + X_PX * L] += dpx
+                T[i0 + X_PY * L] += dpy
+                T[i0 + X_PZ * L] += dpz
+                T[i0 + X_VX * L] = nvx
+                T[i0 + X_VY * L] = nvy
+                T[i0 + X_VZ * L] = nvz
+                T[i0 + X_QW * L] = nqw
+                T[i0 + X_QX * L] = nqx
+                T[i0 + X_QY * L] = nqy
+                T[i0 + X_QZ * L] = nqz
+                T[i0 + X_WX * L] = nwx
+                T[i0 + X_WY * L] = nwy
+                T[i0 + X_WZ * L] = nwz
+                # exit checks, first the sum of the state (in the single kernel's order)
+                total = 0.0
+                total += T[i0 + X_PX * L]
+                total += T[i0 + X_PY * L]
+                total += T[i0 + X_PZ * L]
+                total += nvx
+                total += nvy
+                total += nvz
+                total += nqw
+                total += nqx
+                total += nqy
+                total += nqz
+                total += nwx
+                total += nwy
+                total += nwz
+                T[i0 + X_TOTAL * L] = total
+            for i in range(n):
+                fr = fr0 + i * L
+                for b in range(L):
+                    T[X_TOTAL * L + b] += T[fr + b]
+            anyexit = 0
+            for b in range(L):
+                i0 = b
+                finite = math.isfinite(T[i0 + X_TOTAL * L])
+                qx = T[i0 + X_QX * L]
+                qy = T[i0 + X_QY * L]
+                tc = 1.0 - 2.0 * (qx * qx + qy * qy) if finite else 1.0
+                alive = T[i0 + X_ALIVE * L] != 0.0
+                mt = T[i0 + X_MINTC * L]
+                T[i0 + X_MINTC * L] = tc if (alive and tc < mt) else mt
+                ex = T[i0 + X_PX * L] - rx
+                ey = T[i0 + X_PY * L] - ry
+                ez = T[i0 + X_PZ * L] - rz
+                d2 = ex * ex + ey * ey + ez * ez
+                wx, wy, wz = T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L]
+                rate2 = wx * wx + wy * wy + wz * wz
+                # the single kernel's if/elif chain as selects (vectorisable)
+                far = d2 > max_dist2
+                fast = rate2 > max_rate2
+                code = (ST_DIVERGED if not finite else
+                        (ST_GROUND if T[i0 + X_PZ * L] < ground_z else
+                         (ST_TILT if tc < tilt_exit_cos else
+                          (ST_DIVERGED if (far or fast) else ST_COMPLETED))))
+                det = (EXIT_NONFINITE if not finite else
+                       (EXIT_DISTANCE if far else (EXIT_RATE if fast else 0)))
+                code = code if alive else ST_COMPLETED
+                T[i0 + X_NEWST * L] = code
+                T[i0 + X_DETAIL * L] = det
+                anyexit += code
+            if anyexit != 0:
+                for b in range(L):
+                    code = T[X_NEWST * L + b]
+                    if code == 0.0:
+                        continue
+                    v = tt * L + b
+                    status[v] = int(code)
+                    steps[v] = k + 1
+                    summary[v, S_MAX_TILT] = math.acos(min(max(T[X_MINTC * L + b], -1.0),
+                                                           1.0))
+                    summary[v, S_SAT_EVENTS] += T[X_SATN * L + b]
+                    if int(code) == ST_DIVERGED:
+                        summary[v, S_EXIT_DETAIL] = T[X_DETAIL * L + b]
+                    T[X_ALIVE * L + b] = 0.0
+                    alive_count[tt] -= 1
+                    # park the lane on its (finite) initial state; it is no longer flown
+                    for i in range(nst):
+                        T[_state_field(i) * L + b] = S0[i]
+        cpos += 1
+        if cpos == pos_every:
+            cpos = 0
+            j += 1
+        catt += 1
+        if catt == att_every:
+            catt = 0
+    # vehicles still flying: final sample
+    for tt in range(ta, tb):
+        T = X[tt * nf * L:(tt + 1) * nf * L]
+        for b in range(L):
+            if T[X_ALIVE * L + b] == 0.0:
+                continue
+            v = tt * L + b
+            for i in range(nst):
+                sbuf[i] = T[_state_field(i) * L + b]
+            _errors(summary[v], t0 + n_steps * dt, sbuf, ref[jlast], settle_t, FULL)
+            summary[v, S_MAX_TILT] = math.acos(min(max(T[X_MINTC * L + b], -1.0), 1.0))
+            summary[v, S_SAT_EVENTS] += T[X_SATN * L + b]
+            status[v] = ST_COMPLETED
+            steps[v] = n_steps
+
+
+@numba.njit(cache=True, parallel=True)
+def _tiled_kernel(X, nf, n, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_steps, pos_every,
+                  att_every, opt, S0, status, steps, summary):
+    ntiles = alive_count.shape[0]
+    ngroups = (ntiles + TILES_PER_GROUP - 1) // TILES_PER_GROUP
+    for g in numba.prange(ngroups):
+        ta = g * TILES_PER_GROUP
+        tb = min(ntiles, ta + TILES_PER_GROUP)
+        _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_steps,
+                   pos_every, att_every, opt, S0, status, steps, summary)
+
+
+@numba.njit(cache=True)
+def _lag_all(PP, dt, ah, af):
+    for v in range(PP.shape[0]):
+        ah[v], af[v] = lag_factors(PP[v], dt)
+
+
+def _tiled_supported(setup, PP) -> bool:
+    """The tiled kernel covers the full model with the default controller (no thesis
+    integration quirks); everything else runs the per-vehicle kernel."""
+    opt = setup.options
+    return (setup.model == FULL and setup.controller == C.DEFAULT and opt[O_MEAN2] == 0.0
+            and opt[O_RAMP] == 0.0 and opt[O_CLAMP_NEG_ONLY] == 0.0
+            and not np.any(PP[:, P_FROZEN_ROTORS] != 0.0))
+
+
+def _pack(setup, PP, CP):
+    """Tile array X (flattened (tiles, fields, LANES)), padded to whole tiles; padding lanes
+    are not alive."""
+    nv = PP.shape[0]
+    n = setup.plant_mixer.shape[1]
+    nf = _n_fields(n)
+    ntiles = -(-nv // LANES)
+    nvp = ntiles * LANES
+    pad = np.concatenate([np.arange(nv), np.zeros(nvp - nv, dtype=np.int64)])
+    P = PP[pad]
+    Cq = CP[pad]
+    X = np.zeros((nf, nvp))
+    s0 = setup.state0
+    for i in range(N_BODY):
+        X[i] = s0[i]
+    ah = np.empty(nvp)
+    af = np.empty(nvp)
+    _lag_all(P, setup.dt_s, ah, af)
+    X[X_MINV] = 1.0 / P[:, P_MASS]
+    X[X_DRAG] = P[:, P_DRAG]
+    X[X_G] = P[:, P_G]
+    X[X_JX], X[X_JY], X[X_JZ] = P[:, P_JX], P[:, P_JY], P[:, P_JZ]
+    X[X_IJX], X[X_IJY], X[X_IJZ] = 1.0 / P[:, P_JX], 1.0 / P[:, P_JY], 1.0 / P[:, P_JZ]
+    X[X_AH], X[X_AF] = ah, af
+    X[X_ALIVE] = (np.arange(nvp) < nv).astype(np.float64)
+    X[X_MINTC] = 1.0
+    X[X_WMIN], X[X_WMAX] = P[:, P_WMIN], P[:, P_WMAX]
+    X[X_CJX], X[X_CJY], X[X_CJZ] = Cq[:, C.C_JX], Cq[:, C.C_JY], Cq[:, C.C_JZ]
+    X[X_KPAX], X[X_KPAY], X[X_KPAZ] = Cq[:, C.C_KPA_X], Cq[:, C.C_KPA_Y], Cq[:, C.C_KPA_Z]
+    X[X_KDAX], X[X_KDAY], X[X_KDAZ] = Cq[:, C.C_KDA_X], Cq[:, C.C_KDA_Y], Cq[:, C.C_KDA_Z]
+    X[X_TAUXY], X[X_TAUZ] = Cq[:, C.C_TAU_XY], Cq[:, C.C_TAU_Z]
+    X[X_KFB] = Cq[:, C.C_ROTOR_FB]
+    X[X_WMINC] = np.sqrt(Cq[:, C.C_USQ_MIN])
+    X[X_WMAXC] = np.sqrt(Cq[:, C.C_USQ_MAX])
+    X[X_USQLO], X[X_USQHI] = Cq[:, C.C_USQ_MIN], Cq[:, C.C_USQ_MAX]
+    for i in range(n):
+        w0 = s0[N_BODY + i]
+        X[X_ROT + i] = w0
+        X[X_ROT + n + i] = np.minimum(np.maximum(w0, X[X_WMIN]), X[X_WMAX])  # as run_kernel
+        X[X_ROT + 2 * n + i] = w0 * w0
+    # (fields, vehicles) → (tiles, fields, lanes)
+    X = np.ascontiguousarray(X.reshape(nf, ntiles, LANES).transpose(1, 0, 2)).ravel()
+    return X, nf, ntiles, np.ascontiguousarray(Cq)
+
+
+def _run_tiled(setup, PP, CP, status, steps, summary):
+    nv = PP.shape[0]
+    n = setup.plant_mixer.shape[1]
+    X, nf, ntiles, Cq = _pack(setup, PP, CP)
+    nvp = ntiles * LANES
+    alive = np.full(ntiles, LANES, dtype=np.int64)
+    alive[-1] = nv - (ntiles - 1) * LANES
+    mem = np.zeros((nvp, C.N_CTRL_MEMORY))
+    st = np.zeros(nvp, dtype=np.int64)
+    sp = np.zeros(nvp, dtype=np.int64)
+    sm = np.zeros((nvp, N_SUMMARY))
+    _tiled_kernel(X, nf, n, alive, mem, Cq, setup.controller_mixer, setup.controller_inverse,
+                  setup.plant_mixer, setup.reference, setup.dt_s, setup.n_steps,
+                  setup.pos_every, setup.att_every, setup.options, setup.state0, st, sp, sm)
+    status[:] = st[:nv]
+    steps[:] = sp[:nv]
+    summary[:] = sm[:nv]
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,8 +673,14 @@ def run_batch(setup: SimulationSetup, plant_params: np.ndarray, controller_param
     status = np.zeros(nv, dtype=np.int64)
     steps = np.zeros(nv, dtype=np.int64)
     summary = np.zeros((nv, N_SUMMARY))
+    tiled = _tiled_supported(setup, PP)
     for a in range(0, nv, max(1, chunk)):
         b = min(nv, a + max(1, chunk))
+        if tiled:
+            _run_tiled(setup, PP[a:b], CP[a:b], status[a:b], steps[a:b], summary[a:b])
+            if progress is not None:
+                progress(b, nv)
+            continue
         _batch_kernel(setup.model, S0[a:b], PP[a:b], setup.plant_mixer, setup.controller,
                       CP[a:b], setup.controller_mixer, setup.controller_inverse,
                       setup.reference, setup.dt_s, setup.n_steps, setup.pos_every,

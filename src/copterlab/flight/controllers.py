@@ -213,7 +213,7 @@ def sat_gd(x, a):
     return x
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")  # no zero-division check: vectorisable
 def sat_gd3(x, y, z, ax, ay, az):
     """Vector sat_gd (eq 4.20 generalised to per-axis limits): κ·(x, y, z) with the largest
     κ ≤ 1 keeping |x| ≤ ax, |y| ≤ ay, |z| ≤ az (direction kept). Returns (x, y, z, cut)."""
@@ -335,7 +335,7 @@ def thesis_attitude_update(euler, euler_rates, cp, mem):
 
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def default_position_update(pos, vel, R, rotor, Mc, ref, cp, mem, dt, n):
     """Position loop of the default controller: R_d, ω_d and f_d into ``mem``.
 
@@ -369,6 +369,17 @@ def default_position_update(pos, vel, R, rotor, Mc, ref, cp, mem, dt, n):
     n : int
         Number of rotors.
     """
+    psi_d = ref[12]
+    _position_update(pos, vel, R, rotor, Mc, ref, cp, mem, dt, n, math.tan(cp[C_TILT_MAX]),
+                     math.cos(psi_d), math.sin(psi_d), True)
+
+
+@numba.njit(cache=True, inline="always")
+def _position_update(pos, vel, R, rotor, Mc, ref, cp, mem, dt, n, tan_tilt, cos_psi, sin_psi,
+                     euler):
+    """:func:`default_position_update` with tan(tilt_max) and cos/sin of the reference yaw
+    given (the batched kernel computes the trajectory's once per tick for all vehicles);
+    ``euler`` = False skips the commanded ZXY angles, which only the time series uses."""
     g = cp[C_G]
     m_nom = cp[C_MASS]
     # 1. hover-thrust adaptation
@@ -411,7 +422,7 @@ def default_position_update(pos, vel, R, rotor, Mc, ref, cp, mem, dt, n):
         Fz = fmax
         sat_z = True
     h = math.sqrt(Fx * Fx + Fy * Fy)
-    hmax = Fz * math.tan(cp[C_TILT_MAX])
+    hmax = Fz * tan_tilt
     hcap = math.sqrt(max(fmax * fmax - Fz * Fz, 0.0))
     if hcap < hmax:
         hmax = hcap
@@ -442,9 +453,8 @@ def default_position_update(pos, vel, R, rotor, Mc, ref, cp, mem, dt, n):
     b3x = Fx / Fn
     b3y = Fy / Fn
     b3z = Fz / Fn
-    psi_d = ref[12]
-    c1x = math.cos(psi_d)
-    c1y = math.sin(psi_d)
+    c1x = cos_psi
+    c1y = sin_psi
     # b2 = b3 × c1 / |…|, c1 = (cos ψ, sin ψ, 0)
     b2x = -b3z * c1y
     b2y = b3z * c1x
@@ -476,12 +486,67 @@ def default_position_update(pos, vel, R, rotor, Mc, ref, cp, mem, dt, n):
         mem[M_WY_D] = hx * b1x + hy * b1y + hz * b1z
     mem[M_WZ_D] = ref[13] * b3z
     # commanded ZXY angles, for the record
-    phi, theta, psi, _ = _euler_of(b2x, b2y, b1z, b2z, b3z)
-    mem[M_PHI_D] = phi
-    mem[M_THETA_D] = theta
-    mem[M_PSI_D] = psi
+    if euler:
+        phi, theta, psi, _ = _euler_of(b2x, b2y, b1z, b2z, b3z)
+        mem[M_PHI_D] = phi
+        mem[M_THETA_D] = theta
+        mem[M_PSI_D] = psi
     mem[M_SATURATED] = 1.0 if (sat_xy or sat_z) else 0.0
     mem[M_STARTED] = 1.0
+
+
+# Scalar cores of the attitude loop, shared by :func:`default_attitude_update` and the batched
+# kernel (which runs them in loops over vehicles; error_model="numpy" keeps those loops
+# vectorisable and changes no result).
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def attitude_torque(r, w, d, wd, J, kp, kd, tau_xy, tau_z):
+    """Geometric attitude PD on SO(3) of the default controller, on scalars.
+
+    e_R = ½·vee(R_dᵀR − RᵀR_d), e_ω = ω − RᵀR_d·ω_d, τ = J·(−K_p·e_R − K_d·e_ω) + ω × Jω,
+    vector sat_gd at (τ_xy, τ_xy, τ_z). Tuples: ``r`` = R_eb (9, row-major), ``w`` = ω_b
+    [rad/s], ``d`` = R_d (9, row-major), ``wd`` = ω_d [rad/s], ``J`` [kg·m²], ``kp``,
+    ``kd`` per axis. Returns (τx, τy, τz) [N·m].
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    d00, d01, d02, d10, d11, d12, d20, d21, d22 = d
+    wx, wy, wz = w
+    wdx, wdy, wdz = wd
+    jx, jy, jz = J
+    kpx, kpy, kpz = kp
+    kdx, kdy, kdz = kd
+    # A = R_dᵀ R
+    a00 = d00 * r00 + d10 * r10 + d20 * r20
+    a01 = d00 * r01 + d10 * r11 + d20 * r21
+    a02 = d00 * r02 + d10 * r12 + d20 * r22
+    a10 = d01 * r00 + d11 * r10 + d21 * r20
+    a11 = d01 * r01 + d11 * r11 + d21 * r21
+    a12 = d01 * r02 + d11 * r12 + d21 * r22
+    a20 = d02 * r00 + d12 * r10 + d22 * r20
+    a21 = d02 * r01 + d12 * r11 + d22 * r21
+    a22 = d02 * r02 + d12 * r12 + d22 * r22
+    erx = 0.5 * (a21 - a12)
+    ery = 0.5 * (a02 - a20)
+    erz = 0.5 * (a10 - a01)
+    # ω_d expressed in the body frame: Aᵀ·ω_d
+    ewx = wx - (a00 * wdx + a10 * wdy + a20 * wdz)
+    ewy = wy - (a01 * wdx + a11 * wdy + a21 * wdz)
+    ewz = wz - (a02 * wdx + a12 * wdy + a22 * wdz)
+    tx = jx * (-kpx * erx - kdx * ewx) + (jz - jy) * wy * wz
+    ty = jy * (-kpy * ery - kdy * ewy) + (jx - jz) * wz * wx
+    tz = jz * (-kpz * erz - kdz * ewz) + (jy - jx) * wx * wy
+    tx, ty, tz, _ = sat_gd3(tx, ty, tz, tau_xy, tau_xy, tau_z)
+    return tx, ty, tz
+
+
+@numba.njit(cache=True, error_model="numpy")
+def rotor_feedback(u, rotor, K, wmin, wmax):
+    """Rotor-speed feedback of the default controller: ω_des = √u (u = allocated ω²),
+    ω_cmd = ω_des + K·(ω_des − ω_meas), clipped to [wmin, wmax] [rad/s]."""
+    wd = math.sqrt(u)
+    c = wd + K * (wd - rotor)
+    return min(max(c, wmin), wmax)
 
 
 @numba.njit(cache=True)
@@ -509,29 +574,13 @@ def default_attitude_update(R, w, rotor, inv, cp, mem, n, w_cmd):
         Output [rad/s].
     """
     r = M_RD
-    # A = R_dᵀ R
-    a00 = mem[r + 0] * R[0, 0] + mem[r + 3] * R[1, 0] + mem[r + 6] * R[2, 0]
-    a01 = mem[r + 0] * R[0, 1] + mem[r + 3] * R[1, 1] + mem[r + 6] * R[2, 1]
-    a02 = mem[r + 0] * R[0, 2] + mem[r + 3] * R[1, 2] + mem[r + 6] * R[2, 2]
-    a10 = mem[r + 1] * R[0, 0] + mem[r + 4] * R[1, 0] + mem[r + 7] * R[2, 0]
-    a11 = mem[r + 1] * R[0, 1] + mem[r + 4] * R[1, 1] + mem[r + 7] * R[2, 1]
-    a12 = mem[r + 1] * R[0, 2] + mem[r + 4] * R[1, 2] + mem[r + 7] * R[2, 2]
-    a20 = mem[r + 2] * R[0, 0] + mem[r + 5] * R[1, 0] + mem[r + 8] * R[2, 0]
-    a21 = mem[r + 2] * R[0, 1] + mem[r + 5] * R[1, 1] + mem[r + 8] * R[2, 1]
-    a22 = mem[r + 2] * R[0, 2] + mem[r + 5] * R[1, 2] + mem[r + 8] * R[2, 2]
-    erx = 0.5 * (a21 - a12)
-    ery = 0.5 * (a02 - a20)
-    erz = 0.5 * (a10 - a01)
-    # ω_d expressed in the body frame: Aᵀ·ω_d
-    wdx, wdy, wdz = mem[M_WX_D], mem[M_WY_D], mem[M_WZ_D]
-    ewx = w[0] - (a00 * wdx + a10 * wdy + a20 * wdz)
-    ewy = w[1] - (a01 * wdx + a11 * wdy + a21 * wdz)
-    ewz = w[2] - (a02 * wdx + a12 * wdy + a22 * wdz)
-    jx, jy, jz = cp[C_JX], cp[C_JY], cp[C_JZ]
-    tx = jx * (-cp[C_KPA_X] * erx - cp[C_KDA_X] * ewx) + (jz - jy) * w[1] * w[2]
-    ty = jy * (-cp[C_KPA_Y] * ery - cp[C_KDA_Y] * ewy) + (jx - jz) * w[2] * w[0]
-    tz = jz * (-cp[C_KPA_Z] * erz - cp[C_KDA_Z] * ewz) + (jy - jx) * w[0] * w[1]
-    tx, ty, tz, _ = sat_gd3(tx, ty, tz, cp[C_TAU_XY], cp[C_TAU_XY], cp[C_TAU_Z])
+    tx, ty, tz = attitude_torque(
+        (R[0, 0], R[0, 1], R[0, 2], R[1, 0], R[1, 1], R[1, 2], R[2, 0], R[2, 1], R[2, 2]),
+        (w[0], w[1], w[2]),
+        (mem[r + 0], mem[r + 1], mem[r + 2], mem[r + 3], mem[r + 4], mem[r + 5], mem[r + 6],
+         mem[r + 7], mem[r + 8]), (mem[M_WX_D], mem[M_WY_D], mem[M_WZ_D]),
+        (cp[C_JX], cp[C_JY], cp[C_JZ]), (cp[C_KPA_X], cp[C_KPA_Y], cp[C_KPA_Z]),
+        (cp[C_KDA_X], cp[C_KDA_Y], cp[C_KDA_Z]), cp[C_TAU_XY], cp[C_TAU_Z])
     mem[M_TX] = tx
     mem[M_TY] = ty
     mem[M_TZ] = tz
@@ -542,6 +591,4 @@ def default_attitude_update(R, w, rotor, inv, cp, mem, n, w_cmd):
     wmin = math.sqrt(cp[C_USQ_MIN])
     wmax = math.sqrt(cp[C_USQ_MAX])
     for i in range(n):
-        wd = math.sqrt(w_cmd[i])
-        c = wd + K * (wd - rotor[i])
-        w_cmd[i] = min(max(c, wmin), wmax)
+        w_cmd[i] = rotor_feedback(w_cmd[i], rotor[i], K, wmin, wmax)

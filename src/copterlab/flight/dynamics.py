@@ -177,7 +177,15 @@ def _derivative(model, s, w_cmd, p, M, n, ds):
         derivative_linear(s, w_cmd, p, M, n, ds)
 
 
-@numba.njit(cache=True)
+# The scalar helpers below are shared by the single-vehicle step (:func:`_rk4_full`) and
+# the batched kernel (:mod:`copterlab.flight.batch`), which calls them inside loops over
+# vehicles. ``error_model="numpy"`` drops numba's division-by-zero check (IEEE results
+# instead of an exception), without which LLVM cannot vectorise those loops; the arithmetic
+# is otherwise unchanged, so single and batched runs agree to the last bit.
+_nb_scalar = numba.njit(cache=True, error_model="numpy")
+
+
+@_nb_scalar
 def _body_full(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, f, tx, ty, tz, minv, c, g,
                jx, jy, jz, ijx, ijy, ijz):
     """Derivatives of velocity, quaternion and body rates of the full model (eq 2.13)."""
@@ -193,6 +201,67 @@ def _body_full(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, f, tx, ty, tz, minv, c, g
     dwy = (ty - (jx - jz) * wz * wx) * ijy
     dwz = (tz - (jy - jx) * wx * wy) * ijz
     return ax, ay, az, dqw, dqx, dqy, dqz, dwx, dwy, dwz
+
+
+@_nb_scalar
+def _rotor_lag(w0, c, ah, af):
+    """Exact first-order lag of one rotor over a step with the command ``c`` held:
+    ω(τ) = c + (ω_0 − c)·e^(−τ/T_m). Returns (ω|ω| at τ = 0, dt/2, dt; ω at dt)."""
+    wh = c + (w0 - c) * ah
+    w1 = c + (w0 - c) * af
+    return w0 * abs(w0), wh * abs(wh), w1 * abs(w1), w1
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")  # numba-level inlining: too
+def _rk4_body(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, wrench0, wrenchh, wrench1, par, dt):
+    """(big for LLVM's inliner; a call inside a loop over vehicles stops vectorisation)
+
+    One RK4 step of the rigid body of the full model on scalars. ``wrench0``, ``wrenchh``,
+    ``wrench1`` = (f, τx, τy, τz) at τ = 0, dt/2, dt; ``par`` = (1/m, c_drag, g, J_xx,
+    J_yy, J_zz, 1/J_xx, 1/J_yy, 1/J_zz).
+
+    Returns (Δx, Δy, Δz, v_x, v_y, v_z, q_w, q_x, q_y, q_z, ω_x, ω_y, ω_z): the position
+    increment and the new velocity, renormalised quaternion and body rates.
+    """
+    f0, x0, y0, z0 = wrench0
+    fh, xh, yh, zh = wrenchh
+    f1, x1, y1, z1 = wrench1
+    minv, c, g, jx, jy, jz, ijx, ijy, ijz = par
+    h = 0.5 * dt
+    a1x, a1y, a1z, q1w, q1x, q1y, q1z, b1x, b1y, b1z = _body_full(
+        vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, f0, x0, y0, z0, minv, c, g, jx, jy, jz,
+        ijx, ijy, ijz)
+    v2x, v2y, v2z = vx + h * a1x, vy + h * a1y, vz + h * a1z
+    a2x, a2y, a2z, q2w, q2x, q2y, q2z, b2x, b2y, b2z = _body_full(
+        v2x, v2y, v2z, qw + h * q1w, qx + h * q1x, qy + h * q1y, qz + h * q1z,
+        wx + h * b1x, wy + h * b1y, wz + h * b1z, fh, xh, yh, zh, minv, c, g, jx, jy, jz,
+        ijx, ijy, ijz)
+    v3x, v3y, v3z = vx + h * a2x, vy + h * a2y, vz + h * a2z
+    a3x, a3y, a3z, q3w, q3x, q3y, q3z, b3x, b3y, b3z = _body_full(
+        v3x, v3y, v3z, qw + h * q2w, qx + h * q2x, qy + h * q2y, qz + h * q2z,
+        wx + h * b2x, wy + h * b2y, wz + h * b2z, fh, xh, yh, zh, minv, c, g, jx, jy, jz,
+        ijx, ijy, ijz)
+    v4x, v4y, v4z = vx + dt * a3x, vy + dt * a3y, vz + dt * a3z
+    a4x, a4y, a4z, q4w, q4x, q4y, q4z, b4x, b4y, b4z = _body_full(
+        v4x, v4y, v4z, qw + dt * q3w, qx + dt * q3x, qy + dt * q3y, qz + dt * q3z,
+        wx + dt * b3x, wy + dt * b3y, wz + dt * b3z, f1, x1, y1, z1, minv, c, g, jx, jy, jz,
+        ijx, ijy, ijz)
+    d6 = dt / 6.0
+    dpx = d6 * (vx + 2.0 * v2x + 2.0 * v3x + v4x)
+    dpy = d6 * (vy + 2.0 * v2y + 2.0 * v3y + v4y)
+    dpz = d6 * (vz + 2.0 * v2z + 2.0 * v3z + v4z)
+    nvx = vx + d6 * (a1x + 2.0 * a2x + 2.0 * a3x + a4x)
+    nvy = vy + d6 * (a1y + 2.0 * a2y + 2.0 * a3y + a4y)
+    nvz = vz + d6 * (a1z + 2.0 * a2z + 2.0 * a3z + a4z)
+    qw += d6 * (q1w + 2.0 * q2w + 2.0 * q3w + q4w)
+    qx += d6 * (q1x + 2.0 * q2x + 2.0 * q3x + q4x)
+    qy += d6 * (q1y + 2.0 * q2y + 2.0 * q3y + q4y)
+    qz += d6 * (q1z + 2.0 * q2z + 2.0 * q3z + q4z)
+    k = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    nwx = wx + d6 * (b1x + 2.0 * b2x + 2.0 * b3x + b4x)
+    nwy = wy + d6 * (b1y + 2.0 * b2y + 2.0 * b3y + b4y)
+    nwz = wz + d6 * (b1z + 2.0 * b2z + 2.0 * b3z + b4z)
+    return (dpx, dpy, dpz, nvx, nvy, nvz, qw * k, qx * k, qy * k, qz * k, nwx, nwy, nwz)
 
 
 @numba.njit(cache=True)
@@ -217,11 +286,7 @@ def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
     for i in range(n):
         w0 = s[N_BODY + i]
         c = w_cmd[i] if p[P_FROZEN_ROTORS] == 0.0 else w0
-        wh = c + (w0 - c) * ah
-        w1 = c + (w0 - c) * af
-        u0 = w0 * abs(w0)
-        uh = wh * abs(wh)
-        u1 = w1 * abs(w1)
+        u0, uh, u1, w1 = _rotor_lag(w0, c, ah, af)
         f0 += M[0, i] * u0
         x0 += M[1, i] * u0
         y0 += M[2, i] * u0
@@ -240,20 +305,16 @@ def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
 
 @numba.njit(cache=True)
 def _rk4_full(s, w_cmd, p, M, n, dt, ah, af):
-    """RK4 step of the full model written on scalars (the simulator's hot path; the rotor
-    part of :func:`_rotor_wrenches` is repeated inline here because every call that
-    passes arrays costs reference counting)."""
+    """RK4 step of the full model on scalars (the simulator's hot path): the rotor lag in
+    closed form (:func:`_rotor_lag`), then :func:`_rk4_body` — the same scalar functions
+    the batched kernel runs across vehicles."""
     f0 = x0 = y0 = z0 = 0.0
     fh = xh = yh = zh = 0.0
     f1 = x1 = y1 = z1 = 0.0
+    frozen = p[P_FROZEN_ROTORS] != 0.0
     for i in range(n):
         w0 = s[N_BODY + i]
-        c = w_cmd[i] if p[P_FROZEN_ROTORS] == 0.0 else w0
-        wh = c + (w0 - c) * ah
-        w1 = c + (w0 - c) * af
-        u0 = w0 * abs(w0)
-        uh = wh * abs(wh)
-        u1 = w1 * abs(w1)
+        u0, uh, u1, w1 = _rotor_lag(w0, w0 if frozen else w_cmd[i], ah, af)
         f0 += M[0, i] * u0
         x0 += M[1, i] * u0
         y0 += M[2, i] * u0
@@ -267,52 +328,15 @@ def _rk4_full(s, w_cmd, p, M, n, dt, ah, af):
         y1 += M[2, i] * u1
         z1 += M[3, i] * u1
         s[N_BODY + i] = w1
-    minv = 1.0 / p[P_MASS]
-    c = p[P_DRAG]
-    g = p[P_G]
     jx, jy, jz = p[P_JX], p[P_JY], p[P_JZ]
-    ijx, ijy, ijz = 1.0 / jx, 1.0 / jy, 1.0 / jz
-    vx, vy, vz = s[3], s[4], s[5]
-    qw, qx, qy, qz = s[6], s[7], s[8], s[9]
-    wx, wy, wz = s[10], s[11], s[12]
-    h = 0.5 * dt
-    a1x, a1y, a1z, q1w, q1x, q1y, q1z, b1x, b1y, b1z = _body_full(
-        vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, f0, x0, y0, z0, minv, c, g, jx, jy, jz,
-        ijx, ijy, ijz)
-    v2x, v2y, v2z = vx + h * a1x, vy + h * a1y, vz + h * a1z
-    a2x, a2y, a2z, q2w, q2x, q2y, q2z, b2x, b2y, b2z = _body_full(
-        v2x, v2y, v2z, qw + h * q1w, qx + h * q1x, qy + h * q1y, qz + h * q1z,
-        wx + h * b1x, wy + h * b1y, wz + h * b1z, fh, xh, yh, zh, minv, c, g, jx, jy, jz,
-        ijx, ijy, ijz)
-    v3x, v3y, v3z = vx + h * a2x, vy + h * a2y, vz + h * a2z
-    a3x, a3y, a3z, q3w, q3x, q3y, q3z, b3x, b3y, b3z = _body_full(
-        v3x, v3y, v3z, qw + h * q2w, qx + h * q2x, qy + h * q2y, qz + h * q2z,
-        wx + h * b2x, wy + h * b2y, wz + h * b2z, fh, xh, yh, zh, minv, c, g, jx, jy, jz,
-        ijx, ijy, ijz)
-    v4x, v4y, v4z = vx + dt * a3x, vy + dt * a3y, vz + dt * a3z
-    a4x, a4y, a4z, q4w, q4x, q4y, q4z, b4x, b4y, b4z = _body_full(
-        v4x, v4y, v4z, qw + dt * q3w, qx + dt * q3x, qy + dt * q3y, qz + dt * q3z,
-        wx + dt * b3x, wy + dt * b3y, wz + dt * b3z, f1, x1, y1, z1, minv, c, g, jx, jy, jz,
-        ijx, ijy, ijz)
-    d6 = dt / 6.0
-    s[0] += d6 * (vx + 2.0 * v2x + 2.0 * v3x + v4x)
-    s[1] += d6 * (vy + 2.0 * v2y + 2.0 * v3y + v4y)
-    s[2] += d6 * (vz + 2.0 * v2z + 2.0 * v3z + v4z)
-    s[3] = vx + d6 * (a1x + 2.0 * a2x + 2.0 * a3x + a4x)
-    s[4] = vy + d6 * (a1y + 2.0 * a2y + 2.0 * a3y + a4y)
-    s[5] = vz + d6 * (a1z + 2.0 * a2z + 2.0 * a3z + a4z)
-    qw += d6 * (q1w + 2.0 * q2w + 2.0 * q3w + q4w)
-    qx += d6 * (q1x + 2.0 * q2x + 2.0 * q3x + q4x)
-    qy += d6 * (q1y + 2.0 * q2y + 2.0 * q3y + q4y)
-    qz += d6 * (q1z + 2.0 * q2z + 2.0 * q3z + q4z)
-    k = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    s[6] = qw * k
-    s[7] = qx * k
-    s[8] = qy * k
-    s[9] = qz * k
-    s[10] = wx + d6 * (b1x + 2.0 * b2x + 2.0 * b3x + b4x)
-    s[11] = wy + d6 * (b1y + 2.0 * b2y + 2.0 * b3y + b4y)
-    s[12] = wz + d6 * (b1z + 2.0 * b2z + 2.0 * b3z + b4z)
+    (dpx, dpy, dpz, s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11],
+     s[12]) = _rk4_body(s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12],
+                        (f0, x0, y0, z0), (fh, xh, yh, zh), (f1, x1, y1, z1),
+                        (1.0 / p[P_MASS], p[P_DRAG], p[P_G], jx, jy, jz, 1.0 / jx, 1.0 / jy,
+                         1.0 / jz), dt)
+    s[0] += dpx
+    s[1] += dpy
+    s[2] += dpz
 
 
 @numba.njit(cache=True)

@@ -143,7 +143,68 @@ class Mixer:
         return AllocationResult(out, self.matrix @ out, bool(sat))
 
 
-@numba.njit(cache=True)
+# The steps of the priority allocation on scalars, shared by :func:`nb_allocate_priority`
+# (loops over the rotors) and the batched kernel (the same steps, rotors unrolled, across
+# vehicles). error_model="numpy": no zero-division branch, so those loops vectorise.
+_nb_step = numba.njit(cache=True, error_model="numpy", inline="always")
+
+
+@_nb_step
+def alloc_rp_scale(mn, mx, lo, hi):
+    """Step 1: factor on the roll/pitch part (1 if its spread fits in [lo, hi]) and cut."""
+    span = hi - lo
+    if mx - mn > span:
+        return span / (mx - mn), 1
+    return 1.0, 0
+
+
+@_nb_step
+def alloc_k_bounds(klo, khi, c, v, lo, hi):
+    """Step 2: narrow the interval of the collective k that keeps rotor (c = M⁺[i,0],
+    v = its roll/pitch part) in [lo, hi]."""
+    if c > 0.0:
+        klo = max(klo, (lo - v) / c)
+        khi = min(khi, (hi - v) / c)
+    elif c < 0.0:
+        klo = max(klo, (hi - v) / c)
+        khi = min(khi, (lo - v) / c)
+    return klo, khi
+
+
+@_nb_step
+def alloc_k(f, klo, khi):
+    """Step 2: the collective k (wanted: f) inside [klo, khi], and cut."""
+    if klo > khi:  # cannot happen after step 1 with c_i > 0; keep the middle
+        return 0.5 * (klo + khi), 1
+    if f < klo:
+        return klo, 1
+    if f > khi:
+        return khi, 1
+    return f, 0
+
+
+@_nb_step
+def alloc_yaw_bound(lam, d, v, lo, hi):
+    """Step 3: the largest λ ≤ lam keeping v + λ·d (d = M⁺[i,3]·τz) in [lo, hi]."""
+    if d > 0.0 and v + d > hi:
+        lam = min(lam, max(hi - v, 0.0) / d)
+    elif d < 0.0 and v + d < lo:
+        lam = min(lam, max(v - lo, 0.0) / (-d))
+    return lam
+
+
+@_nb_step
+def alloc_final(v, lam, e, tz, lo, hi):
+    """Step 3: v + λ·M⁺[i,3]·τz, clipped against rounding."""
+    v = v + lam * e * tz
+    if v < lo:
+        v = lo
+    elif v > hi:
+        v = hi
+    return v
+
+
+@numba.njit(cache=True, inline="always")
 def nb_allocate_priority(inv, f, tx, ty, tz, lo, hi, out):
     """Priority allocation into ``out`` (n,) ω² [(rad/s)²]; returns 1 if anything was cut.
 
@@ -158,7 +219,6 @@ def nb_allocate_priority(inv, f, tx, ty, tz, lo, hi, out):
     A final clip guards against rounding. In closed form for a symmetric layout, c_i > 0.
     """
     n = inv.shape[0]
-    cut = 0
     # 1. roll/pitch
     mn = 1e300
     mx = -1e300
@@ -167,50 +227,25 @@ def nb_allocate_priority(inv, f, tx, ty, tz, lo, hi, out):
         out[i] = v
         mn = min(mn, v)
         mx = max(mx, v)
-    span = hi - lo
-    if mx - mn > span:
-        s = span / (mx - mn)
+    sc, cut = alloc_rp_scale(mn, mx, lo, hi)
+    if cut:
         for i in range(n):
-            out[i] *= s
-        cut = 1
+            out[i] *= sc
     # 2. collective: wanted k = f (u = M⁺ w is linear in f), allowed interval
     klo = -1e300
     khi = 1e300
     for i in range(n):
-        c = inv[i, 0]
-        if c > 0.0:
-            klo = max(klo, (lo - out[i]) / c)
-            khi = min(khi, (hi - out[i]) / c)
-        elif c < 0.0:
-            klo = max(klo, (hi - out[i]) / c)
-            khi = min(khi, (lo - out[i]) / c)
-    k = f
-    if klo > khi:  # cannot happen after step 1 with c_i > 0; keep the middle
-        k = 0.5 * (klo + khi)
-        cut = 1
-    elif k < klo:
-        k = klo
-        cut = 1
-    elif k > khi:
-        k = khi
-        cut = 1
+        klo, khi = alloc_k_bounds(klo, khi, inv[i, 0], out[i], lo, hi)
+    k, cut2 = alloc_k(f, klo, khi)
+    cut = cut | cut2
     for i in range(n):
         out[i] += k * inv[i, 0]
     # 3. yaw: largest λ in [0, 1]
     lam = 1.0
     for i in range(n):
-        d = inv[i, 3] * tz
-        if d > 0.0 and out[i] + d > hi:
-            lam = min(lam, max(hi - out[i], 0.0) / d)
-        elif d < 0.0 and out[i] + d < lo:
-            lam = min(lam, max(out[i] - lo, 0.0) / (-d))
+        lam = alloc_yaw_bound(lam, inv[i, 3] * tz, out[i], lo, hi)
     if lam < 1.0:
         cut = 1
     for i in range(n):
-        v = out[i] + lam * inv[i, 3] * tz
-        if v < lo:
-            v = lo
-        elif v > hi:
-            v = hi
-        out[i] = v
+        out[i] = alloc_final(out[i], lam, inv[i, 3], tz, lo, hi)
     return cut

@@ -217,7 +217,7 @@ def _record(rec, row, t, s, R, w, euler, ref, mem, n):
         rec[row, N_REC_FIXED + i] = max(s[N_BODY + i], 0.0)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _errors(summary, t, s, ref, settle_t, model):
     ex = abs(ref[0] - s[0])
     ey = abs(ref[1] - s[1])
@@ -424,8 +424,10 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
         elif tc < tilt_exit_cos:
             status = ST_TILT
         else:
-            d2 = ((s[0] - ref[jr, 0]) ** 2 + (s[1] - ref[jr, 1]) ** 2
-                  + (s[2] - ref[jr, 2]) ** 2)
+            ex = s[0] - ref[jr, 0]
+            ey = s[1] - ref[jr, 1]
+            ez = s[2] - ref[jr, 2]
+            d2 = ex * ex + ey * ey + ez * ez
             if model == FULL:
                 rate2 = s[10] * s[10] + s[11] * s[11] + s[12] * s[12]
             else:
