@@ -143,3 +143,49 @@ def test_thrust_acts_along_b3_of_the_rotation_module():
     f = 4 * v.thrust_coefficient_n_s2 * w**2
     expected = f / v.mass_kg * euler_zxy_to_matrix(e)[:, 2] - np.array([0, 0, 9.81])
     np.testing.assert_allclose(ds[3:6], expected, rtol=1e-12, atol=1e-12)
+
+
+def test_public_derivative_is_the_rk4_body_at_random_states():
+    # derivative_full (used by sitl for the accelerometer truth) computes through the same
+    # scalar body function as the RK4 step; here it is checked against the equations
+    # written out independently with numpy (eq 2.13 with drag, eq 2.17, the lag), at random
+    # states and commands: rtol 1e-12 (float64 rounding of a few dozen operations).
+    from copterlab.flight.dynamics import derivative_full, derivative_linear, plant_parameters
+
+    v = thesis_vehicle().replace(drag_coefficient_n_s_m=0.3)
+    p = plant_parameters(v)
+    M = np.ascontiguousarray(v.mixer.matrix)
+    J = np.array(v.inertia_kg_m2)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        s = np.zeros(N_BODY + 4)
+        s[0:6] = rng.normal(size=6)
+        q = rng.normal(size=4)
+        s[6:10] = q / np.linalg.norm(q)
+        s[10:13] = rng.normal(scale=3.0, size=3)
+        s[N_BODY:] = rng.uniform(200.0, 1000.0, size=4)
+        w_cmd = rng.uniform(200.0, 1000.0, size=4)
+        ds = np.empty_like(s)
+        derivative_full(s, w_cmd, p, M, 4, ds)
+        u = M @ s[N_BODY:] ** 2
+        R = quat_to_matrix(s[6:10])
+        acc = (u[0] * R[:, 2] - v.drag_coefficient_n_s_m * s[3:6]) / v.mass_kg
+        acc[2] -= v.gravity_m_s2
+        qw, qx, qy, qz = s[6:10]
+        wx, wy, wz = s[10:13]
+        dq = 0.5 * np.array([-qx * wx - qy * wy - qz * wz, qw * wx + qy * wz - qz * wy,
+                             qw * wy - qx * wz + qz * wx, qw * wz + qx * wy - qy * wx])
+        dw = (u[1:] - np.cross(s[10:13], J * s[10:13])) / J
+        expected = np.concatenate([s[3:6], acc, dq, dw,
+                                   (w_cmd - s[N_BODY:]) / v.motor_time_constant_s])
+        np.testing.assert_allclose(ds, expected, rtol=1e-12, atol=1e-12)
+        # the linearised model: eqs 4.30-4.31 written out, same states read as Euler
+        derivative_linear(s, w_cmd, p, M, 4, ds)
+        g = v.gravity_m_s2
+        phi, theta, psi = s[6:9]
+        lin = np.array([g * (phi * math.sin(psi) + theta * math.cos(psi)),
+                        g * (-phi * math.cos(psi) + theta * math.sin(psi)),
+                        u[0] / v.mass_kg - g])
+        np.testing.assert_allclose(ds[3:6], lin, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(ds[6:9], s[9:12], rtol=0, atol=0)
+        assert ds[12] == 0.0

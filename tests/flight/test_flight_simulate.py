@@ -31,9 +31,25 @@ def test_thesis_mode_reproduces_the_published_behaviour(thesis_run):
     assert r.max_abs_error_m[2] == pytest.approx(0.028, rel=0.1)
     assert r.max_abs_error_m[0] == pytest.approx(0.63, rel=0.10)
     assert r.max_abs_error_m[1] == pytest.approx(0.26, rel=0.25)
-    # the program's negative ω_d² happen, and are reported
+    # the program's negative ω_d² happen at the corners, and are counted (the signed ω_d²
+    # is applied, docs/flight.md "Negative ω_d²")
     assert r.negative_speed_squared_clamps > 0
-    assert np.all(r.rotor_speed >= 0)
+
+
+def test_negative_speed_squared_only_without_rotor_limits(thesis_run):
+    # With Table 25's speed limits (quirk off) ω_d² is clipped to [ω_min², ω_max²] and can
+    # never be negative: the count is exactly 0 and no recorded speed exceeds ω_max (the
+    # start-up ramp ω_d·(1 − e^(−t/T_m)) keeps early speeds below ω_min, so no lower bound
+    # holds); with the quirk on (thesis_run) the count is positive (test above).
+    v = thesis_vehicle()
+    r = simulate(v, thesis_square(), controller="thesis", mode="thesis",
+                 quirks=ThesisQuirks.all().without("no_rotor_speed_limits"))
+    assert r.negative_speed_squared_clamps == 0
+    assert thesis_run.negative_speed_squared_clamps > 0
+    # rotor "speeds" are in √N there (c_T = 1): the limits scale by √c_T (1e-9 relative)
+    k = math.sqrt(v.thrust_coefficient_n_s2)
+    assert r.rotor_unit == "sqrt_n"
+    assert np.all(r.rotor_speed <= v.rotor_speed_max_rad_s * k * (1 + 1e-9))
 
 
 def test_each_thesis_quirk_switches_on_its_own():
@@ -48,6 +64,39 @@ def test_each_thesis_quirk_switches_on_its_own():
     r = simulate(controller="thesis", mode="thesis", quirks=q.without("program_f_min"),
                  record=False)
     assert r.max_abs_error_m[2] < 0.03
+
+
+def _thesis_without(name):
+    return simulate(controller="thesis", mode="thesis",
+                    quirks=ThesisQuirks.all().without(name), record=False)
+
+
+def test_each_thesis_quirk_has_its_documented_effect(thesis_run):
+    # Direction of each quirk's effect, from the table in docs/flight.md ("Thesis mode and
+    # its quirks"); only the robust, large effects are asserted, with margins far from
+    # the measured values so that rounding or a small model change cannot flip them.
+    base = thesis_run.max_abs_error_m
+    # finite_difference_attitude_rates off: y error 0.213 → 0.530 m (2.5×); assert > 1.8×
+    r = _thesis_without("finite_difference_attitude_rates")
+    assert r.exit_status is ExitStatus.COMPLETED
+    assert r.max_abs_error_m[1] > 1.8 * base[1]
+    # start_up_ramp_motor off (a true 90 ms lag): diverges (50 m check at 15.5 s)
+    r = _thesis_without("start_up_ramp_motor")
+    assert r.exit_status is ExitStatus.DIVERGED
+    assert "position error" in r.exit_reason
+    # no_rotor_speed_limits off (Table 25 limits): y 0.213 → 0.404 m (1.9×), x 0.604 →
+    # 0.642 m; assert y > 1.5× and x larger; no negative ω_d² any more
+    r = _thesis_without("no_rotor_speed_limits")
+    assert r.max_abs_error_m[1] > 1.5 * base[1]
+    assert r.max_abs_error_m[0] > base[0]
+    assert r.negative_speed_squared_clamps == 0
+    # finite_difference_reference off: y 0.213 → 0.193 m (−9 %), x 0.604 → 0.618 m;
+    # assert only that y does not grow (a 9 % drop is small but its sign is stable)
+    r = _thesis_without("finite_difference_reference")
+    assert r.max_abs_error_m[1] < base[1]
+    # yaw_fixed_at_start off: the square keeps yaw 0, so nothing changes (1e-12 m)
+    r = _thesis_without("yaw_fixed_at_start")
+    np.testing.assert_allclose(r.max_abs_error_m, base, rtol=0, atol=1e-12)
 
 
 def test_thesis_controller_on_the_full_plant_is_reported_honestly():
@@ -133,6 +182,47 @@ def test_result_dataframe_and_dict(default_smooth):
 def test_bad_arguments():
     with pytest.raises(CopterlabError, match="mode"):
         simulate(mode="fast")
+    for kw, name in ((dict(attitude_rate_hz=0.0), "attitude_rate_hz"),
+                     (dict(position_rate_hz=-100.0), "position_rate_hz"),
+                     (dict(plant_rate_hz=float("nan")), "plant_rate_hz"),
+                     (dict(plant_rate_hz=float("inf")), "plant_rate_hz"),
+                     (dict(duration_s=float("inf")), "duration_s"),
+                     (dict(duration_s=0.0), "duration_s"),
+                     (dict(duration_s=1e-4), "duration_s"),
+                     (dict(divergence_distance_m=float("nan")), "divergence_distance_m"),
+                     (dict(divergence_distance_m=0.0), "divergence_distance_m"),
+                     (dict(divergence_rate_rad_s=float("nan")), "divergence_rate_rad_s"),
+                     (dict(settle_time_s=float("nan")), "settle_time_s"),
+                     (dict(settle_time_s=-1.0), "settle_time_s"),
+                     (dict(initial_rotor_speed_rad_s=float("nan")),
+                      "initial_rotor_speed_rad_s"),
+                     (dict(initial_rotor_speed_rad_s=-1.0), "initial_rotor_speed_rad_s"),
+                     (dict(tilt_exit_rad=float("nan")), "tilt_exit_rad"),
+                     (dict(ground_z_m=float("nan")), "ground_z_m")):
+        with pytest.raises(CopterlabError, match=name):
+            simulate(record=False, **kw)
+    # 0 is meaningful for the settle time and the initial rotor speed; +inf switches a
+    # divergence check off explicitly
+    r = simulate(trajectory=hover((0.0, 0.0, -10.0), 0.0, 0.1), settle_time_s=0.0,
+                 divergence_distance_m=float("inf"), record=False)
+    assert r.exit_status is ExitStatus.COMPLETED
+    # the two-step mean integrates a whole position step: attitude updates in between
+    # would be thrown away, so a faster attitude loop is refused
+    with pytest.raises(CopterlabError, match="mean_of_two_step_integration"):
+        simulate(controller="thesis", mode="thesis", attitude_rate_hz=500.0)
+    # quirks of the thesis controller's code are off for the default controller in thesis
+    # mode, and refused if asked for
+    from copterlab.flight.simulate import THESIS_CONTROLLER_ONLY_QUIRKS, build_setup
+
+    assert {"yaw_fixed_at_start", "per_scalar_saturation"} <= set(THESIS_CONTROLLER_ONLY_QUIRKS)
+    setup = build_setup(thesis_vehicle(), thesis_square(), controller="default",
+                        mode="thesis")
+    assert setup.mode == "thesis"
+    for q in ("yaw_fixed_at_start", "per_scalar_saturation"):
+        quirks = ThesisQuirks.all().without(
+            *(x for x in THESIS_CONTROLLER_ONLY_QUIRKS if x != q))
+        with pytest.raises(CopterlabError, match="thesis controller only"):
+            simulate(controller="default", mode="thesis", quirks=quirks, record=False)
     with pytest.raises(CopterlabError, match="divide the plant rate"):
         simulate(attitude_rate_hz=300.0)
     with pytest.raises(CopterlabError, match="payload"):

@@ -25,7 +25,7 @@ import numpy as np
 
 from copterlab.errors import CopterlabError
 from copterlab.flight.mixer import nb_allocate_priority
-from copterlab.physics.rotation import _matrix_to_euler_nb as _euler_of
+from copterlab.physics.rotation import nb_matrix_to_euler_tuple as _euler_of
 
 THESIS = 0
 """Controller code: the thesis nested loop."""

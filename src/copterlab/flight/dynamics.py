@@ -114,29 +114,15 @@ def derivative_full(s, w_cmd, p, M, n, ds):
         Output.
     """
     f, tx, ty, tz = _wrench(s, M, n)
-    m = p[P_MASS]
-    qw, qx, qy, qz = s[6], s[7], s[8], s[9]
-    k = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
-    b3x = k * (qx * qz + qw * qy)
-    b3y = k * (qy * qz - qw * qx)
-    b3z = 1.0 - k * (qx * qx + qy * qy)
-    c = p[P_DRAG]
-    vx, vy, vz = s[3], s[4], s[5]
-    ds[0] = vx
-    ds[1] = vy
-    ds[2] = vz
-    ds[3] = (f * b3x - c * vx) / m
-    ds[4] = (f * b3y - c * vy) / m
-    ds[5] = (f * b3z - c * vz) / m - p[P_G]
-    wx, wy, wz = s[10], s[11], s[12]
-    ds[6] = 0.5 * (-qx * wx - qy * wy - qz * wz)
-    ds[7] = 0.5 * (qw * wx + qy * wz - qz * wy)
-    ds[8] = 0.5 * (qw * wy - qx * wz + qz * wx)
-    ds[9] = 0.5 * (qw * wz + qx * wy - qy * wx)
     jx, jy, jz = p[P_JX], p[P_JY], p[P_JZ]
-    ds[10] = (tx - (jz - jy) * wy * wz) / jx
-    ds[11] = (ty - (jx - jz) * wz * wx) / jy
-    ds[12] = (tz - (jy - jx) * wx * wy) / jz
+    # the rigid body through :func:`_body_full`, the very code the RK4 step evaluates
+    (ds[3], ds[4], ds[5], ds[6], ds[7], ds[8], ds[9], ds[10], ds[11],
+     ds[12]) = _body_full(s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12],
+                          f, tx, ty, tz, 1.0 / p[P_MASS], p[P_DRAG], p[P_G], jx, jy, jz,
+                          1.0 / jx, 1.0 / jy, 1.0 / jz)
+    ds[0] = s[3]
+    ds[1] = s[4]
+    ds[2] = s[5]
     _rotor_derivative(s, w_cmd, p, n, ds)
 
 
@@ -149,22 +135,7 @@ def derivative_linear(s, w_cmd, p, M, n, ds):
     Same arguments as :func:`derivative_full`.
     """
     f, tx, ty, tz = _wrench(s, M, n)
-    g = p[P_G]
-    phi, theta, psi = s[6], s[7], s[8]
-    sp = math.sin(psi)
-    cp = math.cos(psi)
-    ds[0] = s[3]
-    ds[1] = s[4]
-    ds[2] = s[5]
-    ds[3] = g * (phi * sp + theta * cp)
-    ds[4] = g * (-phi * cp + theta * sp)
-    ds[5] = f / p[P_MASS] - g
-    ds[6] = s[9]
-    ds[7] = s[10]
-    ds[8] = s[11]
-    ds[9] = tx / p[P_JX]
-    ds[10] = ty / p[P_JY]
-    ds[11] = (tz - s[9] * s[10] * (p[P_JY] - p[P_JX])) / p[P_JZ]
+    _body_linear(s, f, tx, ty, tz, p, ds)  # the code the RK4 step evaluates
     ds[12] = 0.0
     _rotor_derivative(s, w_cmd, p, n, ds)
 

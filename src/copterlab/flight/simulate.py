@@ -45,11 +45,11 @@ from copterlab.flight.dynamics import (
     rk4_step,
 )
 from copterlab.flight.mixer import Mixer, mixer_matrix
-from copterlab.physics.rotation import _body_to_euler_rates_nb as _body_to_euler_rates
-from copterlab.physics.rotation import _euler_rates_to_body_nb as _euler_rates_to_body
-from copterlab.physics.rotation import _euler_to_matrix_nb as _euler_to_matrix
-from copterlab.physics.rotation import _matrix_to_euler_nb as _matrix_to_euler
-from copterlab.physics.rotation import _quat_to_matrix_nb as _quat_to_matrix
+from copterlab.physics.rotation import nb_body_to_euler_rates_tuple as _body_to_euler_rates
+from copterlab.physics.rotation import nb_euler_rates_to_body_tuple as _euler_rates_to_body
+from copterlab.physics.rotation import nb_euler_to_matrix_tuple as _euler_to_matrix
+from copterlab.physics.rotation import nb_matrix_to_euler_tuple as _matrix_to_euler
+from copterlab.physics.rotation import nb_quat_to_matrix_tuple as _quat_to_matrix
 
 DEFAULT_TILT_EXIT_RAD = math.radians(80.0)
 """Full model: a tilt of b3 beyond 80° from vertical ends the flight as lost control."""
@@ -95,16 +95,21 @@ class ThesisQuirks:
     finite_difference_attitude_rates : bool
         Commanded attitude rates by backward differences of the saturated commands.
     yaw_fixed_at_start : bool
-        Yaw command ψ_d = ψ0 whatever the trajectory says.
+        Yaw command ψ_d = ψ0 whatever the trajectory says (thesis controller only).
     per_scalar_saturation : bool
-        sat_gd applied to each scalar separately (plain clipping, direction not kept).
+        sat_gd applied to each scalar separately (plain clipping, direction not kept;
+        thesis controller only).
     start_up_ramp_motor : bool
         ω = ω_d·(1 − e^(−t/T_m)) with the absolute time t (eq 4.24), not a lag.
     program_allocation : bool
         c_T = c_M = 1 and u = M·(M⁻¹·u_c), so the mixer's arm typo cancels; rotor "speeds"
         are then in √N.
     no_rotor_speed_limits : bool
-        No rotor speed limits: a negative ω_d² is clamped to 0 (and counted in the result).
+        No rotor speed limits. A negative ω_d² = (M⁻¹·u_c)_i is not clamped: the rotor
+        state holds the signed speed ω·|ω| = ω_d² and the plant applies it, as the
+        program's imaginary √ squared back did (docs/flight.md). Each such rotor update is
+        counted (``FlightResult.negative_speed_squared_clamps``) and the time series
+        reports that rotor as ω = 0.
     program_f_min : bool
         f_min = 0.1·m·g (1.3165 N) as in the program, not Table 25's 1.4554 N.
     """
@@ -142,9 +147,11 @@ class ThesisQuirks:
 
 
 THESIS_CONTROLLER_ONLY_QUIRKS = ("start_up_ramp_motor", "integral_without_dt",
-                                 "finite_difference_attitude_rates")
-"""Quirks of the thesis controller's code; thesis mode with the default controller keeps
-every other quirk (plant, integration, references, mixer units, limits)."""
+                                 "finite_difference_attitude_rates", "yaw_fixed_at_start",
+                                 "per_scalar_saturation")
+"""Quirks of the thesis controller's code (the default controller never reads them);
+thesis mode with the default controller keeps every other quirk (plant, integration,
+references, mixer units, limits)."""
 
 # ------------------------------------------------------------------------ record layout
 (R_T, R_X, R_Y, R_Z, R_VX, R_VY, R_VZ, R_PHI, R_THETA, R_PSI, R_P, R_Q, R_R,
@@ -515,6 +522,21 @@ class SimulationSetup:
     controller_name: str
 
 
+def _check_number(name, value, *, minimum=0.0, strict=True, allow_inf=False):
+    """CopterlabError naming the argument unless ``value`` is a real number above
+    (``strict``) or at least ``minimum``; +inf only with ``allow_inf``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise CopterlabError(f"{name} must be a number, got {value!r}") from None
+    if math.isnan(v) or (math.isinf(v) and not (allow_inf and v > 0)):
+        raise CopterlabError(f"{name} must be finite, got {value!r}")
+    if (v <= minimum) if strict else (v < minimum):
+        raise CopterlabError(f"{name} must be {'>' if strict else '≥'} {minimum:g}, "
+                             f"got {value!r}")
+    return v
+
+
 def _rate_ratio(plant_rate_hz, rate_hz, what):
     r = plant_rate_hz / rate_hz
     k = int(round(r))
@@ -555,6 +577,28 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
         attitude_rate_hz = 100.0 if mode == "thesis" or kind == C.THESIS else 500.0
     if position_rate_hz is None:
         position_rate_hz = 100.0
+    plant_rate_hz = _check_number("plant_rate_hz", plant_rate_hz)
+    attitude_rate_hz = _check_number("attitude_rate_hz", attitude_rate_hz)
+    position_rate_hz = _check_number("position_rate_hz", position_rate_hz)
+    if quirks.mean_of_two_step_integration and attitude_rate_hz != position_rate_hz:
+        raise CopterlabError(
+            "the thesis quirk mean_of_two_step_integration integrates a whole position-loop "
+            "step with frozen inputs, so the attitude rate must equal the position rate "
+            f"(got {attitude_rate_hz} Hz and {position_rate_hz} Hz)")
+    # +inf switches a divergence check off explicitly; NaN would do so silently
+    divergence_distance_m = _check_number("divergence_distance_m", divergence_distance_m,
+                                          allow_inf=True)
+    if divergence_rate_rad_s is not None:
+        divergence_rate_rad_s = _check_number("divergence_rate_rad_s", divergence_rate_rad_s,
+                                              allow_inf=True)
+    settle_time_s = _check_number("settle_time_s", settle_time_s, strict=False)
+    if initial_rotor_speed_rad_s is not None:
+        initial_rotor_speed_rad_s = _check_number(
+            "initial_rotor_speed_rad_s", initial_rotor_speed_rad_s, strict=False)
+    if ground_z_m is not None and not math.isfinite(ground_z_m):
+        raise CopterlabError(f"ground_z_m must be finite, got {ground_z_m!r}")
+    if tilt_exit_rad is not None:
+        tilt_exit_rad = _check_number("tilt_exit_rad", tilt_exit_rad)
     pos_every = _rate_ratio(plant_rate_hz, position_rate_hz, "position loop")
     att_every = _rate_ratio(plant_rate_hz, attitude_rate_hz, "attitude loop")
     if pos_every % att_every:
@@ -562,9 +606,11 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
     dt = 1.0 / plant_rate_hz
     if duration_s is None:
         duration_s = trajectory.duration_s
-    if not duration_s > 0:
-        raise CopterlabError(f"duration_s must be > 0, got {duration_s!r}")
+    duration_s = _check_number("duration_s", duration_s)
     n_pos = int(round(duration_s * position_rate_hz))
+    if n_pos < 1:
+        raise CopterlabError(f"duration_s = {duration_s!r} s is shorter than one "
+                             f"position-loop period (1/{position_rate_hz:g} Hz)")
     n_steps = n_pos * pos_every
     t0 = trajectory.start_time_s
     ref = reference_table(trajectory, t0, pos_every * dt, n_pos + 1,
@@ -685,7 +731,9 @@ class FlightResult:
     max_tilt_rad : float
         Largest angle between b3 and vertical [rad].
     negative_speed_squared_clamps : int
-        Times a negative ω_d² was clamped to 0 (thesis quirk ``no_rotor_speed_limits``).
+        Rotor updates with a negative ω_d² (thesis quirk ``no_rotor_speed_limits``). The
+        name is historical: the signed ω_d² is applied, not clamped; ``rotor_speed``
+        shows those rotors as 0.
     saturation_events : int
         Attitude-loop updates in which allocation or a controller limit cut the command.
     steps : int
@@ -897,6 +945,15 @@ def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full"
     Returns
     -------
     FlightResult
+
+    Raises
+    ------
+    CopterlabError
+        Naming the argument: a rate, ``duration_s`` or ``tilt_exit_rad`` not finite and
+        > 0; a divergence limit NaN or ≤ 0 (+inf turns the check off); ``settle_time_s``
+        or ``initial_rotor_speed_rad_s`` not finite and ≥ 0; ``mean_of_two_step_integration``
+        with an attitude rate other than the position rate; a thesis-controller quirk with
+        the default controller.
     """
     from copterlab.flight.trajectory import thesis_square
     from copterlab.flight.vehicle import thesis_vehicle

@@ -171,6 +171,21 @@ _quat_multiply_nb = _nb(_quat_multiply_core)
 _euler_to_quat_nb = _nb(_euler_to_quat_core)
 _quat_rotate_nb = _nb(_quat_rotate_core)
 
+# Public names of the scalar njit cores, for other packages' njit kernels. They take and
+# return plain scalars (the matrices as a 9-tuple, row-major) and allocate nothing; the
+# ``nb_*`` kernels below wrap them into new arrays instead.
+nb_euler_to_matrix_tuple = _euler_to_matrix_nb
+"""(φ, θ, ψ) [rad] → R_eb as a row-major 9-tuple (no allocation)."""
+nb_matrix_to_euler_tuple = _matrix_to_euler_nb
+"""(R12, R22, R31, R32, R33) of R_eb → (φ, θ, ψ, cos φ) tuple (no allocation; ψ = 0 at
+gimbal lock)."""
+nb_euler_rates_to_body_tuple = _euler_rates_to_body_nb
+"""(φ, θ, φ̇, θ̇, ψ̇) → body rates (p, q, r) [rad/s] tuple (no allocation)."""
+nb_body_to_euler_rates_tuple = _body_to_euler_rates_nb
+"""(φ, θ, p, q, r) → Euler rates (φ̇, θ̇, ψ̇) [rad/s] tuple (no allocation; divides by cos φ)."""
+nb_quat_to_matrix_tuple = _quat_to_matrix_nb
+"""(w, x, y, z) → R_eb as a row-major 9-tuple (no allocation)."""
+
 
 # --------------------------------------------------------------------------- njit kernels
 
