@@ -154,6 +154,9 @@ def design(
     mass_model: Annotated[str, typer.Option(
         "--mass-model", help="program: m_af + 1.25·(m_b + n·(m_p+m_m+m_e)); eq3.19: the "
         "battery outside the 1.25 factor.")] = "program",
+    propeller_model: Annotated[str, typer.Option(
+        "--propeller-model", help="formula: the thesis propeller formula (Table 2); refit: "
+        "its constants refitted to the UIUC static tests.")] = "formula",
     out: Annotated[Path | None, typer.Option(
         "--out", help="Folder for plots (PNG) and tables (CSV).")] = None,
     parquet: Annotated[bool, typer.Option(
@@ -183,7 +186,7 @@ def design(
     progress = _Progress()
     try:
         from copterlab.catalog import load_catalog
-        from copterlab.design.options import DesignOptions
+        from copterlab.design.options import DesignOptions, propeller_constants_for
         from copterlab.design.search import search
 
         try:
@@ -200,7 +203,8 @@ def design(
             check_writable(json_path)
         if out is not None:
             check_writable(out, folder=True)
-        options = DesignOptions(mode=mode, mass_model=mass_model)
+        options = DesignOptions(mode=mode, mass_model=mass_model,
+                                propeller_constants=propeller_constants_for(propeller_model))
         cat = load_catalog(catalog)
         parquet_path = out / "feasible_sets.parquet" if (parquet and out is not None) else None
         result = search(cat, rotors=rotor_list, options=options, weights=weights,
@@ -215,7 +219,8 @@ def design(
                          if options.thesis_mode else
                          "(sets that cannot hover are rejected; --mode thesis reproduces "
                          "the thesis)")
-                      + f", mass model {options.mass_model}, weights of P "
+                      + f", mass model {options.mass_model}, propeller model "
+                      f"{propeller_model}, weights of P "
                       f"{','.join(f'{w:g}' for w in result.weights)}", highlight=False)
         if result.requirements:
             console.print("requirements: " + ", ".join(str(q) for q in result.requirements),

@@ -98,6 +98,9 @@ def evaluate(
     mass_model: Annotated[str, typer.Option(
         "--mass-model", help="program: m_af + 1.25·(m_b + n·(m_p+m_m+m_e)); eq3.19: the "
         "battery outside the 1.25 factor.")] = "program",
+    propeller_model: Annotated[str, typer.Option(
+        "--propeller-model", help="formula: the thesis propeller formula (Table 2); refit: "
+        "its constants refitted to the UIUC static tests.")] = "formula",
     altitude_m: Annotated[float, typer.Option("--altitude-m", help="Design altitude h \\[m].")
                           ] = 200.0,
     temperature_c: Annotated[float, typer.Option(
@@ -120,7 +123,7 @@ def evaluate(
 
     from copterlab.catalog import load_catalog
     from copterlab.design.evaluate import evaluate_build
-    from copterlab.design.options import DesignOptions
+    from copterlab.design.options import DesignOptions, propeller_constants_for
     from copterlab.errors import CopterlabError
     from copterlab.io import check_writable, write_json
 
@@ -132,14 +135,16 @@ def evaluate(
             check_writable(plots, folder=True)
         options = DesignOptions(mode=mode, mass_model=mass_model, altitude_m=altitude_m,
                                 temperature_c=temperature_c, min_charge_fraction=bmcf,
-                                other_current_a=other_current_a)
+                                other_current_a=other_current_a,
+                                propeller_constants=propeller_constants_for(propeller_model))
         cat = load_catalog(catalog)
         perf = evaluate_build(cat, battery=battery, esc=esc, motor=motor, propeller=propeller,
                               rotors=rotors, options=options)
         console.print(_component_table(cat, perf))
         console.print(_metric_table(perf))
         console.print(f"options: mode {options.mode}, mass model {options.mass_model}, "
-                      f"h = {options.altitude_m:g} m, T = {options.temperature_c:g} °C, "
+                      f"propeller model {propeller_model}, h = {options.altitude_m:g} m, "
+                      f"T = {options.temperature_c:g} °C, "
                       f"BMCF = {options.min_charge_fraction:g}, "
                       f"I_other = {options.other_current_a:g} A")
         if perf.feasible:

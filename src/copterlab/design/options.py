@@ -221,3 +221,26 @@ class DesignOptions:
     def thesis(cls, **overrides) -> DesignOptions:
         """Options of the thesis program (``mode="thesis"``), with optional overrides."""
         return cls(mode="thesis", **overrides)
+
+
+PROPELLER_MODELS = ("formula", "refit")
+"""Propeller coefficient models selectable by name: the thesis formula with Table 2's
+constants, or the same formula with the constants refitted to the UIUC static tests
+(docs/measured-data.md)."""
+
+
+def propeller_constants_for(model: str) -> PropellerConstants:
+    """The propeller constants of a named model (:data:`PROPELLER_MODELS`).
+
+    ``"formula"``: Table 2 (the thesis); ``"refit"``:
+    :data:`copterlab.measured.propeller_fit.UIUC_REFIT_CONSTANTS`.
+    """
+    if model == "formula":
+        return PropellerConstants()
+    if model == "refit":
+        from copterlab.measured.propeller_fit import UIUC_REFIT_CONSTANTS
+
+        return UIUC_REFIT_CONSTANTS
+    raise CopterlabError(
+        f"propeller model must be one of {', '.join(PROPELLER_MODELS)}, got {model!r}")
+
