@@ -245,7 +245,7 @@ def lag_factors(p, dt):
     return ah, ah * ah
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
     """Exact first-order lag of each rotor over one step with the command held:
     ω(τ) = ω_c + (ω_0 − ω_c)·e^(−τ/T_m) (``ah``, ``af`` from :func:`lag_factors`).
@@ -279,26 +279,7 @@ def _rk4_full(s, w_cmd, p, M, n, dt, ah, af):
     """RK4 step of the full model on scalars (the simulator's hot path): the rotor lag in
     closed form (:func:`_rotor_lag`), then :func:`_rk4_body` — the same scalar functions
     the batched kernel runs across vehicles."""
-    f0 = x0 = y0 = z0 = 0.0
-    fh = xh = yh = zh = 0.0
-    f1 = x1 = y1 = z1 = 0.0
-    frozen = p[P_FROZEN_ROTORS] != 0.0
-    for i in range(n):
-        w0 = s[N_BODY + i]
-        u0, uh, u1, w1 = _rotor_lag(w0, w0 if frozen else w_cmd[i], ah, af)
-        f0 += M[0, i] * u0
-        x0 += M[1, i] * u0
-        y0 += M[2, i] * u0
-        z0 += M[3, i] * u0
-        fh += M[0, i] * uh
-        xh += M[1, i] * uh
-        yh += M[2, i] * uh
-        zh += M[3, i] * uh
-        f1 += M[0, i] * u1
-        x1 += M[1, i] * u1
-        y1 += M[2, i] * u1
-        z1 += M[3, i] * u1
-        s[N_BODY + i] = w1
+    f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1 = _rotor_wrenches(s, w_cmd, p, M, n, ah, af)
     jx, jy, jz = p[P_JX], p[P_JY], p[P_JZ]
     (dpx, dpy, dpz, s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11],
      s[12]) = _rk4_body(s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12],
