@@ -113,6 +113,29 @@ def _drag_half_step(s, h, m, aero):
     s[5] = aero[A_WZ] + vaz * f
 
 
+@numba.njit(cache=True, inline="always")
+def _record_row(rec, row, t, s, ref_row, ib, ut, q, energy, tilt, w_av, pp, mem, n):
+    """Write one row of the mission time series (columns R_*)."""
+    rec[row, R_T] = t
+    for i in range(3):
+        rec[row, R_X + i] = s[i]
+        rec[row, R_XD + i] = ref_row[i]
+        rec[row, R_VX + i] = s[3 + i]
+    rec[row, R_IB] = ib
+    rec[row, R_UT] = ut
+    rec[row, R_Q] = q
+    rec[row, R_E] = energy
+    rec[row, R_TILT] = tilt
+    rec[row, R_WAV] = w_av
+    rec[row, R_MASS] = pp[F.P_MASS]
+    rec[row, R_FCMD] = mem[F.M_F_D]
+    rec[row, R_MHAT] = mem[F.M_MASS_HAT]
+    wm = 0.0
+    for i in range(n):
+        wm += s[F.N_BODY + i]
+    rec[row, R_WMEAN] = wm / n
+
+
 @numba.njit(cache=True)
 def mission_kernel(s, pp, Mp, cp, Mc, inv, ref, dt, n_steps, pos_every, att_every, e, aero,
                    rec, summary):
@@ -195,26 +218,9 @@ def mission_kernel(s, pp, Mp, cp, Mc, inv, ref, dt, n_steps, pos_every, att_ever
             summary[S_MAX_ERR] = max(summary[S_MAX_ERR], err)
             if k > release_step and k <= release_end_step:
                 summary[S_REL_MAX_DZ] = max(summary[S_REL_MAX_DZ], abs(ref[j, 2] - s[2]))
-            # record
-            rec[row, R_T] = t
-            for i in range(3):
-                rec[row, R_X + i] = s[i]
-                rec[row, R_XD + i] = ref[j, i]
-                rec[row, R_VX + i] = s[3 + i]
-            rec[row, R_IB] = ib
-            rec[row, R_UT] = ut
-            rec[row, R_Q] = q
-            rec[row, R_E] = energy
             c = 1.0 - 2.0 * (s[7] * s[7] + s[8] * s[8])
-            rec[row, R_TILT] = math.acos(min(max(c, -1.0), 1.0))
-            rec[row, R_WAV] = w_av
-            rec[row, R_MASS] = pp[F.P_MASS]
-            rec[row, R_FCMD] = mem[F.M_F_D]
-            rec[row, R_MHAT] = mem[F.M_MASS_HAT]
-            wm = 0.0
-            for i in range(n):
-                wm += s[F.N_BODY + i]
-            rec[row, R_WMEAN] = wm / n
+            _record_row(rec, row, t, s, ref[j], ib, ut, q, energy,
+                        math.acos(min(max(c, -1.0), 1.0)), w_av, pp, mem, n)
             row += 1
         if k % att_every == 0:
             w_av = available_speed(ut, e) if ut > 0.0 else 0.0
@@ -284,24 +290,8 @@ def mission_kernel(s, pp, Mp, cp, Mc, inv, ref, dt, n_steps, pos_every, att_ever
     summary[S_EXIT_Y] = s[1]
     summary[S_EXIT_Z] = s[2]
     # last row: the final state
-    rec[row, R_T] = summary[S_T_EXIT]
-    for i in range(3):
-        rec[row, R_X + i] = s[i]
-        rec[row, R_XD + i] = ref[min(steps // pos_every, ref.shape[0] - 1), i]
-        rec[row, R_VX + i] = s[3 + i]
-    rec[row, R_IB] = ib
-    rec[row, R_UT] = ut
-    rec[row, R_Q] = q
-    rec[row, R_E] = energy
-    rec[row, R_TILT] = 0.0
-    rec[row, R_WAV] = w_av
-    rec[row, R_MASS] = pp[F.P_MASS]
-    rec[row, R_FCMD] = mem[F.M_F_D]
-    rec[row, R_MHAT] = mem[F.M_MASS_HAT]
-    wm = 0.0
-    for i in range(n):
-        wm += s[F.N_BODY + i]
-    rec[row, R_WMEAN] = wm / n
+    _record_row(rec, row, summary[S_T_EXIT], s, ref[min(steps // pos_every, ref.shape[0] - 1)],
+                ib, ut, q, energy, 0.0, w_av, pp, mem, n)
     row += 1
     return status, steps, row
 
