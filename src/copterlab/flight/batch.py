@@ -154,6 +154,23 @@ def _wrench_add(w, m, u0, uh, u1):
             w[8] + m[0] * u1, w[9] + m[1] * u1, w[10] + m[2] * u1, w[11] + m[3] * u1)
 
 
+@numba.njit(cache=True, inline="always")
+def _lane_attitude_torque(T, i0, L):
+    """controllers.attitude_torque for lane ``i0`` of a tile (fields ``L`` apart)."""
+    return C.attitude_torque(
+        _quat_to_matrix(T[i0 + X_QW * L], T[i0 + X_QX * L], T[i0 + X_QY * L],
+                        T[i0 + X_QZ * L]),
+        (T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L]),
+        (T[i0 + (X_RD + 0) * L], T[i0 + (X_RD + 1) * L], T[i0 + (X_RD + 2) * L],
+         T[i0 + (X_RD + 3) * L], T[i0 + (X_RD + 4) * L], T[i0 + (X_RD + 5) * L],
+         T[i0 + (X_RD + 6) * L], T[i0 + (X_RD + 7) * L], T[i0 + (X_RD + 8) * L]),
+        (T[i0 + X_WDX * L], T[i0 + X_WDY * L], T[i0 + X_WDZ * L]),
+        (T[i0 + X_CJX * L], T[i0 + X_CJY * L], T[i0 + X_CJZ * L]),
+        (T[i0 + X_KPAX * L], T[i0 + X_KPAY * L], T[i0 + X_KPAZ * L]),
+        (T[i0 + X_KDAX * L], T[i0 + X_KDAY * L], T[i0 + X_KDAZ * L]),
+        T[i0 + X_TAUXY * L], T[i0 + X_TAUZ * L])
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_steps,
                pos_every, att_every, opt, S0, status, steps, summary):
@@ -238,20 +255,7 @@ def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_s
             if att_now and n == 4:  # the whole attitude update lane-wise (vectorised)
                 for b in range(L):
                     i0 = b
-                    tx, ty, tz = C.attitude_torque(
-                        _quat_to_matrix(T[i0 + X_QW * L], T[i0 + X_QX * L],
-                                        T[i0 + X_QY * L], T[i0 + X_QZ * L]),
-                        (T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L]),
-                        (T[i0 + (X_RD + 0) * L], T[i0 + (X_RD + 1) * L],
-                         T[i0 + (X_RD + 2) * L], T[i0 + (X_RD + 3) * L],
-                         T[i0 + (X_RD + 4) * L], T[i0 + (X_RD + 5) * L],
-                         T[i0 + (X_RD + 6) * L], T[i0 + (X_RD + 7) * L],
-                         T[i0 + (X_RD + 8) * L]),
-                        (T[i0 + X_WDX * L], T[i0 + X_WDY * L], T[i0 + X_WDZ * L]),
-                        (T[i0 + X_CJX * L], T[i0 + X_CJY * L], T[i0 + X_CJZ * L]),
-                        (T[i0 + X_KPAX * L], T[i0 + X_KPAY * L], T[i0 + X_KPAZ * L]),
-                        (T[i0 + X_KDAX * L], T[i0 + X_KDAY * L], T[i0 + X_KDAZ * L]),
-                        T[i0 + X_TAUXY * L], T[i0 + X_TAUZ * L])
+                    tx, ty, tz = _lane_attitude_torque(T, i0, L)
                     f = T[i0 + X_FD * L]
                     lo = T[i0 + X_USQLO * L]
                     hi = T[i0 + X_USQHI * L]
@@ -304,20 +308,7 @@ def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_s
             elif att_now:  # any rotor count: torque lane-wise, allocation per vehicle
                 for b in range(L):
                     i0 = b
-                    tx, ty, tz = C.attitude_torque(
-                        _quat_to_matrix(T[i0 + X_QW * L], T[i0 + X_QX * L],
-                                        T[i0 + X_QY * L], T[i0 + X_QZ * L]),
-                        (T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L]),
-                        (T[i0 + (X_RD + 0) * L], T[i0 + (X_RD + 1) * L],
-                         T[i0 + (X_RD + 2) * L], T[i0 + (X_RD + 3) * L],
-                         T[i0 + (X_RD + 4) * L], T[i0 + (X_RD + 5) * L],
-                         T[i0 + (X_RD + 6) * L], T[i0 + (X_RD + 7) * L],
-                         T[i0 + (X_RD + 8) * L]),
-                        (T[i0 + X_WDX * L], T[i0 + X_WDY * L], T[i0 + X_WDZ * L]),
-                        (T[i0 + X_CJX * L], T[i0 + X_CJY * L], T[i0 + X_CJZ * L]),
-                        (T[i0 + X_KPAX * L], T[i0 + X_KPAY * L], T[i0 + X_KPAZ * L]),
-                        (T[i0 + X_KDAX * L], T[i0 + X_KDAY * L], T[i0 + X_KDAZ * L]),
-                        T[i0 + X_TAUXY * L], T[i0 + X_TAUZ * L])
+                    tx, ty, tz = _lane_attitude_torque(T, i0, L)
                     T[i0 + X_TX * L] = tx
                     T[i0 + X_TY * L] = ty
                     T[i0 + X_TZ * L] = tz
