@@ -19,3 +19,11 @@ def shared_data_dir() -> Path:
     if not SHARED_DATA.is_dir():
         pytest.fail(f"shared data folder not found at {SHARED_DATA}")
     return SHARED_DATA
+
+
+@pytest.fixture(autouse=True)
+def fixed_terminal_width(monkeypatch):
+    """CLI output is checked at one terminal width (rich wraps at $COLUMNS, 80 when unset),
+    so that a long temporary path cannot wrap a phrase a test looks for. Tests that match
+    text around paths also collapse whitespace."""
+    monkeypatch.setenv("COLUMNS", "200")

@@ -83,7 +83,8 @@ def test_calibrate_then_bench(shared_data_dir, tmp_path):
                             "--plot", str(tmp_path / "cal.png"), "--json",
                             str(tmp_path / "cal.json")])
     assert r.exit_code == 0, r.output
-    assert "K_V under load" in r.output and "lines 1, 38" in r.output
+    text = " ".join(r.output.split())
+    assert "K_V under load" in text and "lines 1, 38" in text
     doc = json.loads((tmp_path / "cal.json").read_text())
     assert len(doc["points"]) == 38 and doc["excluded_lines"] == [1, 38]
     assert (tmp_path / "cal.png").stat().st_size > 10_000
