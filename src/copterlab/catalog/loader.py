@@ -1,7 +1,8 @@
 """Loading, validating and saving catalogs."""
 
+import dataclasses
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -30,6 +31,9 @@ class Catalog:
         The validated tables.
     source : str
         Where the catalog came from (folder or workbook path, or ``"<memory>"``).
+    measured_propellers : mapping of propeller id to MeasuredPropeller
+        Measured C_T(ω), C_M(ω) tables of some propellers, from the folder's
+        ``measured_propellers.csv`` (docs/measured-data.md); empty when there is none.
     """
 
     propellers: pd.DataFrame
@@ -37,6 +41,7 @@ class Catalog:
     escs: pd.DataFrame
     batteries: pd.DataFrame
     source: str
+    measured_propellers: Mapping = field(default_factory=dict)
 
     def table(self, name: str) -> pd.DataFrame:
         """The table called ``name`` (``"propellers"``, ``"motors"``, ``"escs"``,
@@ -147,7 +152,9 @@ def load_catalog(directory=None) -> Catalog:
         A folder with ``propellers``, ``motors``, ``escs`` and ``batteries`` tables (each
         ``.csv``, ``.xlsx`` or ``.parquet``) or one ``.xlsx`` workbook with a sheet per
         table. None: the built-in thesis catalog (43 propellers, 50 motors, 38 ESCs,
-        36 batteries).
+        36 batteries). A folder may also hold ``measured_propellers.csv``: measured
+        coefficient tables linked to its propellers by name (docs/measured-data.md),
+        loaded into :attr:`Catalog.measured_propellers`.
 
     Returns
     -------
@@ -158,8 +165,18 @@ def load_catalog(directory=None) -> Catalog:
     CatalogValidationError
         (a :class:`~copterlab.errors.CatalogError`) listing every problem, each naming the
         file, row (id, and line) and column.
+    MeasuredDataError
+        When ``measured_propellers.csv`` is malformed or does not match the propellers.
     """
-    return inspect_catalog(directory).to_catalog()
+    catalog = inspect_catalog(directory).to_catalog()
+    if directory is None or not Path(directory).is_dir():
+        return catalog
+    from copterlab.measured.measured_propeller import read_catalog_measured
+
+    measured = read_catalog_measured(directory, catalog.propellers)
+    if not measured:
+        return catalog
+    return dataclasses.replace(catalog, measured_propellers=measured)
 
 
 def catalog_from_tables(tables: Mapping[str, pd.DataFrame], source: str = "<memory>"

@@ -95,6 +95,10 @@ def _check_constants(name: str, constants) -> None:
                 f"design option {name}.{f.name} must be {rule}, got {value!r}")
 
 
+PROPELLER_COEFFICIENT_SOURCES = ("formula", "measured", "auto")
+"""Sources of the propeller coefficients (``DesignOptions.propeller_coefficients``)."""
+
+
 @dataclass(frozen=True)
 class DesignOptions:
     """Options of the propulsion design model (thesis chapter 3); validated on creation.
@@ -127,6 +131,13 @@ class DesignOptions:
     propeller_constants : PropellerConstants
         Blade-element constants of eqs 3.3-3.5 (Table 2). Each constant of the three
         constant sets must obey its sign rule (:data:`_RULES`, docs/design-model.md).
+        :func:`propeller_constants_for` gives the thesis's and the UIUC refit's.
+    propeller_coefficients : str
+        Where C_T and C_M come from (:data:`PROPELLER_COEFFICIENT_SOURCES`): ``"formula"``
+        (default) eqs 3.3-3.4 with ``propeller_constants`` for every propeller;
+        ``"measured"`` the catalog's measured C_T(ω), C_M(ω) table of every propeller (an
+        error for a propeller without one); ``"auto"`` the measured table where the
+        catalog has one, else the formula.
     airframe_constants : AirframeConstants
         Airframe geometry and the 1.25 mass factor (eqs 3.6-3.9, 3.19).
     drag_constants : BodyDragConstants
@@ -143,6 +154,7 @@ class DesignOptions:
     pitch_step_rad: float = 0.01
     esc_current_margin: float = 1.2
     propeller_constants: PropellerConstants = field(default_factory=PropellerConstants)
+    propeller_coefficients: str = "formula"
     airframe_constants: AirframeConstants = field(default_factory=AirframeConstants)
     drag_constants: BodyDragConstants = field(default_factory=BodyDragConstants)
 
@@ -183,6 +195,10 @@ class DesignOptions:
         _positive_finite("esc_current_margin", self.esc_current_margin)
         if not isinstance(self.propeller_constants, PropellerConstants):
             raise CopterlabError("design option propeller_constants must be PropellerConstants")
+        if self.propeller_coefficients not in PROPELLER_COEFFICIENT_SOURCES:
+            raise CopterlabError(
+                f"design option propeller_coefficients must be one of "
+                f"{', '.join(PROPELLER_COEFFICIENT_SOURCES)}, got {self.propeller_coefficients!r}")
         if not isinstance(self.airframe_constants, AirframeConstants):
             raise CopterlabError("design option airframe_constants must be AirframeConstants")
         if not isinstance(self.drag_constants, BodyDragConstants):

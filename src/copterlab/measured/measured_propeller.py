@@ -35,6 +35,7 @@ import numpy as np
 
 from copterlab.measured import MeasuredDataError
 from copterlab.physics import propeller as prop
+from copterlab.physics.coefficient_table import table_coefficient
 from copterlab.physics.constants import PropellerConstants
 from copterlab.units import INCH, RPM
 
@@ -515,33 +516,7 @@ def pack_coefficients(propellers, model: PropellerModelName = "auto",
     return PackedCoefficients(ids, count, speed, ct, cm, source)
 
 
-def packed_coefficient(speed_rad_s, table_speed, table_value, count):
-    """Linear interpolation in one packed row, clamped at the ends [-].
-
-    Parameters
-    ----------
-    speed_rad_s : float
-        ω [rad/s].
-    table_speed, table_value : 1-D arrays
-        One row of :attr:`PackedCoefficients.speed_rad_s` and of a coefficient array.
-    count : int
-        Valid points of the row.
-
-    Scalar loop code without numpy calls, so that it compiles under ``numba.njit``; equal
-    to ``np.interp(ω, table_speed[:count], table_value[:count])``.
-    """
-    if count <= 1 or speed_rad_s <= table_speed[0]:
-        return table_value[0]
-    last = count - 1
-    if speed_rad_s >= table_speed[last]:
-        return table_value[last]
-    lo = 0
-    hi = last
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if table_speed[mid] <= speed_rad_s:
-            lo = mid
-        else:
-            hi = mid
-    t = (speed_rad_s - table_speed[lo]) / (table_speed[hi] - table_speed[lo])
-    return table_value[lo] + t * (table_value[hi] - table_value[lo])
+packed_coefficient = table_coefficient
+"""Linear interpolation in one packed row, clamped at the ends [-]:
+:func:`copterlab.physics.coefficient_table.table_coefficient` (scalar code that compiles
+under ``numba.njit``; equal to ``np.interp(ω, table_speed[:count], table_value[:count])``)."""
