@@ -520,3 +520,29 @@ packed_coefficient = table_coefficient
 """Linear interpolation in one packed row, clamped at the ends [-]:
 :func:`copterlab.physics.coefficient_table.table_coefficient` (scalar code that compiles
 under ``numba.njit``; equal to ``np.interp(ω, table_speed[:count], table_value[:count])``)."""
+
+
+def design_coefficients(catalog, options, propeller_ids=None) -> PackedCoefficients:
+    """The propeller coefficients a design model uses, as packed tables.
+
+    The one place that turns ``DesignOptions.propeller_coefficients`` into coefficients
+    (evaluation, the search, the mission vehicle): ``"formula"`` gives every propeller the
+    constants of eqs 3.3-3.4 with ``options.propeller_constants``; ``"measured"`` the
+    catalog's measured table (error for a propeller without one); ``"auto"`` the measured
+    table where the catalog has one, else the formula.
+
+    Parameters
+    ----------
+    catalog : Catalog
+        Its ``measured_propellers`` are the measured tables.
+    options : DesignOptions
+    propeller_ids : sequence of int, optional
+        Propellers to pack, in this order (default: the whole table in id order).
+    """
+    table = catalog.propellers
+    if propeller_ids is not None:
+        table = table.loc[list(propeller_ids)]
+    model = {"formula": "formula", "measured": "measured",
+             "auto": "auto"}[options.propeller_coefficients]
+    return pack_coefficients(table, model, catalog.measured_propellers, "formula",
+                             options.propeller_constants)
