@@ -11,14 +11,16 @@ Two estimators with the same interface, ``update(sample, dt_s) -> AttitudeEstima
   quaternion and gyro bias, a 6-state error (body-frame attitude error δθ, bias error
   δb) with covariance P; the accelerometer (low-passed) is a measurement of g·R̂ᵀ·e3
   whose noise variance is inflated when |f| differs from g (the vehicle accelerates, so
-  f is not only gravity).
+  f is not only gravity). Without a heading aid its gain is restricted to the tilt (no
+  heading correction, no z-bias learning) and its bias learning pauses in manoeuvres.
 
 Frames and conventions are those of :mod:`copterlab.physics.rotation`: the quaternion
 [w, x, y, z] represents R_eb (body → z-up Earth), Euler angles are ZXY [roll, pitch,
 yaw]. The estimators use its njit kernels (``nb_quat_integrate``, ``nb_quat_to_matrix``,
 ``nb_quat_to_euler_zxy``, ``nb_euler_zxy_to_quat``), so that one update costs a few
 microseconds (the onboard loop runs at 250-500 Hz and SITL must run much faster than real
-time). Yaw is not observable from gravity: it is the integrated gyro and drifts.
+time). Yaw is not observable from gravity: it is the integrated gyro and drifts, and
+neither estimator lets the accelerometer change it.
 
 A caution about multirotors: in flight without rotor drag the accelerometer measures
 only thrust, f_b ≈ (0, 0, T/m), whatever the tilt. Any accelerometer-aided tilt
@@ -74,9 +76,13 @@ class AttitudeEstimate:
         Weight given to the accelerometer in this update, 0-1 [-] (complementary filter:
         the gain factor; EKF: σ_nominal² / σ_used²).
     tilt_std_rad : float
-        EKF: 1-σ of the attitude error about the body x and y axes, √((P_xx + P_yy)/2)
-        [rad] (equal to the roll/pitch error when level; when tilted it includes part of
-        the yaw uncertainty); complementary filter: 0.0 (it carries no covariance).
+        EKF: 1-σ of the tilt error, the attitude error about the two axes normal to the
+        estimated up direction v̂, √(½·(tr P_θθ − v̂ᵀ·P_θθ·v̂)) [rad] (level: √((P_xx +
+        P_yy)/2); the heading uncertainty, which grows without a heading aid, is left
+        out); complementary filter: 0.0 (it carries no covariance).
+    bias_learning : bool
+        Whether this update corrected the gyro-bias estimate (EKF: accelerometer used
+        and no manoeuvre inhibit; complementary filter: bias integral on and trust > 0).
     """
 
     time_s: float
@@ -88,6 +94,7 @@ class AttitudeEstimate:
     gyro_bias_rad_s: tuple[float, float, float]
     accel_trust: float
     tilt_std_rad: float = 0.0
+    bias_learning: bool = False
 
 
 # ----------------------------------------------------------------------------- kernels
@@ -184,10 +191,19 @@ def _inv3(S, out):
 
 @numba.njit(cache=True)
 def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_density,
-              accel_var_density, adapt_band, g, saturated, bias_limit, lpf_hz, out):
+              accel_var_density, adapt_band, g, saturated, bias_limit, lpf_hz,
+              tilt_only, bias_rate_limit, bias_accel_limit, out):
     """Multiplicative EKF step, in place on q (4,), bias (3,), P (6, 6) and the filtered
-    accelerometer af (3,); writes out (8,) = roll, pitch, yaw, ωx, ωy, ωz
-    (bias-corrected), accel trust, tilt σ."""
+    accelerometer af (3,); writes out (9,) = roll, pitch, yaw, ωx, ωy, ωz
+    (bias-corrected), accel trust, tilt σ, 1.0 if the bias was learning else 0.0.
+
+    ``tilt_only``: the accelerometer's gain is restricted to what gravity observes
+    without a heading aid: the attitude correction loses its component along the
+    predicted up direction v̂ (no heading change) and the body-z bias is not a state
+    (no random walk added: its row and column of P stay zero, hence its gain).
+    ``bias_rate_limit`` [rad/s], ``bias_accel_limit`` [m/s²]: the bias rows are zero
+    while |ω| or the low-passed ||f| − g| exceeds them (manoeuvre). The Joseph form
+    keeps P the covariance of the filter actually run for any such gain."""
     w = np.empty(3)
     for i in range(3):
         w[i] = gyro[i] - bias[i]
@@ -223,6 +239,7 @@ def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_densit
         _mm(T, F.T, P)
         for i in range(3):
             P[i, i] += gyro_var_density * dt
+        for i in range(2 if tilt_only else 3):  # tilt_only: the z bias is not a state
             P[3 + i, 3 + i] += bias_var_density * dt
     # --- update with the (low-passed) accelerometer: z = f_b, h = g·v̂, H = [g·[v̂×], 0]
     if not saturated:
@@ -230,6 +247,7 @@ def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_densit
     ax, ay, az = af[0], af[1], af[2]
     an = math.sqrt(ax * ax + ay * ay + az * az)
     trust = 0.0
+    learning = 0.0
     if not saturated and an > 0.0 and dt > 0.0:
         R = nb_quat_to_matrix(q)
         vx, vy, vz = R[2, 0], R[2, 1], R[2, 2]
@@ -252,6 +270,21 @@ def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_densit
         _inv3(S, Si)
         K = np.empty((6, 3))
         _mm(PHt, Si, K)
+        if tilt_only:  # no heading correction: remove the v̂ component of the δθ rows
+            for k in range(3):
+                d = vx * K[0, k] + vy * K[1, k] + vz * K[2, k]  # v̂·K[:3, k]
+                K[0, k] -= d * vx
+                K[1, k] -= d * vy
+                K[2, k] -= d * vz
+        wn = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+        if wn > bias_rate_limit or abs(an - g) > bias_accel_limit:
+            learning = 0.0
+            for k in range(3):
+                K[3, k] = 0.0
+                K[4, k] = 0.0
+                K[5, k] = 0.0
+        else:
+            learning = 1.0
         dx = np.zeros(6)
         for i in range(6):
             for k in range(3):
@@ -289,7 +322,16 @@ def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_densit
     out[0], out[1], out[2] = e[0], e[1], e[2]
     out[3], out[4], out[5] = w[0], w[1], w[2]
     out[6] = trust
-    out[7] = math.sqrt(max(0.0, 0.5 * (P[0, 0] + P[1, 1])))
+    # tilt σ: the attitude error in the plane normal to the up direction v̂ (the heading
+    # part v̂ᵀ·P_θθ·v̂ is left out), ½·(tr P_θθ − v̂ᵀ·P_θθ·v̂)
+    R = nb_quat_to_matrix(q)
+    vx, vy, vz = R[2, 0], R[2, 1], R[2, 2]
+    pv = 0.0
+    for i, ui in enumerate((vx, vy, vz)):
+        for j, uj in enumerate((vx, vy, vz)):
+            pv += ui * P[i, j] * uj
+    out[7] = math.sqrt(max(0.0, 0.5 * (P[0, 0] + P[1, 1] + P[2, 2] - pv)))
+    out[8] = learning
 
 
 # ----------------------------------------------------------------------------- classes
@@ -361,11 +403,12 @@ class _Base:
         b = self._bias
         return (float(b[0]), float(b[1]), float(b[2]))
 
-    def _estimate(self, t: float, out, tilt_std: float) -> AttitudeEstimate:
+    def _estimate(self, t: float, out, tilt_std: float, bias_learning: bool
+                  ) -> AttitudeEstimate:
         o = out.tolist()
         return AttitudeEstimate(t, o[0], o[1], o[2], tuple(self._q.tolist()),
                                 (o[3], o[4], o[5]), tuple(self._bias.tolist()), o[6],
-                                tilt_std)
+                                tilt_std, bias_learning)
 
 
 class ComplementaryFilter(_Base):
@@ -435,7 +478,8 @@ class ComplementaryFilter(_Base):
         _cf_step(self._q, self._bias, self._af, sample.gyro_rad_s, sample.accel_mps2, dt,
                  self.kp, self.ki, self.gravity, self.accel_trust_band_mps2,
                  self.bias_limit_rad_s, bool(sample.saturated), self.accel_lpf_hz, self._out)
-        return self._estimate(sample.time_s, self._out, 0.0)
+        return self._estimate(sample.time_s, self._out, 0.0,
+                              self.ki > 0.0 and self._out[6] > 0.0)
 
 
 class AttitudeEKF(_Base):
@@ -444,6 +488,26 @@ class AttitudeEKF(_Base):
     The error state is x = [δθ (3, body frame), δb (3)] with q_true = q̂ ⊗ exp(½·δθ) and
     b_true = b̂ + δb; the gyro white noise and a bias random walk drive it, the
     accelerometer measures g·R̂ᵀ·e3 + [g·v̂×]·δθ.
+
+    Without a magnetometer or GPS heading, gravity observes the tilt and the x/y bias
+    (at rest, level); the heading and the body-z bias are seen only through cross
+    terms that appear when the vehicle is tilted, where the manoeuvre residuals
+    (thrust-only specific force, the low-pass lag) are as large as the signal. The
+    full Kalman gain then learns a spurious z bias and turns the yaw (degrees on a
+    SITL square, tens of degrees in the 20° chip manoeuvre, docs/onboard-sensors.md).
+    By default (``tilt_only``) the gain is therefore restricted: the attitude
+    correction is projected onto the plane normal to the predicted up direction v̂
+    (the accelerometer never rotates the heading, as in the complementary filter) and
+    the body-z bias is not a state (held at its initial, calibrated value; its row and
+    column of P stay zero, so its gain is zero). The Joseph-form update keeps P the
+    covariance of the filter actually run for such a gain. Keeping the z bias as a
+    consider state with its 0.05 °/s prior instead made the heading variance grow to
+    ~15° in 300 s, which leaked into the tilt (5° RMS in a long manoeuvre).
+    Optionally the bias rows are also zero while |ω| > ``bias_learning_rate_limit_rad_s``
+    or ||f| − g| > ``bias_learning_accel_limit_mps2`` (f low-passed), as PX4 EKF2 gates
+    its IMU (accelerometer) bias learning on the same two quantities (EKF2_ABL_GYRLIM,
+    EKF2_ABL_ACCLIM). Off by default: it keeps the x/y bias clean in manoeuvres but, as
+    P_bb grows while learning pauses, costs tilt accuracy in long ones.
 
     Parameters
     ----------
@@ -478,8 +542,20 @@ class AttitudeEKF(_Base):
         reset) leaks it into roll/pitch, the filter then trusts the accelerometer too
         much and the tilt error of a 20° manoeuvre grows from 1° to 3°.
     initial_bias_std_rad_s : float
-        1-σ of the initial bias error about z (and about x/y if ``initial_tilt_std_rad``
-        is given) [rad/s].
+        1-σ of the initial bias error about z (unused with ``tilt_only``: the z bias is
+        then not a state), and about x/y if ``initial_tilt_std_rad`` is given [rad/s].
+    tilt_only : bool
+        Restrict the accelerometer's gain to the tilt and the x/y bias (default True;
+        see above). False: the plain EKF gain (heading and z bias corrected through the
+        cross terms), the behaviour before this option.
+    bias_learning_rate_limit_rad_s : float
+        Bias learning pauses while the bias-corrected |ω| exceeds this [rad/s] (default
+        ``math.inf``: never; 0.1 rad/s = 5.7 °/s is above the hover wander and below the
+        rates of a manoeuvre, 20-40 °/s in the chip manoeuvre).
+    bias_learning_accel_limit_mps2 : float
+        Bias learning pauses while the low-passed ||f| − g| exceeds this [m/s²] (default
+        ``math.inf``: never; 0.3 = ``accel_adapt_band_mps2`` means the measurement
+        variance has at least doubled).
     gravity, bias_limit_rad_s, initial_quaternion, initial_gyro_bias_rad_s
         As for :class:`ComplementaryFilter`.
     """
@@ -492,6 +568,9 @@ class AttitudeEKF(_Base):
                  initial_tilt_std_rad: float | None = None,
                  initial_yaw_std_rad: float = 0.01 * DEG,
                  initial_bias_std_rad_s: float = 0.05 * DEG,
+                 tilt_only: bool = True,
+                 bias_learning_rate_limit_rad_s: float = math.inf,
+                 bias_learning_accel_limit_mps2: float = math.inf,
                  gravity: float = GRAVITY, bias_limit_rad_s: float = 20.0 * DEG,
                  initial_quaternion: Sequence[float] | None = None,
                  initial_gyro_bias_rad_s: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
@@ -505,6 +584,10 @@ class AttitudeEKF(_Base):
                 raise EstimatorError(f"{name} must be finite and > 0, got {v!r}")
         if not gyro_bias_walk_rad_s2_rthz >= 0.0:
             raise EstimatorError("gyro_bias_walk_rad_s2_rthz must be >= 0")
+        for name, v in (("bias_learning_rate_limit_rad_s", bias_learning_rate_limit_rad_s),
+                        ("bias_learning_accel_limit_mps2", bias_learning_accel_limit_mps2)):
+            if not v > 0.0:  # math.inf allowed (never pause), NaN rejected
+                raise EstimatorError(f"{name} must be > 0 (math.inf: no limit), got {v!r}")
         self.gyro_var_density = float(gyro_noise_density_rad_s_rthz) ** 2
         self.bias_var_density = float(gyro_bias_walk_rad_s2_rthz) ** 2
         self.accel_var_density = float(accel_noise_density_mps2_rthz) ** 2
@@ -518,9 +601,14 @@ class AttitudeEKF(_Base):
                 P0[3 + axis, 3 + axis] = Pa[1, 1]
         else:
             P0[0, 0] = P0[1, 1] = float(initial_tilt_std_rad) ** 2
+        self.tilt_only = bool(tilt_only)
+        if self.tilt_only:
+            P0[5, 5] = 0.0  # the body-z bias is held at its initial (calibrated) value
         self._P0 = P0
         self.P = self._P0.copy()
-        self._out = np.zeros(8)
+        self.bias_learning_rate_limit_rad_s = float(bias_learning_rate_limit_rad_s)
+        self.bias_learning_accel_limit_mps2 = float(bias_learning_accel_limit_mps2)
+        self._out = np.zeros(9)
         super().__init__(gravity, bias_limit_rad_s, accel_lpf_hz, initial_quaternion,
                          initial_gyro_bias_rad_s)
 
@@ -557,5 +645,7 @@ class AttitudeEKF(_Base):
                   sample.accel_mps2, dt, self.gyro_var_density, self.bias_var_density,
                   self.accel_var_density, self.accel_adapt_band_mps2, self.gravity,
                   bool(sample.saturated), self.bias_limit_rad_s, self.accel_lpf_hz,
-                  self._out)
-        return self._estimate(sample.time_s, self._out, float(self._out[7]))
+                  self.tilt_only, self.bias_learning_rate_limit_rad_s,
+                  self.bias_learning_accel_limit_mps2, self._out)
+        return self._estimate(sample.time_s, self._out, float(self._out[7]),
+                              bool(self._out[8] > 0.0))

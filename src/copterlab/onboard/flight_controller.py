@@ -331,11 +331,10 @@ class FlightControllerConfig:
         Samples averaged at rest for the gyro bias and accelerometer offset (appendix H:
         2000), one per tick, with the vehicle standing level.
     estimator : {"complementary", "ekf"}
-        Attitude estimator. The complementary filter is the default: in SITL the EKF
-        learns a spurious z gyro bias while the vehicle flies tilted and accelerating
-        (0.2-0.4 °/s on the square) and its yaw drifts by degrees, which turns into
-        cross-track error; the complementary filter's yaw stays within 0.1°
-        (docs/sitl.md).
+        Attitude estimator. The complementary filter is the default; the EKF (with its
+        tilt-only gain, no heading correction and no z-bias learning without a heading
+        aid) matches it on the SITL square: yaw at the end 0.02° against 0.03°, tracking
+        within 3 mm (docs/sitl.md).
     accel_compensation : bool
         Subtract the navigation filter's acceleration, rotated into the body frame, from
         the accelerometer before the attitude update, so that the estimator sees gravity
