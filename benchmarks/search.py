@@ -10,6 +10,10 @@ about 0.01 s on the thesis catalog).
 counts (thesis parts resampled with ±25 % log-normal jitter, so physically plausible), run
 once; reports time, counts and the peak resident memory of the process.
 
+``--catalog DIR --propeller-coefficients auto``: any catalog folder, e.g. one with measured
+propeller tables (``measured_propellers.csv``); table propellers take the exact table roots
+and the linear θ scan, so expect them to cost far more per set than the formula's.
+
 ``--json`` prints one JSON object ``{"sets", "seconds", "sets_per_second", ...}``.
 ``thread_cpu_seconds`` is the CPU time of the calling thread only: with ``--threads 2`` it
 leaves out the second thread's work, so compare it between single-threaded runs only.
@@ -73,11 +77,15 @@ def main(argv=None) -> int:
     parser.add_argument("--synthetic-sets", type=float, default=0.0,
                         help="run once on a synthetic catalog of about this many sets")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--catalog", default=None, help="catalog folder (default: thesis)")
+    parser.add_argument("--propeller-coefficients", default="formula",
+                        choices=("formula", "measured", "auto"))
     parser.add_argument("--threads", type=int, default=1, choices=(1, 2),
                         help="2: the bonus two-thread mode (the target is single-threaded)")
     args = parser.parse_args(argv)
     rotors = [int(t) for t in args.rotors.split(",")]
-    options = DesignOptions(mode=args.mode)
+    options = DesignOptions(mode=args.mode,
+                            propeller_coefficients=args.propeller_coefficients)
 
     if args.synthetic_sets:
         catalog = synthetic_catalog(args.synthetic_sets, len(rotors), args.seed)
@@ -98,7 +106,7 @@ def main(argv=None) -> int:
             "load_average_1min": os.getloadavg()[0],
         }
     else:
-        catalog = load_catalog()
+        catalog = load_catalog(args.catalog)
         search(catalog, rotors=rotors, options=options, pareto=None,
                threads=args.threads)  # warm: JIT, caches
         best_wall, best_cpu = math.inf, math.inf
@@ -110,7 +118,9 @@ def main(argv=None) -> int:
             best_cpu = min(best_cpu, time.thread_time() - cpu)
         sets = sum(r.evaluated_sets for r in result.rotors.values())
         out = {
-            "catalog": "thesis", "rotors": rotors, "mode": args.mode, "sets": sets,
+            "catalog": args.catalog or "thesis", "rotors": rotors, "mode": args.mode,
+            "propeller_coefficients": args.propeller_coefficients,
+            "coefficient_sources": result.coefficient_sources, "sets": sets,
             "seconds": best_wall, "sets_per_second": sets / best_wall,
             "thread_cpu_seconds": best_cpu, "repeats": args.repeats, "threads": args.threads,
             "pareto_front": False,

@@ -1,6 +1,7 @@
 """Loading, validating and saving catalogs."""
 
 import dataclasses
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -81,12 +82,21 @@ class CatalogInspection:
     tables : dict of str to ValidatedTable
         The tables that could be found and read (valid rows, rows read, problems).
     problems : tuple of CatalogProblem
-        Every problem: missing or duplicated table files first, then table by table.
+        Every problem: missing or duplicated table files first, then table by table, then
+        the problem of ``measured_propellers.csv`` (its reader stops at the first one).
+    measured_propellers : mapping of propeller id to MeasuredPropeller
+        The measured coefficient tables of a folder's ``measured_propellers.csv`` (empty
+        when there is none or it has a problem).
+    measured_error : Exception or None
+        The error reading ``measured_propellers.csv`` raised (a ``MeasuredDataError``),
+        also listed in ``problems``.
     """
 
     source: str
     tables: dict[str, ValidatedTable]
     problems: tuple[CatalogProblem, ...]
+    measured_propellers: Mapping = field(default_factory=dict)
+    measured_error: Exception | None = None
 
     @property
     def ok(self) -> bool:
@@ -104,7 +114,7 @@ class CatalogInspection:
         if self.problems:
             raise CatalogValidationError(self.source, self.problems)
         return Catalog(**{name: self.tables[name].frame for name in TABLES},
-                       source=self.source)
+                       source=self.source, measured_propellers=dict(self.measured_propellers))
 
 
 def thesis_catalog_dir() -> Path:
@@ -129,7 +139,34 @@ def inspect_catalog(directory=None) -> CatalogInspection:
         checked = validate_table(read_table(source))
         tables[source.name] = checked
         problems.extend(checked.problems)
-    return CatalogInspection(str(path), tables, tuple(problems))
+    measured: Mapping = {}
+    error = None
+    if directory is not None and path.is_dir() and "propellers" in tables:
+        from copterlab.measured import MeasuredDataError
+        from copterlab.measured.measured_propeller import read_catalog_measured
+
+        try:
+            measured = read_catalog_measured(path, tables["propellers"].frame)
+        except MeasuredDataError as e:
+            error = e
+            problems.append(_measured_problem(path, e))
+    return CatalogInspection(str(path), tables, tuple(problems), measured, error)
+
+
+def _measured_problem(folder: Path, error: Exception) -> CatalogProblem:
+    """A problem of ``measured_propellers.csv`` as a :class:`CatalogProblem` (file, line and
+    column taken from the reader's message where it names them)."""
+    from copterlab.measured.measured_propeller import MEASURED_FILE
+
+    text = str(error)
+    prefix = str(folder / MEASURED_FILE)
+    if text.startswith(prefix):
+        text = text[len(prefix):]
+    match = re.match(r"(?:, line (\d+))?(?:, column ([^:]+))?: (.*)", text, re.S)
+    if match is None:
+        return CatalogProblem(MEASURED_FILE, None, None, None, str(error))
+    line, column, message = match.groups()
+    return CatalogProblem(MEASURED_FILE, None, int(line) if line else None, column, message)
 
 
 def validate_catalog(directory=None) -> list[CatalogProblem]:
@@ -168,15 +205,10 @@ def load_catalog(directory=None) -> Catalog:
     MeasuredDataError
         When ``measured_propellers.csv`` is malformed or does not match the propellers.
     """
-    catalog = inspect_catalog(directory).to_catalog()
-    if directory is None or not Path(directory).is_dir():
-        return catalog
-    from copterlab.measured.measured_propeller import read_catalog_measured
-
-    measured = read_catalog_measured(directory, catalog.propellers)
-    if not measured:
-        return catalog
-    return dataclasses.replace(catalog, measured_propellers=measured)
+    inspection = inspect_catalog(directory)
+    if inspection.measured_error is not None and len(inspection.problems) == 1:
+        raise inspection.measured_error  # the component tables are fine
+    return inspection.to_catalog()
 
 
 def catalog_from_tables(tables: Mapping[str, pd.DataFrame], source: str = "<memory>"
@@ -217,6 +249,11 @@ def save_catalog(catalog: Catalog, path, format: str = "csv") -> Path:
         the workbook file for ``"workbook"`` (one ``.xlsx`` with a sheet per table).
     format : {"csv", "xlsx", "parquet", "workbook"}
 
+    The measured coefficient tables (:attr:`Catalog.measured_propellers`) go to
+    ``measured_propellers.csv`` of the folder (any folder format), each under the name of
+    its catalog propeller so that :func:`load_catalog` links it back; a workbook cannot
+    hold them.
+
     Returns
     -------
     Path
@@ -225,15 +262,23 @@ def save_catalog(catalog: Catalog, path, format: str = "csv") -> Path:
     Raises
     ------
     CatalogError
-        For an unknown format, or a folder that already holds a table in another format
-        (the result would not load).
+        For an unknown format, a folder that already holds a table in another format
+        (the result would not load), measured tables with the workbook format or for a
+        propeller without a name, or a folder holding a ``measured_propellers.csv`` that
+        the catalog has no tables for (it would link stale tables on loading).
     CopterlabError
         When the folder or a file cannot be written.
     """
+    from copterlab.measured.measured_propeller import MEASURED_FILE
+
     path = Path(path)
+    measured = _named_measured(catalog)
     if format == "workbook":
         if path.suffix.lower() != ".xlsx":
             raise CatalogError(f"{path}: a workbook must end in .xlsx")
+        if measured:
+            raise CatalogError(f"{path}: a workbook cannot hold the measured propeller "
+                               f"tables of {len(measured)} propeller(s); save to a folder")
 
         def write_workbook(tmp: Path) -> None:
             with pd.ExcelWriter(tmp, engine="openpyxl") as writer:
@@ -254,6 +299,9 @@ def save_catalog(catalog: Catalog, path, format: str = "csv") -> Path:
             if other != suffix and clash.exists():
                 raise CatalogError(f"{clash}: already there; a folder holds each table in "
                                    "one format only")
+    if not measured and (path / MEASURED_FILE).exists():
+        raise CatalogError(f"{path / MEASURED_FILE}: already there, but the catalog has no "
+                           "measured propeller tables; remove it or save elsewhere")
     for name in TABLES:
         frame = catalog.table(name).reset_index()
         writer = {
@@ -263,4 +311,23 @@ def save_catalog(catalog: Catalog, path, format: str = "csv") -> Path:
             ".parquet": lambda tmp, f=frame: f.to_parquet(tmp, index=False),
         }[suffix]
         write_file(path / f"{name}{suffix}", writer)
+    if measured:
+        from copterlab.measured.measured_propeller import write_measured_propellers
+
+        write_measured_propellers(path / MEASURED_FILE, measured)
     return path
+
+
+def _named_measured(catalog: Catalog) -> list:
+    """The catalog's measured tables in id order, each named as its propeller row (the
+    link :func:`load_catalog` follows)."""
+    out = []
+    for pid in sorted(catalog.measured_propellers):
+        table = catalog.propellers
+        name = table.at[pid, "name"] if ("name" in table.columns and pid in table.index) \
+            else None
+        if not (isinstance(name, str) and name.strip()):
+            raise CatalogError(f"propellers table, id {pid}: has a measured coefficient table "
+                               "but no name to link it by; give the propeller a name")
+        out.append(dataclasses.replace(catalog.measured_propellers[pid], name=name.strip()))
+    return out

@@ -31,6 +31,7 @@ def catalog(
         typer.echo(str(e), err=True)
         raise typer.Exit(2) from None
     _print_tables(inspection, notes)
+    _print_measured(inspection)
     problems = inspection.problems
     if problems:
         typer.echo(f"\n{len(problems)} problem{'s' if len(problems) != 1 else ''} in "
@@ -89,6 +90,25 @@ def _print_tables(inspection, notes: bool) -> None:
         console.print()
 
 
+def _print_measured(inspection) -> None:
+    """The measured propeller tables of the folder (``measured_propellers.csv``)."""
+    from copterlab.measured.measured_propeller import MEASURED_FILE
+    from copterlab.units import RPM
+
+    tables = inspection.measured_propellers
+    if not tables:
+        if inspection.measured_error is None:
+            typer.echo(f"measured propeller tables: none ({MEASURED_FILE} not found)")
+        return
+    typer.echo(f"measured propeller tables ({MEASURED_FILE}): {len(tables)}")
+    for pid in sorted(tables):
+        m = tables[pid]
+        typer.echo(f"  propeller id {pid} {m.name!r}: {m.speed_rad_s.size} points, "
+                   f"{m.speed_rad_s[0] / RPM:,.0f}-{m.speed_rad_s[-1] / RPM:,.0f} rpm, "
+                   f"C_T {m.thrust_coeff.min():.4g}-{m.thrust_coeff.max():.4g}, "
+                   f"C_M {m.torque_coeff.min():.4g}-{m.torque_coeff.max():.4g}")
+
+
 _LABELS = {
     "diameter_m": "D [m]", "pitch_m": "H [m]", "blades": "B", "mass_kg": "mass [kg]",
     "cost_usd": "cost [USD]", "kv_rpm_per_v": "KV [rpm/V]", "max_current_a": "I max [A]",
@@ -119,6 +139,7 @@ def _write_json(path: Path, inspection) -> None:
         "ok": inspection.ok,
         "rows_read": inspection.rows_read,
         "valid_rows": {name: len(t.frame) for name, t in inspection.tables.items()},
+        "measured_propellers": sorted(int(pid) for pid in inspection.measured_propellers),
         "problem_count": len(inspection.problems),
         "problems": [p.to_dict() for p in inspection.problems],
     })

@@ -11,6 +11,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.cli.evaluate import FALLBACK_HELP, PROPELLER_MODEL_HELP, propeller_model_summary
 
 _OBJECTIVE_LABELS = {
     "max_hover_endurance": "max hover endurance",
@@ -155,8 +156,8 @@ def design(
         "--mass-model", help="program: m_af + 1.25·(m_b + n·(m_p+m_m+m_e)); eq3.19: the "
         "battery outside the 1.25 factor.")] = "program",
     propeller_model: Annotated[str, typer.Option(
-        "--propeller-model", help="formula: the thesis propeller formula (Table 2); refit: "
-        "its constants refitted to the UIUC static tests.")] = "formula",
+        "--propeller-model", help=PROPELLER_MODEL_HELP)] = "formula",
+    fallback: Annotated[str | None, typer.Option("--fallback", help=FALLBACK_HELP)] = None,
     out: Annotated[Path | None, typer.Option(
         "--out", help="Folder for plots (PNG) and tables (CSV).")] = None,
     parquet: Annotated[bool, typer.Option(
@@ -167,7 +168,7 @@ def design(
     theta_search: Annotated[str, typer.Option(
         "--theta-search", help="fast (bisection on the unimodal distance curve, verified "
         "exact on the thesis catalog; use scan to check another catalog) or scan (reference "
-        "linear scan).")
+        "linear scan). Propellers with measured tables always take the scan.")
     ] = "fast",
     threads: Annotated[int, typer.Option(
         "--threads", help="1, or 2 to run the next chunk on a second thread (same results).")
@@ -186,7 +187,7 @@ def design(
     progress = _Progress()
     try:
         from copterlab.catalog import load_catalog
-        from copterlab.design.options import DesignOptions, propeller_constants_for
+        from copterlab.design.options import DesignOptions, propeller_model_options
         from copterlab.design.search import search
 
         try:
@@ -204,7 +205,7 @@ def design(
         if out is not None:
             check_writable(out, folder=True)
         options = DesignOptions(mode=mode, mass_model=mass_model,
-                                propeller_constants=propeller_constants_for(propeller_model))
+                                **propeller_model_options(propeller_model, fallback))
         cat = load_catalog(catalog)
         parquet_path = out / "feasible_sets.parquet" if (parquet and out is not None) else None
         result = search(cat, rotors=rotor_list, options=options, weights=weights,
@@ -222,6 +223,8 @@ def design(
                       + f", mass model {options.mass_model}, propeller model "
                       f"{propeller_model}, weights of P "
                       f"{','.join(f'{w:g}' for w in result.weights)}", highlight=False)
+        console.print(propeller_model_summary(propeller_model, fallback,
+                                              result.coefficient_sources), highlight=False)
         if result.requirements:
             console.print("requirements: " + ", ".join(str(q) for q in result.requirements),
                           highlight=False)

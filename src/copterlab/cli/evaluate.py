@@ -10,6 +10,27 @@ from copterlab.cli import app
 PAYLOAD_PNG = "endurance_vs_payload.png"
 BATTERIES_PNG = "endurance_vs_batteries.png"
 
+PROPELLER_MODEL_HELP = (
+    "formula: the thesis propeller formula (Table 2); refit: its constants refitted to the "
+    "UIUC static tests; measured: the catalog's measured C_T(ω), C_M(ω) tables "
+    "(measured_propellers.csv; an error for a propeller without one); auto: measured where "
+    "a table exists, else the --fallback.")
+FALLBACK_HELP = "Model of --propeller-model auto for propellers without a table: formula " \
+    "(default) or refit."
+
+
+def propeller_model_summary(model: str, fallback: str | None, sources) -> str:
+    """``propeller model auto (fallback formula): measured tables for 3 of 46 propellers``.
+
+    ``sources`` maps each coefficient source (``formula``, ``refit``, ``measured``) to its
+    number of propellers."""
+    total = sum(sources.values())
+    text = f"propeller model {model}"
+    if model == "auto":
+        text += f" (fallback {fallback or 'formula'})"
+    return text + f": measured tables for {sources.get('measured', 0)} of {total} propeller" \
+        + ("s" if total != 1 else "")
+
 
 def _component_table(catalog, perf):
     from rich.table import Table
@@ -99,8 +120,8 @@ def evaluate(
         "--mass-model", help="program: m_af + 1.25·(m_b + n·(m_p+m_m+m_e)); eq3.19: the "
         "battery outside the 1.25 factor.")] = "program",
     propeller_model: Annotated[str, typer.Option(
-        "--propeller-model", help="formula: the thesis propeller formula (Table 2); refit: "
-        "its constants refitted to the UIUC static tests.")] = "formula",
+        "--propeller-model", help=PROPELLER_MODEL_HELP)] = "formula",
+    fallback: Annotated[str | None, typer.Option("--fallback", help=FALLBACK_HELP)] = None,
     altitude_m: Annotated[float, typer.Option("--altitude-m", help="Design altitude h \\[m].")
                           ] = 200.0,
     temperature_c: Annotated[float, typer.Option(
@@ -123,7 +144,7 @@ def evaluate(
 
     from copterlab.catalog import load_catalog
     from copterlab.design.evaluate import evaluate_build
-    from copterlab.design.options import DesignOptions, propeller_constants_for
+    from copterlab.design.options import DesignOptions, propeller_model_options
     from copterlab.errors import CopterlabError
     from copterlab.io import check_writable, write_json
 
@@ -136,7 +157,7 @@ def evaluate(
         options = DesignOptions(mode=mode, mass_model=mass_model, altitude_m=altitude_m,
                                 temperature_c=temperature_c, min_charge_fraction=bmcf,
                                 other_current_a=other_current_a,
-                                propeller_constants=propeller_constants_for(propeller_model))
+                                **propeller_model_options(propeller_model, fallback))
         cat = load_catalog(catalog)
         perf = evaluate_build(cat, battery=battery, esc=esc, motor=motor, propeller=propeller,
                               rotors=rotors, options=options)
@@ -146,7 +167,13 @@ def evaluate(
                       f"propeller model {propeller_model}, h = {options.altitude_m:g} m, "
                       f"T = {options.temperature_c:g} °C, "
                       f"BMCF = {options.min_charge_fraction:g}, "
-                      f"I_other = {options.other_current_a:g} A")
+                      f"I_other = {options.other_current_a:g} A", highlight=False)
+        console.print(
+            propeller_model_summary(propeller_model, fallback,
+                                    {perf.propeller_coefficients: 1})
+            + f"; propeller {perf.propeller} uses the {perf.propeller_coefficients} "
+            f"coefficients, at hover C_T = {perf.hover_thrust_coeff:.5f}, "
+            f"C_M = {perf.hover_torque_coeff:.6f}", highlight=False)
         if perf.feasible:
             console.print("[bold green]feasible[/]: every check passes")
         else:

@@ -28,6 +28,7 @@ import types
 import numba
 import numpy as np
 
+from copterlab import jit as _jit
 from copterlab.physics import airframe as _airframe
 from copterlab.physics import battery as _battery
 from copterlab.physics import drag as _drag
@@ -38,14 +39,9 @@ from copterlab.physics import powertrain as _powertrain
 from copterlab.physics import propeller as _propeller
 from copterlab.units import MINUTE, RPM
 
-
-def _inline(fn, **callees):
-    """``fn`` compiled for inlining, its global names ``callees`` bound to compiled callees."""
-    if callees:
-        glb = dict(fn.__globals__)
-        glb.update(callees)
-        fn = types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
-    return numba.njit(inline="always")(fn)
+_inline = _jit.inline
+"""``fn`` compiled for inlining, its global names bound to compiled callees
+(:func:`copterlab.jit.inline`)."""
 
 
 @numba.njit(inline="always")
@@ -88,6 +84,11 @@ full_throttle_speed = _inline(_powertrain.full_throttle_speed)
 lift_ratio = _inline(_performance.lift_ratio)
 payload_mass = _inline(_performance.payload_mass, np=_NP_SCALAR)
 max_pitch = _inline(_performance.max_pitch, np=_NP_SCALAR)
+# Tabulated propeller coefficients (copterlab.physics.coefficient_table, compiled once in
+# copterlab.jit): interpolation and the steady speeds as exact roots.
+table_coefficient = _jit.table_coefficient
+speed_for_thrust_table = _jit.speed_for_thrust_table
+full_throttle_speed_table = _jit.full_throttle_speed_table
 
 N_METRICS = 16
 N_CHECKS = 11
@@ -104,12 +105,67 @@ OP_GE, OP_LE, OP_GT, OP_LT = 0, 1, 2, 3
 THETA_FAST, THETA_SCAN = 0, 1
 
 
+# The table roots are called, not inlined, into the kernels: inlined several times into
+# search_blocks, numba's type inference fails on their loop (a variable assigned on one
+# branch only); as calls they cost nothing next to the root finding itself.
+@numba.njit(error_model="numpy")
+def _table_rotor_at_thrust(thrust_n, diameter_m, rho, count, tab_speed, tab_ct, tab_cm):
+    """Speed [rad/s] and torque [N·m] for a thrust with a tabulated C_T(ω), C_M(ω)."""
+    w = speed_for_thrust_table(thrust_n, rho, diameter_m, tab_speed, tab_ct, count)
+    return w, torque(table_coefficient(w, tab_speed, tab_cm, count), rho, w, diameter_m)
+
+
+@numba.njit(error_model="numpy")
+def _table_full_throttle(ub, rho, diameter_m, ke, kt, im0, rm, re, count, tab_speed, tab_cm):
+    """Full-throttle speed [rad/s] and torque [N·m] with a tabulated C_M(ω)."""
+    w = full_throttle_speed_table(ub, rho, diameter_m, ke, kt, im0, rm, re, tab_speed, tab_cm,
+                                  count)
+    return w, torque(table_coefficient(w, tab_speed, tab_cm, count), rho, w, diameter_m)
+
+
+@numba.njit(inline="always")
+def _rotor_at_thrust(thrust_n, thrust_coeff, torque_coeff, diameter_m, rho, count, tab_speed,
+                     tab_ct, tab_cm):
+    """Speed [rad/s] and torque [N·m] of one rotor producing ``thrust_n`` (eq 3.5).
+
+    A constant propeller (``count`` ≤ 1) uses the closed forms ω = speed_for_thrust,
+    M = torque_for_thrust; a tabulated one (``count`` points of ``tab_speed``, ``tab_ct``,
+    ``tab_cm``) the first root of T = C_T(ω)·ρ·n²·D⁴ and M = C_M(ω)·ρ·n²·D⁵ at it.
+    """
+    if count <= 1:
+        return (speed_for_thrust(thrust_n, thrust_coeff, rho, diameter_m),
+                torque_for_thrust(thrust_n, thrust_coeff, torque_coeff, diameter_m))
+    return _table_rotor_at_thrust(thrust_n, diameter_m, rho, count, tab_speed, tab_ct, tab_cm)
+
+
+@numba.njit(inline="always")
+def _full_throttle_at(ub, torque_coeff, rho, diameter_m, ke, kt, im0, rm, re, count, tab_speed,
+                      tab_cm):
+    """Full-throttle speed [rad/s], torque [N·m] and motor current [A] of one rotor (step 2):
+    the closed-form root for a constant propeller (``count`` ≤ 1), the table root with
+    C_M(ω) otherwise."""
+    if count <= 1:
+        w = full_throttle_speed(ub, torque_coeff, rho, diameter_m, ke, kt, im0, rm, re)
+        m = torque(torque_coeff, rho, w, diameter_m)
+    else:
+        w, m = _table_full_throttle(ub, rho, diameter_m, ke, kt, im0, rm, re, count, tab_speed,
+                                    tab_cm)
+    return w, m, motor_current(m, kt, im0)
+
+
+@numba.njit
+def _table_value(speed_rad_s, tab_speed, tab_value, count):
+    """A tabulated coefficient at a speed [-] (called, as the table roots above)."""
+    return table_coefficient(speed_rad_s, tab_speed, tab_value, count)
+
+
 @numba.njit(inline="always")
 def _hover_chain_current(thrust_n, thrust_coeff, torque_coeff, diameter_m, rho, ke, kt, im0,
-                         rm, re, ub, rotors, other_current_a):
-    """Speed, ESC current and battery current of one rotor producing ``thrust_n`` (step 1)."""
-    w = speed_for_thrust(thrust_n, thrust_coeff, rho, diameter_m)
-    m = torque_for_thrust(thrust_n, thrust_coeff, torque_coeff, diameter_m)
+                         rm, re, ub, rotors, other_current_a, count, tab_speed, tab_ct, tab_cm):
+    """Speed, ESC current and battery current of one rotor producing ``thrust_n`` (step 1);
+    the propeller's table row (``count`` > 1) or its constants (``count`` ≤ 1)."""
+    w, m = _rotor_at_thrust(thrust_n, thrust_coeff, torque_coeff, diameter_m, rho, count,
+                            tab_speed, tab_ct, tab_cm)
     im = motor_current(m, kt, im0)
     um = motor_voltage(w, im, ke, rm)
     ue0 = esc_input_voltage(um, im, re)
@@ -121,13 +177,15 @@ def _hover_chain_current(thrust_n, thrust_coeff, torque_coeff, diameter_m, rho, 
 
 @numba.njit(inline="always")
 def _distance_at(k, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho, area,
-                 ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2):
+                 ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2, count, tab_speed,
+                 tab_ct, tab_cm):
     """Flight distance Z(θ_k) = V(θ_k)·t(θ_k) [m] with the shared physics (step 4)."""
     theta = k * step
     t_rotor = mass * g / (rotors * math.cos(theta))
     w, m, im, sig, ie, ib = _hover_chain_current(t_rotor, thrust_coeff, torque_coeff,
                                                  diameter_m, rho, ke, kt, im0, rm, re, ub,
-                                                 rotors, other_current_a)
+                                                 rotors, other_current_a, count, tab_speed,
+                                                 tab_ct, tab_cm)
     v = forward_speed(theta, mass, rho, area, g, cd1, cd2)
     return v * endurance(cb, ib, bmcf)
 
@@ -170,6 +228,7 @@ def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, r
                  rotors, other_current_a):
     """First maximiser of Z over k = 0..kmax: the first k with Z(k) ≥ Z(k+1).
 
+    Constant propeller coefficients only (the scaling ω ∝ sqrt(sec θ) of the surrogate).
     Z is strictly increasing up to its first maximiser and non-increasing after it
     (unimodal; tested against :func:`_argmax_scan` on every thesis set), so the predicate
     "Z(k) ≥ Z(k+1)" (true at kmax by definition) is false before the first maximiser and
@@ -190,13 +249,19 @@ def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, r
 
 @numba.njit(inline="always")
 def _argmax_scan(kmax, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho,
-                 area, ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2):
-    """Reference: first maximiser of Z over k = 0..kmax by a linear scan (shared physics)."""
+                 area, ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2, count,
+                 tab_speed, tab_ct, tab_cm):
+    """Reference: first maximiser of Z over k = 0..kmax by a linear scan (shared physics).
+
+    The only search for a tabulated propeller (``count`` > 1): the scaling ω ∝ sqrt(sec θ)
+    behind :func:`_argmax_fast` holds for constant coefficients only.
+    """
     best_k = 0
     best_z = -1.0
     for k in range(kmax + 1):
         z = _distance_at(k, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho,
-                         area, ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2)
+                         area, ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2,
+                         count, tab_speed, tab_ct, tab_cm)
         if z > best_z:
             best_z = z
             best_k = k
@@ -217,7 +282,7 @@ def grid_last_index(theta_max, step):
 @numba.njit(cache=True, error_model="numpy", nogil=True)
 def search_blocks(
     rotors, thesis_mode, battery_in_factor, theta_method, opt,
-    p_d, p_ct, p_cm, p_mass, p_cost, p_af_mass, p_area,
+    p_d, p_ct, p_cm, tables, p_mass, p_cost, p_af_mass, p_area,
     m_ke, m_kt, m_im0, m_rm, m_mass, m_cost, m_wmax,
     e_re, e_imax, e_mass, e_cost,
     b_cb, b_ub, b_ibmax, b_mass, b_cost,
@@ -235,6 +300,13 @@ def search_blocks(
     k with a surviving ESC/motor pair (``pair_motor[pair_start[j]:pair_start[j+1]]``) and
     every propeller are visited in ascending order, so sets are visited in ascending linear
     index ((i·n_esc + j)·n_motor + k)·n_prop + r.
+
+    ``tables`` is None when every propeller has constant coefficients ``p_ct``, ``p_cm``
+    (numba prunes the table branches at compile time: the formula's code path), else the
+    packed tables ``(count, speed, thrust_coeff, torque_coeff)`` per propeller
+    (:class:`copterlab.measured.measured_propeller.PackedCoefficients`): a propeller with
+    ``count > 1`` gets its hover, full-throttle and distance-grid speeds from the table
+    roots and its flight-distance angle from the linear scan.
 
     Updates in place: ``counts`` (int64[12]: sets rejected by each check 0-10 in order, then
     feasible sets), ``best_value``/``best_index``/``best_rows`` (13 objectives, larger is
@@ -320,8 +392,12 @@ def search_blocks(
                 mass = total_mass(p_af_mass[r], mb, p_mass[r], mm, me, n, battery_in_factor,
                                   mass_factor)
                 t_h = mass * g / n
-                w_h = speed_for_thrust(t_h, ct, rho, d)
-                m_h = torque_for_thrust(t_h, ct, cm, d)
+                if tables is None:
+                    w_h = speed_for_thrust(t_h, ct, rho, d)
+                    m_h = torque_for_thrust(t_h, ct, cm, d)
+                else:
+                    w_h, m_h = _rotor_at_thrust(t_h, ct, cm, d, rho, tables[0][r],
+                                                tables[1][r], tables[2][r], tables[3][r])
                 im_h = motor_current(m_h, kt, im0)
                 um_h = motor_voltage(w_h, im_h, ke, rm)
                 sig_h = throttle(esc_input_voltage(um_h, im_h, re), ub)
@@ -331,10 +407,14 @@ def search_blocks(
                     w_f = tab_w[k, r]
                     m_f = tab_m[k, r]
                     im_f = tab_im[k, r]
-                else:
+                elif tables is None:
                     w_f = full_throttle_speed(ub, cm, rho, d, ke, kt, im0, rm, re)
                     m_f = torque(cm, rho, w_f, d)
                     im_f = motor_current(m_f, kt, im0)
+                else:
+                    w_f, m_f, im_f = _full_throttle_at(ub, cm, rho, d, ke, kt, im0, rm, re,
+                                                       tables[0][r], tables[1][r],
+                                                       tables[3][r])
                 ib_f = battery_current(im_f, n, i_other)
                 code = 0
                 if not ib_f <= ibmax:
@@ -378,7 +458,20 @@ def search_blocks(
                 w_f = v_wf[r]
                 m_f = v_mf[r]
                 ib_f = v_ibf[r]
-                t_max = thrust(ct, rho, w_f, d)
+                if tables is None:
+                    r_count = 1
+                    r_speed = sec
+                    r_ct = sec
+                    r_cm = sec
+                else:
+                    r_count = tables[0][r]
+                    r_speed = tables[1][r]
+                    r_ct = tables[2][r]
+                    r_cm = tables[3][r]
+                if r_count > 1:
+                    t_max = thrust(_table_value(w_f, r_speed, r_ct, r_count), rho, w_f, d)
+                else:
+                    t_max = thrust(ct, rho, w_f, d)
                 area = p_area[r]
                 if lift_ratio(t_max, n, mass, g) > 1.0:
                     payload = payload_mass(t_max, n, mass, g)  # eq 3.26
@@ -394,20 +487,24 @@ def search_blocks(
                 # Flight distance over the pitch grid.
                 if theta_max > 0.0:
                     kmax = grid_last_index(theta_max, step)
-                    if theta_method == THETA_SCAN or kmax > kmax_table:
+                    # the fast bisection needs constant coefficients (ω ∝ sqrt(sec θ))
+                    scan = theta_method == THETA_SCAN or kmax > kmax_table or r_count > 1
+                    if scan:
                         kz = _argmax_scan(kmax, step, mass, g, n, ct, cm, d, rho, area, ke,
-                                          kt, im0, rm, re, ub, cb, bmcf, i_other, cd1, cd2)
+                                          kt, im0, rm, re, ub, cb, bmcf, i_other, cd1, cd2,
+                                          r_count, r_speed, r_ct, r_cm)
                     else:
                         kz = _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, m_h, ke, kt,
                                           im0, rm, re, ub, n, i_other)
                     theta_z = kz * step
-                    if theta_method == THETA_SCAN or kz > kmax_table:
+                    if scan:
                         cos_z = math.cos(theta_z)
                     else:
                         cos_z = cos_grid[kz]
                     t_z = mass * g / (n * cos_z)
                     w_z, m_z, im_z, sig_z, ie_z, ib_z = _hover_chain_current(
-                        t_z, ct, cm, d, rho, ke, kt, im0, rm, re, ub, n, i_other)
+                        t_z, ct, cm, d, rho, ke, kt, im0, rm, re, ub, n, i_other, r_count,
+                        r_speed, r_ct, r_cm)
                     if not w_z <= wmax:
                         counts[8] += 1
                         continue
@@ -417,7 +514,7 @@ def search_blocks(
                     if not ib_z <= ibmax:
                         counts[10] += 1
                         continue
-                    if theta_method == THETA_SCAN or kz > kmax_table:
+                    if scan:
                         v_z = forward_speed(theta_z, mass, rho, area, g, cd1, cd2)
                     else:
                         # V(θ_k) = u_k·sqrt(m·g/(ρ·S)), u_k = forward_speed(θ_k, 1, 1, 1, 1)
@@ -495,10 +592,11 @@ def search_blocks(
 
 @numba.njit(cache=True, error_model="numpy")
 def full_throttle_table(group_voltage, group_resistance, p_d, p_cm, m_ke, m_kt, m_im0, m_rm,
-                        rho):
+                        rho, tables):
     """Full-throttle speed, torque and motor current (step 2) for every battery voltage
     group × ESC resistance group × motor × propeller: they do not depend on the masses, so
-    sets that share U_b and R_e share them (arrays of shape (n_ub, n_re, n_motor, n_prop))."""
+    sets that share U_b and R_e share them (arrays of shape (n_ub, n_re, n_motor, n_prop)).
+    ``tables`` as in :func:`search_blocks` (None: constant coefficients ``p_cm``)."""
     nu = group_voltage.shape[0]
     ne = group_resistance.shape[0]
     nm = m_ke.shape[0]
@@ -512,12 +610,19 @@ def full_throttle_table(group_voltage, group_resistance, p_d, p_cm, m_ke, m_kt, 
             re = group_resistance[e]
             for k in range(nm):
                 for r in range(npr):
-                    wf = full_throttle_speed(ub, p_cm[r], rho, p_d[r], m_ke[k], m_kt[k],
-                                             m_im0[k], m_rm[k], re)
-                    mf = torque(p_cm[r], rho, wf, p_d[r])
+                    if tables is None:
+                        wf = full_throttle_speed(ub, p_cm[r], rho, p_d[r], m_ke[k], m_kt[k],
+                                                 m_im0[k], m_rm[k], re)
+                        mf = torque(p_cm[r], rho, wf, p_d[r])
+                        cf = motor_current(mf, m_kt[k], m_im0[k])
+                    else:
+                        wf, mf, cf = _full_throttle_at(ub, p_cm[r], rho, p_d[r], m_ke[k],
+                                                       m_kt[k], m_im0[k], m_rm[k], re,
+                                                       tables[0][r], tables[1][r],
+                                                       tables[3][r])
                     w[a, e, k, r] = wf
                     t[a, e, k, r] = mf
-                    c[a, e, k, r] = motor_current(mf, m_kt[k], m_im0[k])
+                    c[a, e, k, r] = cf
     return w, t, c
 
 
@@ -625,3 +730,42 @@ def pareto_insert(rows, row_index, start, columns, signs, front_values, front_in
         front_index[n_front] = row_index[i]
         n_front += 1
     return n_front, rows.shape[0]
+
+
+# --------------------------------------------------------------------------------------
+# Element-wise table functions for one-build evaluation (copterlab.design.evaluate): each
+# element i uses table row ``row[i]`` of the packed tables (``count``, ``speed`` and the
+# coefficient arrays of PackedCoefficients).
+
+
+@numba.njit(cache=True, error_model="numpy")
+def table_speeds_for_thrust(thrust_n, rho, diameter_m, row, count, speed, thrust_coeff):
+    """Rotor speeds [rad/s] for thrusts with tabulated C_T(ω) (1-D arrays of one length)."""
+    out = np.empty(thrust_n.shape[0])
+    for i in range(thrust_n.shape[0]):
+        q = row[i]
+        out[i] = speed_for_thrust_table(thrust_n[i], rho, diameter_m[i], speed[q],
+                                        thrust_coeff[q], count[q])
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def table_full_throttle_speeds(ub, rho, diameter_m, ke, kt, im0, rm, re, row, count, speed,
+                               torque_coeff):
+    """Full-throttle speeds [rad/s] with tabulated C_M(ω) (1-D arrays of one length)."""
+    out = np.empty(ub.shape[0])
+    for i in range(ub.shape[0]):
+        q = row[i]
+        out[i] = full_throttle_speed_table(ub[i], rho, diameter_m[i], ke[i], kt[i], im0[i],
+                                           rm[i], re[i], speed[q], torque_coeff[q], count[q])
+    return out
+
+
+@numba.njit(cache=True)
+def table_values(speed_rad_s, row, count, speed, values):
+    """Tabulated coefficients at speeds [-] (1-D arrays of one length)."""
+    out = np.empty(speed_rad_s.shape[0])
+    for i in range(speed_rad_s.shape[0]):
+        q = row[i]
+        out[i] = table_coefficient(speed_rad_s[i], speed[q], values[q], count[q])
+    return out

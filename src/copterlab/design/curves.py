@@ -33,6 +33,7 @@ from copterlab.design.evaluate import (
     evaluate_build,
     operating_point,
     pitch_grid_count,
+    propeller_coefficients,
 )
 from copterlab.design.options import DesignOptions
 from copterlab.errors import CopterlabError
@@ -210,7 +211,8 @@ def _params(catalog, build_set, options, battery=None) -> PowertrainParameters:
         component_rows(catalog, "motor", s["motor"]),
         component_rows(catalog, "esc", s["esc"]),
         battery if battery is not None else component_rows(catalog, "battery", s["battery"]),
-        check_rotors(s["rotors"]), options)
+        check_rotors(s["rotors"]), options,
+        coefficients=propeller_coefficients(catalog, options, [int(s["propeller"])]))
 
 
 def endurance_vs_payload(catalog, build, options: DesignOptions | None = None,

@@ -13,6 +13,13 @@ contract shared with the search of :mod:`copterlab.design.search`):
 Every step is a small function of numpy arrays built from :mod:`copterlab.physics`, so the
 same code evaluates one set (:func:`evaluate_build`) or a broadcast batch
 (:func:`evaluate_sets`, :func:`evaluate_arrays`).
+
+The propeller coefficients come from
+:func:`copterlab.measured.measured_propeller.design_coefficients` (the option
+``DesignOptions.propeller_coefficients``): constants (the thesis formula) take the closed
+forms of eqs 3.5 and the full-throttle quadratic; a measured C_T(ω), C_M(ω) table takes the
+exact roots of :mod:`copterlab.physics.coefficient_table`, evaluated element-wise by small
+compiled loops (:mod:`copterlab.design._kernels`).
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ import numpy as np
 
 from copterlab.design.options import DesignOptions
 from copterlab.errors import CatalogError, CopterlabError
+from copterlab.measured.measured_propeller import PackedCoefficients, design_coefficients
 from copterlab.physics import airframe as _airframe
 from copterlab.physics import battery as _battery
 from copterlab.physics import drag as _drag
@@ -100,7 +108,9 @@ class PowertrainParameters:
     diameter_m, pitch_m, blades : ndarray
         Propeller D [m], H [m], B [-].
     thrust_coeff, torque_coeff : ndarray
-        C_T, C_M of eqs 3.3-3.5 [-] (thrust C_T·ρ·(ω/2π)²·D⁴).
+        C_T, C_M of eqs 3.3-3.5 [-] (thrust C_T·ρ·(ω/2π)²·D⁴). For a propeller with a
+        measured table these are the table means (a speed-independent summary); the chain
+        uses the table (:attr:`coefficient_row`).
     back_emf_constant_v_s_rad, torque_constant_nm_a : ndarray
         K_E [V·s/rad] and K_T [N·m/A] (eq 3.12; equal in SI).
     no_load_current_a, motor_resistance_ohm : ndarray
@@ -121,6 +131,13 @@ class PowertrainParameters:
         n·(c_p + c_m + c_e) + c_b [USD].
     air_density_kg_m3 : float
         ρ (eq 3.2) [kg/m³].
+    coefficients : PackedCoefficients or None
+        The propeller coefficient tables the sets use (None: every set has the constants
+        ``thrust_coeff``, ``torque_coeff`` of the formula).
+    coefficient_row : ndarray of int64 or None
+        Row of ``coefficients`` of each set (batch shape); a row with ``count`` 1 is a
+        constant coefficient, more points are a table C_T(ω), C_M(ω) interpolated linearly
+        in ω and clamped at its ends.
     """
 
     rotors: np.ndarray
@@ -147,15 +164,35 @@ class PowertrainParameters:
     mass_kg: np.ndarray
     cost_usd: np.ndarray
     air_density_kg_m3: float
+    coefficients: PackedCoefficients | None = None
+    coefficient_row: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
         """Shape of the batch."""
         return self.mass_kg.shape
 
+    @property
+    def table_sets(self) -> np.ndarray | None:
+        """Boolean array (batch shape): the sets whose propeller has a measured table;
+        None when no set has one (every step takes its closed form)."""
+        if self.coefficients is None or self.coefficient_row is None:
+            return None
+        mask = self.coefficients.count[self.coefficient_row] > 1
+        return mask if mask.any() else None
+
+    @property
+    def coefficient_source(self) -> np.ndarray:
+        """Where each set's C_T, C_M come from (``"formula"``, ``"refit"``,
+        ``"measured"``), batch shape."""
+        if self.coefficients is None or self.coefficient_row is None:
+            return np.full(self.shape, "formula")
+        return self.coefficients.source[self.coefficient_row]
+
     @classmethod
     def from_tables(cls, propeller: Mapping, motor: Mapping, esc: Mapping, battery: Mapping,
-                    rotors, options: DesignOptions) -> PowertrainParameters:
+                    rotors, options: DesignOptions,
+                    coefficients: PackedCoefficients | None = None) -> PowertrainParameters:
         """Parameters from component columns that broadcast against each other.
 
         Parameters
@@ -168,6 +205,12 @@ class PowertrainParameters:
             n ≥ 3.
         options : DesignOptions
             Atmosphere, mass model and constants.
+        coefficients : PackedCoefficients, optional
+            The propellers' coefficients (:func:`propeller_coefficients` of the catalog);
+            the propeller rows then need an ``id`` column, looked up in
+            ``coefficients.ids``. Without it C_T and C_M are the formula's with
+            ``options.propeller_constants`` (only allowed for
+            ``options.propeller_coefficients == "formula"``).
         """
         p = _columns(propeller, PROPELLER_COLUMNS, "propellers")
         m = _columns(motor, MOTOR_COLUMNS, "motors")
@@ -182,12 +225,24 @@ class PowertrainParameters:
         e = {k: next(split) for k in e}
         b = {k: next(split) for k in b}
 
-        pc = options.propeller_constants
         ac = options.airframe_constants
-        thrust_coeff = _propeller.thrust_coefficient(p["diameter_m"], p["pitch_m"], p["blades"], pc)
-        torque_coeff = _propeller.torque_coefficient(p["diameter_m"], p["pitch_m"], p["blades"], pc)
-        for symbol, coeff in (("C_T", thrust_coeff), ("C_M", torque_coeff)):
-            _check_coefficient(symbol, np.asarray(coeff, dtype=float), p, propeller)
+        row = None
+        if coefficients is None:
+            if options.propeller_coefficients != "formula":
+                raise CopterlabError(
+                    f"propeller coefficients {options.propeller_coefficients!r} need the "
+                    f"catalog's tables: pass coefficients=propeller_coefficients(catalog, "
+                    f"options)")
+            pc = options.propeller_constants
+            thrust_coeff = _propeller.thrust_coefficient(p["diameter_m"], p["pitch_m"],
+                                                         p["blades"], pc)
+            torque_coeff = _propeller.torque_coefficient(p["diameter_m"], p["pitch_m"],
+                                                         p["blades"], pc)
+            for symbol, coeff in (("C_T", thrust_coeff), ("C_M", torque_coeff)):
+                _check_coefficient(symbol, np.asarray(coeff, dtype=float), p, propeller)
+        else:
+            row = _coefficient_rows(coefficients, propeller, n.shape)
+            thrust_coeff, torque_coeff = (a[row] for a in _table_means(coefficients))
         ke = _motor.back_emf_constant(m["kv_rpm_per_v"], m["no_load_current_a"],
                                       m["no_load_voltage_v"], m["resistance_ohm"])
         kt = _motor.torque_constant(ke, options.torque_constant_factor)
@@ -223,7 +278,83 @@ class PowertrainParameters:
             mass_kg=np.asarray(mass, dtype=float),
             cost_usd=np.asarray(cost, dtype=float),
             air_density_kg_m3=options.air_density_kg_m3,
+            coefficients=coefficients,
+            coefficient_row=row,
         )
+
+
+def _coefficient_rows(coefficients: PackedCoefficients, propeller: Mapping, shape) -> np.ndarray:
+    """Row of ``coefficients`` for each set (batch ``shape``), from the propeller ids."""
+    try:
+        ids = np.asarray(propeller["id"])
+    except (KeyError, IndexError):
+        raise CopterlabError("propeller rows need an 'id' column to look up their "
+                             "coefficients") from None
+    ids = np.broadcast_to(ids, shape)
+    known = np.asarray(coefficients.ids)
+    order = np.argsort(known, kind="stable")
+    pos = np.searchsorted(known[order], ids.ravel())
+    pos = np.minimum(pos, known.size - 1)
+    found = known[order][pos] == ids.ravel()
+    if not found.all():
+        missing = int(ids.ravel()[np.argmin(found)])
+        raise CopterlabError(f"propeller id {missing} has no coefficients in the tables given")
+    return order[pos].reshape(shape)
+
+
+def _table_means(coefficients: PackedCoefficients) -> tuple[np.ndarray, np.ndarray]:
+    """Per row: the constant C_T, C_M (count 1) or the mean over the table points [-]."""
+    c = coefficients
+    valid = np.arange(c.thrust_coeff.shape[1])[None, :] < c.count[:, None]
+    out = []
+    for table in (c.thrust_coeff, c.torque_coeff):
+        mean = np.where(valid, table, 0.0).sum(axis=1) / np.maximum(c.count, 1)
+        out.append(np.where(c.count <= 1, table[:, 0], mean))
+    return out[0], out[1]
+
+
+def propeller_coefficients(catalog, options: DesignOptions, propeller_ids=None
+                           ) -> PackedCoefficients:
+    """The propeller coefficients of a catalog under ``options``, checked.
+
+    :func:`copterlab.measured.measured_propeller.design_coefficients` (the one place that
+    turns ``options.propeller_coefficients`` into constants or measured tables), plus the
+    rule that every C_T and C_M is finite and > 0 (else every metric is NaN).
+
+    Parameters
+    ----------
+    catalog : Catalog
+    options : DesignOptions
+    propeller_ids : sequence of int, optional
+        Propellers to pack, in this order (default: the whole table).
+
+    Raises
+    ------
+    CopterlabError
+        A propeller without a measured table under ``"measured"`` (naming its id), or a
+        coefficient ≤ 0 (naming the propeller id, D, H, B).
+    """
+    coefficients = design_coefficients(catalog, options, propeller_ids)
+    c = coefficients
+    valid = np.arange(c.thrust_coeff.shape[1])[None, :] < c.count[:, None]
+    for symbol, table in (("C_T", c.thrust_coeff), ("C_M", c.torque_coeff)):
+        bad = valid & ~(np.isfinite(table) & (table > 0))
+        if not bad.any():
+            continue
+        j, q = np.unravel_index(int(np.argmax(bad)), bad.shape)
+        pid = int(c.ids[j])
+        row = catalog.propellers.loc[pid]
+        if isinstance(row, type(catalog.propellers)):  # repeated ids: the first row
+            row = row.iloc[0]
+        where = (f"its measured table gives {symbol} = {float(table[j, q]):.4g} at "
+                 f"{float(c.speed_rad_s[j, q]) / RPM:,.0f} rpm" if c.count[j] > 1 else
+                 f"the propeller constants give {symbol} = {float(table[j, q]):.4g}")
+        raise CopterlabError(
+            f"propeller id {pid} (D = {float(row['diameter_m']):g} m, H = "
+            f"{float(row['pitch_m']):g} m, B = {float(row['blades']):g}): {where}; it must "
+            f"be > 0 (eqs 3.3-3.5; check zero_lift_angle_rad and the other propeller "
+            f"constants, or the measured table)")
+    return coefficients
 
 
 def _check_coefficient(symbol: str, coeff: np.ndarray, p: dict, propeller: Mapping) -> None:
@@ -281,6 +412,8 @@ class OperatingPoint:
         I_b = n·I_e + I_other [A] (eq 3.16).
     endurance_s : ndarray
         Time to the minimum charge at that current [s] (eq 3.18).
+    thrust_coeff, torque_coeff : ndarray
+        C_T and C_M at that speed [-] (the constants, or the measured table's values).
     """
 
     thrust_n: np.ndarray
@@ -292,6 +425,44 @@ class OperatingPoint:
     esc_current_a: np.ndarray
     battery_current_a: np.ndarray
     endurance_s: np.ndarray
+    thrust_coeff: np.ndarray
+    torque_coeff: np.ndarray
+
+
+def _table_elements(params: PowertrainParameters, shape, mask, *arrays):
+    """The table sets of a broadcast ``shape``: flat index, table rows and ``arrays``
+    (broadcast to ``shape``) at those sets, as contiguous 1-D arrays."""
+    full = np.broadcast_to(mask, shape)
+    where = np.flatnonzero(full)
+    rows = np.broadcast_to(params.coefficient_row, shape).ravel()[where]
+    return where, rows, [np.ascontiguousarray(np.broadcast_to(a, shape).ravel()[where],
+                                              dtype=float) for a in arrays]
+
+
+def _put(base, shape, where, values) -> np.ndarray:
+    """``base`` broadcast to ``shape`` with the flat positions ``where`` set to ``values``."""
+    out = np.array(np.broadcast_to(base, shape), dtype=float)
+    out.reshape(-1)[where] = values
+    return out
+
+
+def coefficients_at(params: PowertrainParameters, speed_rad_s) -> tuple[np.ndarray, np.ndarray]:
+    """C_T and C_M [-] of every set at rotor speeds broadcasting against the batch: the
+    constants, or the measured table interpolated linearly in ω (clamped at its ends)."""
+    mask = params.table_sets
+    if mask is None:
+        shape = np.broadcast_shapes(np.shape(speed_rad_s), params.shape)
+        return (np.broadcast_to(params.thrust_coeff, shape),
+                np.broadcast_to(params.torque_coeff, shape))
+    from copterlab.design._kernels import table_values
+
+    c = params.coefficients
+    shape = np.broadcast_shapes(np.shape(speed_rad_s), params.shape)
+    where, rows, (speed,) = _table_elements(params, shape, mask, speed_rad_s)
+    return tuple(_put(base, shape, where, table_values(speed, rows, c.count, c.speed_rad_s,
+                                                       table))
+                 for base, table in ((params.thrust_coeff, c.thrust_coeff),
+                                     (params.torque_coeff, c.torque_coeff)))
 
 
 def operating_point(params: PowertrainParameters, thrust_n, options: DesignOptions
@@ -311,6 +482,21 @@ def operating_point(params: PowertrainParameters, thrust_n, options: DesignOptio
     rho = p.air_density_kg_m3
     speed = _propeller.speed_for_thrust(thrust_n, p.thrust_coeff, rho, p.diameter_m)
     torque = _propeller.torque_for_thrust(thrust_n, p.thrust_coeff, p.torque_coeff, p.diameter_m)
+    mask = p.table_sets
+    if mask is not None:
+        # tabulated C_T(ω): the first root of T = C_T(ω)·ρ·n²·D⁴, then M = C_M(ω)·ρ·n²·D⁵
+        from copterlab.design._kernels import table_speeds_for_thrust
+
+        c = p.coefficients
+        where, rows, (thrust, d) = _table_elements(p, speed.shape, mask, thrust_n, p.diameter_m)
+        w = table_speeds_for_thrust(thrust, rho, d, rows, c.count, c.speed_rad_s,
+                                    c.thrust_coeff)
+        speed = _put(speed, speed.shape, where, w)
+        thrust_coeff, torque_coeff = coefficients_at(p, speed)
+        torque = _put(torque, speed.shape, where,
+                      _propeller.torque(torque_coeff.reshape(-1)[where], rho, w, d))
+    else:
+        thrust_coeff, torque_coeff = coefficients_at(p, speed)
     current = _motor.motor_current(torque, p.torque_constant_nm_a, p.no_load_current_a)
     voltage = _motor.motor_voltage(speed, current, p.back_emf_constant_v_s_rad,
                                    p.motor_resistance_ohm)
@@ -323,7 +509,7 @@ def operating_point(params: PowertrainParameters, thrust_n, options: DesignOptio
         thrust_n=np.broadcast_to(np.asarray(thrust_n, dtype=float), speed.shape),
         speed_rad_s=speed, torque_nm=torque, motor_current_a=current, motor_voltage_v=voltage,
         throttle=sigma, esc_current_a=esc_current, battery_current_a=battery_current,
-        endurance_s=endurance)
+        endurance_s=endurance, thrust_coeff=thrust_coeff, torque_coeff=torque_coeff)
 
 
 @dataclass(frozen=True)
@@ -344,6 +530,8 @@ class FullThrottle:
         η = n·M·ω/(U_b·I_bf) [-] (a fraction).
     thrust_n : ndarray
         T_max per rotor [N].
+    thrust_coeff, torque_coeff : ndarray
+        C_T and C_M at ω_f [-].
     """
 
     speed_rad_s: np.ndarray
@@ -352,26 +540,43 @@ class FullThrottle:
     battery_current_a: np.ndarray
     efficiency: np.ndarray
     thrust_n: np.ndarray
+    thrust_coeff: np.ndarray
+    torque_coeff: np.ndarray
 
 
 def full_throttle(params: PowertrainParameters, options: DesignOptions) -> FullThrottle:
-    """The full-throttle chain of step 2."""
+    """The full-throttle chain of step 2 (the closed-form root for constant coefficients,
+    the exact table root with C_M(ω) for a measured propeller)."""
     p = params
     rho = p.air_density_kg_m3
     speed = full_throttle_speed(p.battery_voltage_v, p.torque_coeff, rho, p.diameter_m,
                                 p.back_emf_constant_v_s_rad, p.torque_constant_nm_a,
                                 p.no_load_current_a, p.motor_resistance_ohm,
                                 p.esc_resistance_ohm)
-    torque = _propeller.torque(p.torque_coeff, rho, speed, p.diameter_m)
+    mask = p.table_sets
+    if mask is not None:
+        from copterlab.design._kernels import table_full_throttle_speeds
+
+        c = p.coefficients
+        where, rows, args = _table_elements(
+            p, speed.shape, mask, p.battery_voltage_v, p.diameter_m,
+            p.back_emf_constant_v_s_rad, p.torque_constant_nm_a, p.no_load_current_a,
+            p.motor_resistance_ohm, p.esc_resistance_ohm)
+        ub, d, ke, kt, im0, rm, re = args
+        w = table_full_throttle_speeds(ub, rho, d, ke, kt, im0, rm, re, rows, c.count,
+                                       c.speed_rad_s, c.torque_coeff)
+        speed = _put(speed, speed.shape, where, w)
+    thrust_coeff, torque_coeff = coefficients_at(p, speed)
+    torque = _propeller.torque(torque_coeff, rho, speed, p.diameter_m)
     current = _motor.motor_current(torque, p.torque_constant_nm_a, p.no_load_current_a)
     battery_current = _battery.battery_current(current, p.rotors, options.other_current_a)
     power_in = p.battery_voltage_v * battery_current
     shaft = p.rotors * torque * speed
     efficiency = np.divide(shaft, power_in, out=np.zeros_like(shaft), where=power_in > 0)
-    thrust = _propeller.thrust(p.thrust_coeff, rho, speed, p.diameter_m)
+    thrust = _propeller.thrust(thrust_coeff, rho, speed, p.diameter_m)
     return FullThrottle(speed_rad_s=speed, torque_nm=torque, motor_current_a=current,
                         battery_current_a=battery_current, efficiency=efficiency,
-                        thrust_n=thrust)
+                        thrust_n=thrust, thrust_coeff=thrust_coeff, torque_coeff=torque_coeff)
 
 
 @dataclass(frozen=True)
@@ -754,10 +959,18 @@ def evaluate_sets(catalog, battery, esc, motor, propeller, rotors,
     """
     options = _check_options(options if options is not None else DesignOptions())
     n = _check_rotors(rotors)
+    prop_rows = _rows(catalog, "propeller", propeller)
     params = PowertrainParameters.from_tables(
-        _rows(catalog, "propeller", propeller), _rows(catalog, "motor", motor),
-        _rows(catalog, "esc", esc), _rows(catalog, "battery", battery), n, options)
+        prop_rows, _rows(catalog, "motor", motor),
+        _rows(catalog, "esc", esc), _rows(catalog, "battery", battery), n, options,
+        coefficients=_set_coefficients(catalog, options, prop_rows["id"]))
     return evaluate_arrays(params, options)
+
+
+def _set_coefficients(catalog, options: DesignOptions, propeller_ids) -> PackedCoefficients:
+    """:func:`propeller_coefficients` of the distinct propellers of a batch."""
+    distinct = np.unique(np.asarray(propeller_ids, dtype=np.int64))
+    return propeller_coefficients(catalog, options, distinct.tolist())
 
 
 # --------------------------------------------------------------------------------------
@@ -846,6 +1059,12 @@ class BuildPerformance:
         n·(c_p + c_m + c_e) + c_b [USD].
     air_density_kg_m3 : float
         ρ [kg/m³].
+    propeller_coefficients : str
+        Where the propeller's C_T, C_M came from: ``"formula"`` (eqs 3.3-3.5 with the
+        options' constants), ``"refit"`` (the same with the UIUC refit constants) or
+        ``"measured"`` (its measured table C_T(ω), C_M(ω)).
+    hover_thrust_coeff, hover_torque_coeff : float
+        C_T and C_M at the hover speed [-].
     options : DesignOptions
         The options used.
     """
@@ -880,6 +1099,9 @@ class BuildPerformance:
     frontal_area_m2: float
     cost_usd: float
     air_density_kg_m3: float
+    propeller_coefficients: str
+    hover_thrust_coeff: float
+    hover_torque_coeff: float
     options: DesignOptions = field(repr=False)
 
     @property
@@ -897,11 +1119,14 @@ class BuildPerformance:
         """The metrics of :data:`METRIC_NAMES` (units in the names; efficiency a fraction)."""
         return {name: float(getattr(self, name)) for name in METRIC_NAMES}
 
-    def details_dict(self) -> dict[str, float]:
-        """Intermediate values beyond the metrics."""
-        return {name: float(getattr(self, name)) for name in (
+    def details_dict(self) -> dict[str, float | str]:
+        """Intermediate values beyond the metrics, and the propeller coefficient source."""
+        out: dict[str, float | str] = {name: float(getattr(self, name)) for name in (
             "hover_motor_current_a", "hover_esc_current_a", "full_throttle_motor_current_a",
-            "lift_ratio", "airframe_mass_kg", "frontal_area_m2", "air_density_kg_m3")}
+            "lift_ratio", "airframe_mass_kg", "frontal_area_m2", "air_density_kg_m3",
+            "hover_thrust_coeff", "hover_torque_coeff")}
+        out["propeller_coefficients"] = self.propeller_coefficients
+        return out
 
     def to_dict(self) -> dict:
         """JSON-ready: ``{"set", "feasible", "failed_checks", "metrics", "details",
@@ -920,6 +1145,7 @@ class BuildPerformance:
                 "other_current_a": o.other_current_a, "gravity_m_s2": o.gravity_m_s2,
                 "pitch_step_rad": o.pitch_step_rad,
                 "esc_current_margin": o.esc_current_margin,
+                "propeller_coefficients": o.propeller_coefficients,
             },
         }
 
@@ -1006,6 +1232,9 @@ def _build_from_arrays(arrays: BuildArrays, ids: dict[str, int]) -> BuildPerform
         airframe_mass_kg=_one(p.airframe_mass_kg),
         frontal_area_m2=_one(p.frontal_area_m2),
         air_density_kg_m3=float(p.air_density_kg_m3),
+        propeller_coefficients=str(np.asarray(p.coefficient_source).reshape(-1)[0]),
+        hover_thrust_coeff=_one(arrays.hover.thrust_coeff),
+        hover_torque_coeff=_one(arrays.hover.torque_coeff),
         options=o,
         **metrics,
     )
@@ -1058,11 +1287,13 @@ def build_parameters(catalog, battery: int, esc: int, motor: int, propeller: int
                      options: DesignOptions) -> PowertrainParameters:
     """:class:`PowertrainParameters` of one set (0-d arrays), e.g. to vary it in curves."""
     n = _check_rotors(_scalar_id("number of rotors", rotors))
+    prop_rows = _rows(catalog, "propeller", _scalar_id("propeller id", propeller))
     return PowertrainParameters.from_tables(
-        _rows(catalog, "propeller", _scalar_id("propeller id", propeller)),
+        prop_rows,
         _rows(catalog, "motor", _scalar_id("motor id", motor)),
         _rows(catalog, "esc", _scalar_id("esc id", esc)),
-        _rows(catalog, "battery", _scalar_id("battery id", battery)), n, options)
+        _rows(catalog, "battery", _scalar_id("battery id", battery)), n, options,
+        coefficients=_set_coefficients(catalog, options, prop_rows["id"]))
 
 
 def replace_parameters(params: PowertrainParameters, **changes) -> PowertrainParameters:

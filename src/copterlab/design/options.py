@@ -239,14 +239,19 @@ class DesignOptions:
         return cls(mode="thesis", **overrides)
 
 
-PROPELLER_MODELS = ("formula", "refit")
-"""Propeller coefficient models selectable by name: the thesis formula with Table 2's
-constants, or the same formula with the constants refitted to the UIUC static tests
-(docs/measured-data.md)."""
+CONSTANT_PROPELLER_MODELS = ("formula", "refit")
+"""Propeller models with speed-independent coefficients, selectable by name: the thesis
+formula with Table 2's constants, or the same formula with the constants refitted to the
+UIUC static tests (docs/measured-data.md)."""
+
+PROPELLER_MODELS = ("formula", "refit", "measured", "auto")
+"""Every propeller model of ``--propeller-model``: the two constant ones, ``measured`` (the
+catalog's measured C_T(ω), C_M(ω) table of every propeller; an error for one without) and
+``auto`` (the measured table where the catalog has one, else the fallback model)."""
 
 
 def propeller_constants_for(model: str) -> PropellerConstants:
-    """The propeller constants of a named model (:data:`PROPELLER_MODELS`).
+    """The propeller constants of a named constant model (:data:`CONSTANT_PROPELLER_MODELS`).
 
     ``"formula"``: Table 2 (the thesis); ``"refit"``:
     :data:`copterlab.measured.propeller_fit.UIUC_REFIT_CONSTANTS`.
@@ -258,5 +263,40 @@ def propeller_constants_for(model: str) -> PropellerConstants:
 
         return UIUC_REFIT_CONSTANTS
     raise CopterlabError(
-        f"propeller model must be one of {', '.join(PROPELLER_MODELS)}, got {model!r}")
+        f"propeller model must be one of {', '.join(CONSTANT_PROPELLER_MODELS)}, got {model!r}")
 
+
+def propeller_model_options(model: str, fallback: str | None = None) -> dict:
+    """The :class:`DesignOptions` fields of a named propeller model (the CLI's
+    ``--propeller-model`` and ``--fallback``).
+
+    Parameters
+    ----------
+    model : {"formula", "refit", "measured", "auto"}
+        ``formula``/``refit``: constants for every propeller; ``measured``: every
+        propeller's measured table; ``auto``: the measured table where there is one, else
+        the fallback.
+    fallback : {"formula", "refit"} or None
+        Constants of ``auto`` for propellers without a table (None: ``formula``, so that a
+        catalog without measured data gives exactly the thesis's numbers). Only ``auto``
+        takes one.
+
+    Returns
+    -------
+    dict
+        ``propeller_coefficients`` and ``propeller_constants``.
+    """
+    if model not in PROPELLER_MODELS:
+        raise CopterlabError(
+            f"propeller model must be one of {', '.join(PROPELLER_MODELS)}, got {model!r}")
+    if fallback is not None and model != "auto":
+        raise CopterlabError(f"a fallback propeller model applies to the propeller model "
+                             f"auto only, not {model!r}")
+    if fallback is not None and fallback not in CONSTANT_PROPELLER_MODELS:
+        raise CopterlabError(f"fallback propeller model must be one of "
+                             f"{', '.join(CONSTANT_PROPELLER_MODELS)}, got {fallback!r}")
+    if model in CONSTANT_PROPELLER_MODELS:
+        return {"propeller_coefficients": "formula",
+                "propeller_constants": propeller_constants_for(model)}
+    return {"propeller_coefficients": model,
+            "propeller_constants": propeller_constants_for(fallback or "formula")}

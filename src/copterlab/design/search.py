@@ -333,6 +333,9 @@ class SearchResult:
         Where every admissible set was written, if asked.
     seconds : float
         Wall time of the search [s].
+    coefficient_sources : dict
+        Propellers of the catalog per source of their C_T, C_M (``"formula"``,
+        ``"refit"``, ``"measured"``), from ``options.propeller_coefficients``.
     """
 
     mode: str
@@ -345,11 +348,14 @@ class SearchResult:
     top_by: str | None = None
     parquet_path: Path | None = None
     seconds: float = 0.0
+    coefficient_sources: dict = field(default_factory=dict)
 
     def to_json_dict(self) -> dict:
         """The ``copterlab design --json`` document."""
         return {
             "mode": self.mode,
+            "propeller_coefficients": self.options.propeller_coefficients,
+            "coefficient_sources": dict(self.coefficient_sources),
             "complete": self.complete,
             "weights": list(self.weights),
             "requirements": [str(r) for r in self.requirements],
@@ -389,10 +395,35 @@ class _Prepared:
     sqrt_sec: np.ndarray
     cos_grid: np.ndarray
     full_throttle: tuple  # (battery group, ESC group, speed, torque, current) tables
+    coefficients: object  # PackedCoefficients of the propellers, in loop order
+    tables: tuple | None  # (count, speed, C_T, C_M) for the kernel; None: all constant
+
+
+def _packed_in_loop_order(catalog, options: DesignOptions):
+    """The propellers' coefficients (:func:`copterlab.design.evaluate.
+    propeller_coefficients`, i.e. ``design_coefficients``) in ascending id order (stable,
+    as the tables are sorted), and the kernel's ``tables`` argument: None when every
+    propeller has constant coefficients, else contiguous (count, speed, C_T, C_M)."""
+    import dataclasses
+
+    from copterlab.design.evaluate import propeller_coefficients
+
+    packed = propeller_coefficients(catalog, options)
+    if not catalog.propellers.index.is_monotonic_increasing:
+        order = np.argsort(np.asarray(catalog.propellers.index), kind="stable")
+        packed = dataclasses.replace(packed, **{
+            name: getattr(packed, name)[order] for name in
+            ("ids", "count", "speed_rad_s", "thrust_coeff", "torque_coeff", "source")})
+    if packed.count.max(initial=1) <= 1:
+        return packed, None
+    tables = (np.ascontiguousarray(packed.count, np.int64),
+              *(np.ascontiguousarray(a, float) for a in
+                (packed.speed_rad_s, packed.thrust_coeff, packed.torque_coeff)))
+    return packed, tables
 
 
 def _prepare(catalog, options: DesignOptions) -> _Prepared:
-    from copterlab.physics import battery, drag, motor, propeller
+    from copterlab.physics import battery, drag, motor
 
     p, m, e, b = catalog.propellers, catalog.motors, catalog.escs, catalog.batteries
     for df, table in ((p, "propellers"), (m, "motors"), (e, "escs"), (b, "batteries")):
@@ -403,14 +434,16 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
     # so rows with equal ids keep their table order.
     p, m, e, b = (df if df.index.is_monotonic_increasing else df.sort_index(kind="stable")
                   for df in (p, m, e, b))
-    pc = options.propeller_constants
     d = _column(p, "diameter_m", "propellers")
-    h = _column(p, "pitch_m", "propellers")
-    blades = _column(p, "blades", "propellers")
+    for name in ("pitch_m", "blades"):
+        _column(p, name, "propellers")
+    packed, tables = _packed_in_loop_order(catalog, options)
+    # constant coefficients (count 1); for a table propeller its first point (unused: the
+    # kernel takes its table)
     prop = {
         "d": d,
-        "ct": np.ascontiguousarray(propeller.thrust_coefficient(d, h, blades, pc), float),
-        "cm": np.ascontiguousarray(propeller.torque_coefficient(d, h, blades, pc), float),
+        "ct": np.ascontiguousarray(packed.thrust_coeff[:, 0], float),
+        "cm": np.ascontiguousarray(packed.torque_coeff[:, 0], float),
         "mass": _column(p, "mass_kg", "propellers"),
         "cost": _column(p, "cost_usd", "propellers"),
     }
@@ -455,16 +488,16 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
         drag.forward_speed(theta, 1.0, 1.0, 1.0, 1.0, dc.level, dc.tilted), float)
     cos_grid = np.cos(theta)
     sec = 1.0 / cos_grid
-    full = _full_throttle_tables(prop, mot, esc, bat, opt[0])
+    full = _full_throttle_tables(prop, mot, esc, bat, opt[0], tables)
     return _Prepared(prop, mot, esc, bat, ids, opt, speed_shape, sec, np.sqrt(sec), cos_grid,
-                     full)
+                     full, packed, tables)
 
 
 FULL_THROTTLE_TABLE_ENTRIES = 1 << 22
 """Largest full-throttle table (per array) kept; above it the kernel computes per set."""
 
 
-def _full_throttle_tables(prop, mot, esc, bat, rho):
+def _full_throttle_tables(prop, mot, esc, bat, rho, tables=None):
     """Full throttle does not depend on the masses: tabulate it per (U_b, R_e) group."""
     from copterlab.design._kernels import full_throttle_table
 
@@ -476,7 +509,7 @@ def _full_throttle_tables(prop, mot, esc, bat, rho):
         return (np.full(len(bat["ub"]), -1, dtype=np.int64),
                 np.full(len(esc["re"]), -1, dtype=np.int64), empty, empty, empty)
     w, t, c = full_throttle_table(voltages, resistances, prop["d"], prop["cm"], mot["ke"],
-                                  mot["kt"], mot["im0"], mot["rm"], rho)
+                                  mot["kt"], mot["im0"], mot["rm"], rho, tables)
     return (battery_group.astype(np.int64).ravel(), esc_group.astype(np.int64).ravel(),
             w, t, c)
 
@@ -692,7 +725,9 @@ def search(
         mode=options.mode, options=options, rotors=results, complete=complete, weights=w,
         requirements=reqs, pareto_objectives=pobj, top_by=top_by if top else None,
         parquet_path=Path(parquet_path) if parquet_path is not None else None,
-        seconds=time.perf_counter() - started)
+        seconds=time.perf_counter() - started,
+        coefficient_sources={str(k): int(v) for k, v in zip(
+            *np.unique(prep.coefficients.source, return_counts=True), strict=True)})
 
 
 # --------------------------------------------------------------------------------------
@@ -744,7 +779,7 @@ class _KernelRun:
         K, p, o = self.K, self.prep, self.options
         return K.search_blocks(
             self.n, o.thesis_mode, o.battery_in_factor, self.method, p.opt,
-            p.prop["d"], p.prop["ct"], p.prop["cm"], p.prop["mass"], p.prop["cost"],
+            p.prop["d"], p.prop["ct"], p.prop["cm"], p.tables, p.prop["mass"], p.prop["cost"],
             self.airframe_mass, self.area,
             p.motor["ke"], p.motor["kt"], p.motor["im0"], p.motor["rm"], p.motor["mass"],
             p.motor["cost"], p.motor["wmax"],

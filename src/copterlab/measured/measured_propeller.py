@@ -443,18 +443,25 @@ UIUC_COLUMNS = ("volume", "PropName", "BladeName", "Family", "B", "D", "P", "J",
 def write_measured_propellers(path, propellers: list[MeasuredPropeller]) -> Path:
     """Write measured tables in UIUC shape (D and P in inches), atomically.
 
+    Numbers are written with the shortest text that reads back to the same float, so a
+    table survives a write and a read (``save_catalog`` → ``load_catalog``) unchanged up to
+    the unit conversions (rpm, inches, C_P = 2π·C_M: a few ulp).
+
     Returns the path written.
     """
     from copterlab.io import write_text
+
+    def text(x) -> str:
+        return repr(float(x))
 
     buffer = io.StringIO()
     w = csv.writer(buffer)
     w.writerow(UIUC_COLUMNS)
     for m in propellers:
         for s, ct, cm in zip(m.speed_rad_s, m.thrust_coeff, m.torque_coeff, strict=True):
-            w.writerow(["", m.name, m.name, "", m.blades, f"{m.diameter_m / INCH:.6g}",
-                        f"{m.pitch_m / INCH:.6g}", 0.0, f"{s / RPM:.6g}",
-                        f"{ct:.6g}", f"{power_coefficient(cm):.6g}", 0.0])
+            w.writerow(["", m.name, m.name, "", m.blades, text(m.diameter_m / INCH),
+                        text(m.pitch_m / INCH), 0.0, text(s / RPM),
+                        text(ct), text(power_coefficient(cm)), 0.0])
     return write_text(path, buffer.getvalue())
 
 
@@ -529,7 +536,9 @@ def design_coefficients(catalog, options, propeller_ids=None) -> PackedCoefficie
     (evaluation, the search, the mission vehicle): ``"formula"`` gives every propeller the
     constants of eqs 3.3-3.4 with ``options.propeller_constants``; ``"measured"`` the
     catalog's measured table (error for a propeller without one); ``"auto"`` the measured
-    table where the catalog has one, else the formula.
+    table where the catalog has one, else the formula. The formula's rows have source
+    ``"refit"`` when ``options.propeller_constants`` are the UIUC refit constants
+    (:data:`copterlab.measured.propeller_fit.UIUC_REFIT_CONSTANTS`), else ``"formula"``.
 
     Parameters
     ----------
@@ -542,7 +551,9 @@ def design_coefficients(catalog, options, propeller_ids=None) -> PackedCoefficie
     table = catalog.propellers
     if propeller_ids is not None:
         table = table.loc[list(propeller_ids)]
-    model = {"formula": "formula", "measured": "measured",
+    # the formula with the UIUC refit constants is labelled "refit" (same numbers)
+    formula = "refit" if options.propeller_constants == _refit_constants() else "formula"
+    model = {"formula": formula, "measured": "measured",
              "auto": "auto"}[options.propeller_coefficients]
-    return pack_coefficients(table, model, catalog.measured_propellers, "formula",
+    return pack_coefficients(table, model, catalog.measured_propellers, formula,
                              options.propeller_constants)
