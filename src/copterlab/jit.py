@@ -31,10 +31,11 @@ def inline(fn, **callees):
 # Compiled :mod:`copterlab.physics.coefficient_table` (module-level names, so that a kernel
 # can call them: numba cannot type a namespace object).
 _quadratic_root = inline(_table._quadratic_root)
-_segment_root = inline(_table._segment_root)
+_bracketed_root = inline(_table._bracketed_root)
+_segment_first_root = inline(_table._segment_first_root, _bracketed_root=_bracketed_root)
 table_coefficient = inline(_table.table_coefficient)
 first_speed_root = inline(_table.first_speed_root, _quadratic_root=_quadratic_root,
-                          _segment_root=_segment_root)
+                          _segment_first_root=_segment_first_root)
 speed_for_thrust_table = inline(_table.speed_for_thrust_table,
                                 first_speed_root=first_speed_root)
 full_throttle_speed_table = inline(_table.full_throttle_speed_table,

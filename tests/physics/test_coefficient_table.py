@@ -103,3 +103,43 @@ def test_steepest_uiuc_table_solves(shared_data_dir):
     for u in np.linspace(0.5, 12.0, 40):
         w = ct.first_speed_root(0.006, b, u, speeds, coeffs, speeds.size)
         assert abs(_residual(0.006, b, u, speeds, coeffs, w)) <= 1e-12 * u
+
+
+def test_first_root_inside_a_segment_where_the_coefficient_falls_steeply():
+    """When C falls faster than ω⁻², b·C(ω)·ω² rises above c and falls back within one
+    segment: the first root lies inside it, though the table points straddle no root.
+    Toy case a = 0, b = 1, C from 0.2 to 0.01 over 100-200 rad/s, c = 2200: h is the cubic
+    −0.0019·ω³ + 0.39·ω² − 2200, whose first root is 110.593 rad/s (from numpy.roots)."""
+    speeds, coeffs = np.array([100.0, 200.0]), np.array([0.2, 0.01])
+    ref = min(r.real for r in np.roots([-0.0019, 0.39, 0.0, -2200.0])
+              if abs(r.imag) < 1e-9 and 100.0 < r.real < 200.0)
+    w = ct.first_speed_root(0.0, 1.0, 2200.0, speeds, coeffs, 2)
+    assert w == pytest.approx(ref, rel=1e-12)
+    assert w == pytest.approx(110.593, abs=0.001)
+    # the merged-point table of test_compiled_and_python_give_the_same_root at c = 0.72:
+    # the root is in the first segment (206.35 rad/s), not after the dip (322.7 rad/s)
+    speeds = np.array([200.0, 320.0, 330.0, 700.0, 1100.0])
+    coeffs = np.array([0.14, 0.02, 0.15, 0.11, 0.10])
+    b = RHO * D**4 / (4 * math.pi**2)
+    w = ct.first_speed_root(0.0, b, 0.72, speeds, coeffs, 5)
+    assert w == pytest.approx(206.35, abs=0.01)
+    assert abs(_residual(0.0, b, 0.72, speeds, coeffs, w)) <= 1e-12
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_first_root_on_tables_with_steep_drops(seed):
+    """Coefficients log-uniform over a factor 50 between close speeds: the left side is
+    non-monotonic inside segments; the root must be the first crossing on a fine grid."""
+    rng = np.random.default_rng(100 + seed)
+    k = int(rng.integers(2, 12))
+    speeds = np.cumsum(rng.uniform(5.0, 60.0, k)) + 50.0
+    coeffs = np.exp(rng.uniform(np.log(0.004), np.log(0.2), k))
+    b = 1.0
+    top = float(np.max(b * np.interp(np.linspace(0, speeds[-1], 20001), speeds, coeffs)
+                       * np.linspace(0, speeds[-1], 20001)**2))
+    for a in (0.0, 0.5):
+        for c in rng.uniform(0.01, 1.2, 12) * top:
+            w = ct.first_speed_root(a, b, c, speeds, coeffs, k)
+            assert abs(_residual(a, b, c, speeds, coeffs, w)) <= 1e-11 * c
+            grid = np.linspace(0.0, w, 20001)[:-1]
+            assert np.all(_residual(a, b, c, speeds, coeffs, grid) < 1e-12 * c)

@@ -7,11 +7,19 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.cli.evaluate import FALLBACK_HELP, PROPELLER_MODEL_HELP
 
 
 class DesignMode(StrEnum):
     default = "default"
     thesis = "thesis"
+
+
+class PropellerModel(StrEnum):
+    formula = "formula"
+    refit = "refit"
+    measured = "measured"
+    auto = "auto"
 
 
 def _best_build(catalog, rotors: int, options) -> tuple[dict, str]:
@@ -72,6 +80,9 @@ def mission(
     design_mode: Annotated[DesignMode, typer.Option("--design-mode",
                                                     help="Design-model mode.")] =
         DesignMode.default,
+    propeller_model: Annotated[PropellerModel, typer.Option(
+        "--propeller-model", help=PROPELLER_MODEL_HELP)] = PropellerModel.formula,
+    fallback: Annotated[str | None, typer.Option("--fallback", help=FALLBACK_HELP)] = None,
     plots: Annotated[Path | None, typer.Option(
         "--plots", help="Write the path and time-series PNGs into this folder.")] = None,
     json_path: Annotated[Path | None, typer.Option(
@@ -84,7 +95,6 @@ def mission(
         import math
 
         from copterlab.catalog import load_catalog
-        from copterlab.design.options import DesignOptions
         from copterlab.io import check_writable, write_json
         from copterlab.mission.plan import MissionSpec
         from copterlab.mission.vehicle_from_build import parse_build, vehicle_from_build
@@ -93,7 +103,12 @@ def mission(
             check_writable(plots, folder=True)
         if json_path is not None:
             check_writable(json_path)
-        options = DesignOptions(mode=design_mode.value)
+        from copterlab.design.options import DesignOptions, propeller_model_options
+
+        # the propeller model as copterlab evaluate reads it (formula/refit: constants;
+        # measured/auto: the catalog's measured tables, auto falling back to --fallback)
+        options = DesignOptions(mode=design_mode.value,
+                                **propeller_model_options(propeller_model.value, fallback))
         catalog = load_catalog(catalog_path)
         if build.strip().lower() == "best":
             ids, note = _best_build(catalog, rotors, options)
@@ -107,7 +122,9 @@ def mission(
                    f"J = ({v.inertia_kg_m2[0]:.5f}, {v.inertia_kg_m2[1]:.5f}, "
                    f"{v.inertia_kg_m2[2]:.5f}) kg·m², arm {v.arm_length_m * 1e3:.1f} mm, "
                    f"c_T = {v.thrust_coefficient_n_s2:.4e} N/(rad/s)², "
-                   f"c_M = {v.torque_coefficient_nm_s2:.4e} N·m/(rad/s)²")
+                   f"c_M = {v.torque_coefficient_nm_s2:.4e} N·m/(rad/s)²"
+                   + (f" (nominal: the measured table at hover, "
+                      f"{v.rotor_table.count} points)" if v.has_rotor_table else ""))
         typer.echo(f"  design: hover {bv.design.hover_endurance_min:.2f} min at "
                    f"{bv.hover_current_a:.2f} A, full throttle "
                    f"{bv.full_throttle_speed_rad_s * 60 / (2 * math.pi):,.0f} rpm, payload "

@@ -10,7 +10,9 @@ and the mixers are shared. Vehicles run in parallel over numba threads
 Two kernels: the full model with the default controller runs the tiled structure-of-arrays
 kernel below (vehicles in tiles of ``LANES``, loops over the lanes vectorised, the same
 scalar functions as the single kernel, results identical to the last bit); every other
-configuration runs :func:`~copterlab.flight.simulate.run_kernel` per vehicle.
+configuration runs :func:`~copterlab.flight.simulate.run_kernel` per vehicle. A vehicle with a
+measured rotor table (``Vehicle.rotor_table``) is supported through the per-vehicle kernel
+(the table sits in each plant parameter row; the tiled kernel is for constant coefficients).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from copterlab.flight.dynamics import (
     P_JY,
     P_JZ,
     P_MASS,
+    P_TABLE_COUNT,
     P_TM,
     P_WMAX,
     P_WMIN,
@@ -525,11 +528,13 @@ def _lag_all(PP, dt, ah, af):
 
 def _tiled_supported(setup, PP) -> bool:
     """The tiled kernel covers the full model with the default controller (no thesis
-    integration quirks); everything else runs the per-vehicle kernel."""
+    integration quirks) and constant rotor coefficients; everything else — including a
+    measured rotor table — runs the per-vehicle kernel."""
     opt = setup.options
     return (setup.model == FULL and setup.controller == C.DEFAULT and opt[O_MEAN2] == 0.0
             and opt[O_RAMP] == 0.0 and opt[O_CLAMP_NEG_ONLY] == 0.0
-            and not np.any(PP[:, P_FROZEN_ROTORS] != 0.0))
+            and not np.any(PP[:, P_FROZEN_ROTORS] != 0.0)
+            and not np.any(PP[:, P_TABLE_COUNT] > 1.0))
 
 
 def _pack(setup, PP, CP):
@@ -645,8 +650,8 @@ def run_batch(setup: SimulationSetup, plant_params: np.ndarray, controller_param
     ----------
     setup : SimulationSetup
         From :func:`~copterlab.flight.simulate.build_setup` for the nominal vehicle.
-    plant_params : ndarray (N, 10)
-        Plant parameter rows (``dynamics.P_*``).
+    plant_params : ndarray (N, 11 + 3k)
+        Plant parameter rows (``dynamics.P_*``; a rotor table of k points in every row).
     controller_params : ndarray (N, N_CTRL_PARAMS)
         Controller parameter rows (``controllers.C_*``).
     chunk : int

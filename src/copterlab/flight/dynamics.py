@@ -17,15 +17,23 @@ Linearised model (``LINEAR``, eqs 4.30-4.31), same length so both share the simu
     [9:12] Euler rates [rad/s], [12] unused, [13:13+n] rotor speeds
 
 Rotors: f_i = c_T·ω_i², τ_i = s_i·c_M·ω_i², collected by the mixer M (4 × n, eq 2.21):
-(f, τx, τy, τz) = M·ω². The rotor speed follows the command with a first-order lag
-dω_i/dt = (ω_cmd,i − ω_i)/T_m (the caller clips ω_cmd to the speed limits). The products
-use ω·|ω|, equal to ω² for every physical (non-negative) speed; only the thesis program's
-negative ω_d² (quirk ``no_rotor_speed_limits``) gives a negative speed, and then
-ω·|ω| = ω_d² is what the program applied.
+(f, τx, τy, τz) = M·ω². With a measured rotor table (``Vehicle.rotor_table``) the
+coefficients depend on the speed, f_i = k_T(ω_i)·ω_i², τ_i = s_i·k_M(ω_i)·ω_i²: the mixer
+keeps the nominal c_T, c_M and each rotor's u_i = ω_i|ω_i| is scaled by the ratio
+k_T(|ω_i|)/c_T in the thrust, roll and pitch rows and by k_M(|ω_i|)/c_M in the yaw row
+(linear in ω between the table points, clamped outside:
+:func:`copterlab.jit.table_coefficient`). The rotor speed follows the command with a
+first-order lag dω_i/dt = (ω_cmd,i − ω_i)/T_m (the caller clips ω_cmd to the speed
+limits). The products use ω·|ω|, equal to ω² for every physical (non-negative) speed;
+only the thesis program's negative ω_d² (quirk ``no_rotor_speed_limits``) gives a
+negative speed, and then ω·|ω| = ω_d² is what the program applied.
 
 Plant parameter vector ``p`` (see the ``P_*`` indices): mass, J_xx, J_yy, J_zz, T_m,
-ω_min, ω_max, linear drag, g, and a flag that freezes the rotor states (the thesis's
-start-up ramp sets them directly).
+ω_min, ω_max, linear drag, g, a flag that freezes the rotor states (the thesis's
+start-up ramp sets them directly), and the rotor table: its point count k at
+``P_TABLE_COUNT`` (0 or 1: constant coefficients, the code path of a vehicle without a
+table), then k speeds [rad/s], k thrust ratios k_T(ω_j)/c_T and k torque ratios
+k_M(ω_j)/c_M from ``P_TABLE_START`` on; length ``N_PLANT_PARAMS + 3k``.
 
 All kernels are ``numba.njit`` and allocation-free: outputs go to arrays the caller owns.
 """
@@ -37,6 +45,8 @@ import math
 import numba
 import numpy as np
 
+from copterlab.jit import table_coefficient
+
 FULL = 0
 """Plant model code: full nonlinear rigid body (eqs 2.13, 2.17 with ω × Jω)."""
 LINEAR = 1
@@ -45,13 +55,21 @@ LINEAR = 1
 N_BODY = 13
 """Number of state entries before the rotor speeds."""
 
-P_MASS, P_JX, P_JY, P_JZ, P_TM, P_WMIN, P_WMAX, P_DRAG, P_G, P_FROZEN_ROTORS = range(10)
-N_PLANT_PARAMS = 10
+(P_MASS, P_JX, P_JY, P_JZ, P_TM, P_WMIN, P_WMAX, P_DRAG, P_G, P_FROZEN_ROTORS,
+ P_TABLE_COUNT) = range(11)
+N_PLANT_PARAMS = 11
+"""Length of the plant parameter vector without a rotor table."""
+P_TABLE_START = N_PLANT_PARAMS
+"""First entry of the rotor table (speeds, thrust ratios, torque ratios)."""
 
 
 def plant_parameters(vehicle, frozen_rotors: bool = False) -> np.ndarray:
-    """Plant parameter vector of a :class:`~copterlab.flight.vehicle.Vehicle`, shape (10,)."""
-    p = np.zeros(N_PLANT_PARAMS)
+    """Plant parameter vector of a :class:`~copterlab.flight.vehicle.Vehicle` (module
+    docstring), shape (11,) without a rotor table, (11 + 3k,) with a table of k ≥ 2 points
+    (ratios to the vehicle's nominal c_T, c_M, i.e. to its mixer)."""
+    table = vehicle.rotor_table if vehicle.has_rotor_table else None
+    k = 0 if table is None else table.count
+    p = np.zeros(N_PLANT_PARAMS + 3 * k)
     p[P_MASS] = vehicle.mass_kg
     p[P_JX], p[P_JY], p[P_JZ] = vehicle.inertia_kg_m2
     p[P_TM] = vehicle.motor_time_constant_s
@@ -60,23 +78,54 @@ def plant_parameters(vehicle, frozen_rotors: bool = False) -> np.ndarray:
     p[P_DRAG] = vehicle.drag_coefficient_n_s_m
     p[P_G] = vehicle.gravity_m_s2
     p[P_FROZEN_ROTORS] = 1.0 if frozen_rotors else 0.0
+    if table is not None:
+        speeds, kt, km = table.arrays()
+        a = P_TABLE_START
+        p[P_TABLE_COUNT] = k
+        p[a:a + k] = speeds
+        p[a + k:a + 2 * k] = kt / vehicle.thrust_coefficient_n_s2
+        p[a + 2 * k:a + 3 * k] = km / vehicle.torque_coefficient_nm_s2
     return p
 
 
+@numba.njit(cache=True, inline="always")
+def _table_views(p, k):
+    """(speeds, thrust ratios, torque ratios) of the plant vector's table of ``k`` points."""
+    a = P_TABLE_START
+    return p[a:a + k], p[a + k:a + 2 * k], p[a + 2 * k:a + 3 * k]
+
+
+@numba.njit(cache=True, inline="always")
+def _table_ratios(u, speeds, thrust_ratio, torque_ratio, k):
+    """(k_T(|ω|)/c_T, k_M(|ω|)/c_M) of a rotor with u = ω|ω| (|ω| = √|u|) from the table
+    views of :func:`_table_views`."""
+    w = math.sqrt(abs(u))
+    return (table_coefficient(w, speeds, thrust_ratio, k),
+            table_coefficient(w, speeds, torque_ratio, k))
+
+
 @numba.njit(cache=True)
-def _wrench(s, M, n):
-    """(f, τx, τy, τz) = M·ω² from the rotor states."""
+def _wrench(s, p, M, n):
+    """(f, τx, τy, τz) = M·ω² from the rotor states (with the rotor table's ratios, if any)."""
     f = 0.0
     tx = 0.0
     ty = 0.0
     tz = 0.0
+    k = int(p[P_TABLE_COUNT])
+    speeds, thrust_ratio, torque_ratio = _table_views(p, max(k, 1))
     for i in range(n):
         w = s[N_BODY + i]
         u = w * abs(w)
-        f += M[0, i] * u
-        tx += M[1, i] * u
-        ty += M[2, i] * u
-        tz += M[3, i] * u
+        ut = u
+        um = u
+        if k > 1:
+            rt, rm = _table_ratios(u, speeds, thrust_ratio, torque_ratio, k)
+            ut = rt * u
+            um = rm * u
+        f += M[0, i] * ut
+        tx += M[1, i] * ut
+        ty += M[2, i] * ut
+        tz += M[3, i] * um
     return f, tx, ty, tz
 
 
@@ -104,8 +153,8 @@ def derivative_full(s, w_cmd, p, M, n, ds):
         State (module docstring).
     w_cmd : ndarray (n,)
         Rotor speed commands [rad/s], already inside the limits.
-    p : ndarray (10,)
-        Plant parameters.
+    p : ndarray (11 + 3k,)
+        Plant parameters (module docstring).
     M : ndarray (4, n)
         Mixer of the plant.
     n : int
@@ -113,7 +162,7 @@ def derivative_full(s, w_cmd, p, M, n, ds):
     ds : ndarray (13 + n,)
         Output.
     """
-    f, tx, ty, tz = _wrench(s, M, n)
+    f, tx, ty, tz = _wrench(s, p, M, n)
     jx, jy, jz = p[P_JX], p[P_JY], p[P_JZ]
     # the rigid body through :func:`_body_full`, the very code the RK4 step evaluates
     (ds[3], ds[4], ds[5], ds[6], ds[7], ds[8], ds[9], ds[10], ds[11],
@@ -134,7 +183,7 @@ def derivative_linear(s, w_cmd, p, M, n, ds):
     J_xx·φ̈ = τx, J_yy·θ̈ = τy, J_zz·ψ̈ = τz − φ̇·θ̇·(J_yy − J_xx); rotors as in the full model.
     Same arguments as :func:`derivative_full`.
     """
-    f, tx, ty, tz = _wrench(s, M, n)
+    f, tx, ty, tz = _wrench(s, p, M, n)
     _body_linear(s, f, tx, ty, tz, p, ds)  # the code the RK4 step evaluates
     ds[12] = 0.0
     _rotor_derivative(s, w_cmd, p, n, ds)
@@ -250,7 +299,8 @@ def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
     """Exact first-order lag of each rotor over one step with the command held:
     ω(τ) = ω_c + (ω_0 − ω_c)·e^(−τ/T_m) (``ah``, ``af`` from :func:`lag_factors`).
     Returns the wrench M·ω|ω| at τ = 0, dt/2, dt and advances the rotor states to τ = dt
-    (frozen rotors stay put)."""
+    (frozen rotors stay put). Constant coefficients; a rotor table in ``p`` (k ≥ 2 points)
+    goes through :func:`_rotor_wrenches_table` instead (the callers dispatch)."""
     f0 = x0 = y0 = z0 = 0.0
     fh = xh = yh = zh = 0.0
     f1 = x1 = y1 = z1 = 0.0
@@ -274,12 +324,43 @@ def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
     return f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1
 
 
-@numba.njit(cache=True)
-def _rk4_full(s, w_cmd, p, M, n, dt, ah, af):
-    """RK4 step of the full model on scalars (the simulator's hot path): the rotor lag in
-    closed form (:func:`_rotor_lag`), then :func:`_rk4_body` — the same scalar functions
-    the batched kernel runs across vehicles."""
-    f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1 = _rotor_wrenches(s, w_cmd, p, M, n, ah, af)
+@numba.njit(cache=True, inline="always")
+def _rotor_wrenches_table(s, w_cmd, p, M, n, ah, af):
+    """:func:`_rotor_wrenches` with the rotor table of ``p``: each rotor's u = ω|ω| at
+    τ = 0, dt/2, dt scaled by k_T(|ω|)/c_T in the thrust, roll and pitch rows and by
+    k_M(|ω|)/c_M in the yaw row."""
+    k = int(p[P_TABLE_COUNT])
+    speeds, tr, mr = _table_views(p, k)
+    f0 = x0 = y0 = z0 = 0.0
+    fh = xh = yh = zh = 0.0
+    f1 = x1 = y1 = z1 = 0.0
+    for i in range(n):
+        w0 = s[N_BODY + i]
+        c = w_cmd[i] if p[P_FROZEN_ROTORS] == 0.0 else w0
+        u0, uh, u1, w1 = _rotor_lag(w0, c, ah, af)
+        rt0, rm0 = _table_ratios(u0, speeds, tr, mr, k)
+        rth, rmh = _table_ratios(uh, speeds, tr, mr, k)
+        rt1, rm1 = _table_ratios(u1, speeds, tr, mr, k)
+        f0 += M[0, i] * (rt0 * u0)
+        x0 += M[1, i] * (rt0 * u0)
+        y0 += M[2, i] * (rt0 * u0)
+        z0 += M[3, i] * (rm0 * u0)
+        fh += M[0, i] * (rth * uh)
+        xh += M[1, i] * (rth * uh)
+        yh += M[2, i] * (rth * uh)
+        zh += M[3, i] * (rmh * uh)
+        f1 += M[0, i] * (rt1 * u1)
+        x1 += M[1, i] * (rt1 * u1)
+        y1 += M[2, i] * (rt1 * u1)
+        z1 += M[3, i] * (rm1 * u1)
+        s[N_BODY + i] = w1
+    return f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1
+
+
+@numba.njit(cache=True, inline="always")
+def _rk4_full_body(s, p, dt, wrenches):
+    """RK4 of the rigid body over one step with the rotor wrenches at τ = 0, dt/2, dt."""
+    f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1 = wrenches
     jx, jy, jz = p[P_JX], p[P_JY], p[P_JZ]
     (dpx, dpy, dpz, s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11],
      s[12]) = _rk4_body(s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12],
@@ -289,6 +370,20 @@ def _rk4_full(s, w_cmd, p, M, n, dt, ah, af):
     s[0] += dpx
     s[1] += dpy
     s[2] += dpz
+
+
+@numba.njit(cache=True)
+def _rk4_full(s, w_cmd, p, M, n, dt, ah, af):
+    """RK4 step of the full model on scalars (the simulator's hot path), constant rotor
+    coefficients: the rotor lag in closed form (:func:`_rotor_lag`), then :func:`_rk4_body`
+    — the same scalar functions the batched kernel runs across vehicles."""
+    _rk4_full_body(s, p, dt, _rotor_wrenches(s, w_cmd, p, M, n, ah, af))
+
+
+@numba.njit(cache=True)
+def _rk4_full_table(s, w_cmd, p, M, n, dt, ah, af):
+    """:func:`_rk4_full` with the rotor table of ``p`` (:func:`_rotor_wrenches_table`)."""
+    _rk4_full_body(s, p, dt, _rotor_wrenches_table(s, w_cmd, p, M, n, ah, af))
 
 
 @numba.njit(cache=True)
@@ -314,7 +409,11 @@ def _body_linear(s, f, tx, ty, tz, p, ds):
 
 @numba.njit(cache=True)
 def _rk4_linear(s, w_cmd, p, M, n, dt, ah, af, work):
-    f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1 = _rotor_wrenches(s, w_cmd, p, M, n, ah, af)
+    if p[P_TABLE_COUNT] > 1.0:
+        wrenches = _rotor_wrenches_table(s, w_cmd, p, M, n, ah, af)
+    else:
+        wrenches = _rotor_wrenches(s, w_cmd, p, M, n, ah, af)
+    f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1 = wrenches
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
     h = 0.5 * dt
     _body_linear(s, f0, x0, y0, z0, p, k1)
@@ -342,10 +441,12 @@ def rk4_step(model, s, w_cmd, p, M, n, dt, ah, af, work):
     quaternion (full model) is renormalised after the step. ``ah, af`` come from
     :func:`lag_factors`; ``work`` is a (5, len(s)) scratch array (linearised model only).
     """
-    if model == FULL:
-        _rk4_full(s, w_cmd, p, M, n, dt, ah, af)
-    else:
+    if model != FULL:
         _rk4_linear(s, w_cmd, p, M, n, dt, ah, af, work)
+    elif p[P_TABLE_COUNT] > 1.0:
+        _rk4_full_table(s, w_cmd, p, M, n, dt, ah, af)
+    else:
+        _rk4_full(s, w_cmd, p, M, n, dt, ah, af)
 
 
 # ---------------------------------------------------------------------------- numpy API

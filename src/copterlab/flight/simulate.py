@@ -36,6 +36,7 @@ from copterlab.flight.dynamics import (
     LINEAR,
     N_BODY,
     P_FROZEN_ROTORS,
+    P_TABLE_COUNT,
     P_TM,
     P_WMAX,
     P_WMIN,
@@ -256,8 +257,8 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
         ``FULL`` or ``LINEAR`` plant.
     s : ndarray (13 + n,)
         Initial state (dynamics module layout), overwritten with the final state.
-    pp : ndarray (10,)
-        Plant parameters (``dynamics.P_*``).
+    pp : ndarray (11 + 3k,)
+        Plant parameters (``dynamics.P_*``, with the rotor table of k points if any).
     Mp : ndarray (4, n)
         Plant mixer.
     ctrl : int
@@ -316,6 +317,7 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
     max_rate2 = opt[O_MAX_RATE] ** 2
     min_tilt_cos = 1.0
     ah, af = lag_factors(pp, dt)
+    tabulated = pp[P_TABLE_COUNT] > 1.0  # a rotor table: rk4_step dispatches to it
     for i in range(n):
         w_cmd[i] = min(max(s[N_BODY + i], wmin), wmax)
     row = 0
@@ -397,7 +399,7 @@ def run_kernel(model, s, pp, Mp, ctrl, cp, Mc, inv, ref, dt, n_steps, pos_every,
                         acc[i] += tmp[i]
                 for i in range(nst):
                     s[i] = acc[i] / (m2 + 1)
-        elif model == FULL:
+        elif model == FULL and not tabulated:
             _rk4_full(s, w_cmd, pp, Mp, n, dt, ah, af)  # direct: one call level less
         else:
             rk4_step(model, s, w_cmd, pp, Mp, n, dt, ah, af, work)
@@ -619,6 +621,12 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
     n = vehicle.n_rotors
     model = LINEAR if quirks.linearised_plant else FULL
     # mixers and units
+    if quirks.program_allocation and (vehicle.has_rotor_table or plant.has_rotor_table):
+        raise CopterlabError("the thesis quirk program_allocation (c_T = c_M = 1, rotor "
+                             "'speeds' in √N) cannot fly a vehicle with a rotor table "
+                             "(its speeds are in rad/s); switch the quirk off")
+    # the controller models the rotors with the nominal constants (docs/flight.md)
+    nominal = vehicle.nominal()
     if quirks.program_allocation:
         # c_T = c_M = 1, moment arm l/2 (eq 4.25); rotor "speeds" in √N
         Mprog = mixer_matrix(vehicle.rotor_azimuths_rad, vehicle.arm_length_m / math.sqrt(2.0),
@@ -628,7 +636,7 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
         rotor_unit = "sqrt_n"
         Mp = Mprog
     else:
-        mixer = vehicle.mixer
+        mixer = nominal.mixer
         unit_ct = vehicle.thrust_coefficient_n_s2
         rotor_unit = "rad_s"
         Mp = plant.mixer.matrix
@@ -641,16 +649,18 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
         pp[P_WMIN] = plant.rotor_speed_min_rad_s * ct_ratio
         pp[P_WMAX] = plant.rotor_speed_max_rad_s * ct_ratio
         usq = (pp[P_WMIN] ** 2, pp[P_WMAX] ** 2)
-    f_min = 0.1 * vehicle.weight_n if quirks.program_f_min else vehicle.min_thrust_n
+    f_min = 0.1 * vehicle.weight_n if quirks.program_f_min else nominal.min_thrust_n
     yaw0 = float(ref[0, 12])
     cp = C.controller_parameters(
-        kind, gains, vehicle, f_min_n=f_min, speed_squared_limits=usq,
+        kind, gains, nominal, f_min_n=f_min, speed_squared_limits=usq,
         integral_without_dt=quirks.integral_without_dt,
         per_scalar_saturation=quirks.per_scalar_saturation,
         fd_attitude_rates=quirks.finite_difference_attitude_rates,
         yaw_fixed=quirks.yaw_fixed_at_start, yaw0_rad=yaw0)
     # initial state: at the reference start, at rest, level at the reference yaw
-    if initial_rotor_speed_rad_s is None:
+    if initial_rotor_speed_rad_s is None and not quirks.program_allocation:
+        w0 = vehicle.hover_rotor_speed_rad_s  # with a rotor table: its hover root
+    elif initial_rotor_speed_rad_s is None:
         w0 = math.sqrt(vehicle.weight_n / (n * unit_ct))
     else:
         w0 = initial_rotor_speed_rad_s * ct_ratio
@@ -907,7 +917,9 @@ def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full"
     Parameters
     ----------
     vehicle : Vehicle, optional
-        The nominal vehicle the controller is tuned for (default the thesis vehicle).
+        The nominal vehicle the controller is tuned for (default the thesis vehicle). Its
+        ``rotor_table``, if any, acts in the plant only; the controller uses the constant
+        c_T, c_M (:meth:`~copterlab.flight.vehicle.Vehicle.nominal`).
     trajectory : PiecewisePolynomial, optional
         Reference (default the thesis square of Table 27).
     controller : {"default", "thesis"}
@@ -925,7 +937,8 @@ def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full"
         Point mass at the centre of mass that the controller is not told about [kg].
     plant_vehicle : Vehicle, optional
         The vehicle actually flown, if it differs from the nominal one (e.g. another
-        motor lag); ``payload_kg`` is then ignored: give ``plant.with_payload(kg)``.
+        motor lag, or a rotor table); ``payload_kg`` is then ignored: give
+        ``plant.with_payload(kg)``.
     duration_s : float, optional
         Flight time (default: the trajectory's).
     initial_rotor_speed_rad_s : float, optional
@@ -953,7 +966,7 @@ def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full"
         > 0; a divergence limit NaN or ≤ 0 (+inf turns the check off); ``settle_time_s``
         or ``initial_rotor_speed_rad_s`` not finite and ≥ 0; ``mean_of_two_step_integration``
         with an attitude rate other than the position rate; a thesis-controller quirk with
-        the default controller.
+        the default controller; ``program_allocation`` with a rotor table.
     """
     from copterlab.flight.trajectory import thesis_square
     from copterlab.flight.vehicle import thesis_vehicle

@@ -15,6 +15,11 @@ not re-typed). At each plant step, from the rotor speeds ω_i of the flight stat
 5. the available rotor speed is the full-throttle speed (σ = 1) at the present terminal
    voltage, :func:`copterlab.physics.powertrain.full_throttle_speed`, capped at N_max.
 
+With a measured propeller (``EnergyParameters.coefficient_table``: C_T(ω), C_M(ω)) step 1
+uses C_M(ω_i) at each rotor's speed (:func:`copterlab.jit.table_coefficient`) and step 5
+:func:`copterlab.jit.full_throttle_speed_table` (the full-throttle root with C_M(ω)); with
+no table (or a one-point table) the code path is the constant one above.
+
 The design model (docs/design-model.md) uses σ = U_e0/U_b with the open-circuit U_b; in the
 loop the ESC sees the sagging U_t, so the battery current is larger by U_b/U_t (0.9 % for
 the thesis's best quadrotor in hover). U_b itself is constant (no state-of-charge curve),
@@ -28,7 +33,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from copterlab.jit import full_throttle_speed_table, table_coefficient
 from copterlab.physics import battery as _battery
+from copterlab.physics import coefficient_table as _table
 from copterlab.physics import drag as _drag
 from copterlab.physics import esc as _esc
 from copterlab.physics import motor as _motor
@@ -54,10 +61,14 @@ nb_terminal_voltage = _jit(_battery.terminal_voltage)
 nb_full_throttle_speed = _jit(_powertrain.full_throttle_speed)
 nb_drag_coefficient = _jit(_drag.drag_coefficient)
 
-# Energy parameter vector layout.
+# Energy parameter vector layout; a propeller table of k points follows from E_TABLE_START:
+# k speeds [rad/s], k values of C_T, k values of C_M.
 (E_RHO, E_D, E_CT, E_CM, E_KE, E_KT, E_IM0, E_RM, E_RE, E_UB, E_RB, E_CAP_C, E_BMCF,
- E_IOTHER, E_WMAX_MOTOR, E_V_CUTOFF, E_ESC_AT_TERMINAL, E_TORQUE_REV) = range(18)
-N_ENERGY_PARAMS = 18
+ E_IOTHER, E_WMAX_MOTOR, E_V_CUTOFF, E_ESC_AT_TERMINAL, E_TORQUE_REV, E_TABLE_COUNT,
+ E_TORQUE_REV_UNIT) = range(20)
+N_ENERGY_PARAMS = 20
+"""Length of the energy vector without a propeller table."""
+E_TABLE_START = N_ENERGY_PARAMS
 
 STEP_ITERATIONS = 1
 """Passes of the terminal-voltage fixed point per plant step, started from the previous
@@ -100,6 +111,10 @@ class EnergyParameters:
     esc_at_terminal_voltage : bool
         True (default): the ESC throttle is σ = U_e0/U_t with the sagging terminal voltage
         (power balance). False: σ = U_e0/U_b as the design model computes it.
+    coefficient_table : tuple of three tuples, or None
+        Measured propeller (speeds [rad/s], C_T(ω), C_M(ω) [-]), speeds strictly
+        increasing; then ``thrust_coeff``/``torque_coeff`` are only the nominal (hover)
+        values and the loop uses the table. None: constant coefficients.
     """
 
     air_density_kg_m3: float
@@ -119,6 +134,7 @@ class EnergyParameters:
     motor_max_speed_rad_s: float
     voltage_cutoff_v: float = 0.0
     esc_at_terminal_voltage: bool = True
+    coefficient_table: tuple | None = None
 
     @classmethod
     def from_build(cls, build, voltage_cutoff_v: float = 0.0,
@@ -139,7 +155,30 @@ class EnergyParameters:
             other_current_a=o.other_current_a,
             motor_max_speed_rad_s=build.motor_max_speed_rad_s,
             voltage_cutoff_v=float(voltage_cutoff_v),
-            esc_at_terminal_voltage=bool(esc_at_terminal_voltage))
+            esc_at_terminal_voltage=bool(esc_at_terminal_voltage),
+            coefficient_table=build.coefficient_table)
+
+    @property
+    def table_count(self) -> int:
+        """Points of the propeller table (0: constant coefficients)."""
+        return 0 if self.coefficient_table is None else len(self.coefficient_table[0])
+
+    def _table_arrays(self):
+        return tuple(np.asarray(c, dtype=np.float64) for c in self.coefficient_table)
+
+    def thrust_coeff_at(self, speed_rad_s: float) -> float:
+        """C_T at a rotor speed: the table's (linear in ω, clamped), else the constant [-]."""
+        if self.table_count <= 1:
+            return self.thrust_coeff if self.table_count == 0 else self.coefficient_table[1][0]
+        s, ct, _ = self._table_arrays()
+        return float(_table.table_coefficient(abs(speed_rad_s), s, ct, self.table_count))
+
+    def torque_coeff_at(self, speed_rad_s: float) -> float:
+        """C_M at a rotor speed: the table's (linear in ω, clamped), else the constant [-]."""
+        if self.table_count <= 1:
+            return self.torque_coeff if self.table_count == 0 else self.coefficient_table[2][0]
+        s, _, cm = self._table_arrays()
+        return float(_table.table_coefficient(abs(speed_rad_s), s, cm, self.table_count))
 
     @property
     def capacity_c(self) -> float:
@@ -152,8 +191,10 @@ class EnergyParameters:
         return self.capacity_c * (1.0 - self.min_charge_fraction)
 
     def vector(self) -> np.ndarray:
-        """The ``E_*`` parameter vector of the kernels, shape (N_ENERGY_PARAMS,)."""
-        e = np.zeros(N_ENERGY_PARAMS)
+        """The ``E_*`` parameter vector of the kernels, shape (N_ENERGY_PARAMS + 3k,) with a
+        propeller table of k ≥ 2 points, else (N_ENERGY_PARAMS,)."""
+        k = self.table_count if self.table_count > 1 else 0
+        e = np.zeros(N_ENERGY_PARAMS + 3 * k)
         e[E_RHO] = self.air_density_kg_m3
         e[E_D] = self.diameter_m
         e[E_CT] = self.thrust_coeff
@@ -175,6 +216,14 @@ class EnergyParameters:
         # ρ = D = 1 and this coefficient, which keeps the D⁵ power out of the hot loop
         e[E_TORQUE_REV] = float(_propeller.torque(self.torque_coeff, self.air_density_kg_m3,
                                                   _propeller.TWO_PI, self.diameter_m))
+        # ρ·D⁵ (the same torque with C_M = 1), multiplied by C_M(ω) with a table
+        e[E_TORQUE_REV_UNIT] = float(_propeller.torque(1.0, self.air_density_kg_m3,
+                                                       _propeller.TWO_PI, self.diameter_m))
+        if k:
+            a = E_TABLE_START
+            speeds, ct, cm = self._table_arrays()
+            e[E_TABLE_COUNT] = k
+            e[a:a + k], e[a + k:a + 2 * k], e[a + 2 * k:a + 3 * k] = speeds, ct, cm
         return e
 
 
@@ -203,11 +252,16 @@ def powertrain_state(speeds, n, e, u_guess, chain, iterations):
         I_b [A], U_t [V], Σ M_i·ω_i [W], max σ_i [-].
     """
     k_rev = e[E_TORQUE_REV]
+    k_table = int(e[E_TABLE_COUNT])
     shaft = 0.0
     ue_max = 0.0
     # the rotor side does not depend on U_t: motor current and ESC input voltage once
     for i in range(n):
         w = speeds[i] if speeds[i] > 0.0 else 0.0
+        if k_table > 1:  # measured C_M(ω) at this rotor's speed
+            a = E_TABLE_START
+            k_rev = e[E_TORQUE_REV_UNIT] * table_coefficient(
+                w, e[a:a + k_table], e[a + 2 * k_table:a + 3 * k_table], k_table)
         m = nb_torque(k_rev, 1.0, w, 1.0)  # = C_M·ρ·(ω/2π)²·D⁵
         shaft += m * w
         im = nb_motor_current(m, e[E_KT], e[E_IM0])
@@ -236,9 +290,17 @@ def powertrain_state(speeds, n, e, u_guess, chain, iterations):
 @numba.njit(cache=True)
 def available_speed(terminal_voltage_v, e):
     """Largest rotor speed at a terminal voltage: full throttle (σ = 1), capped at N_max
-    [rad/s] (:func:`copterlab.physics.powertrain.full_throttle_speed`)."""
-    w = nb_full_throttle_speed(terminal_voltage_v, e[E_CM], e[E_RHO], e[E_D], e[E_KE], e[E_KT],
-                               e[E_IM0], e[E_RM], e[E_RE])
+    [rad/s] (:func:`copterlab.physics.powertrain.full_throttle_speed`; with a propeller
+    table :func:`copterlab.jit.full_throttle_speed_table` on C_M(ω))."""
+    k = int(e[E_TABLE_COUNT])
+    if k > 1:
+        a = E_TABLE_START
+        w = full_throttle_speed_table(terminal_voltage_v, e[E_RHO], e[E_D], e[E_KE], e[E_KT],
+                                      e[E_IM0], e[E_RM], e[E_RE], e[a:a + k],
+                                      e[a + 2 * k:a + 3 * k], k)
+    else:
+        w = nb_full_throttle_speed(terminal_voltage_v, e[E_CM], e[E_RHO], e[E_D], e[E_KE],
+                                   e[E_KT], e[E_IM0], e[E_RM], e[E_RE])
     return min(w, e[E_WMAX_MOTOR])
 
 
@@ -288,7 +350,8 @@ def sagged_full_throttle(params: EnergyParameters, rotors: int) -> SaggedFullThr
     """Full throttle of all ``rotors`` with the terminal voltage sagging under the current.
 
     Fixed point U_t ← U_b − R_b·(n·I_m(ω_f(U_t)) + I_other), with ω_f the full-throttle
-    speed of :func:`copterlab.physics.powertrain.full_throttle_speed` at U_t; it contracts
+    speed of :func:`copterlab.physics.powertrain.full_throttle_speed` at U_t (with C_M(ω),
+    C_T(ω) of a propeller table where there is one); it contracts
     because dI_b/dU_t·R_b < 1 for any practical battery (60 passes, converged to 1e-12 V
     or an error).
     """
@@ -299,7 +362,7 @@ def sagged_full_throttle(params: EnergyParameters, rotors: int) -> SaggedFullThr
     ib = w = 0.0
     for _ in range(60):
         w = float(available_speed(u, e))
-        m = float(_propeller.torque(params.torque_coeff, params.air_density_kg_m3, w,
+        m = float(_propeller.torque(params.torque_coeff_at(w), params.air_density_kg_m3, w,
                                     params.diameter_m))
         im = float(_motor.motor_current(m, params.torque_constant_nm_a,
                                         params.no_load_current_a))
@@ -312,7 +375,7 @@ def sagged_full_throttle(params: EnergyParameters, rotors: int) -> SaggedFullThr
             u = u_new
             break
         u = u_new
-    thrust = float(_propeller.thrust(params.thrust_coeff, params.air_density_kg_m3, w,
+    thrust = float(_propeller.thrust(params.thrust_coeff_at(w), params.air_density_kg_m3, w,
                                      params.diameter_m))
     return SaggedFullThrottle(speed_rad_s=w, battery_current_a=ib, terminal_voltage_v=u,
                               thrust_per_rotor_n=thrust)

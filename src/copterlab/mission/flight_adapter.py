@@ -8,8 +8,6 @@ reference-table builder. Should any of these change, only this module needs edit
 
 from __future__ import annotations
 
-import inspect
-
 import numba
 
 from copterlab.flight import controllers as _controllers
@@ -38,7 +36,7 @@ from copterlab.flight.dynamics import (  # noqa: F401
 from copterlab.flight.mixer import Mixer  # noqa: F401
 from copterlab.flight.simulate import reference_table  # noqa: F401
 from copterlab.flight.trajectory import PiecewisePolynomial  # noqa: F401
-from copterlab.flight.vehicle import Vehicle  # noqa: F401
+from copterlab.flight.vehicle import RotorCoefficientTable, Vehicle  # noqa: F401
 from copterlab.physics.rotation import _quat_to_matrix_nb
 
 
@@ -55,18 +53,12 @@ controllers = _controllers
 """The controllers module (for documentation links)."""
 
 
-# The flight plant step: its signature has gained the rotor-lag factors (ah, af); support
-# both forms so that the mission loop does not depend on which one is installed.
-if "ah" in inspect.signature(rk4_step.py_func).parameters:
-    _lag_factors = _dynamics.lag_factors
+_lag_factors = _dynamics.lag_factors
 
-    @numba.njit(cache=True)
-    def plant_step(s, w_cmd, p, M, n, dt, work):
-        """One full-model RK4 plant step of ``dt`` [s] in place, rotor commands held."""
-        ah, af = _lag_factors(p, dt)
-        rk4_step(FULL, s, w_cmd, p, M, n, dt, ah, af, work)
-else:  # pragma: no cover - the older signature
-    @numba.njit(cache=True)
-    def plant_step(s, w_cmd, p, M, n, dt, work):
-        """One full-model RK4 plant step of ``dt`` [s] in place, rotor commands held."""
-        rk4_step(FULL, s, w_cmd, p, M, n, dt, work)
+
+@numba.njit(cache=True)
+def plant_step(s, w_cmd, p, M, n, dt, work):
+    """One full-model RK4 plant step of ``dt`` [s] in place, rotor commands held (with the
+    rotor table of ``p``, if any)."""
+    ah, af = _lag_factors(p, dt)
+    rk4_step(FULL, s, w_cmd, p, M, n, dt, ah, af, work)

@@ -5,7 +5,8 @@ Each plant step (1 kHz) of :func:`mission_kernel`:
 1. position loop (100 Hz) and attitude loop (500 Hz) of the flight half's default controller
    (:mod:`copterlab.flight.controllers`, via :mod:`copterlab.mission.flight_adapter`); before
    each attitude update the controller's rotor-speed and thrust limits are set to the speed
-   available at the present terminal voltage;
+   available at the present terminal voltage (the thrust limit n·c_T·ω_av² with the
+   controller's nominal c_T: it does not know a measured rotor table, the plant does);
 2. the plant: body drag half-step, the flight half's RK4 step (rigid body and rotor lag),
    body drag half-step (Strang splitting; the flight plant has no wind input, so drag is
    applied here). Drag (eq 3.32 with the frontal area S of eqs 3.10-3.11):
@@ -644,10 +645,12 @@ def simulate_mission(build, spec: MissionSpec | None = None, *, plan: MissionPla
         after = vehicle.mass_kg if math.isfinite(plan.release_time_s) else loaded.mass_kg
         ref = drag_feedforward(ref, times, loaded.mass_kg, after, plan.release_time_s,
                                build, spec.wind_e)
+    # the plant carries the rotor table (if any) as ratios to the nominal mixer; the
+    # controller knows only the nominal constants (the table at the design hover speed)
     pp = F.plant_parameters(loaded)
     Mp = np.ascontiguousarray(vehicle.mixer.matrix)
     mixer = loaded.mixer
-    cp = F.controller_parameters(F.DEFAULT, gains, loaded)
+    cp = F.controller_parameters(F.DEFAULT, gains, loaded.nominal())
     s = np.zeros(F.N_BODY + n)
     s[0:3] = ref[0, 0:3]
     s[6] = 1.0

@@ -11,6 +11,12 @@ and design describe the same machine (docs/mission.md, "Vehicle from a build"):
 * rotor speed limits: 0 and the full-throttle speed at the nominal battery voltage
   (:func:`copterlab.physics.powertrain.full_throttle_speed`), capped at the motor's
   N_max; in the mission loop the upper limit falls with the terminal voltage;
+* a measured propeller (``DesignOptions.propeller_coefficients`` "measured" or "auto" and a
+  catalog table, :func:`copterlab.measured.measured_propeller.design_coefficients`): the
+  plant's rotors follow k_T(ω) = C_T(ω)·ρ·D⁴/(2π)², k_M(ω) = C_M(ω)·ρ·D⁵/(2π)²
+  (``Vehicle.rotor_table``), the nominal c_T, c_M (the controller's) are the table's
+  values at the design hover speed, and the full-throttle speed is the root with C_M(ω)
+  (:func:`copterlab.physics.coefficient_table.full_throttle_speed_table`);
 * the frontal area S of eqs 3.10-3.11 for body drag, and the motor lag T_m (a parameter).
 """
 
@@ -23,8 +29,9 @@ import numpy as np
 
 from copterlab.design.options import DesignOptions
 from copterlab.errors import CopterlabError
-from copterlab.mission.flight_adapter import Vehicle
+from copterlab.mission.flight_adapter import RotorCoefficientTable, Vehicle
 from copterlab.physics import propeller as _propeller
+from copterlab.physics.coefficient_table import full_throttle_speed_table, table_coefficient
 from copterlab.physics.powertrain import full_throttle_speed
 
 THESIS_BEST_QUAD = (32, 1, 37, 20)
@@ -131,7 +138,13 @@ class BuildVehicle:
     diameter_m : float
         Propeller diameter D [m].
     thrust_coeff, torque_coeff : float
-        C_T, C_M of eqs 3.3-3.5 (rev/s convention) [-].
+        C_T, C_M of eqs 3.3-3.5 (rev/s convention) [-]; with a measured table their values
+        at the design hover speed (the nominal ones).
+    coefficient_table : tuple of three tuples, or None
+        The measured propeller (speeds [rad/s], C_T(ω), C_M(ω)) the plant and the energy
+        chain follow; None for constant coefficients.
+    propeller_source : str
+        ``"formula"`` (the formula with ``options.propeller_constants``) or ``"measured"``.
     back_emf_constant_v_s_rad, torque_constant_nm_a : float
         K_E [V·s/rad], K_T [N·m/A] (eq 3.12).
     no_load_current_a, motor_resistance_ohm, motor_max_speed_rad_s : float
@@ -166,6 +179,8 @@ class BuildVehicle:
     diameter_m: float
     thrust_coeff: float
     torque_coeff: float
+    coefficient_table: tuple | None
+    propeller_source: str
     back_emf_constant_v_s_rad: float
     torque_constant_nm_a: float
     no_load_current_a: float
@@ -213,7 +228,9 @@ def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: i
     rotors : int
         n (even, ≥ 4: the flight simulator's mixer needs a symmetric layout).
     options : DesignOptions, optional
-        Design options (default ``DesignOptions()``).
+        Design options (default ``DesignOptions()``). ``propeller_coefficients`` picks the
+        propeller's coefficients ("formula", "measured", "auto": the catalog's measured
+        table where it has one), ``propeller_constants`` the formula's constants.
     motor_time_constant_s : float
         Rotor lag T_m [s] (0.09 s, the thesis value).
     layout : {"x", "+"}
@@ -236,13 +253,28 @@ def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: i
     rho = float(p.air_density_kg_m3)
     D = _f(p.diameter_m)
     ct, cm = _f(p.thrust_coeff), _f(p.torque_coeff)
-    # c_T, c_M in SI per (rad/s)²: the propeller model's thrust and torque at 1 rad/s
-    c_t = _f(_propeller.thrust(ct, rho, 1.0, D))
-    c_m = _f(_propeller.torque(cm, rho, 1.0, D))
-    w_full = _f(full_throttle_speed(_f(p.battery_voltage_v), cm, rho, D,
-                                    _f(p.back_emf_constant_v_s_rad), _f(p.torque_constant_nm_a),
-                                    _f(p.no_load_current_a), _f(p.motor_resistance_ohm),
-                                    _f(p.esc_resistance_ohm)))
+    from copterlab.measured.measured_propeller import design_coefficients
+
+    packed = design_coefficients(catalog, options, [int(propeller)])
+    count = int(packed.count[0])
+    table = None
+    if count > 1:  # measured C_T(ω), C_M(ω)
+        table = (tuple(float(x) for x in packed.speed_rad_s[0, :count]),
+                 tuple(float(x) for x in packed.thrust_coeff[0, :count]),
+                 tuple(float(x) for x in packed.torque_coeff[0, :count]))
+    motor_args = (_f(p.back_emf_constant_v_s_rad), _f(p.torque_constant_nm_a),
+                  _f(p.no_load_current_a), _f(p.motor_resistance_ohm), _f(p.esc_resistance_ohm))
+    if table is None:
+        # c_T, c_M in SI per (rad/s)²: the propeller model's thrust and torque at 1 rad/s
+        c_t = _f(_propeller.thrust(ct, rho, 1.0, D))
+        c_m = _f(_propeller.torque(cm, rho, 1.0, D))
+        w_full = _f(full_throttle_speed(_f(p.battery_voltage_v), cm, rho, D, *motor_args))
+        rotor_table = None
+    else:
+        rotor_table = RotorCoefficientTable.from_propeller(*table, rho, D)
+        w_full = float(full_throttle_speed_table(_f(p.battery_voltage_v), rho, D, *motor_args,
+                                                 np.asarray(table[0]), np.asarray(table[2]),
+                                                 count))
     w_max = min(w_full, _f(p.motor_max_speed_rad_s))
     # masses: same split as the design's total mass (program model or eq 3.19)
     cat = catalog
@@ -266,22 +298,33 @@ def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: i
     if not math.isclose(inertia.total_mass_kg, mass, rel_tol=1e-9):
         raise CopterlabError("internal: the inertia mass split does not add up to the design "
                              "mass")  # pragma: no cover
-    if rotors * c_t * w_max**2 <= mass * options.gravity_m_s2:
+    weight = mass * options.gravity_m_s2
+    if rotor_table is not None:
+        # nominal (controller) constants: the table at the design hover speed
+        w_hover = rotor_table.speed_for_thrust(weight / rotors)
+        c_t = rotor_table.thrust_coefficient_at(w_hover)
+        c_m = rotor_table.torque_coefficient_at(w_hover)
+        speeds = np.asarray(table[0])
+        ct = float(table_coefficient(w_hover, speeds, np.asarray(table[1]), count))
+        cm = float(table_coefficient(w_hover, speeds, np.asarray(table[2]), count))
+    f_full = rotors * (c_t if rotor_table is None
+                       else rotor_table.thrust_coefficient_at(w_max)) * w_max**2
+    if f_full <= weight:
         raise CopterlabError(
             f"build {battery},{esc},{motor},{propeller} (n={rotors}) cannot hover: "
-            f"full-throttle thrust {rotors * c_t * w_max**2:.2f} N <= weight "
-            f"{mass * options.gravity_m_s2:.2f} N")
+            f"full-throttle thrust {f_full:.2f} N <= weight {weight:.2f} N")
     vehicle = Vehicle(
         mass_kg=mass, inertia_kg_m2=J, arm_length_m=R, layout=layout, n_rotors=int(rotors),
         thrust_coefficient_n_s2=c_t, torque_coefficient_nm_s2=c_m,
         rotor_speed_min_rad_s=0.0, rotor_speed_max_rad_s=w_max,
         motor_time_constant_s=float(motor_time_constant_s), gravity_m_s2=options.gravity_m_s2,
         drag_coefficient_n_s_m=0.0,
-        name=f"build {battery},{esc},{motor},{propeller} n={rotors}")
+        name=f"build {battery},{esc},{motor},{propeller} n={rotors}", rotor_table=rotor_table)
     return BuildVehicle(
         vehicle=vehicle, rotors=int(rotors), battery=int(battery), esc=int(esc),
         motor=int(motor), propeller=int(propeller), options=options, air_density_kg_m3=rho,
-        diameter_m=D, thrust_coeff=ct, torque_coeff=cm,
+        diameter_m=D, thrust_coeff=ct, torque_coeff=cm, coefficient_table=table,
+        propeller_source="formula" if table is None else "measured",
         back_emf_constant_v_s_rad=_f(p.back_emf_constant_v_s_rad),
         torque_constant_nm_a=_f(p.torque_constant_nm_a),
         no_load_current_a=_f(p.no_load_current_a),

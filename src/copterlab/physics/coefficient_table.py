@@ -19,11 +19,13 @@ With a table, the steady speeds of eq 3.5 and of the full-throttle chain
 
 :func:`first_speed_root` finds it without iterating on C: the left side is a quadratic in
 ω below the first table point and above the last, and a cubic on each segment between
-(C linear there). The segment is found from the knots, then the root is polished by
-Newton's method kept inside the segment's bracket (bisection where a Newton step would
-leave it). That converges for any positive table — including the steep, noisy low-speed
-ends of real data, where a fixed-point iteration on C(ω) oscillates — and returns the
-root where the left side first reaches c, the speed a motor spinning up from rest meets.
+(C linear there). Each segment is split at the critical points of its cubic (closed
+form), so that the first sub-interval where the left side reaches c is found even when it
+rises above c and falls back inside one segment; the root is then polished by Newton's
+method kept inside that monotonic bracket (bisection where a Newton step would leave
+it). That converges for any positive table — including the steep, noisy low-speed ends
+of real data, where a fixed-point iteration on C(ω) oscillates — and returns the root
+where the left side first reaches c, the speed a motor spinning up from rest meets.
 
 Every function here takes and returns scalars and uses only ``math``, so that the same
 code runs in plain Python (evaluation of one build) and compiles under ``numba.njit``
@@ -100,35 +102,77 @@ def first_speed_root(linear, quadratic, drive, table_speed, table_coeff, count):
     if linear * s + quadratic * c0 * s * s >= drive:
         return _quadratic_root(linear, quadratic * c0, drive)
     for j in range(1, count):
-        s1 = table_speed[j]
-        c1 = table_coeff[j]
-        if linear * s1 + quadratic * c1 * s1 * s1 >= drive:
-            return _segment_root(linear, quadratic, drive, table_speed[j - 1],
-                                 table_coeff[j - 1], s1, c1)
+        w = _segment_first_root(linear, quadratic, drive, table_speed[j - 1],
+                                table_coeff[j - 1], table_speed[j], table_coeff[j])
+        if w >= 0.0:
+            return w
     return _quadratic_root(linear, quadratic * table_coeff[count - 1], drive)
 
 
-def _segment_root(linear, quadratic, drive, s0, c0, s1, c1):
-    """Root of h(ω) = a·ω + b·C(ω)·ω² − c on [s0, s1], with h(s0) < 0 ≤ h(s1) and C linear
-    from c0 to c1: Newton's method kept inside the shrinking bracket."""
+def _segment_first_root(linear, quadratic, drive, s0, c0, s1, c1):
+    """First root of h(ω) = a·ω + b·C(ω)·ω² − c on (s0, s1], C linear from c0 to c1, given
+    h(s0) < 0; −1 when h stays below 0 on the segment.
+
+    h is a cubic there, b·m·ω³ + b·(c0 − m·s0)·ω² + a·ω − c with m the slope of C, so it
+    is monotonic between its critical points (the roots of h′, in closed form). Checking
+    h at the critical points inside the segment and at s1, in ascending order, finds the
+    first sub-interval where h reaches 0 — a root that a check at the table points alone
+    would miss when C falls steeply (h rises above c and back within one segment) — and
+    that sub-interval holds exactly one root, which :func:`_bracketed_root` polishes.
+    """
     slope = (c1 - c0) / (s1 - s0)
+    intercept = c0 - slope * s0
+    # h'(ω) = 3·b·m·ω² + 2·b·(c0 − m·s0)·ω + a
+    qa = 3.0 * quadratic * slope
+    qb = 2.0 * quadratic * intercept
+    qc = linear
+    x1 = s1
+    x2 = s1
+    if qa != 0.0:
+        disc = qb * qb - 4.0 * qa * qc
+        if disc > 0.0:
+            q = -0.5 * (qb + math.copysign(math.sqrt(disc), qb))
+            r1 = q / qa
+            r2 = qc / q if q != 0.0 else r1
+            x1 = min(r1, r2)
+            x2 = max(r1, r2)
+    elif qb != 0.0:
+        x1 = -qc / qb
     lo = s0
-    hi = s1
-    w = 0.5 * (s0 + s1)
+    for k in range(3):
+        if k == 0:
+            x = x1
+        elif k == 1:
+            x = x2
+        else:
+            x = s1
+        if not lo < x <= s1:
+            continue
+        coeff = c1 if k == 2 else intercept + slope * x
+        if linear * x + quadratic * coeff * x * x - drive >= 0.0:
+            return _bracketed_root(linear, quadratic, drive, intercept, slope, lo, x)
+        lo = x
+    return -1.0
+
+
+def _bracketed_root(linear, quadratic, drive, intercept, slope, lo, hi):
+    """The root of h(ω) = a·ω + b·(intercept + slope·ω)·ω² − c in [lo, hi], where h is
+    monotonic with h(lo) < 0 ≤ h(hi): Newton's method kept inside the shrinking bracket
+    (bisection where a Newton step would leave it)."""
+    w = 0.5 * (lo + hi)
     for _ in range(_MAX_POLISH):
-        coeff = c0 + slope * (w - s0)
+        coeff = intercept + slope * w
         h = linear * w + quadratic * coeff * w * w - drive
         if h < 0.0:
             lo = w
         else:
             hi = w
         dh = linear + quadratic * (2.0 * coeff * w + slope * w * w)
-        step_ok = dh > 0.0
-        if step_ok:
-            new = w - h / dh
-            step_ok = lo < new < hi
-        if not step_ok:
-            new = 0.5 * (lo + hi)
+        new = 0.5 * (lo + hi)
+        if dh > 0.0:
+            step = w - h / dh
+            if lo < step < hi:
+                new = step
         if abs(new - w) <= _RELATIVE_TOLERANCE * new or hi - lo <= _RELATIVE_TOLERANCE * hi:
             return new
         w = new
