@@ -109,3 +109,15 @@ def test_saved_table_links_under_the_catalog_name(folder, tmp_path):
                                 m.speed_rad_s, m.thrust_coeff, m.torque_coeff)
     save_catalog(dataclasses.replace(cat, measured_propellers={20: renamed}), tmp_path / "out")
     assert load_catalog(tmp_path / "out").measured_propellers[20].name == "p6"
+
+
+def test_measured_table_with_another_blade_count_is_an_error(folder):
+    # the measured table says 3 blades, catalog propeller 20 (the thesis's 6×4.5) has 2
+    assert int(load_catalog(thesis_catalog_dir()).propellers.loc[20, "blades"]) == 2
+    text = (folder / MEASURED_FILE).read_text().replace(",p6,p6,fam,2,", ",p6,p6,fam,3,")
+    (folder / MEASURED_FILE).write_text(text)
+    with pytest.raises(MeasuredDataError) as err:
+        load_catalog(folder)
+    message = str(err.value)
+    assert MEASURED_FILE in message
+    assert "measured propeller 'p6' has 3 blades but catalog propeller id 20 has 2" in message

@@ -216,8 +216,13 @@ def test_search_with_uiuc_tables_equals_evaluate(uiuc_folder, mode, n):
     where = np.array([keys[tuple(x)] for x in
                       rows[["battery", "esc", "motor", "propeller"]].to_numpy()])
     assert feasible[where].all()
+    # rtol 1e-12: both sides take the table roots from the same compiled functions
+    # (copterlab.jit via design._kernels); the rest of the chain is numpy arrays in
+    # evaluation and scalar numba code in the search, which differ only in last-ulp
+    # rounding (libm pow/sqrt, operation order). Measured: max rel 2.4e-15 (payload_kg),
+    # max abs 3.6e-12 m on distances of ~1e4 m.
     for name in METRIC_NAMES:
-        np.testing.assert_allclose(rows[name].to_numpy(), metrics[name][where], rtol=1e-9,
+        np.testing.assert_allclose(rows[name].to_numpy(), metrics[name][where], rtol=1e-12,
                                    atol=1e-12, err_msg=name)
     # each pick is the first best admissible set of evaluation (ties: loop order)
     for name in OBJECTIVES:
@@ -226,7 +231,8 @@ def test_search_with_uiuc_tables_equals_evaluate(uiuc_folder, mode, n):
         k = int(np.argmax(np.where(feasible, value, -np.inf)))
         assert r.best[name].ids == tuple(int(x) for x in ids[k]), name
         for m in METRIC_NAMES:
-            assert r.best[name].metrics[m] == pytest.approx(metrics[m][k], rel=1e-9,
+            # same bound as the rows (measured: max rel 2.4e-16)
+            assert r.best[name].metrics[m] == pytest.approx(metrics[m][k], rel=1e-12,
                                                             abs=1e-12), (name, m)
 
 
@@ -351,14 +357,17 @@ def test_measured_without_a_table_names_the_propeller():
     options = DesignOptions(propeller_coefficients="measured")
     with pytest.raises(CopterlabError, match="propeller id 20 has no measured coefficients"):
         evaluate_build(THESIS, 32, 1, 37, 20, 4, options)
-    with pytest.raises(CopterlabError, match="propeller id 1 has no measured coefficients"):
+    # the search names every propeller without a table in one error: all 43 of appendix B
+    every = ", ".join(str(i) for i in range(1, 44))
+    with pytest.raises(CopterlabError, match=f"propeller ids {every} have no measured "
+                                             f"coefficients \\(43 of 43;"):
         search(THESIS, rotors=[4], options=options)
     r = runner.invoke(app, ["evaluate", "--propeller-model", "measured"])
     assert r.exit_code == 2
     assert "propeller id 20 has no measured coefficients" in " ".join(r.output.split())
     r = runner.invoke(app, ["design", "--propeller-model", "measured", "--rotors", "4"])
     assert r.exit_code == 2
-    assert "propeller id 1 has no measured coefficients" in " ".join(r.output.split())
+    assert f"propeller ids {every} have no measured coefficients" in " ".join(r.output.split())
     r = runner.invoke(app, ["evaluate", "--propeller-model", "formula", "--fallback", "refit"])
     assert r.exit_code == 2 and "applies to the propeller model auto only" in r.output
 
@@ -376,9 +385,11 @@ def test_table_coefficient_must_be_positive():
     row = THESIS.propellers.loc[20]
     bad = MeasuredPropeller("bad", float(row.diameter_m), float(row.pitch_m), 2,
                             np.array([1000.0, 2000.0]) * RPM, np.array([0.1, -0.1]),
-                            np.array([0.01, 0.01]))
+                            np.array([0.01, 0.01]), source="bench.csv, lines 2-3")
     cat = dataclasses.replace(THESIS, measured_propellers={20: bad})
-    with pytest.raises(CopterlabError, match=r"propeller id 20 .*measured table gives C_T = "
+    # the message names the propeller, the table's source and the speed of the bad point
+    with pytest.raises(CopterlabError, match=r"propeller id 20 .*its measured table "
+                                             r"\(bench\.csv, lines 2-3\) gives C_T = "
                                              r"-0\.1 at 2,000 rpm; it must be > 0"):
         evaluate_build(cat, 32, 1, 37, 20, 4, DesignOptions(propeller_coefficients="auto"))
 

@@ -108,7 +108,8 @@ def test_hover_settles_where_the_table_carries_the_weight(uiuc_vehicle):
     w_h = v.hover_rotor_speed_rad_s
     # closed-form check of the root: n·k_T(ω_h)·ω_h² = m·g (rel 1e-12)
     assert 4 * v.thrust_coefficient_at(w_h) * w_h**2 == pytest.approx(v.weight_n, rel=1e-12)
-    # independent root: the measured package's fixed point on C_T(ω), T = C_T·ρ·n²·D⁴
+    # the measured package's root from (C_T, D) instead of k_T: checks the unit conversion
+    # T = C_T·ρ·n²·D⁴ (the root itself is shared, physics.coefficient_table)
     from copterlab.measured.measured_propeller import MeasuredPropeller, speed_for_thrust
 
     t = v.rotor_table

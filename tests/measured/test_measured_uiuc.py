@@ -243,3 +243,18 @@ def test_packed_coefficients_match_the_tables(uiuc):
     assert packed.count[other] == 1
     assert packed_coefficient(1234.0, packed.speed_rad_s[other], packed.thrust_coeff[other],
                               1) == pytest.approx(formula.thrust_coeff[other], rel=1e-15)
+
+
+def test_speed_for_thrust_on_a_steep_table():
+    # C_T falls from 0.2 to 0.01 between 100 and 200 rad/s, so T(ω) has several roots: the
+    # former fixed point on C_T(ω) from mid-table ended on a later one (316 rad/s for the
+    # first thrust, C_T = 0.01); the first root from rest (speed_for_thrust_table) solves
+    # T = C_T(ω)·ρ·n²·D⁴ to rel 1e-12, element-wise over an array of thrusts
+    m = MeasuredPropeller("steep", 0.254, 0.1, 2, [100.0, 200.0], [0.2, 0.01], [0.01, 0.01])
+    rho = 1.225
+    t = np.array([0.5, 1.0, 1.5]) * prop.thrust(0.2, rho, 100.0, 0.254)
+    w = speed_for_thrust(t, m, rho)
+    assert w.shape == t.shape and np.all(np.diff(w) > 0)
+    np.testing.assert_allclose(prop.thrust(m.thrust_coeff_at(w), rho, w, 0.254), t, rtol=1e-12)
+    # below the table C_T is clamped at 0.2: the closed form of eq 3.5
+    assert w[0] == pytest.approx(prop.speed_for_thrust(t[0], 0.2, rho, 0.254), rel=1e-14)

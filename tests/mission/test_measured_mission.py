@@ -6,8 +6,10 @@ propeller 20 (6 × 4.5 in, the thesis's best quadrotor's): the thesis formula's 
 times a factor that rises with speed (C_T 0.80 → 1.10, C_M 0.90 → 1.25 between 2,000 and
 20,000 rpm: the low-Reynolds-number shape of the UIUC and thrust-stand data), written and
 read back through the catalog's own file format. References: the measured package's
-independent operating-point functions (``copterlab.measured.operating``,
-``measured_propeller.speed_for_thrust``: fixed-point iterations on C(ω)) and eqs 3.12-3.16.
+operating-point functions (``copterlab.measured.operating``,
+``measured_propeller.speed_for_thrust``; since they share the table root of
+``physics.coefficient_table`` they check the wiring, while the defining equations
+T = C_T(ω)·ρ·n²·D⁴ and eqs 3.12-3.16 check the physics).
 """
 
 import dataclasses
@@ -102,16 +104,31 @@ def test_vehicle_follows_the_measured_table(measured_quad, propeller_table):
     np.testing.assert_allclose(v.rotor_table.torque_coefficient_nm_s2,
                                propeller_table.torque_coeff * rho * D**5 / (2 * math.pi)**2,
                                rtol=1e-14)
-    # hover: the measured package's independent fixed point on C_T(ω) (rel 1e-9), and the
+    # hover: the measured package's hover speed (same table root: checks the wiring and the
+    # unit conversion k_T = C_T·ρ·D⁴/(2π)², rel 1e-9), and the
     # nominal (controller) constants are the table at that speed
     w_h = float(speed_for_thrust(v.weight_n / 4, propeller_table, rho))
     assert v.hover_rotor_speed_rad_s == pytest.approx(w_h, rel=1e-9)
     assert v.thrust_coefficient_n_s2 == pytest.approx(v.thrust_coefficient_at(w_h), rel=1e-9)
     assert b.thrust_coeff == pytest.approx(float(propeller_table.thrust_coeff_at(w_h)), rel=1e-9)
-    # full throttle at U_b: the measured package's iteration on C_M(ω) (rel 1e-9)
+    # full throttle at U_b: the measured package's operating point with C_M(ω) (rel 1e-9)
     w_f = float(speed_at_esc_voltage(b.battery_voltage_v, propeller_table, _motor(b), rho,
                                      b.esc_resistance_ohm))
     assert b.full_throttle_speed_rad_s == pytest.approx(w_f, rel=1e-9)
+    # the defining equations themselves, with np.interp of the table (rel 1e-12):
+    # 4·C_T(ω_h)·ρ·(ω_h/2π)²·D⁴ = m·g and U_b = K_E·ω_f + (R_m + R_e)·(M(ω_f)/K_T + I_m0)
+    speeds = propeller_table.speed_rad_s
+    w_h = v.hover_rotor_speed_rad_s
+    thrust = np.interp(w_h, speeds, propeller_table.thrust_coeff) * rho * (
+        w_h / (2 * math.pi))**2 * D**4
+    assert 4 * thrust == pytest.approx(v.weight_n, rel=1e-12)
+    m = _motor(b)
+    wf = b.full_throttle_speed_rad_s
+    torque = np.interp(wf, speeds, propeller_table.torque_coeff) * rho * (
+        wf / (2 * math.pi))**2 * D**5
+    balance = m.back_emf_constant_v_s_rad * wf + (m.resistance_ohm + b.esc_resistance_ohm) * (
+        torque / m.torque_constant_nm_a + m.no_load_current_a)
+    assert balance == pytest.approx(b.battery_voltage_v, rel=1e-12)
     assert v.rotor_speed_max_rad_s == pytest.approx(min(w_f, b.motor_max_speed_rad_s),
                                                     rel=1e-9)
 

@@ -497,7 +497,10 @@ def search_blocks(
                         kz = _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, m_h, ke, kt,
                                           im0, rm, re, ub, n, i_other)
                     theta_z = kz * step
-                    if scan:
+                    # exact math at θ_z unless θ_z lies on the precomputed grid and the
+                    # propeller is constant (formula path: decided on kz, as before tables)
+                    exact = theta_method == THETA_SCAN or kz > kmax_table or r_count > 1
+                    if exact:
                         cos_z = math.cos(theta_z)
                     else:
                         cos_z = cos_grid[kz]
@@ -514,7 +517,7 @@ def search_blocks(
                     if not ib_z <= ibmax:
                         counts[10] += 1
                         continue
-                    if scan:
+                    if exact:
                         v_z = forward_speed(theta_z, mass, rho, area, g, cd1, cd2)
                     else:
                         # V(θ_k) = u_k·sqrt(m·g/(ρ·S)), u_k = forward_speed(θ_k, 1, 1, 1, 1)

@@ -109,8 +109,10 @@ class PowertrainParameters:
         Propeller D [m], H [m], B [-].
     thrust_coeff, torque_coeff : ndarray
         C_T, C_M of eqs 3.3-3.5 [-] (thrust C_T·ρ·(ω/2π)²·D⁴). For a propeller with a
-        measured table these are the table means (a speed-independent summary); the chain
-        uses the table (:attr:`coefficient_row`).
+        measured table these are the table means, a speed-independent summary for
+        reports only: the chain uses the table (:attr:`coefficient_row`), so
+        ``replace_parameters(params, thrust_coeff=...)`` has no effect on those sets
+        (replace :attr:`coefficients` instead).
     back_emf_constant_v_s_rad, torque_constant_nm_a : ndarray
         K_E [V·s/rad] and K_T [N·m/A] (eq 3.12; equal in SI).
     no_load_current_a, motor_resistance_ohm : ndarray
@@ -302,10 +304,16 @@ def _coefficient_rows(coefficients: PackedCoefficients, propeller: Mapping, shap
     return order[pos].reshape(shape)
 
 
+def _table_points(coefficients: PackedCoefficients) -> np.ndarray:
+    """Mask (n, k_max) of the valid points of each packed row (the first ``count[j]``)."""
+    c = coefficients
+    return np.arange(c.thrust_coeff.shape[1])[None, :] < c.count[:, None]
+
+
 def _table_means(coefficients: PackedCoefficients) -> tuple[np.ndarray, np.ndarray]:
     """Per row: the constant C_T, C_M (count 1) or the mean over the table points [-]."""
     c = coefficients
-    valid = np.arange(c.thrust_coeff.shape[1])[None, :] < c.count[:, None]
+    valid = _table_points(c)
     out = []
     for table in (c.thrust_coeff, c.torque_coeff):
         mean = np.where(valid, table, 0.0).sum(axis=1) / np.maximum(c.count, 1)
@@ -332,47 +340,69 @@ def propeller_coefficients(catalog, options: DesignOptions, propeller_ids=None
     ------
     CopterlabError
         A propeller without a measured table under ``"measured"`` (naming its id), or a
-        coefficient ≤ 0 (naming the propeller id, D, H, B).
+        coefficient ≤ 0 (naming the propeller id, D, H, B, and the measured table's
+        source and speed where the value comes from one).
     """
-    coefficients = design_coefficients(catalog, options, propeller_ids)
-    c = coefficients
-    valid = np.arange(c.thrust_coeff.shape[1])[None, :] < c.count[:, None]
+    c = design_coefficients(catalog, options, propeller_ids)
+    valid = _table_points(c)
     for symbol, table in (("C_T", c.thrust_coeff), ("C_M", c.torque_coeff)):
-        bad = valid & ~(np.isfinite(table) & (table > 0))
-        if not bad.any():
+        k = _first_non_positive(table, valid)
+        if k is None:
             continue
-        j, q = np.unravel_index(int(np.argmax(bad)), bad.shape)
+        j, q = k
         pid = int(c.ids[j])
         row = catalog.propellers.loc[pid]
         if isinstance(row, type(catalog.propellers)):  # repeated ids: the first row
             row = row.iloc[0]
-        where = (f"its measured table gives {symbol} = {float(table[j, q]):.4g} at "
-                 f"{float(c.speed_rad_s[j, q]) / RPM:,.0f} rpm" if c.count[j] > 1 else
-                 f"the propeller constants give {symbol} = {float(table[j, q]):.4g}")
-        raise CopterlabError(
-            f"propeller id {pid} (D = {float(row['diameter_m']):g} m, H = "
-            f"{float(row['pitch_m']):g} m, B = {float(row['blades']):g}): {where}; it must "
-            f"be > 0 (eqs 3.3-3.5; check zero_lift_angle_rad and the other propeller "
-            f"constants, or the measured table)")
-    return coefficients
+        measured = None
+        if c.count[j] > 1:
+            table_source = getattr(catalog.measured_propellers.get(pid), "source", "")
+            measured = (float(c.speed_rad_s[j, q]), table_source)
+        raise _non_positive_error(f"propeller id {pid}", row["diameter_m"], row["pitch_m"],
+                                  row["blades"], symbol, table[j, q], measured)
+    return c
+
+
+def _first_non_positive(values: np.ndarray, mask: np.ndarray | None = None):
+    """Index of the first value (where ``mask``) that is not finite and > 0, else None."""
+    bad = ~(np.isfinite(values) & (values > 0))
+    if mask is not None:
+        bad &= mask
+    if not bad.any():
+        return None
+    return np.unravel_index(int(np.argmax(bad)), bad.shape) if bad.ndim else ()
+
+
+def _non_positive_error(which: str, diameter_m, pitch_m, blades, symbol: str, value,
+                        measured: tuple[float, str] | None = None) -> CopterlabError:
+    """The error for a propeller coefficient ≤ 0 or not finite (eqs 3.3-3.5: every metric
+    would be NaN). ``measured``: (table speed [rad/s], table source) when the value is a
+    point of a measured table, None for the propeller constants."""
+    if measured is None:
+        where = f"the propeller constants give {symbol} = {float(value):.4g}"
+        check = "check zero_lift_angle_rad and the other propeller constants"
+    else:
+        speed, source = measured
+        where = (f"its measured table{f' ({source})' if source else ''} gives {symbol} = "
+                 f"{float(value):.4g} at {speed / RPM:,.0f} rpm")
+        check = "check the measured table"
+    return CopterlabError(
+        f"{which} (D = {float(diameter_m):g} m, H = {float(pitch_m):g} m, "
+        f"B = {float(blades):g}): {where}; it must be > 0 (eqs 3.3-3.5; {check})")
 
 
 def _check_coefficient(symbol: str, coeff: np.ndarray, p: dict, propeller: Mapping) -> None:
-    """C_T and C_M must be finite and > 0 (eqs 3.3-3.5): else every metric is NaN."""
-    bad = ~(np.isfinite(coeff) & (coeff > 0))
-    if not bad.any():
+    """C_T and C_M of the propeller constants must be finite and > 0 (eqs 3.3-3.5)."""
+    k = _first_non_positive(coeff)
+    if k is None:
         return
-    k = np.unravel_index(int(np.argmax(bad)), bad.shape) if bad.ndim else ()
     try:
-        ids = np.broadcast_to(np.asarray(propeller["id"]), bad.shape)
+        ids = np.broadcast_to(np.asarray(propeller["id"]), coeff.shape)
         which = f"propeller id {int(ids[k])}"
     except (KeyError, IndexError, TypeError, ValueError):
         which = "a propeller"
-    raise CopterlabError(
-        f"{which} (D = {float(p['diameter_m'][k]):g} m, H = {float(p['pitch_m'][k]):g} m, "
-        f"B = {float(p['blades'][k]):g}): the propeller constants give {symbol} = "
-        f"{float(coeff[k]):.4g}; it must be > 0 (eqs 3.3-3.5; check zero_lift_angle_rad "
-        f"and the other propeller constants)")
+    raise _non_positive_error(which, p["diameter_m"][k], p["pitch_m"][k], p["blades"][k],
+                              symbol, coeff[k])
 
 
 def _columns(table: Mapping, names: tuple[str, ...], table_name: str) -> dict[str, np.ndarray]:
@@ -1301,5 +1331,7 @@ def replace_parameters(params: PowertrainParameters, **changes) -> PowertrainPar
 
     Nothing is broadcast or recomputed: give each new value the batch shape (``mass_kg``
     defines :attr:`PowertrainParameters.shape`), and replace derived fields (e.g.
-    ``mass_kg`` after a change of component masses) yourself."""
+    ``mass_kg`` after a change of component masses) yourself. Sets with a measured
+    propeller table ignore ``thrust_coeff``/``torque_coeff`` (summaries; the chain uses the
+    table, see :class:`PowertrainParameters`)."""
     return dataclasses.replace(params, **changes)

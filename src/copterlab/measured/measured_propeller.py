@@ -14,12 +14,14 @@ Three propeller models share one small interface (``diameter_m``, ``thrust_coeff
 - :class:`MeasuredPropeller`: C_T(ω), C_M(ω) tabulated against speed, linearly
   interpolated, clamped to the end values outside the measured range (``model="measured"``).
 
-:func:`propeller_model` picks one for a propeller; :func:`catalog_coefficients` gives the
-coefficient arrays for a whole catalog table (the entry point for evaluation, search and
-simulation); :func:`speed_for_thrust` inverts the thrust law when the coefficients depend on
-speed. Nothing here does I/O except :func:`read_catalog_measured` and
-:func:`write_measured_propellers`, which read and write the ``measured_propellers.csv`` file
-of a catalog folder (UIUC shape, linked to catalog rows by ``name``).
+:func:`propeller_model` picks one for a propeller; :func:`design_coefficients` turns the
+design option ``propeller_coefficients`` into packed tables (the entry point for evaluation,
+the search and the mission vehicle; :func:`pack_coefficients` and
+:func:`catalog_coefficients` are its building blocks); :func:`speed_for_thrust` inverts the
+thrust law (eq 3.5) with either model. Nothing here does I/O except
+:func:`read_catalog_measured` and :func:`write_measured_propellers`, which read and write
+the ``measured_propellers.csv`` file of a catalog folder (UIUC shape, linked to catalog
+rows by ``name``).
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ import numpy as np
 
 from copterlab.measured import MeasuredDataError
 from copterlab.physics import propeller as prop
-from copterlab.physics.coefficient_table import table_coefficient
+from copterlab.physics.coefficient_table import speed_for_thrust_table, table_coefficient
 from copterlab.physics.constants import PropellerConstants
 from copterlab.units import INCH, RPM
 
@@ -52,10 +54,6 @@ MEASURED_FILE = "measured_propellers.csv"
 SPEED_MERGE_TOLERANCE = 0.01
 """Samples whose speeds differ by less than this fraction are averaged into one table
 point, so that the table's speeds strictly increase [-]."""
-
-_MAX_ITERATIONS = 200
-_TOLERANCE = 1e-12
-
 
 @dataclass(frozen=True)
 class ConstantPropeller:
@@ -350,10 +348,11 @@ def catalog_coefficients(propellers, model: PropellerModelName = "auto",
 
 
 def speed_for_thrust(thrust_n, propeller, air_density_kg_m3):
-    """Rotor speed that gives a thrust with speed-dependent coefficients [rad/s].
+    """Rotor speed that gives a thrust, eq 3.5 solved for ω with the propeller's C_T [rad/s].
 
-    Solves T = C_T(ω)·ρ·(ω/2π)²·D⁴ by fixed-point iteration on
-    ``physics.propeller.speed_for_thrust`` (exact in one step for a constant propeller).
+    A constant propeller: ``physics.propeller.speed_for_thrust`` (closed form). A measured
+    one: :func:`copterlab.physics.coefficient_table.speed_for_thrust_table` element-wise,
+    the first root of T = C_T(ω)·ρ·(ω/2π)²·D⁴ from rest (no iteration on C_T(ω)).
 
     Parameters
     ----------
@@ -367,15 +366,12 @@ def speed_for_thrust(thrust_n, propeller, air_density_kg_m3):
     d = propeller.diameter_m
     if propeller.is_constant:
         return prop.speed_for_thrust(thrust_n, propeller.thrust_coeff, air_density_kg_m3, d)
-    mid = propeller.speed_rad_s[propeller.speed_rad_s.size // 2]
-    speed = np.full(thrust_n.shape, mid)
-    for _ in range(_MAX_ITERATIONS):
-        new = prop.speed_for_thrust(thrust_n, propeller.thrust_coeff_at(speed),
-                                    air_density_kg_m3, d)
-        if np.all(np.abs(new - speed) <= _TOLERANCE * np.maximum(new, 1.0)):
-            return new[()]
-        speed = new
-    raise MeasuredDataError(f"speed for thrust of propeller {propeller.name!r} did not converge")
+    speed, ct = propeller.speed_rad_s, propeller.thrust_coeff
+
+    def root(t):
+        return speed_for_thrust_table(t, air_density_kg_m3, d, speed, ct, speed.size)
+
+    return np.vectorize(root, otypes=[float])(thrust_n)[()]
 
 
 def read_catalog_measured(directory, propellers) -> dict[int, MeasuredPropeller]:
@@ -384,8 +380,9 @@ def read_catalog_measured(directory, propellers) -> dict[int, MeasuredPropeller]
     Reads ``<directory>/measured_propellers.csv`` (UIUC shape, see
     :func:`copterlab.measured.uiuc.read_uiuc`) if it exists, and links each measured
     propeller to the catalog row whose ``name`` equals its ``PropName`` (case and
-    surrounding spaces ignored). A measured propeller with no matching row, or whose
-    geometry differs from the row's by more than 0.5 mm, is an error.
+    surrounding spaces ignored). A measured propeller with no matching row, whose diameter
+    or pitch differs from the row's by more than 0.5 mm, or whose blade count differs from
+    the row's, is an error.
 
     Parameters
     ----------
@@ -432,6 +429,10 @@ def read_catalog_measured(directory, propellers) -> dict[int, MeasuredPropeller]
                 raise MeasuredDataError(
                     f"{path}: measured propeller {m.name!r} has {col} {value:.4f} m but "
                     f"catalog propeller id {pid} has {float(row[col]):.4f} m")
+        if int(row["blades"]) != m.blades:
+            raise MeasuredDataError(
+                f"{path}: measured propeller {m.name!r} has {m.blades} blades but catalog "
+                f"propeller id {pid} has {int(row['blades'])}")
         result[pid] = m
     return result
 
@@ -498,12 +499,20 @@ def pack_coefficients(propellers, model: PropellerModelName = "auto",
                       fallback: Literal["formula", "refit"] = "formula",
                       constants: PropellerConstants | None = None) -> PackedCoefficients:
     """:class:`PackedCoefficients` of a catalog propeller table (arguments as in
-    :func:`catalog_coefficients`)."""
+    :func:`catalog_coefficients`). Under ``"measured"`` every propeller without a table is
+    named in one error."""
     measured = dict(measured or {})
     ids = np.asarray(propellers.index, dtype=np.int64)
     d = propellers["diameter_m"].to_numpy(float)
     h = propellers["pitch_m"].to_numpy(float)
     b = propellers["blades"].to_numpy()
+    if model == "measured":
+        missing = [int(i) for i in ids if int(i) not in measured]
+        if len(missing) > 1:  # one error for all (a single one: propeller_model's own)
+            raise MeasuredDataError(
+                f"propeller ids {', '.join(map(str, missing))} have no measured coefficients "
+                f"({len(missing)} of {ids.size}; add them to {MEASURED_FILE} of the catalog "
+                f"folder or use another propeller model)")
     models = [propeller_model(d[j], h[j], int(b[j]), model, measured.get(int(ids[j])),
                               fallback, constants, name=f"propeller id {ids[j]}")
               for j in range(ids.size)]

@@ -8,7 +8,8 @@ speed where U_e0 = K_E·ω + (R_m + R_e)·I_m with I_m = M(ω)/K_T + I_m0 and
 M(ω) = C_M(ω)·ρ·(ω/2π)²·D⁵; the ESC draws I_e = σ·I_m from the supply (a lossless
 converter: U_b·I_e = U_e0·I_m). For a constant C_M this is the quadratic of
 ``copterlab.physics.powertrain.full_throttle_speed`` with U_b replaced by U_e0; with a
-measured C_M(ω) the same function is iterated to a fixed point.
+measured C_M(ω) it is the first root from rest of the same balance
+(``copterlab.physics.coefficient_table.full_throttle_speed_table``).
 
 These functions are new here (not in ``copterlab.physics``), built on the physics functions.
 """
@@ -23,12 +24,10 @@ from copterlab.measured import MeasuredDataError
 from copterlab.physics import esc as esc_model
 from copterlab.physics import motor as mot
 from copterlab.physics import propeller as prop
+from copterlab.physics.coefficient_table import full_throttle_speed_table
 from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 from copterlab.physics.powertrain import full_throttle_speed
 from copterlab.units import RPM
-
-_MAX_ITERATIONS = 200
-_TOLERANCE = 1e-12
 
 
 @dataclass(frozen=True)
@@ -190,9 +189,10 @@ def speed_at_esc_voltage(esc_voltage_v, propeller, motor: MotorConstants,
                          esc_resistance_ohm: float = 0.0):
     """Rotor speed at an ESC output voltage [rad/s].
 
-    ``physics.powertrain.full_throttle_speed`` with U_b → U_e0; for a measured C_M(ω) it is
-    iterated, ω_{k+1} = f(C_M(ω_k)), to a relative change below 1e-12. Zero where U_e0 cannot
-    overcome (R_m + R_e)·I_m0.
+    ``physics.powertrain.full_throttle_speed`` with U_b → U_e0; for a measured C_M(ω)
+    :func:`copterlab.physics.coefficient_table.full_throttle_speed_table` element-wise (the
+    first root from rest, no iteration on C_M(ω)). Zero where U_e0 cannot overcome
+    (R_m + R_e)·I_m0.
 
     Parameters
     ----------
@@ -215,14 +215,15 @@ def speed_at_esc_voltage(esc_voltage_v, propeller, motor: MotorConstants,
 
     if propeller.is_constant:
         return np.asarray(solve(propeller.torque_coeff))[()]
-    speed = solve(propeller.torque_coeff_at(np.full(u.shape, propeller.speed_rad_s[-1])))
-    for _ in range(_MAX_ITERATIONS):
-        new = solve(propeller.torque_coeff_at(speed))
-        if np.all(np.abs(new - speed) <= _TOLERANCE * np.maximum(new, 1.0)):
-            return np.asarray(new)[()]
-        speed = new
-    raise MeasuredDataError(f"speed of propeller {propeller.name!r} at the ESC voltage did "
-                            f"not converge")
+    table_speed, cm = propeller.speed_rad_s, propeller.torque_coeff
+
+    def root(u_e0):
+        return full_throttle_speed_table(
+            u_e0, air_density_kg_m3, propeller.diameter_m, k, motor.torque_constant_nm_a,
+            motor.no_load_current_a, motor.resistance_ohm, esc_resistance_ohm, table_speed, cm,
+            table_speed.size)
+
+    return np.vectorize(root, otypes=[float])(u)[()]
 
 
 def operating_at_speed(speed_rad_s, propeller, motor: MotorConstants, supply_voltage_v: float,
