@@ -295,6 +295,15 @@ def lag_factors(p, dt):
 
 
 @numba.njit(cache=True, inline="always")
+def _add_rotor_wrench(M, i, u_thrust, u_yaw, f, tx, ty, tz):
+    """(f, τx, τy, τz) plus rotor i's column of the mixer M: thrust, roll and pitch rows
+    times ``u_thrust`` (ω|ω|, scaled by k_T(ω)/c_T with a table), the yaw row times ``u_yaw``
+    (scaled by k_M(ω)/c_M)."""
+    return (f + M[0, i] * u_thrust, tx + M[1, i] * u_thrust, ty + M[2, i] * u_thrust,
+            tz + M[3, i] * u_yaw)
+
+
+@numba.njit(cache=True, inline="always")
 def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
     """Exact first-order lag of each rotor over one step with the command held:
     ω(τ) = ω_c + (ω_0 − ω_c)·e^(−τ/T_m) (``ah``, ``af`` from :func:`lag_factors`).
@@ -308,18 +317,9 @@ def _rotor_wrenches(s, w_cmd, p, M, n, ah, af):
         w0 = s[N_BODY + i]
         c = w_cmd[i] if p[P_FROZEN_ROTORS] == 0.0 else w0
         u0, uh, u1, w1 = _rotor_lag(w0, c, ah, af)
-        f0 += M[0, i] * u0
-        x0 += M[1, i] * u0
-        y0 += M[2, i] * u0
-        z0 += M[3, i] * u0
-        fh += M[0, i] * uh
-        xh += M[1, i] * uh
-        yh += M[2, i] * uh
-        zh += M[3, i] * uh
-        f1 += M[0, i] * u1
-        x1 += M[1, i] * u1
-        y1 += M[2, i] * u1
-        z1 += M[3, i] * u1
+        f0, x0, y0, z0 = _add_rotor_wrench(M, i, u0, u0, f0, x0, y0, z0)
+        fh, xh, yh, zh = _add_rotor_wrench(M, i, uh, uh, fh, xh, yh, zh)
+        f1, x1, y1, z1 = _add_rotor_wrench(M, i, u1, u1, f1, x1, y1, z1)
         s[N_BODY + i] = w1
     return f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1
 
@@ -341,18 +341,9 @@ def _rotor_wrenches_table(s, w_cmd, p, M, n, ah, af):
         rt0, rm0 = _table_ratios(u0, speeds, tr, mr, k)
         rth, rmh = _table_ratios(uh, speeds, tr, mr, k)
         rt1, rm1 = _table_ratios(u1, speeds, tr, mr, k)
-        f0 += M[0, i] * (rt0 * u0)
-        x0 += M[1, i] * (rt0 * u0)
-        y0 += M[2, i] * (rt0 * u0)
-        z0 += M[3, i] * (rm0 * u0)
-        fh += M[0, i] * (rth * uh)
-        xh += M[1, i] * (rth * uh)
-        yh += M[2, i] * (rth * uh)
-        zh += M[3, i] * (rmh * uh)
-        f1 += M[0, i] * (rt1 * u1)
-        x1 += M[1, i] * (rt1 * u1)
-        y1 += M[2, i] * (rt1 * u1)
-        z1 += M[3, i] * (rm1 * u1)
+        f0, x0, y0, z0 = _add_rotor_wrench(M, i, rt0 * u0, rm0 * u0, f0, x0, y0, z0)
+        fh, xh, yh, zh = _add_rotor_wrench(M, i, rth * uh, rmh * uh, fh, xh, yh, zh)
+        f1, x1, y1, z1 = _add_rotor_wrench(M, i, rt1 * u1, rm1 * u1, f1, x1, y1, z1)
         s[N_BODY + i] = w1
     return f0, x0, y0, z0, fh, xh, yh, zh, f1, x1, y1, z1
 
