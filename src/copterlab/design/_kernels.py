@@ -8,6 +8,11 @@ the compiled versions of its callees. A physics function that uses ``np.where``
 (``payload_mass``, ``max_pitch``) is compiled with its ``np`` bound to numpy's namespace
 with a scalar ``where`` (:func:`_scalar_numpy`), so that a scalar call gives a float.
 
+The hover and flight-distance chains use the design model's division-free forms
+(``speed_for_thrust_factor``, ``torque_for_thrust_factor``, ``motor_current_inverse``,
+``throttle_inverse``, ``hover_thrust``) with per-component constants computed once, with
+numpy, by the search and by evaluate alike (``p_wk``, ``p_mk``, ``m_ikt``, ``b_iub``).
+
 No ``fastmath`` flag: the checks compare with non-strict limits (≤), and a flag that moves
 a value by an ulp could put a set exactly on a limit on the other side of it than
 :mod:`copterlab.design.evaluate` puts it. ``error_model="numpy"`` (x/0 gives ±inf or NaN
@@ -66,18 +71,21 @@ def _scalar_numpy():
 
 _NP_SCALAR = _scalar_numpy()
 
-speed_for_thrust = _inline(_propeller.speed_for_thrust)
-torque_for_thrust = _inline(_propeller.torque_for_thrust)
+speed_for_thrust_factor = _inline(_propeller.speed_for_thrust_factor)
+torque_for_thrust_factor = _inline(_propeller.torque_for_thrust_factor)
 thrust = _inline(_propeller.thrust)
 torque = _inline(_propeller.torque)
 motor_current = _inline(_motor.motor_current)
+motor_current_inverse = _inline(_motor.motor_current_inverse)
 motor_voltage = _inline(_motor.motor_voltage)
 esc_input_voltage = _inline(_esc.esc_input_voltage)
-throttle = _inline(_esc.throttle)
+throttle_inverse = _inline(_esc.throttle_inverse)
 esc_input_current = _inline(_esc.esc_input_current)
 battery_current = _inline(_battery.battery_current)
 endurance = _inline(_battery.endurance)
 total_mass = _inline(_airframe.total_mass)
+hover_thrust = _inline(_airframe.hover_thrust)
+hover_thrust_per_mass = _inline(_airframe.hover_thrust_per_mass)
 drag_coefficient = _inline(_drag.drag_coefficient)
 forward_speed = _inline(_drag.forward_speed, drag_coefficient=drag_coefficient)
 full_throttle_speed = _inline(_powertrain.full_throttle_speed)
@@ -124,17 +132,19 @@ def _table_full_throttle(ub, rho, diameter_m, ke, kt, im0, rm, re, count, tab_sp
 
 
 @numba.njit(inline="always")
-def _rotor_at_thrust(thrust_n, thrust_coeff, torque_coeff, diameter_m, rho, count, tab_speed,
+def _rotor_at_thrust(thrust_n, speed_factor, torque_factor, diameter_m, rho, count, tab_speed,
                      tab_ct, tab_cm):
     """Speed [rad/s] and torque [N·m] of one rotor producing ``thrust_n`` (eq 3.5).
 
-    A constant propeller (``count`` ≤ 1) uses the closed forms ω = speed_for_thrust,
-    M = torque_for_thrust; a tabulated one (``count`` points of ``tab_speed``, ``tab_ct``,
-    ``tab_cm``) the first root of T = C_T(ω)·ρ·n²·D⁴ and M = C_M(ω)·ρ·n²·D⁵ at it.
+    A constant propeller (``count`` ≤ 1) uses the closed forms ω = speed_for_thrust_factor,
+    M = torque_for_thrust_factor with its per-propeller constants ``speed_factor``
+    (speed_per_root_thrust) and ``torque_factor`` (torque_per_thrust); a tabulated one
+    (``count`` points of ``tab_speed``, ``tab_ct``, ``tab_cm``) the first root of
+    T = C_T(ω)·ρ·n²·D⁴ and M = C_M(ω)·ρ·n²·D⁵ at it.
     """
     if count <= 1:
-        return (speed_for_thrust(thrust_n, thrust_coeff, rho, diameter_m),
-                torque_for_thrust(thrust_n, thrust_coeff, torque_coeff, diameter_m))
+        return (speed_for_thrust_factor(thrust_n, speed_factor),
+                torque_for_thrust_factor(thrust_n, torque_factor))
     return _table_rotor_at_thrust(thrust_n, diameter_m, rho, count, tab_speed, tab_ct, tab_cm)
 
 
@@ -160,30 +170,31 @@ def _table_value(speed_rad_s, tab_speed, tab_value, count):
 
 
 @numba.njit(inline="always")
-def _hover_chain_current(thrust_n, thrust_coeff, torque_coeff, diameter_m, rho, ke, kt, im0,
-                         rm, re, ub, rotors, other_current_a, count, tab_speed, tab_ct, tab_cm):
+def _hover_chain_current(thrust_n, speed_factor, torque_factor, diameter_m, rho, ke, ikt, im0,
+                         rm, re, iub, rotors, other_current_a, count, tab_speed, tab_ct, tab_cm):
     """Speed, ESC current and battery current of one rotor producing ``thrust_n`` (step 1);
-    the propeller's table row (``count`` > 1) or its constants (``count`` ≤ 1)."""
-    w, m = _rotor_at_thrust(thrust_n, thrust_coeff, torque_coeff, diameter_m, rho, count,
+    the propeller's table row (``count`` > 1) or its constants (``count`` ≤ 1). ``ikt`` is
+    1/K_T, ``iub`` 1/U_b (the design model's forms of eqs 3.12, 3.14)."""
+    w, m = _rotor_at_thrust(thrust_n, speed_factor, torque_factor, diameter_m, rho, count,
                             tab_speed, tab_ct, tab_cm)
-    im = motor_current(m, kt, im0)
+    im = motor_current_inverse(m, ikt, im0)
     um = motor_voltage(w, im, ke, rm)
     ue0 = esc_input_voltage(um, im, re)
-    sig = throttle(ue0, ub)
+    sig = throttle_inverse(ue0, iub)
     ie = esc_input_current(sig, im)
     ib = battery_current(ie, rotors, other_current_a)
     return w, m, im, sig, ie, ib
 
 
 @numba.njit(inline="always")
-def _distance_at(k, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho, area,
-                 ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2, count, tab_speed,
-                 tab_ct, tab_cm):
+def _distance_at(k, step, mass, g, rotors, speed_factor, torque_factor, diameter_m, rho, area,
+                 ke, ikt, im0, rm, re, iub, cb, bmcf, other_current_a, cd1, cd2, count,
+                 tab_speed, tab_ct, tab_cm):
     """Flight distance Z(θ_k) = V(θ_k)·t(θ_k) [m] with the shared physics (step 4)."""
     theta = k * step
     t_rotor = mass * g / (rotors * math.cos(theta))
-    w, m, im, sig, ie, ib = _hover_chain_current(t_rotor, thrust_coeff, torque_coeff,
-                                                 diameter_m, rho, ke, kt, im0, rm, re, ub,
+    w, m, im, sig, ie, ib = _hover_chain_current(t_rotor, speed_factor, torque_factor,
+                                                 diameter_m, rho, ke, ikt, im0, rm, re, iub,
                                                  rotors, other_current_a, count, tab_speed,
                                                  tab_ct, tab_cm)
     v = forward_speed(theta, mass, rho, area, g, cd1, cd2)
@@ -191,40 +202,41 @@ def _distance_at(k, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_
 
 
 @numba.njit(inline="always")
-def _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub, rotors,
+def _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub, rotors,
                        other_current_a):
     """Battery current at θ_k from the hover state by the exact scaling T ∝ sec θ.
 
     The hover chain of step 1 at thrust T_h·sec θ_k: ω = ω_h·sqrt(sec θ_k) and
-    M = M_h·sec θ_k (eqs 3.5: T ∝ ω², M ∝ ω²), then the shared motor/ESC/battery functions.
+    M = M_h·sec θ_k (eqs 3.5: T ∝ ω², M ∝ ω²), then the shared motor/ESC/battery functions
+    (``ikt`` = 1/K_T, ``iub`` = 1/U_b as in :func:`_hover_chain_current`).
     """
     w = w_h * sqrt_sec[k]
     m = torque_h * sec[k]
-    im = motor_current(m, kt, im0)
+    im = motor_current_inverse(m, ikt, im0)
     um = motor_voltage(w, im, ke, rm)
     ue0 = esc_input_voltage(um, im, re)
-    sig = throttle(ue0, ub)
+    sig = throttle_inverse(ue0, iub)
     ie = esc_input_current(sig, im)
     return battery_current(ie, rotors, other_current_a)
 
 
 @numba.njit(inline="always")
-def _descends(k, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub, rotors,
+def _descends(k, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub, rotors,
               other_current_a):
     """Z(θ_k) ≥ Z(θ_{k+1}) for one set, as u_k·I_b(k+1) ≥ u_{k+1}·I_b(k) (no division).
 
     Z(θ_k) = V(θ_k)·t(θ_k) ∝ u_k / I_b(θ_k): u_k = forward_speed(θ_k, 1, 1, 1, 1)
     (``speed_shape``; V(θ) = sqrt(m·g/(ρ·S))·u(θ), eq 3.33) and t ∝ 1/I_b (eq 3.18).
     """
-    i0 = _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub, rotors,
+    i0 = _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub, rotors,
                             other_current_a)
-    i1 = _surrogate_current(k + 1, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
+    i1 = _surrogate_current(k + 1, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub,
                             rotors, other_current_a)
     return speed_shape[k] * i1 >= speed_shape[k + 1] * i0
 
 
 @numba.njit(inline="always")
-def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
+def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub,
                  rotors, other_current_a):
     """First maximiser of Z over k = 0..kmax: the first k with Z(k) ≥ Z(k+1).
 
@@ -239,7 +251,7 @@ def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, r
     hi = kmax
     while lo < hi:
         mid = (lo + hi) >> 1
-        if _descends(mid, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, rm, re, ub,
+        if _descends(mid, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub,
                      rotors, other_current_a):
             hi = mid
         else:
@@ -248,8 +260,8 @@ def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, kt, im0, r
 
 
 @numba.njit(inline="always")
-def _argmax_scan(kmax, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho,
-                 area, ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2, count,
+def _argmax_scan(kmax, step, mass, g, rotors, speed_factor, torque_factor, diameter_m, rho,
+                 area, ke, ikt, im0, rm, re, iub, cb, bmcf, other_current_a, cd1, cd2, count,
                  tab_speed, tab_ct, tab_cm):
     """Reference: first maximiser of Z over k = 0..kmax by a linear scan (shared physics).
 
@@ -259,8 +271,8 @@ def _argmax_scan(kmax, step, mass, g, rotors, thrust_coeff, torque_coeff, diamet
     best_k = 0
     best_z = -1.0
     for k in range(kmax + 1):
-        z = _distance_at(k, step, mass, g, rotors, thrust_coeff, torque_coeff, diameter_m, rho,
-                         area, ke, kt, im0, rm, re, ub, cb, bmcf, other_current_a, cd1, cd2,
+        z = _distance_at(k, step, mass, g, rotors, speed_factor, torque_factor, diameter_m, rho,
+                         area, ke, ikt, im0, rm, re, iub, cb, bmcf, other_current_a, cd1, cd2,
                          count, tab_speed, tab_ct, tab_cm)
         if z > best_z:
             best_z = z
@@ -282,10 +294,10 @@ def grid_last_index(theta_max, step):
 @numba.njit(cache=True, error_model="numpy", nogil=True)
 def search_blocks(
     rotors, thesis_mode, battery_in_factor, theta_method, opt,
-    p_d, p_ct, p_cm, tables, p_mass, p_cost, p_af_mass, p_area,
-    m_ke, m_kt, m_im0, m_rm, m_mass, m_cost, m_wmax,
+    p_d, p_ct, p_cm, p_wk, p_mk, tables, p_mass, p_cost, p_af_mass, p_area,
+    m_ke, m_kt, m_ikt, m_im0, m_rm, m_mass, m_cost, m_wmax,
     e_re, e_imax, e_mass, e_cost,
-    b_cb, b_ub, b_ibmax, b_mass, b_cost,
+    b_cb, b_ub, b_iub, b_ibmax, b_mass, b_cost,
     pair_start, pair_motor,
     speed_shape, sec, sqrt_sec, cos_grid,
     ft_battery_group, ft_esc_group, ft_speed, ft_torque, ft_current,
@@ -332,6 +344,7 @@ def search_blocks(
     cd1 = opt[OPT_CD1]
     cd2 = opt[OPT_CD2]
     n = float(rotors)
+    hover_per_mass = hover_thrust_per_mass(g, n)  # g/n [N/kg]
     n_cons = cons_metric.shape[0]
     kmax_table = speed_shape.shape[0] - 2
     metric = np.empty(N_METRICS)
@@ -343,10 +356,15 @@ def search_blocks(
     v_mh = np.empty(n_prop)
     v_sigh = np.empty(n_prop)
     v_ibh = np.empty(n_prop)
-    v_wf = np.empty(n_prop)
-    v_mf = np.empty(n_prop)
-    v_ibf = np.empty(n_prop)
+    s_w = np.empty(n_prop)
+    s_m = np.empty(n_prop)
+    s_im = np.empty(n_prop)
     obj = np.empty(N_OBJECTIVES)
+    a_tmax = np.empty(n_prop)
+    a_theta = np.empty(n_prop)
+    a_can = np.empty(n_prop, dtype=np.bool_)
+    a_lo = np.empty(n_prop, dtype=np.int64)
+    a_hi = np.empty(n_prop, dtype=np.int64)
     written = row_start
     b = block_start
     while b < block_stop:
@@ -368,6 +386,7 @@ def search_blocks(
             tab_im = ft_current[0, 0]
         cb = b_cb[i]
         ub = b_ub[i]
+        iub = b_iub[i]
         ibmax = b_ibmax[i]
         mb = b_mass[i]
         re = e_re[j]
@@ -378,43 +397,54 @@ def search_blocks(
             k = pair_motor[q]
             ke = m_ke[k]
             kt = m_kt[k]
+            ikt = m_ikt[k]
             im0 = m_im0[k]
             rm = m_rm[k]
             wmax = m_wmax[k]
             mm = m_mass[k]
             set_cost_km = base_cost + n * m_cost[k]
             index_base = ((i * n_esc + j) * n_motor + k) * n_prop
+            # Full throttle of every propeller: the table row, or computed per set (one plain
+            # array for the check loop either way: no masked loads, no branch inside it).
+            if use_table:
+                f_w = tab_w[k]
+                f_m = tab_m[k]
+                f_im = tab_im[k]
+            else:
+                for r in range(n_prop):
+                    if tables is None:
+                        w_f = full_throttle_speed(ub, p_cm[r], rho, p_d[r], ke, kt, im0, rm, re)
+                        m_f = torque(p_cm[r], rho, w_f, p_d[r])
+                        im_f = motor_current(m_f, kt, im0)
+                    else:
+                        w_f, m_f, im_f = _full_throttle_at(ub, p_cm[r], rho, p_d[r], ke, kt,
+                                                           im0, rm, re, tables[0][r],
+                                                           tables[1][r], tables[3][r])
+                    s_w[r] = w_f
+                    s_m[r] = m_f
+                    s_im[r] = im_f
+                f_w = s_w
+                f_m = s_m
+                f_im = s_im
             # Checks 2-7 for every propeller, branch-free so that the loop vectorises.
             for r in range(n_prop):
                 d = p_d[r]
-                ct = p_ct[r]
-                cm = p_cm[r]
                 mass = total_mass(p_af_mass[r], mb, p_mass[r], mm, me, n, battery_in_factor,
                                   mass_factor)
-                t_h = mass * g / n
+                t_h = hover_thrust(mass, hover_per_mass)
                 if tables is None:
-                    w_h = speed_for_thrust(t_h, ct, rho, d)
-                    m_h = torque_for_thrust(t_h, ct, cm, d)
+                    w_h = speed_for_thrust_factor(t_h, p_wk[r])
+                    m_h = torque_for_thrust_factor(t_h, p_mk[r])
                 else:
-                    w_h, m_h = _rotor_at_thrust(t_h, ct, cm, d, rho, tables[0][r],
+                    w_h, m_h = _rotor_at_thrust(t_h, p_wk[r], p_mk[r], d, rho, tables[0][r],
                                                 tables[1][r], tables[2][r], tables[3][r])
-                im_h = motor_current(m_h, kt, im0)
+                im_h = motor_current_inverse(m_h, ikt, im0)
                 um_h = motor_voltage(w_h, im_h, ke, rm)
-                sig_h = throttle(esc_input_voltage(um_h, im_h, re), ub)
+                sig_h = throttle_inverse(esc_input_voltage(um_h, im_h, re), iub)
                 ie_h = esc_input_current(sig_h, im_h)
                 ib_h = battery_current(ie_h, n, i_other)
-                if use_table:
-                    w_f = tab_w[k, r]
-                    m_f = tab_m[k, r]
-                    im_f = tab_im[k, r]
-                elif tables is None:
-                    w_f = full_throttle_speed(ub, cm, rho, d, ke, kt, im0, rm, re)
-                    m_f = torque(cm, rho, w_f, d)
-                    im_f = motor_current(m_f, kt, im0)
-                else:
-                    w_f, m_f, im_f = _full_throttle_at(ub, cm, rho, d, ke, kt, im0, rm, re,
-                                                       tables[0][r], tables[1][r],
-                                                       tables[3][r])
+                w_f = f_w[r]
+                im_f = f_im[r]
                 ib_f = battery_current(im_f, n, i_other)
                 code = 0
                 if not ib_f <= ibmax:
@@ -435,9 +465,6 @@ def search_blocks(
                 v_mh[r] = m_h
                 v_sigh[r] = sig_h
                 v_ibh[r] = ib_h
-                v_wf[r] = w_f
-                v_mf[r] = m_f
-                v_ibf[r] = ib_f
             # Count rejections by code and compact the survivors, without branches.
             n_surv = 0
             for r in range(n_prop):
@@ -445,19 +472,59 @@ def search_blocks(
                 hist[code] += 1
                 survivors[n_surv] = r
                 n_surv += 1 - min(code, 1)
+            # Survivors, phase 1: T_max, θ_max and the grid of each (bisection bracket).
             for s in range(n_surv):
                 r = survivors[s]
                 d = p_d[r]
-                ct = p_ct[r]
-                cm = p_cm[r]
+                w_f = f_w[r]
+                mass = v_mass[r]
+                if tables is None:
+                    t_max = thrust(p_ct[r], rho, w_f, d)
+                    r_count = 1
+                elif tables[0][r] > 1:
+                    r_count = tables[0][r]
+                    t_max = thrust(_table_value(w_f, tables[1][r], tables[2][r], r_count), rho,
+                                   w_f, d)
+                else:
+                    r_count = 1
+                    t_max = thrust(p_ct[r], rho, w_f, d)
+                can = lift_ratio(t_max, n, mass, g) > 1.0
+                theta_max = max_pitch(t_max, n, mass, g) if can else 0.0  # eq 3.27
+                kmax = grid_last_index(theta_max, step) if theta_max > 0.0 else 0
+                fast = not (theta_method == THETA_SCAN or kmax > kmax_table or r_count > 1)
+                a_tmax[s] = t_max
+                a_can[s] = can
+                a_theta[s] = theta_max
+                a_lo[s] = 0
+                a_hi[s] = kmax if fast else 0
+            # Phase 2: the θ bisections of all survivors in lockstep (independent chains).
+            if kmax_table >= 0:
+                while True:
+                    active = 0
+                    for s in range(n_surv):
+                        lo = a_lo[s]
+                        hi = a_hi[s]
+                        mid = (lo + hi) >> 1
+                        r = survivors[s]
+                        desc = _descends(mid, speed_shape, sec, sqrt_sec, v_wh[r], v_mh[r], ke,
+                                         ikt, im0, rm, re, iub, n, i_other)
+                        go = lo < hi
+                        a_hi[s] = mid if go and desc else hi
+                        a_lo[s] = mid + 1 if go and not desc else lo
+                        active += go
+                    if active == 0:
+                        break
+            for s in range(n_surv):
+                r = survivors[s]
+                d = p_d[r]
                 mass = v_mass[r]
                 w_h = v_wh[r]
                 m_h = v_mh[r]
                 sig_h = v_sigh[r]
                 ib_h = v_ibh[r]
-                w_f = v_wf[r]
-                m_f = v_mf[r]
-                ib_f = v_ibf[r]
+                w_f = f_w[r]
+                m_f = f_m[r]
+                ib_f = battery_current(f_im[r], n, i_other)  # as in the check loop
                 if tables is None:
                     r_count = 1
                     r_speed = sec
@@ -468,14 +535,11 @@ def search_blocks(
                     r_speed = tables[1][r]
                     r_ct = tables[2][r]
                     r_cm = tables[3][r]
-                if r_count > 1:
-                    t_max = thrust(_table_value(w_f, r_speed, r_ct, r_count), rho, w_f, d)
-                else:
-                    t_max = thrust(ct, rho, w_f, d)
+                t_max = a_tmax[s]
                 area = p_area[r]
-                if lift_ratio(t_max, n, mass, g) > 1.0:
+                if a_can[s]:
                     payload = payload_mass(t_max, n, mass, g)  # eq 3.26
-                    theta_max = max_pitch(t_max, n, mass, g)  # eq 3.27
+                    theta_max = a_theta[s]
                     v_max = forward_speed(theta_max, mass, rho, area, g, cd1, cd2)
                 else:
                     if not thesis_mode:
@@ -490,12 +554,11 @@ def search_blocks(
                     # the fast bisection needs constant coefficients (ω ∝ sqrt(sec θ))
                     scan = theta_method == THETA_SCAN or kmax > kmax_table or r_count > 1
                     if scan:
-                        kz = _argmax_scan(kmax, step, mass, g, n, ct, cm, d, rho, area, ke,
-                                          kt, im0, rm, re, ub, cb, bmcf, i_other, cd1, cd2,
-                                          r_count, r_speed, r_ct, r_cm)
+                        kz = _argmax_scan(kmax, step, mass, g, n, p_wk[r], p_mk[r], d, rho, area,
+                                          ke, ikt, im0, rm, re, iub, cb, bmcf, i_other, cd1,
+                                          cd2, r_count, r_speed, r_ct, r_cm)
                     else:
-                        kz = _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, m_h, ke, kt,
-                                          im0, rm, re, ub, n, i_other)
+                        kz = a_lo[s]
                     theta_z = kz * step
                     # exact math at θ_z unless θ_z lies on the precomputed grid and the
                     # propeller is constant (formula path: decided on kz, as before tables)
@@ -506,8 +569,8 @@ def search_blocks(
                         cos_z = cos_grid[kz]
                     t_z = mass * g / (n * cos_z)
                     w_z, m_z, im_z, sig_z, ie_z, ib_z = _hover_chain_current(
-                        t_z, ct, cm, d, rho, ke, kt, im0, rm, re, ub, n, i_other, r_count,
-                        r_speed, r_ct, r_cm)
+                        t_z, p_wk[r], p_mk[r], d, rho, ke, ikt, im0, rm, re, iub, n, i_other,
+                        r_count, r_speed, r_ct, r_cm)
                     if not w_z <= wmax:
                         counts[8] += 1
                         continue

@@ -510,8 +510,11 @@ def operating_point(params: PowertrainParameters, thrust_n, options: DesignOptio
     """
     p = params
     rho = p.air_density_kg_m3
-    speed = _propeller.speed_for_thrust(thrust_n, p.thrust_coeff, rho, p.diameter_m)
-    torque = _propeller.torque_for_thrust(thrust_n, p.thrust_coeff, p.torque_coeff, p.diameter_m)
+    # the design model's forms with per-component constants (as the search computes them)
+    speed = _propeller.speed_for_thrust_factor(
+        thrust_n, _propeller.speed_per_root_thrust(p.thrust_coeff, rho, p.diameter_m))
+    torque = _propeller.torque_for_thrust_factor(
+        thrust_n, _propeller.torque_per_thrust(p.thrust_coeff, p.torque_coeff, p.diameter_m))
     mask = p.table_sets
     if mask is not None:
         # tabulated C_T(ω): the first root of T = C_T(ω)·ρ·n²·D⁴, then M = C_M(ω)·ρ·n²·D⁵
@@ -527,11 +530,12 @@ def operating_point(params: PowertrainParameters, thrust_n, options: DesignOptio
                       _propeller.torque(torque_coeff.reshape(-1)[where], rho, w, d))
     else:
         thrust_coeff, torque_coeff = coefficients_at(p, speed)
-    current = _motor.motor_current(torque, p.torque_constant_nm_a, p.no_load_current_a)
+    current = _motor.motor_current_inverse(
+        torque, _motor.inverse_torque_constant(p.torque_constant_nm_a), p.no_load_current_a)
     voltage = _motor.motor_voltage(speed, current, p.back_emf_constant_v_s_rad,
                                    p.motor_resistance_ohm)
     esc_voltage = _esc.esc_input_voltage(voltage, current, p.esc_resistance_ohm)
-    sigma = _esc.throttle(esc_voltage, p.battery_voltage_v)
+    sigma = _esc.throttle_inverse(esc_voltage, _esc.inverse_battery_voltage(p.battery_voltage_v))
     esc_current = _esc.esc_input_current(sigma, current)
     battery_current = _battery.battery_current(esc_current, p.rotors, options.other_current_a)
     endurance = _battery.endurance(p.capacity_mah, battery_current, options.min_charge_fraction)
@@ -840,7 +844,10 @@ def evaluate_arrays(params: PowertrainParameters, options: DesignOptions) -> Bui
     BuildArrays
     """
     g = options.gravity_m_s2
-    hover = operating_point(params, params.mass_kg * g / params.rotors, options)
+    hover = operating_point(
+        params, _airframe.hover_thrust(params.mass_kg,
+                                       _airframe.hover_thrust_per_mass(g, params.rotors)),
+        options)
     full = full_throttle(params, options)
     man = manoeuvre(params, full.thrust_n, options)
     dist = distance_search(params, man.max_pitch_rad, options)

@@ -423,7 +423,8 @@ def _packed_in_loop_order(catalog, options: DesignOptions):
 
 
 def _prepare(catalog, options: DesignOptions) -> _Prepared:
-    from copterlab.physics import battery, drag, motor
+    from copterlab.physics import battery, drag, motor, propeller
+    from copterlab.physics import esc as esc_physics
 
     p, m, e, b = catalog.propellers, catalog.motors, catalog.escs, catalog.batteries
     for df, table in ((p, "propellers"), (m, "motors"), (e, "escs"), (b, "batteries")):
@@ -447,6 +448,11 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
         "mass": _column(p, "mass_kg", "propellers"),
         "cost": _column(p, "cost_usd", "propellers"),
     }
+    # per-propeller constants of the design model's hover chain (as evaluate computes them)
+    prop["wk"] = np.ascontiguousarray(
+        propeller.speed_per_root_thrust(prop["ct"], options.air_density_kg_m3, d), float)
+    prop["mk"] = np.ascontiguousarray(propeller.torque_per_thrust(prop["ct"], prop["cm"], d),
+                                      float)
     kv = _column(m, "kv_rpm_per_v", "motors")
     im0 = _column(m, "no_load_current_a", "motors")
     um0 = _column(m, "no_load_voltage_v", "motors")
@@ -461,6 +467,7 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
         "wmax": _column(m, "max_speed_rpm", "motors") * RPM,
         "imax": _column(m, "max_current_a", "motors"),
     }
+    mot["ikt"] = np.ascontiguousarray(motor.inverse_torque_constant(mot["kt"]), float)
     esc = {
         "re": _column(e, "resistance_ohm", "escs"), "imax": _column(e, "max_current_a", "escs"),
         "mass": _column(e, "mass_kg", "escs"), "cost": _column(e, "cost_usd", "escs"),
@@ -472,6 +479,7 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
             battery.max_battery_current(cb, _column(b, "max_discharge_c", "batteries")), float),
         "mass": _column(b, "mass_kg", "batteries"), "cost": _column(b, "cost_usd", "batteries"),
     }
+    bat["iub"] = np.ascontiguousarray(esc_physics.inverse_battery_voltage(bat["ub"]), float)
     ids = tuple(np.asarray(df.index, dtype=np.int64) for df in (b, e, m, p))
     dc = options.drag_constants
     opt = np.array([options.air_density_kg_m3, options.gravity_m_s2,
@@ -779,13 +787,13 @@ class _KernelRun:
         K, p, o = self.K, self.prep, self.options
         return K.search_blocks(
             self.n, o.thesis_mode, o.battery_in_factor, self.method, p.opt,
-            p.prop["d"], p.prop["ct"], p.prop["cm"], p.tables, p.prop["mass"], p.prop["cost"],
-            self.airframe_mass, self.area,
-            p.motor["ke"], p.motor["kt"], p.motor["im0"], p.motor["rm"], p.motor["mass"],
-            p.motor["cost"], p.motor["wmax"],
+            p.prop["d"], p.prop["ct"], p.prop["cm"], p.prop["wk"], p.prop["mk"], p.tables,
+            p.prop["mass"], p.prop["cost"], self.airframe_mass, self.area,
+            p.motor["ke"], p.motor["kt"], p.motor["ikt"], p.motor["im0"], p.motor["rm"],
+            p.motor["mass"], p.motor["cost"], p.motor["wmax"],
             p.esc["re"], p.esc["imax"], p.esc["mass"], p.esc["cost"],
-            p.battery["cb"], p.battery["ub"], p.battery["ibmax"], p.battery["mass"],
-            p.battery["cost"],
+            p.battery["cb"], p.battery["ub"], p.battery["iub"], p.battery["ibmax"],
+            p.battery["mass"], p.battery["cost"],
             self.pair_start, self.pair_motor, p.speed_shape, p.sec, p.sqrt_sec, p.cos_grid,
             *p.full_throttle,
             *self.cons, b, stop, counts, best_value, best_index, best_rows, rows, row_index,
