@@ -67,11 +67,14 @@ from copterlab.flight.simulate import (
     S_MAX_H_SET,
     S_MAX_TILT,
     S_MAXE_SET_X,
+    S_MAXE_SET_Y,
     S_MAXE_SET_Z,
     S_MAXE_X,
+    S_MAXE_Y,
     S_MAXE_Z,
     S_SAT_EVENTS,
     S_SSQ_X,
+    S_SSQ_Y,
     S_SSQ_Z,
     ST_COMPLETED,
     ST_DIVERGED,
@@ -81,6 +84,7 @@ from copterlab.flight.simulate import (
     SimulationSetup,
     _errors,
     build_setup,
+    error_stats,
     run_kernel,
 )
 from copterlab.physics.rotation import _quat_to_matrix_core
@@ -117,8 +121,12 @@ def _batch_kernel(model, S0, PP, Mp, ctrl, CP, Mc, inv, ref, dt, n_steps, pos_ev
 # compile-time constants, which lets LLVM prove that the fields do not overlap. The loops call
 # the same scalar functions as the single-vehicle kernel (``dynamics._rk4_body``,
 # ``dynamics._rotor_lag``, ``controllers.attitude_torque``, ``controllers.rotor_feedback``,
-# ``mixer.nb_allocate_priority``, ``controllers.default_position_update``) in the same
-# order, so a batched vehicle reproduces its single run to the last bit.
+# ``mixer.nb_allocate_priority``, ``controllers.position_core``, ``simulate.error_stats``) in
+# the same order, so a batched vehicle reproduces its single run to the last bit. Two
+# shortcuts keep that exactness (docs/flight.md, "Batch speed-up"): the wrench at the start
+# of a step is the previous step's end wrench (the same sums of the same speeds), and the
+# attitude update runs first without its rarely active limits, repeated in full for a tile
+# where one would act.
 
 LANES = 16
 """Vehicles per tile."""
@@ -134,7 +142,13 @@ X_RD = 43  # R_d, 9 entries row-major
 (X_WDX, X_WDY, X_WDZ, X_FD, X_CJX, X_CJY, X_CJZ, X_KPAX, X_KPAY, X_KPAZ, X_KDAX, X_KDAY,
  X_KDAZ, X_TAUXY, X_TAUZ, X_TX, X_TY, X_TZ, X_KFB, X_WMINC, X_WMAXC) = range(52, 73)
 X_USQLO, X_USQHI, X_SATN = 73, 74, 75
-X_ROT = 76
+X_FMEAS, X_TANT = 76, 77  # Σ c_T·ω² of the measured speeds; tan(tilt_max)
+X_MEM = 78  # position-loop memory: started, m̂, previous velocity (3), integral (3)
+X_LIM = 86  # g, m_nom, mass τ, mass ratio min, max, f_min, f_max, integral limit
+X_GAIN = 94  # k_p, k_d, k_i per axis (9)
+X_SUM = 103  # error statistics (simulate.error_stats order, 12)
+X_CUT = 115  # the attitude update's cut flag (fast pass)
+X_ROT = 116
 """Then n rotor speeds, n rotor commands, n allocated ω² per tile."""
 
 
@@ -149,12 +163,160 @@ def _state_field(i):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _wrench_add(w, m, u0, uh, u1):
-    """The 12 wrench sums plus one rotor's column m = M[:, i] times ω|ω| at τ = 0, dt/2, dt
-    (the same additions, in the same order, as ``dynamics._rk4_full``)."""
-    return (w[0] + m[0] * u0, w[1] + m[1] * u0, w[2] + m[2] * u0, w[3] + m[3] * u0,
-            w[4] + m[0] * uh, w[5] + m[1] * uh, w[6] + m[2] * uh, w[7] + m[3] * uh,
-            w[8] + m[0] * u1, w[9] + m[1] * u1, w[10] + m[2] * u1, w[11] + m[3] * u1)
+def _wrench_add2(w, m, uh, u1):
+    """The wrench sums at τ = dt/2 and dt (8) plus one rotor's column m = M[:, i] times
+    ω|ω| (the sums at τ = 0 the n = 4 loop takes from the step before)."""
+    return (w[0] + m[0] * uh, w[1] + m[1] * uh, w[2] + m[2] * uh, w[3] + m[3] * uh,
+            w[4] + m[0] * u1, w[5] + m[1] * u1, w[6] + m[2] * u1, w[7] + m[3] * u1)
+
+
+def initial_wrench(Mp, rotor_speeds):
+    """(f, τx, τy, τz) = M·ω|ω| of the rotor speeds, summed over the rotors in order from
+    0.0 (the additions of ``dynamics._rotor_wrenches``, so the value is bit-identical)."""
+    w = [0.0, 0.0, 0.0, 0.0]
+    for i in range(Mp.shape[1]):
+        u = float(rotor_speeds[i]) * abs(float(rotor_speeds[i]))
+        for r in range(4):
+            w[r] = w[r] + float(Mp[r, i]) * u
+    return np.array(w)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _exit_code(total, px, py, pz, qx, qy, wx, wy, wz, rx, ry, rz, min_tilt_cos, alive,
+               max_dist2, max_rate2, ground_z, tilt_exit_cos):
+    """The single kernel's exit checks after a plant step as selects (vectorisable).
+
+    ``total`` = sum of the state entries (non-finite iff an entry is); returns (status code,
+    exit detail, new running minimum of cos tilt); code ST_COMPLETED (0) while flying or
+    for a lane that is not alive."""
+    finite = math.isfinite(total)
+    tc = 1.0 - 2.0 * (qx * qx + qy * qy) if finite else 1.0
+    mt = tc if (alive and tc < min_tilt_cos) else min_tilt_cos
+    ex = px - rx
+    ey = py - ry
+    ez = pz - rz
+    d2 = ex * ex + ey * ey + ez * ez
+    rate2 = wx * wx + wy * wy + wz * wz
+    far = d2 > max_dist2
+    fast = rate2 > max_rate2
+    code = (ST_DIVERGED if not finite else
+            (ST_GROUND if pz < ground_z else
+             (ST_TILT if tc < tilt_exit_cos else
+              (ST_DIVERGED if (far or fast) else ST_COMPLETED))))
+    det = (EXIT_NONFINITE if not finite else
+           (EXIT_DISTANCE if far else (EXIT_RATE if fast else 0)))
+    return (code if alive else ST_COMPLETED), det, mt
+
+
+@numba.njit(cache=True, inline="always")
+def _error_stats_lane(T, i0, L):
+    """The 12 error statistics of lane ``i0`` (simulate.error_stats order)."""
+    return (T[i0 + (X_SUM + 0) * L], T[i0 + (X_SUM + 1) * L], T[i0 + (X_SUM + 2) * L],
+            T[i0 + (X_SUM + 3) * L], T[i0 + (X_SUM + 4) * L], T[i0 + (X_SUM + 5) * L],
+            T[i0 + (X_SUM + 6) * L], T[i0 + (X_SUM + 7) * L], T[i0 + (X_SUM + 8) * L],
+            T[i0 + (X_SUM + 9) * L], T[i0 + (X_SUM + 10) * L], T[i0 + (X_SUM + 11) * L])
+
+
+@numba.njit(cache=True)
+def _store_error_stats(summ, T, b, L):
+    """Copy lane ``b``'s error statistics from the tile into its summary row."""
+    (summ[S_MAXE_X], summ[S_MAXE_Y], summ[S_MAXE_Z], summ[S_SSQ_X], summ[S_SSQ_Y],
+     summ[S_SSQ_Z], summ[S_COUNT], summ[S_MAXE_SET_X], summ[S_MAXE_SET_Y], summ[S_MAXE_SET_Z],
+     summ[S_MAX_H], summ[S_MAX_H_SET]) = _error_stats_lane(T, b, L)
+
+
+@numba.njit(cache=True, inline="always")
+def _lane_attitude4(T, i0, L, a4, fr0, fast):
+    """The attitude update of a quadrotor for lane ``i0``: controllers.attitude_torque,
+    mixer.nb_allocate_priority (its steps, rotors unrolled, a4 = M⁺ as tuples),
+    controllers.rotor_feedback and the plant's speed limits. Returns the 4 rotor commands
+    [rad/s], the allocation's cut flag and (``fast``) whether a limit is active.
+
+    ``fast`` = True skips the torque sat_gd, the roll/pitch scale and the yaw bound and
+    reports instead whether any of them would act (their factors are then exactly 1, so
+    without a flag the result is the full update's to the last bit); ``fast`` = False is
+    the full update."""
+    slow = 0
+    if fast:
+        tx, ty, tz = _lane_attitude_torque_unsaturated(T, i0, L)
+        txy = T[i0 + X_TAUXY * L]
+        slow |= 1 if (abs(tx) > txy or abs(ty) > txy or abs(tz) > T[i0 + X_TAUZ * L]) else 0
+    else:
+        tx, ty, tz = _lane_attitude_torque(T, i0, L)
+    f = T[i0 + X_FD * L]
+    lo = T[i0 + X_USQLO * L]
+    hi = T[i0 + X_USQHI * L]
+    v0 = a4[0][1] * tx + a4[0][2] * ty
+    v1 = a4[1][1] * tx + a4[1][2] * ty
+    v2 = a4[2][1] * tx + a4[2][2] * ty
+    v3 = a4[3][1] * tx + a4[3][2] * ty
+    mn = min(min(min(min(1e300, v0), v1), v2), v3)
+    mx = max(max(max(max(-1e300, v0), v1), v2), v3)
+    if fast:
+        cut = 0
+        slow |= 1 if mx - mn > hi - lo else 0  # alloc_rp_scale's test
+    else:
+        sc, cut = MX.alloc_rp_scale(mn, mx, lo, hi)
+        v0 *= sc  # × 1.0 (exact) when nothing is cut
+        v1 *= sc
+        v2 *= sc
+        v3 *= sc
+    klo, khi = MX.alloc_k_bounds(-1e300, 1e300, a4[0][0], v0, lo, hi)
+    klo, khi = MX.alloc_k_bounds(klo, khi, a4[1][0], v1, lo, hi)
+    klo, khi = MX.alloc_k_bounds(klo, khi, a4[2][0], v2, lo, hi)
+    klo, khi = MX.alloc_k_bounds(klo, khi, a4[3][0], v3, lo, hi)
+    kc, cut2 = MX.alloc_k(f, klo, khi)
+    v0 += kc * a4[0][0]
+    v1 += kc * a4[1][0]
+    v2 += kc * a4[2][0]
+    v3 += kc * a4[3][0]
+    if fast:
+        lam = 1.0
+        slow |= (_yaw_hit(a4[0][3] * tz, v0, lo, hi) | _yaw_hit(a4[1][3] * tz, v1, lo, hi)
+                 | _yaw_hit(a4[2][3] * tz, v2, lo, hi) | _yaw_hit(a4[3][3] * tz, v3, lo, hi))
+    else:
+        lam = MX.alloc_yaw_bound(1.0, a4[0][3] * tz, v0, lo, hi)
+        lam = MX.alloc_yaw_bound(lam, a4[1][3] * tz, v1, lo, hi)
+        lam = MX.alloc_yaw_bound(lam, a4[2][3] * tz, v2, lo, hi)
+        lam = MX.alloc_yaw_bound(lam, a4[3][3] * tz, v3, lo, hi)
+    cut = cut | cut2 | (1 if lam < 1.0 else 0)
+    # controllers.rotor_feedback, then the plant's speed limits
+    K = T[i0 + X_KFB * L]
+    wlo = T[i0 + X_WMINC * L]
+    whi = T[i0 + X_WMAXC * L]
+    pl = T[i0 + X_WMIN * L]
+    ph = T[i0 + X_WMAX * L]
+    u = MX.alloc_final(v0, lam, a4[0][3], tz, lo, hi)
+    c0 = min(max(C.rotor_feedback(u, T[fr0 + i0], K, wlo, whi), pl), ph)
+    u = MX.alloc_final(v1, lam, a4[1][3], tz, lo, hi)
+    c1 = min(max(C.rotor_feedback(u, T[fr0 + L + i0], K, wlo, whi), pl), ph)
+    u = MX.alloc_final(v2, lam, a4[2][3], tz, lo, hi)
+    c2 = min(max(C.rotor_feedback(u, T[fr0 + 2 * L + i0], K, wlo, whi), pl), ph)
+    u = MX.alloc_final(v3, lam, a4[3][3], tz, lo, hi)
+    c3 = min(max(C.rotor_feedback(u, T[fr0 + 3 * L + i0], K, wlo, whi), pl), ph)
+    return c0, c1, c2, c3, cut, slow
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _yaw_hit(d, v, lo, hi):
+    """1 where mixer.alloc_yaw_bound would lower λ below 1 (its tests), else 0."""
+    return 1 if ((d > 0.0 and v + d > hi) or (d < 0.0 and v + d < lo)) else 0
+
+
+@numba.njit(cache=True, inline="always")
+def _lane_attitude_torque_unsaturated(T, i0, L):
+    """controllers.attitude_torque_unsaturated for lane ``i0`` of a tile."""
+    return C.attitude_torque_unsaturated(
+        _quat_to_matrix(T[i0 + X_QW * L], T[i0 + X_QX * L], T[i0 + X_QY * L],
+                        T[i0 + X_QZ * L]),
+        (T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L]),
+        (T[i0 + (X_RD + 0) * L], T[i0 + (X_RD + 1) * L], T[i0 + (X_RD + 2) * L],
+         T[i0 + (X_RD + 3) * L], T[i0 + (X_RD + 4) * L], T[i0 + (X_RD + 5) * L],
+         T[i0 + (X_RD + 6) * L], T[i0 + (X_RD + 7) * L], T[i0 + (X_RD + 8) * L]),
+        (T[i0 + X_WDX * L], T[i0 + X_WDY * L], T[i0 + X_WDZ * L]),
+        (T[i0 + X_CJX * L], T[i0 + X_CJY * L], T[i0 + X_CJZ * L]),
+        (T[i0 + X_KPAX * L], T[i0 + X_KPAY * L], T[i0 + X_KPAZ * L]),
+        (T[i0 + X_KDAX * L], T[i0 + X_KDAY * L], T[i0 + X_KDAZ * L]))
 
 
 @numba.njit(cache=True, inline="always")
@@ -175,15 +337,12 @@ def _lane_attitude_torque(T, i0, L):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_steps,
-               pos_every, att_every, opt, S0, status, steps, summary):
+def _fly_group(X, nf, n, ta, tb, alive_count, CP, Mc, inv, Mp, ref, dt, n_steps,
+               pos_every, att_every, opt, S0, W0, status, steps, summary):
     L = LANES
+    wrench00 = (W0[0], W0[1], W0[2], W0[3])
     nst = N_BODY + n
     sbuf = np.empty(nst)
-    pos = np.empty(3)
-    vel = np.empty(3)
-    R = np.empty((3, 3))
-    rotor = np.empty(n)
     ucmd = np.empty(n)
     dt_pos = dt * pos_every
     t0 = opt[O_T0]
@@ -195,9 +354,11 @@ def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_s
     jlast = ref.shape[0] - 1
     cos_psi = 1.0
     sin_psi = 0.0
-    tan_tilt = np.empty(CP.shape[0])
-    for v in range(ta * L, tb * L):
-        tan_tilt[v] = math.tan(CP[v, C.C_TILT_MAX])
+    refrow = (0.0,) * 13
+    settled = False
+    for tt in range(ta, tb):  # tan(tilt_max) as the single kernel computes it
+        for b in range(L):
+            X[(tt * nf + X_TANT) * L + b] = math.tan(CP[tt * L + b, C.C_TILT_MAX])
     # the plant mixer's columns as scalars (loads from an array the loops also store to
     # could alias; locals keep the fused n = 4 loop vectorisable)
     m4 = ((Mp[0, 0], Mp[1, 0], Mp[2, 0], Mp[3, 0]), (Mp[0, 1], Mp[1, 1], Mp[2, 1], Mp[3, 1]),
@@ -218,96 +379,113 @@ def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_s
         att_now = catt == 0
         jr = min(j + 1 if cpos + 1 == pos_every else j, jlast)  # reference row after the step
         rx, ry, rz = ref[jr, 0], ref[jr, 1], ref[jr, 2]
-        ref_ready = False
+        if pos_now:  # the shared trajectory: once per tick for all vehicles
+            cos_psi = math.cos(ref[j, 12])
+            sin_psi = math.sin(ref[j, 12])
+            refrow = (ref[j, 0], ref[j, 1], ref[j, 2], ref[j, 3], ref[j, 4], ref[j, 5],
+                      ref[j, 6], ref[j, 7], ref[j, 8], ref[j, 9], ref[j, 10], ref[j, 11],
+                      ref[j, 13])
+            settled = t >= settle_t - 1e-9
         for tt in range(ta, tb):
             if alive_count[tt] == 0:
                 continue
             T = X[tt * nf * L:(tt + 1) * nf * L]  # one tile (a view: fields do not alias)
-            # ---- position loop (scalar per vehicle)
+            # ---- position loop (lane-wise, vectorised)
             if pos_now:
-                if not ref_ready:  # the shared trajectory: once per tick for all vehicles
-                    cos_psi = math.cos(ref[j, 12])
-                    sin_psi = math.sin(ref[j, 12])
-                    ref_ready = True
                 for b in range(L):
-                    if T[X_ALIVE * L + b] == 0.0:
-                        continue
-                    v = tt * L + b
-                    for i in range(nst):
-                        sbuf[i] = T[_state_field(i) * L + b]
-                    for i in range(3):
-                        pos[i] = sbuf[i]
-                        vel[i] = sbuf[3 + i]
-                    r = _quat_to_matrix(sbuf[6], sbuf[7], sbuf[8], sbuf[9])
-                    R[0, 0], R[0, 1], R[0, 2] = r[0], r[1], r[2]
-                    R[1, 0], R[1, 1], R[1, 2] = r[3], r[4], r[5]
-                    R[2, 0], R[2, 1], R[2, 2] = r[6], r[7], r[8]
-                    for i in range(n):
-                        rotor[i] = sbuf[N_BODY + i]
-                    mv = mem[v]
-                    C._position_update(pos, vel, R, rotor, Mc, ref[j], CP[v], mv, dt_pos, n,
-                                       tan_tilt[v], cos_psi, sin_psi, False)
-                    _errors(summary[v], t, sbuf, ref[j], settle_t, FULL)
-                    for i in range(9):
-                        T[(X_RD + i) * L + b] = mv[C.M_RD + i]
-                    T[X_WDX * L + b] = mv[C.M_WX_D]
-                    T[X_WDY * L + b] = mv[C.M_WY_D]
-                    T[X_WDZ * L + b] = mv[C.M_WZ_D]
-                    T[X_FD * L + b] = mv[C.M_F_D]
-            # ---- attitude loop: torque (vectorised), allocation (scalar), feedback
-            if att_now and n == 4:  # the whole attitude update lane-wise (vectorised)
+                    T[X_FMEAS * L + b] = 0.0
+                for i in range(n):
+                    c0 = Mc[0, i]
+                    fr = fr0 + i * L
+                    for b in range(L):
+                        T[X_FMEAS * L + b] += c0 * T[fr + b] * T[fr + b]
                 for b in range(L):
                     i0 = b
-                    tx, ty, tz = _lane_attitude_torque(T, i0, L)
-                    f = T[i0 + X_FD * L]
-                    lo = T[i0 + X_USQLO * L]
-                    hi = T[i0 + X_USQHI * L]
-                    # mixer.nb_allocate_priority, rotors unrolled, the same steps
-                    v0 = a4[0][1] * tx + a4[0][2] * ty
-                    v1 = a4[1][1] * tx + a4[1][2] * ty
-                    v2 = a4[2][1] * tx + a4[2][2] * ty
-                    v3 = a4[3][1] * tx + a4[3][2] * ty
-                    mn = min(min(min(min(1e300, v0), v1), v2), v3)
-                    mx = max(max(max(max(-1e300, v0), v1), v2), v3)
-                    sc, cut = MX.alloc_rp_scale(mn, mx, lo, hi)
-                    v0 *= sc  # × 1.0 (exact) when nothing is cut
-                    v1 *= sc
-                    v2 *= sc
-                    v3 *= sc
-                    klo, khi = MX.alloc_k_bounds(-1e300, 1e300, a4[0][0], v0, lo, hi)
-                    klo, khi = MX.alloc_k_bounds(klo, khi, a4[1][0], v1, lo, hi)
-                    klo, khi = MX.alloc_k_bounds(klo, khi, a4[2][0], v2, lo, hi)
-                    klo, khi = MX.alloc_k_bounds(klo, khi, a4[3][0], v3, lo, hi)
-                    kc, cut2 = MX.alloc_k(f, klo, khi)
-                    v0 += kc * a4[0][0]
-                    v1 += kc * a4[1][0]
-                    v2 += kc * a4[2][0]
-                    v3 += kc * a4[3][0]
-                    lam = MX.alloc_yaw_bound(1.0, a4[0][3] * tz, v0, lo, hi)
-                    lam = MX.alloc_yaw_bound(lam, a4[1][3] * tz, v1, lo, hi)
-                    lam = MX.alloc_yaw_bound(lam, a4[2][3] * tz, v2, lo, hi)
-                    lam = MX.alloc_yaw_bound(lam, a4[3][3] * tz, v3, lo, hi)
-                    cut = cut | cut2 | (1 if lam < 1.0 else 0)
-                    alive = T[i0 + X_ALIVE * L] != 0.0
-                    T[i0 + X_SATN * L] += 1.0 if (alive and cut != 0) else 0.0
-                    # controllers.rotor_feedback, then the plant's speed limits
-                    K = T[i0 + X_KFB * L]
-                    wlo = T[i0 + X_WMINC * L]
-                    whi = T[i0 + X_WMAXC * L]
-                    pl = T[i0 + X_WMIN * L]
-                    ph = T[i0 + X_WMAX * L]
-                    u = MX.alloc_final(v0, lam, a4[0][3], tz, lo, hi)
-                    c = C.rotor_feedback(u, T[fr0 + b], K, wlo, whi)
-                    T[fr0 + 4 * L + b] = min(max(c, pl), ph)
-                    u = MX.alloc_final(v1, lam, a4[1][3], tz, lo, hi)
-                    c = C.rotor_feedback(u, T[fr0 + L + b], K, wlo, whi)
-                    T[fr0 + 5 * L + b] = min(max(c, pl), ph)
-                    u = MX.alloc_final(v2, lam, a4[2][3], tz, lo, hi)
-                    c = C.rotor_feedback(u, T[fr0 + 2 * L + b], K, wlo, whi)
-                    T[fr0 + 6 * L + b] = min(max(c, pl), ph)
-                    u = MX.alloc_final(v3, lam, a4[3][3], tz, lo, hi)
-                    c = C.rotor_feedback(u, T[fr0 + 3 * L + b], K, wlo, whi)
-                    T[fr0 + 7 * L + b] = min(max(c, pl), ph)
+                    r = _quat_to_matrix(T[i0 + X_QW * L], T[i0 + X_QX * L], T[i0 + X_QY * L],
+                                        T[i0 + X_QZ * L])
+                    px, py, pz = T[i0 + X_PX * L], T[i0 + X_PY * L], T[i0 + X_PZ * L]
+                    (m_hat, ix, iy, iz, f, rd, wxd, wyd, wzd, _, _, _, _, _,
+                     _) = C.position_core(
+                        (px, py, pz), (T[i0 + X_VX * L], T[i0 + X_VY * L], T[i0 + X_VZ * L]),
+                        (r[2], r[5], r[8]), T[i0 + X_FMEAS * L], refrow,
+                        (T[i0 + (X_LIM + 0) * L], T[i0 + (X_LIM + 1) * L],
+                         T[i0 + (X_LIM + 2) * L], T[i0 + (X_LIM + 3) * L],
+                         T[i0 + (X_LIM + 4) * L], T[i0 + (X_LIM + 5) * L],
+                         T[i0 + (X_LIM + 6) * L], T[i0 + (X_LIM + 7) * L]),
+                        (T[i0 + (X_GAIN + 0) * L], T[i0 + (X_GAIN + 1) * L],
+                         T[i0 + (X_GAIN + 2) * L], T[i0 + (X_GAIN + 3) * L],
+                         T[i0 + (X_GAIN + 4) * L], T[i0 + (X_GAIN + 5) * L],
+                         T[i0 + (X_GAIN + 6) * L], T[i0 + (X_GAIN + 7) * L],
+                         T[i0 + (X_GAIN + 8) * L]),
+                        (T[i0 + (X_MEM + 0) * L], T[i0 + (X_MEM + 1) * L],
+                         T[i0 + (X_MEM + 2) * L], T[i0 + (X_MEM + 3) * L],
+                         T[i0 + (X_MEM + 4) * L], T[i0 + (X_MEM + 5) * L],
+                         T[i0 + (X_MEM + 6) * L], T[i0 + (X_MEM + 7) * L]),
+                        dt_pos, T[i0 + X_TANT * L], cos_psi, sin_psi)
+                    T[i0 + (X_MEM + 0) * L] = 1.0
+                    T[i0 + (X_MEM + 1) * L] = m_hat
+                    T[i0 + (X_MEM + 2) * L] = T[i0 + X_VX * L]
+                    T[i0 + (X_MEM + 3) * L] = T[i0 + X_VY * L]
+                    T[i0 + (X_MEM + 4) * L] = T[i0 + X_VZ * L]
+                    T[i0 + (X_MEM + 5) * L] = ix
+                    T[i0 + (X_MEM + 6) * L] = iy
+                    T[i0 + (X_MEM + 7) * L] = iz
+                    T[i0 + X_FD * L] = f
+                    T[i0 + (X_RD + 0) * L] = rd[0]
+                    T[i0 + (X_RD + 1) * L] = rd[1]
+                    T[i0 + (X_RD + 2) * L] = rd[2]
+                    T[i0 + (X_RD + 3) * L] = rd[3]
+                    T[i0 + (X_RD + 4) * L] = rd[4]
+                    T[i0 + (X_RD + 5) * L] = rd[5]
+                    T[i0 + (X_RD + 6) * L] = rd[6]
+                    T[i0 + (X_RD + 7) * L] = rd[7]
+                    T[i0 + (X_RD + 8) * L] = rd[8]
+                    T[i0 + X_WDX * L] = wxd
+                    T[i0 + X_WDY * L] = wyd
+                    T[i0 + X_WDZ * L] = wzd
+                    st = _error_stats_lane(T, i0, L)
+                    st = error_stats(st, refrow[0] - px, refrow[1] - py, refrow[2] - pz,
+                                     settled)
+                    T[i0 + (X_SUM + 0) * L] = st[0]
+                    T[i0 + (X_SUM + 1) * L] = st[1]
+                    T[i0 + (X_SUM + 2) * L] = st[2]
+                    T[i0 + (X_SUM + 3) * L] = st[3]
+                    T[i0 + (X_SUM + 4) * L] = st[4]
+                    T[i0 + (X_SUM + 5) * L] = st[5]
+                    T[i0 + (X_SUM + 6) * L] = st[6]
+                    T[i0 + (X_SUM + 7) * L] = st[7]
+                    T[i0 + (X_SUM + 8) * L] = st[8]
+                    T[i0 + (X_SUM + 9) * L] = st[9]
+                    T[i0 + (X_SUM + 10) * L] = st[10]
+                    T[i0 + (X_SUM + 11) * L] = st[11]
+            # ---- attitude loop: torque (vectorised), allocation (scalar), feedback
+            if att_now and n == 4:  # the whole attitude update lane-wise (vectorised)
+                # first without the rarely active limits (torque sat_gd, roll/pitch scale,
+                # yaw bound: 8 of the 20 divisions); a lane that reaches one flags the tile,
+                # which then runs the full update (both give the same numbers where no
+                # limit is active: the limits' factors are exactly 1 then)
+                nslow = 0
+                for b in range(L):
+                    c0, c1, c2, c3, cut, slow = _lane_attitude4(T, b, L, a4, fr0, True)
+                    T[fr0 + 4 * L + b] = c0
+                    T[fr0 + 5 * L + b] = c1
+                    T[fr0 + 6 * L + b] = c2
+                    T[fr0 + 7 * L + b] = c3
+                    T[X_CUT * L + b] = cut
+                    nslow += slow
+                if nslow == 0:
+                    for b in range(L):
+                        alive = T[X_ALIVE * L + b] != 0.0
+                        T[X_SATN * L + b] += 1.0 if (alive and T[X_CUT * L + b] != 0) else 0.0
+                else:
+                    for b in range(L):
+                        c0, c1, c2, c3, cut, _ = _lane_attitude4(T, b, L, a4, fr0, False)
+                        T[fr0 + 4 * L + b] = c0
+                        T[fr0 + 5 * L + b] = c1
+                        T[fr0 + 6 * L + b] = c2
+                        T[fr0 + 7 * L + b] = c3
+                        alive = T[X_ALIVE * L + b] != 0.0
+                        T[X_SATN * L + b] += 1.0 if (alive and cut != 0) else 0.0
             elif att_now:  # any rotor count: torque lane-wise, allocation per vehicle
                 for b in range(L):
                     i0 = b
@@ -360,113 +538,151 @@ def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_s
                         T[i0 + (X_WRENCH + 10) * L] += m2 * u1
                         T[i0 + (X_WRENCH + 11) * L] += m3 * u1
                         T[fr + b] = w1
-            if n == 4:  # rotors unrolled, wrench sums in registers (one fused, vectorised loop)
+            if n == 4:  # one fused lane loop: rotor lag, RK4, state sum and exit codes
+                anyexit = 0
                 for b in range(L):
+                    i0 = b
                     ah = T[X_AH * L + b]
                     af = T[X_AF * L + b]
-                    acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-                    u0, uh, u1, w1 = _rotor_lag(T[fr0 + b], T[fr0 + 4 * L + b], ah, af)
-                    acc = _wrench_add(acc, m4[0], u0, uh, u1)
-                    T[fr0 + b] = w1
-                    u0, uh, u1, w1 = _rotor_lag(T[fr0 + L + b], T[fr0 + 5 * L + b], ah, af)
-                    acc = _wrench_add(acc, m4[1], u0, uh, u1)
-                    T[fr0 + L + b] = w1
-                    u0, uh, u1, w1 = _rotor_lag(T[fr0 + 2 * L + b], T[fr0 + 6 * L + b], ah, af)
-                    acc = _wrench_add(acc, m4[2], u0, uh, u1)
-                    T[fr0 + 2 * L + b] = w1
-                    u0, uh, u1, w1 = _rotor_lag(T[fr0 + 3 * L + b], T[fr0 + 7 * L + b], ah, af)
-                    acc = _wrench_add(acc, m4[3], u0, uh, u1)
-                    T[fr0 + 3 * L + b] = w1
-                    T[(X_WRENCH + 0) * L + b] = acc[0]
-                    T[(X_WRENCH + 1) * L + b] = acc[1]
-                    T[(X_WRENCH + 2) * L + b] = acc[2]
-                    T[(X_WRENCH + 3) * L + b] = acc[3]
-                    T[(X_WRENCH + 4) * L + b] = acc[4]
-                    T[(X_WRENCH + 5) * L + b] = acc[5]
-                    T[(X_WRENCH + 6) * L + b] = acc[6]
-                    T[(X_WRENCH + 7) * L + b] = acc[7]
-                    T[(X_WRENCH + 8) * L + b] = acc[8]
-                    T[(X_WRENCH + 9) * L + b] = acc[9]
-                    T[(X_WRENCH + 10) * L + b] = acc[10]
-                    T[(X_WRENCH + 11) * L + b] = acc[11]
-            for b in range(L):
-                i0 = b
-                (dpx, dpy, dpz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy,
-                 nwz) = _rk4_body(
-                    T[i0 + X_VX * L], T[i0 + X_VY * L], T[i0 + X_VZ * L],
-                    T[i0 + X_QW * L], T[i0 + X_QX * L], T[i0 + X_QY * L], T[i0 + X_QZ * L],
-                    T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L],
-                    (T[i0 + (X_WRENCH + 0) * L], T[i0 + (X_WRENCH + 1) * L],
-                     T[i0 + (X_WRENCH + 2) * L], T[i0 + (X_WRENCH + 3) * L]),
-                    (T[i0 + (X_WRENCH + 4) * L], T[i0 + (X_WRENCH + 5) * L],
-                     T[i0 + (X_WRENCH + 6) * L], T[i0 + (X_WRENCH + 7) * L]),
-                    (T[i0 + (X_WRENCH + 8) * L], T[i0 + (X_WRENCH + 9) * L],
-                     T[i0 + (X_WRENCH + 10) * L], T[i0 + (X_WRENCH + 11) * L]),
-                    (T[i0 + X_MINV * L], T[i0 + X_DRAG * L], T[i0 + X_G * L],
-                     T[i0 + X_JX * L], T[i0 + X_JY * L], T[i0 + X_JZ * L],
-                     T[i0 + X_IJX * L], T[i0 + X_IJY * L], T[i0 + X_IJZ * L]), dt)
-                T[i0 + X_PX * L] += dpx
-                T[i0 + X_PY * L] += dpy
-                T[i0 + X_PZ * L] += dpz
-                T[i0 + X_VX * L] = nvx
-                T[i0 + X_VY * L] = nvy
-                T[i0 + X_VZ * L] = nvz
-                T[i0 + X_QW * L] = nqw
-                T[i0 + X_QX * L] = nqx
-                T[i0 + X_QY * L] = nqy
-                T[i0 + X_QZ * L] = nqz
-                T[i0 + X_WX * L] = nwx
-                T[i0 + X_WY * L] = nwy
-                T[i0 + X_WZ * L] = nwz
-                # exit checks, first the sum of the state (in the single kernel's order)
-                total = 0.0
-                total += T[i0 + X_PX * L]
-                total += T[i0 + X_PY * L]
-                total += T[i0 + X_PZ * L]
-                total += nvx
-                total += nvy
-                total += nvz
-                total += nqw
-                total += nqx
-                total += nqy
-                total += nqz
-                total += nwx
-                total += nwy
-                total += nwz
-                T[i0 + X_TOTAL * L] = total
-            for i in range(n):
-                fr = fr0 + i * L
+                    # wrench at τ = 0: the last step's wrench at τ = dt, the same sums of
+                    # the same rotor speeds (ω|ω| of the speed the lag ended on)
+                    f0 = T[(X_WRENCH + 0) * L + b]
+                    x0 = T[(X_WRENCH + 1) * L + b]
+                    y0 = T[(X_WRENCH + 2) * L + b]
+                    z0 = T[(X_WRENCH + 3) * L + b]
+                    acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+                    _, uh, u1, r0 = _rotor_lag(T[fr0 + b], T[fr0 + 4 * L + b], ah, af)
+                    acc = _wrench_add2(acc, m4[0], uh, u1)
+                    _, uh, u1, r1 = _rotor_lag(T[fr0 + L + b], T[fr0 + 5 * L + b], ah, af)
+                    acc = _wrench_add2(acc, m4[1], uh, u1)
+                    _, uh, u1, r2 = _rotor_lag(T[fr0 + 2 * L + b], T[fr0 + 6 * L + b], ah, af)
+                    acc = _wrench_add2(acc, m4[2], uh, u1)
+                    _, uh, u1, r3 = _rotor_lag(T[fr0 + 3 * L + b], T[fr0 + 7 * L + b], ah, af)
+                    acc = _wrench_add2(acc, m4[3], uh, u1)
+                    T[fr0 + b] = r0
+                    T[fr0 + L + b] = r1
+                    T[fr0 + 2 * L + b] = r2
+                    T[fr0 + 3 * L + b] = r3
+                    T[(X_WRENCH + 0) * L + b] = acc[4]
+                    T[(X_WRENCH + 1) * L + b] = acc[5]
+                    T[(X_WRENCH + 2) * L + b] = acc[6]
+                    T[(X_WRENCH + 3) * L + b] = acc[7]
+                    (dpx, dpy, dpz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy,
+                     nwz) = _rk4_body(
+                        T[i0 + X_VX * L], T[i0 + X_VY * L], T[i0 + X_VZ * L],
+                        T[i0 + X_QW * L], T[i0 + X_QX * L], T[i0 + X_QY * L],
+                        T[i0 + X_QZ * L], T[i0 + X_WX * L], T[i0 + X_WY * L],
+                        T[i0 + X_WZ * L], (f0, x0, y0, z0), (acc[0], acc[1], acc[2], acc[3]),
+                        (acc[4], acc[5], acc[6], acc[7]),
+                        (T[i0 + X_MINV * L], T[i0 + X_DRAG * L], T[i0 + X_G * L],
+                         T[i0 + X_JX * L], T[i0 + X_JY * L], T[i0 + X_JZ * L],
+                         T[i0 + X_IJX * L], T[i0 + X_IJY * L], T[i0 + X_IJZ * L]), dt)
+                    px = T[i0 + X_PX * L] + dpx
+                    py = T[i0 + X_PY * L] + dpy
+                    pz = T[i0 + X_PZ * L] + dpz
+                    T[i0 + X_PX * L] = px
+                    T[i0 + X_PY * L] = py
+                    T[i0 + X_PZ * L] = pz
+                    T[i0 + X_VX * L] = nvx
+                    T[i0 + X_VY * L] = nvy
+                    T[i0 + X_VZ * L] = nvz
+                    T[i0 + X_QW * L] = nqw
+                    T[i0 + X_QX * L] = nqx
+                    T[i0 + X_QY * L] = nqy
+                    T[i0 + X_QZ * L] = nqz
+                    T[i0 + X_WX * L] = nwx
+                    T[i0 + X_WY * L] = nwy
+                    T[i0 + X_WZ * L] = nwz
+                    # exit checks, first the sum of the state (in the single kernel's order)
+                    total = 0.0
+                    total += px
+                    total += py
+                    total += pz
+                    total += nvx
+                    total += nvy
+                    total += nvz
+                    total += nqw
+                    total += nqx
+                    total += nqy
+                    total += nqz
+                    total += nwx
+                    total += nwy
+                    total += nwz
+                    total += r0
+                    total += r1
+                    total += r2
+                    total += r3
+                    code, det, mt = _exit_code(
+                        total, px, py, pz, nqx, nqy, nwx, nwy, nwz, rx, ry, rz,
+                        T[i0 + X_MINTC * L], T[i0 + X_ALIVE * L] != 0.0, max_dist2,
+                        max_rate2, ground_z, tilt_exit_cos)
+                    T[i0 + X_MINTC * L] = mt
+                    T[i0 + X_NEWST * L] = code
+                    T[i0 + X_DETAIL * L] = det
+                    anyexit += code
+            else:
                 for b in range(L):
-                    T[X_TOTAL * L + b] += T[fr + b]
-            anyexit = 0
-            for b in range(L):
-                i0 = b
-                finite = math.isfinite(T[i0 + X_TOTAL * L])
-                qx = T[i0 + X_QX * L]
-                qy = T[i0 + X_QY * L]
-                tc = 1.0 - 2.0 * (qx * qx + qy * qy) if finite else 1.0
-                alive = T[i0 + X_ALIVE * L] != 0.0
-                mt = T[i0 + X_MINTC * L]
-                T[i0 + X_MINTC * L] = tc if (alive and tc < mt) else mt
-                ex = T[i0 + X_PX * L] - rx
-                ey = T[i0 + X_PY * L] - ry
-                ez = T[i0 + X_PZ * L] - rz
-                d2 = ex * ex + ey * ey + ez * ez
-                wx, wy, wz = T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L]
-                rate2 = wx * wx + wy * wy + wz * wz
-                # the single kernel's if/elif chain as selects (vectorisable)
-                far = d2 > max_dist2
-                fast = rate2 > max_rate2
-                code = (ST_DIVERGED if not finite else
-                        (ST_GROUND if T[i0 + X_PZ * L] < ground_z else
-                         (ST_TILT if tc < tilt_exit_cos else
-                          (ST_DIVERGED if (far or fast) else ST_COMPLETED))))
-                det = (EXIT_NONFINITE if not finite else
-                       (EXIT_DISTANCE if far else (EXIT_RATE if fast else 0)))
-                code = code if alive else ST_COMPLETED
-                T[i0 + X_NEWST * L] = code
-                T[i0 + X_DETAIL * L] = det
-                anyexit += code
+                    i0 = b
+                    (dpx, dpy, dpz, nvx, nvy, nvz, nqw, nqx, nqy, nqz, nwx, nwy,
+                     nwz) = _rk4_body(
+                        T[i0 + X_VX * L], T[i0 + X_VY * L], T[i0 + X_VZ * L],
+                        T[i0 + X_QW * L], T[i0 + X_QX * L], T[i0 + X_QY * L], T[i0 + X_QZ * L],
+                        T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L],
+                        (T[i0 + (X_WRENCH + 0) * L], T[i0 + (X_WRENCH + 1) * L],
+                         T[i0 + (X_WRENCH + 2) * L], T[i0 + (X_WRENCH + 3) * L]),
+                        (T[i0 + (X_WRENCH + 4) * L], T[i0 + (X_WRENCH + 5) * L],
+                         T[i0 + (X_WRENCH + 6) * L], T[i0 + (X_WRENCH + 7) * L]),
+                        (T[i0 + (X_WRENCH + 8) * L], T[i0 + (X_WRENCH + 9) * L],
+                         T[i0 + (X_WRENCH + 10) * L], T[i0 + (X_WRENCH + 11) * L]),
+                        (T[i0 + X_MINV * L], T[i0 + X_DRAG * L], T[i0 + X_G * L],
+                         T[i0 + X_JX * L], T[i0 + X_JY * L], T[i0 + X_JZ * L],
+                         T[i0 + X_IJX * L], T[i0 + X_IJY * L], T[i0 + X_IJZ * L]), dt)
+                    T[i0 + X_PX * L] += dpx
+                    T[i0 + X_PY * L] += dpy
+                    T[i0 + X_PZ * L] += dpz
+                    T[i0 + X_VX * L] = nvx
+                    T[i0 + X_VY * L] = nvy
+                    T[i0 + X_VZ * L] = nvz
+                    T[i0 + X_QW * L] = nqw
+                    T[i0 + X_QX * L] = nqx
+                    T[i0 + X_QY * L] = nqy
+                    T[i0 + X_QZ * L] = nqz
+                    T[i0 + X_WX * L] = nwx
+                    T[i0 + X_WY * L] = nwy
+                    T[i0 + X_WZ * L] = nwz
+                    # exit checks, first the sum of the state (in the single kernel's order)
+                    total = 0.0
+                    total += T[i0 + X_PX * L]
+                    total += T[i0 + X_PY * L]
+                    total += T[i0 + X_PZ * L]
+                    total += nvx
+                    total += nvy
+                    total += nvz
+                    total += nqw
+                    total += nqx
+                    total += nqy
+                    total += nqz
+                    total += nwx
+                    total += nwy
+                    total += nwz
+                    T[i0 + X_TOTAL * L] = total
+                for i in range(n):
+                    fr = fr0 + i * L
+                    for b in range(L):
+                        T[X_TOTAL * L + b] += T[fr + b]
+                anyexit = 0
+                for b in range(L):
+                    i0 = b
+                    code, det, mt = _exit_code(
+                        T[i0 + X_TOTAL * L], T[i0 + X_PX * L], T[i0 + X_PY * L],
+                        T[i0 + X_PZ * L], T[i0 + X_QX * L], T[i0 + X_QY * L],
+                        T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L], rx, ry, rz,
+                        T[i0 + X_MINTC * L], T[i0 + X_ALIVE * L] != 0.0, max_dist2,
+                        max_rate2, ground_z, tilt_exit_cos)
+                    T[i0 + X_MINTC * L] = mt
+                    T[i0 + X_NEWST * L] = code
+                    T[i0 + X_DETAIL * L] = det
+                    anyexit += code
             if anyexit != 0:
                 for b in range(L):
                     code = T[X_NEWST * L + b]
@@ -478,6 +694,7 @@ def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_s
                     summary[v, S_MAX_TILT] = math.acos(min(max(T[X_MINTC * L + b], -1.0),
                                                            1.0))
                     summary[v, S_SAT_EVENTS] += T[X_SATN * L + b]
+                    _store_error_stats(summary[v], T, b, L)
                     if int(code) == ST_DIVERGED:
                         summary[v, S_EXIT_DETAIL] = T[X_DETAIL * L + b]
                     T[X_ALIVE * L + b] = 0.0
@@ -485,6 +702,8 @@ def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_s
                     # park the lane on its (finite) initial state; it is no longer flown
                     for i in range(nst):
                         T[_state_field(i) * L + b] = S0[i]
+                    for q in range(4):
+                        T[(X_WRENCH + q) * L + b] = wrench00[q]
         cpos += 1
         if cpos == pos_every:
             cpos = 0
@@ -501,6 +720,7 @@ def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_s
             v = tt * L + b
             for i in range(nst):
                 sbuf[i] = T[_state_field(i) * L + b]
+            _store_error_stats(summary[v], T, b, L)
             _errors(summary[v], t0 + n_steps * dt, sbuf, ref[jlast], settle_t, FULL)
             summary[v, S_MAX_TILT] = math.acos(min(max(T[X_MINTC * L + b], -1.0), 1.0))
             summary[v, S_SAT_EVENTS] += T[X_SATN * L + b]
@@ -509,15 +729,15 @@ def _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_s
 
 
 @numba.njit(cache=True, parallel=True)
-def _tiled_kernel(X, nf, n, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_steps, pos_every,
-                  att_every, opt, S0, status, steps, summary):
+def _tiled_kernel(X, nf, n, alive_count, CP, Mc, inv, Mp, ref, dt, n_steps, pos_every,
+                  att_every, opt, S0, W0, status, steps, summary):
     ntiles = alive_count.shape[0]
     ngroups = (ntiles + TILES_PER_GROUP - 1) // TILES_PER_GROUP
     for g in numba.prange(ngroups):
         ta = g * TILES_PER_GROUP
         tb = min(ntiles, ta + TILES_PER_GROUP)
-        _fly_group(X, nf, n, ta, tb, alive_count, mem, CP, Mc, inv, Mp, ref, dt, n_steps,
-                   pos_every, att_every, opt, S0, status, steps, summary)
+        _fly_group(X, nf, n, ta, tb, alive_count, CP, Mc, inv, Mp, ref, dt, n_steps,
+                   pos_every, att_every, opt, S0, W0, status, steps, summary)
 
 
 @numba.njit(cache=True)
@@ -572,6 +792,13 @@ def _pack(setup, PP, CP):
     X[X_WMINC] = np.sqrt(Cq[:, C.C_USQ_MIN])
     X[X_WMAXC] = np.sqrt(Cq[:, C.C_USQ_MAX])
     X[X_USQLO], X[X_USQHI] = Cq[:, C.C_USQ_MIN], Cq[:, C.C_USQ_MAX]
+    for i, c in enumerate((C.C_G, C.C_MASS, C.C_MASS_TAU, C.C_MASS_RATIO_MIN,
+                           C.C_MASS_RATIO_MAX, C.C_FMIN, C.C_FMAX, C.C_I_LIMIT)):
+        X[X_LIM + i] = Cq[:, c]
+    for i, c in enumerate((C.C_KPX, C.C_KPY, C.C_KPZ, C.C_KDX, C.C_KDY, C.C_KDZ, C.C_KIX,
+                           C.C_KIY, C.C_KIZ)):
+        X[X_GAIN + i] = Cq[:, c]
+    X[X_WRENCH:X_WRENCH + 4] = initial_wrench(setup.plant_mixer, s0[N_BODY:])[:, None]
     for i in range(n):
         w0 = s0[N_BODY + i]
         X[X_ROT + i] = w0
@@ -589,13 +816,13 @@ def _run_tiled(setup, PP, CP, status, steps, summary):
     nvp = ntiles * LANES
     alive = np.full(ntiles, LANES, dtype=np.int64)
     alive[-1] = nv - (ntiles - 1) * LANES
-    mem = np.zeros((nvp, C.N_CTRL_MEMORY))
     st = np.zeros(nvp, dtype=np.int64)
     sp = np.zeros(nvp, dtype=np.int64)
     sm = np.zeros((nvp, N_SUMMARY))
-    _tiled_kernel(X, nf, n, alive, mem, Cq, setup.controller_mixer, setup.controller_inverse,
+    _tiled_kernel(X, nf, n, alive, Cq, setup.controller_mixer, setup.controller_inverse,
                   setup.plant_mixer, setup.reference, setup.dt_s, setup.n_steps,
-                  setup.pos_every, setup.att_every, setup.options, setup.state0, st, sp, sm)
+                  setup.pos_every, setup.att_every, setup.options, setup.state0,
+                  initial_wrench(setup.plant_mixer, setup.state0[N_BODY:]), st, sp, sm)
     status[:] = st[:nv]
     steps[:] = sp[:nv]
     summary[:] = sm[:nv]

@@ -379,39 +379,85 @@ def _position_update(pos, vel, R, rotor, Mc, ref, cp, mem, dt, n, tan_tilt, cos_
                      euler):
     """:func:`default_position_update` with tan(tilt_max) and cos/sin of the reference yaw
     given (the batched kernel computes the trajectory's once per tick for all vehicles);
-    ``euler`` = False skips the commanded ZXY angles, which only the time series uses."""
-    g = cp[C_G]
-    m_nom = cp[C_MASS]
-    # 1. hover-thrust adaptation
-    if mem[M_STARTED] == 0.0:
-        mem[M_MASS_HAT] = m_nom
-    elif cp[C_MASS_TAU] > 0.0:
-        f_meas = 0.0
-        for i in range(n):
-            f_meas += Mc[0, i] * rotor[i] * rotor[i]
-        sf = ((vel[0] - mem[M_VX_PREV]) / dt * R[0, 2] + (vel[1] - mem[M_VY_PREV]) / dt * R[1, 2]
-              + ((vel[2] - mem[M_VZ_PREV]) / dt + g) * R[2, 2])
-        if sf > 0.3 * g:
-            m_inst = min(max(f_meas / sf, cp[C_MASS_RATIO_MIN] * m_nom),
-                         cp[C_MASS_RATIO_MAX] * m_nom)
-            k = dt / (cp[C_MASS_TAU] + dt)
-            mem[M_MASS_HAT] += k * (m_inst - mem[M_MASS_HAT])
+    ``euler`` = False skips the commanded ZXY angles, which only the time series uses.
+    The arithmetic is :func:`position_core`'s (the batched kernel runs it across vehicles)."""
+    f_meas = 0.0
+    for i in range(n):
+        f_meas += Mc[0, i] * rotor[i] * rotor[i]
+    (m_hat, ix, iy, iz, f, rd, wxd, wyd, wzd, sat, b2x, b2y, b1z, b2z,
+     b3z) = position_core(
+        (pos[0], pos[1], pos[2]), (vel[0], vel[1], vel[2]), (R[0, 2], R[1, 2], R[2, 2]),
+        f_meas, (ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ref[6], ref[7], ref[8],
+                 ref[9], ref[10], ref[11], ref[13]),
+        (cp[C_G], cp[C_MASS], cp[C_MASS_TAU], cp[C_MASS_RATIO_MIN], cp[C_MASS_RATIO_MAX],
+         cp[C_FMIN], cp[C_FMAX], cp[C_I_LIMIT]),
+        (cp[C_KPX], cp[C_KPY], cp[C_KPZ], cp[C_KDX], cp[C_KDY], cp[C_KDZ], cp[C_KIX],
+         cp[C_KIY], cp[C_KIZ]),
+        (mem[M_STARTED], mem[M_MASS_HAT], mem[M_VX_PREV], mem[M_VY_PREV], mem[M_VZ_PREV],
+         mem[M_IX], mem[M_IY], mem[M_IZ]), dt, tan_tilt, cos_psi, sin_psi)
+    mem[M_MASS_HAT] = m_hat
     mem[M_VX_PREV] = vel[0]
     mem[M_VY_PREV] = vel[1]
     mem[M_VZ_PREV] = vel[2]
-    m_hat = mem[M_MASS_HAT]
+    mem[M_IX] = ix
+    mem[M_IY] = iy
+    mem[M_IZ] = iz
+    mem[M_F_D] = f
+    for i in range(9):
+        mem[M_RD + i] = rd[i]
+    mem[M_WX_D] = wxd
+    mem[M_WY_D] = wyd
+    mem[M_WZ_D] = wzd
+    # commanded ZXY angles, for the record
+    if euler:
+        phi, theta, psi, _ = _euler_of(b2x, b2y, b1z, b2z, b3z)
+        mem[M_PHI_D] = phi
+        mem[M_THETA_D] = theta
+        mem[M_PSI_D] = psi
+    mem[M_SATURATED] = sat
+    mem[M_STARTED] = 1.0
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def position_core(pos, vel, r_b3, f_meas, ref, lim, gains, mem, dt, tan_tilt, cos_psi,
+                  sin_psi):
+    """The position loop of the default controller on scalars (steps 1-6 of
+    :func:`default_position_update`), shared by the single kernel and the batched kernel,
+    which runs it across vehicles (no zero-division check: vectorisable; IEEE results).
+
+    Tuples: ``pos``, ``vel`` (Earth, [m], [m/s]); ``r_b3`` = third column of R_eb;
+    ``f_meas`` = Σ c_T·ω_i² of the measured rotor speeds [N]; ``ref`` = reference row
+    entries 0-11 and 13 (position, velocity, acceleration, jerk, yaw rate); ``lim`` = (g,
+    m_nom, mass τ, mass ratio min, max, f_min, f_max, integral limit); ``gains`` = (k_p,
+    k_d, k_i per axis); ``mem`` = (started, m̂, previous velocity (3), integral (3)).
+
+    Returns (m̂, integral (3), f_d, R_d (9, row-major), ω_d (3), saturated (1.0/0.0),
+    b2x, b2y, b1z, b2z, b3z of R_d for the commanded Euler angles).
+    """
+    g, m_nom, mass_tau, ratio_min, ratio_max, fmin, fmax, ilim = lim
+    kpx, kpy, kpz, kdx, kdy, kdz, kix, kiy, kiz = gains
+    started, m_hat, vxp, vyp, vzp, Ix, Iy, Iz = mem
+    # 1. hover-thrust adaptation
+    if started == 0.0:
+        m_hat = m_nom
+    elif mass_tau > 0.0:
+        sf = ((vel[0] - vxp) / dt * r_b3[0] + (vel[1] - vyp) / dt * r_b3[1]
+              + ((vel[2] - vzp) / dt + g) * r_b3[2])
+        if sf > 0.3 * g:
+            m_inst = min(max(f_meas / sf, ratio_min * m_nom), ratio_max * m_nom)
+            k = dt / (mass_tau + dt)
+            m_hat += k * (m_inst - m_hat)
     # 2. PID → thrust vector
     ex = ref[0] - pos[0]
     ey = ref[1] - pos[1]
     ez = ref[2] - pos[2]
-    ax = ref[6] + cp[C_KPX] * ex + cp[C_KDX] * (ref[3] - vel[0]) + cp[C_KIX] * mem[M_IX]
-    ay = ref[7] + cp[C_KPY] * ey + cp[C_KDY] * (ref[4] - vel[1]) + cp[C_KIY] * mem[M_IY]
-    az = ref[8] + cp[C_KPZ] * ez + cp[C_KDZ] * (ref[5] - vel[2]) + cp[C_KIZ] * mem[M_IZ]
+    ax = ref[6] + kpx * ex + kdx * (ref[3] - vel[0]) + kix * Ix
+    ay = ref[7] + kpy * ey + kdy * (ref[4] - vel[1]) + kiy * Iy
+    az = ref[8] + kpz * ez + kdz * (ref[5] - vel[2]) + kiz * Iz
     Fx = m_hat * ax
     Fy = m_hat * ay
     Fz = m_hat * (az + g)
     # 3. limits: vertical force within [0.1·m̂g, f_max], then the tilt cone, then |F| ≤ f_max
-    fmax = cp[C_FMAX]
     sat_z = False
     sat_xy = False
     fz_lo = 0.1 * m_hat * g
@@ -432,22 +478,12 @@ def _position_update(pos, vel, R, rotor, Mc, ref, cp, mem, dt, n, tan_tilt, cos_
         Fy *= s
         sat_xy = True
     # 4. integral with dt and anti-windup
-    lim = cp[C_I_LIMIT]
-    for i in range(3):
-        e = ex if i == 0 else (ey if i == 1 else ez)
-        sat = sat_z if i == 2 else sat_xy
-        I = mem[M_IX + i]
-        if not sat or e * I < 0.0:
-            I += e * dt
-        ki = cp[C_KIX + i]
-        if ki > 0.0:
-            Imax = lim / ki
-            I = min(max(I, -Imax), Imax)
-        mem[M_IX + i] = I
+    Ix = _integral_step(Ix, ex, sat_xy, kix, ilim, dt)
+    Iy = _integral_step(Iy, ey, sat_xy, kiy, ilim, dt)
+    Iz = _integral_step(Iz, ez, sat_z, kiz, ilim, dt)
     # 5. collective thrust with tilt compensation
-    f = Fx * R[0, 2] + Fy * R[1, 2] + Fz * R[2, 2]
-    f = min(max(f, cp[C_FMIN]), fmax)
-    mem[M_F_D] = f
+    f = Fx * r_b3[0] + Fy * r_b3[1] + Fz * r_b3[2]
+    f = min(max(f, fmin), fmax)
     # 6. desired attitude
     Fn = math.sqrt(Fx * Fx + Fy * Fy + Fz * Fz)
     b3x = Fx / Fn
@@ -466,33 +502,32 @@ def _position_update(pos, vel, R, rotor, Mc, ref, cp, mem, dt, n, tan_tilt, cos_
     b1x = b2y * b3z - b2z * b3y
     b1y = b2z * b3x - b2x * b3z
     b1z = b2x * b3y - b2y * b3x
-    r = M_RD
-    mem[r + 0], mem[r + 1], mem[r + 2] = b1x, b2x, b3x
-    mem[r + 3], mem[r + 4], mem[r + 5] = b1y, b2y, b3y
-    mem[r + 6], mem[r + 7], mem[r + 8] = b1z, b2z, b3z
     # ω_d from jerk feed-forward (dropped while the tilt limit is active)
-    if sat_xy or sat_z:
-        mem[M_WX_D] = 0.0
-        mem[M_WY_D] = 0.0
-    else:
-        dFx = m_hat * ref[9]
-        dFy = m_hat * ref[10]
-        dFz = m_hat * ref[11]
-        d = dFx * b3x + dFy * b3y + dFz * b3z
-        hx = (dFx - d * b3x) / Fn
-        hy = (dFy - d * b3y) / Fn
-        hz = (dFz - d * b3z) / Fn
-        mem[M_WX_D] = -(hx * b2x + hy * b2y + hz * b2z)
-        mem[M_WY_D] = hx * b1x + hy * b1y + hz * b1z
-    mem[M_WZ_D] = ref[13] * b3z
-    # commanded ZXY angles, for the record
-    if euler:
-        phi, theta, psi, _ = _euler_of(b2x, b2y, b1z, b2z, b3z)
-        mem[M_PHI_D] = phi
-        mem[M_THETA_D] = theta
-        mem[M_PSI_D] = psi
-    mem[M_SATURATED] = 1.0 if (sat_xy or sat_z) else 0.0
-    mem[M_STARTED] = 1.0
+    dFx = m_hat * ref[9]
+    dFy = m_hat * ref[10]
+    dFz = m_hat * ref[11]
+    d = dFx * b3x + dFy * b3y + dFz * b3z
+    hx = (dFx - d * b3x) / Fn
+    hy = (dFy - d * b3y) / Fn
+    hz = (dFz - d * b3z) / Fn
+    limited = sat_xy or sat_z
+    wxd = 0.0 if limited else -(hx * b2x + hy * b2y + hz * b2z)
+    wyd = 0.0 if limited else hx * b1x + hy * b1y + hz * b1z
+    wzd = ref[12] * b3z
+    return (m_hat, Ix, Iy, Iz, f, (b1x, b2x, b3x, b1y, b2y, b3y, b1z, b2z, b3z), wxd, wyd,
+            wzd, 1.0 if limited else 0.0, b2x, b2y, b1z, b2z, b3z)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _integral_step(I, e, sat, ki, lim, dt):
+    """One axis of the position integral with dt and anti-windup: frozen while the axis's
+    command is saturated unless the error unwinds it, clamped to ±lim/k_i."""
+    if not sat or e * I < 0.0:
+        I += e * dt
+    if ki > 0.0:
+        Imax = lim / ki
+        I = min(max(I, -Imax), Imax)
+    return I
 
 
 # Scalar cores of the attitude loop, shared by :func:`default_attitude_update` and the batched
@@ -509,6 +544,15 @@ def attitude_torque(r, w, d, wd, J, kp, kd, tau_xy, tau_z):
     [rad/s], ``d`` = R_d (9, row-major), ``wd`` = ω_d [rad/s], ``J`` [kg·m²], ``kp``,
     ``kd`` per axis. Returns (τx, τy, τz) [N·m].
     """
+    tx, ty, tz = attitude_torque_unsaturated(r, w, d, wd, J, kp, kd)
+    tx, ty, tz, _ = sat_gd3(tx, ty, tz, tau_xy, tau_xy, tau_z)
+    return tx, ty, tz
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def attitude_torque_unsaturated(r, w, d, wd, J, kp, kd):
+    """:func:`attitude_torque` before the vector sat_gd (which leaves τ unchanged, × 1.0,
+    while |τx|, |τy| ≤ τ_xy and |τz| ≤ τ_z)."""
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
     d00, d01, d02, d10, d11, d12, d20, d21, d22 = d
     wx, wy, wz = w
@@ -536,7 +580,6 @@ def attitude_torque(r, w, d, wd, J, kp, kd, tau_xy, tau_z):
     tx = jx * (-kpx * erx - kdx * ewx) + (jz - jy) * wy * wz
     ty = jy * (-kpy * ery - kdy * ewy) + (jx - jz) * wz * wx
     tz = jz * (-kpz * erz - kdz * ewz) + (jy - jx) * wx * wy
-    tx, ty, tz, _ = sat_gd3(tx, ty, tz, tau_xy, tau_xy, tau_z)
     return tx, ty, tz
 
 

@@ -227,23 +227,33 @@ def _record(rec, row, t, s, R, w, euler, ref, mem, n):
 
 @numba.njit(cache=True, inline="always")
 def _errors(summary, t, s, ref, settle_t, model):
-    ex = abs(ref[0] - s[0])
-    ey = abs(ref[1] - s[1])
-    ez = abs(ref[2] - s[2])
-    summary[S_MAXE_X] = max(summary[S_MAXE_X], ex)
-    summary[S_MAXE_Y] = max(summary[S_MAXE_Y], ey)
-    summary[S_MAXE_Z] = max(summary[S_MAXE_Z], ez)
-    summary[S_SSQ_X] += ex * ex
-    summary[S_SSQ_Y] += ey * ey
-    summary[S_SSQ_Z] += ez * ez
-    summary[S_COUNT] += 1.0
+    (summary[S_MAXE_X], summary[S_MAXE_Y], summary[S_MAXE_Z], summary[S_SSQ_X],
+     summary[S_SSQ_Y], summary[S_SSQ_Z], summary[S_COUNT], summary[S_MAXE_SET_X],
+     summary[S_MAXE_SET_Y], summary[S_MAXE_SET_Z], summary[S_MAX_H],
+     summary[S_MAX_H_SET]) = error_stats(
+        (summary[S_MAXE_X], summary[S_MAXE_Y], summary[S_MAXE_Z], summary[S_SSQ_X],
+         summary[S_SSQ_Y], summary[S_SSQ_Z], summary[S_COUNT], summary[S_MAXE_SET_X],
+         summary[S_MAXE_SET_Y], summary[S_MAXE_SET_Z], summary[S_MAX_H],
+         summary[S_MAX_H_SET]), ref[0] - s[0], ref[1] - s[1], ref[2] - s[2],
+        t >= settle_t - 1e-9)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def error_stats(stats, dx, dy, dz, settled):
+    """Error statistics updated with one sample of the position error (dx, dy, dz) [m]
+    (reference − position), on scalars (the batched kernel runs it across vehicles).
+
+    ``stats`` = (max |e| per axis, Σe² per axis, count, max |e| per axis after settling,
+    max horizontal |e|, the same after settling); ``settled``: the sample is at or after
+    ``settle_time_s``. Returns the updated tuple."""
+    mx, my, mz, sx, sy, sz, cnt, msx, msy, msz, mh, mhs = stats
+    ex = abs(dx)
+    ey = abs(dy)
+    ez = abs(dz)
     eh = math.sqrt(ex * ex + ey * ey)
-    summary[S_MAX_H] = max(summary[S_MAX_H], eh)
-    if t >= settle_t - 1e-9:
-        summary[S_MAXE_SET_X] = max(summary[S_MAXE_SET_X], ex)
-        summary[S_MAXE_SET_Y] = max(summary[S_MAXE_SET_Y], ey)
-        summary[S_MAXE_SET_Z] = max(summary[S_MAXE_SET_Z], ez)
-        summary[S_MAX_H_SET] = max(summary[S_MAX_H_SET], eh)
+    return (max(mx, ex), max(my, ey), max(mz, ez), sx + ex * ex, sy + ey * ey, sz + ez * ez,
+            cnt + 1.0, max(msx, ex) if settled else msx, max(msy, ey) if settled else msy,
+            max(msz, ez) if settled else msz, max(mh, eh), max(mhs, eh) if settled else mhs)
 
 
 @numba.njit(cache=True)
