@@ -304,36 +304,33 @@ def _yaw_hit(d, v, lo, hi):
 
 
 @numba.njit(cache=True, inline="always")
+def _lane_attitude_inputs(T, i0, L):
+    """The attitude update's inputs for lane ``i0`` of a tile (fields ``L`` apart): R_eb,
+    ω_b, R_d, ω_d, J, k_p, k_d, as :func:`controllers.attitude_torque` takes them."""
+    return (_quat_to_matrix(T[i0 + X_QW * L], T[i0 + X_QX * L], T[i0 + X_QY * L],
+                            T[i0 + X_QZ * L]),
+            (T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L]),
+            (T[i0 + (X_RD + 0) * L], T[i0 + (X_RD + 1) * L], T[i0 + (X_RD + 2) * L],
+             T[i0 + (X_RD + 3) * L], T[i0 + (X_RD + 4) * L], T[i0 + (X_RD + 5) * L],
+             T[i0 + (X_RD + 6) * L], T[i0 + (X_RD + 7) * L], T[i0 + (X_RD + 8) * L]),
+            (T[i0 + X_WDX * L], T[i0 + X_WDY * L], T[i0 + X_WDZ * L]),
+            (T[i0 + X_CJX * L], T[i0 + X_CJY * L], T[i0 + X_CJZ * L]),
+            (T[i0 + X_KPAX * L], T[i0 + X_KPAY * L], T[i0 + X_KPAZ * L]),
+            (T[i0 + X_KDAX * L], T[i0 + X_KDAY * L], T[i0 + X_KDAZ * L]))
+
+
+@numba.njit(cache=True, inline="always")
 def _lane_attitude_torque_unsaturated(T, i0, L):
     """controllers.attitude_torque_unsaturated for lane ``i0`` of a tile."""
-    return C.attitude_torque_unsaturated(
-        _quat_to_matrix(T[i0 + X_QW * L], T[i0 + X_QX * L], T[i0 + X_QY * L],
-                        T[i0 + X_QZ * L]),
-        (T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L]),
-        (T[i0 + (X_RD + 0) * L], T[i0 + (X_RD + 1) * L], T[i0 + (X_RD + 2) * L],
-         T[i0 + (X_RD + 3) * L], T[i0 + (X_RD + 4) * L], T[i0 + (X_RD + 5) * L],
-         T[i0 + (X_RD + 6) * L], T[i0 + (X_RD + 7) * L], T[i0 + (X_RD + 8) * L]),
-        (T[i0 + X_WDX * L], T[i0 + X_WDY * L], T[i0 + X_WDZ * L]),
-        (T[i0 + X_CJX * L], T[i0 + X_CJY * L], T[i0 + X_CJZ * L]),
-        (T[i0 + X_KPAX * L], T[i0 + X_KPAY * L], T[i0 + X_KPAZ * L]),
-        (T[i0 + X_KDAX * L], T[i0 + X_KDAY * L], T[i0 + X_KDAZ * L]))
+    r, w, rd, wd, j, kp, kd = _lane_attitude_inputs(T, i0, L)
+    return C.attitude_torque_unsaturated(r, w, rd, wd, j, kp, kd)
 
 
 @numba.njit(cache=True, inline="always")
 def _lane_attitude_torque(T, i0, L):
     """controllers.attitude_torque for lane ``i0`` of a tile (fields ``L`` apart)."""
-    return C.attitude_torque(
-        _quat_to_matrix(T[i0 + X_QW * L], T[i0 + X_QX * L], T[i0 + X_QY * L],
-                        T[i0 + X_QZ * L]),
-        (T[i0 + X_WX * L], T[i0 + X_WY * L], T[i0 + X_WZ * L]),
-        (T[i0 + (X_RD + 0) * L], T[i0 + (X_RD + 1) * L], T[i0 + (X_RD + 2) * L],
-         T[i0 + (X_RD + 3) * L], T[i0 + (X_RD + 4) * L], T[i0 + (X_RD + 5) * L],
-         T[i0 + (X_RD + 6) * L], T[i0 + (X_RD + 7) * L], T[i0 + (X_RD + 8) * L]),
-        (T[i0 + X_WDX * L], T[i0 + X_WDY * L], T[i0 + X_WDZ * L]),
-        (T[i0 + X_CJX * L], T[i0 + X_CJY * L], T[i0 + X_CJZ * L]),
-        (T[i0 + X_KPAX * L], T[i0 + X_KPAY * L], T[i0 + X_KPAZ * L]),
-        (T[i0 + X_KDAX * L], T[i0 + X_KDAY * L], T[i0 + X_KDAZ * L]),
-        T[i0 + X_TAUXY * L], T[i0 + X_TAUZ * L])
+    r, w, rd, wd, j, kp, kd = _lane_attitude_inputs(T, i0, L)
+    return C.attitude_torque(r, w, rd, wd, j, kp, kd, T[i0 + X_TAUXY * L], T[i0 + X_TAUZ * L])
 
 
 @numba.njit(cache=True, error_model="numpy")
