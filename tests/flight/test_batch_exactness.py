@@ -1,7 +1,8 @@
 """The tiled batch kernel against single runs, bit for bit, where its shortcuts switch.
 
 The tiled kernel (copterlab.flight.batch) runs the attitude update first without the
-rarely active limits (torque sat_gd, roll/pitch scale, yaw bound) and repeats it in full
+rarely active limits (torque sat_gd, roll/pitch scale, yaw bound, collective
+bounds) and repeats it in full
 for a tile where a lane reaches one; it takes the rotor wrench at the start of a step from
 the end of the step before and runs the position loop and the error statistics across
 vehicles. Each of these gives the single kernel's numbers exactly (reference: the single
@@ -33,6 +34,7 @@ def test_saturating_and_free_vehicles_in_one_tile_match_single_runs_exactly():
     limited = {1: (C.C_TAU_XY, 0.003),  # roll/pitch torque limit (sat_gd)
                4: (C.C_TAU_Z, 0.0005),  # yaw torque limit
                7: (C.C_USQ_MIN, 8.0),  # ω_min near hover: yaw bound, thrust interval
+               10: (C.C_USQ_MAX, 0.3),  # ω_max² 1.3-1.6 × hover: thrust interval
                LANES + 1: (C.C_TAU_XY, 0.003)}  # a limited vehicle in the padded tile
     for i, (slot, factor) in limited.items():
         CP[i, slot] *= factor

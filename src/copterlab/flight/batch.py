@@ -234,8 +234,9 @@ def _lane_attitude4(T, i0, L, a4, fr0, fast):
 
     ``fast`` = True skips the torque sat_gd, the roll/pitch scale and the yaw bound and
     reports instead whether any of them would act (their factors are then exactly 1, so
-    without a flag the result is the full update's to the last bit); ``fast`` = False is
-    the full update."""
+    without a flag the result is the full update's to the last bit), and takes the
+    collective k = f without the 8 divisions of the bounds when :func:`_k_bound_hit`
+    proves f inside them (flagged otherwise); ``fast`` = False is the full update."""
     slow = 0
     if fast:
         tx, ty, tz = _lane_attitude_torque_unsaturated(T, i0, L)
@@ -261,11 +262,16 @@ def _lane_attitude4(T, i0, L, a4, fr0, fast):
         v1 *= sc
         v2 *= sc
         v3 *= sc
-    klo, khi = MX.alloc_k_bounds(-1e300, 1e300, a4[0][0], v0, lo, hi)
-    klo, khi = MX.alloc_k_bounds(klo, khi, a4[1][0], v1, lo, hi)
-    klo, khi = MX.alloc_k_bounds(klo, khi, a4[2][0], v2, lo, hi)
-    klo, khi = MX.alloc_k_bounds(klo, khi, a4[3][0], v3, lo, hi)
-    kc, cut2 = MX.alloc_k(f, klo, khi)
+    if fast:  # alloc_k's result when f is certainly inside every rotor's bounds
+        kc, cut2 = f, 0
+        slow |= (_k_bound_hit(f, a4[0][0], v0, lo, hi) | _k_bound_hit(f, a4[1][0], v1, lo, hi)
+                 | _k_bound_hit(f, a4[2][0], v2, lo, hi) | _k_bound_hit(f, a4[3][0], v3, lo, hi))
+    else:
+        klo, khi = MX.alloc_k_bounds(-1e300, 1e300, a4[0][0], v0, lo, hi)
+        klo, khi = MX.alloc_k_bounds(klo, khi, a4[1][0], v1, lo, hi)
+        klo, khi = MX.alloc_k_bounds(klo, khi, a4[2][0], v2, lo, hi)
+        klo, khi = MX.alloc_k_bounds(klo, khi, a4[3][0], v3, lo, hi)
+        kc, cut2 = MX.alloc_k(f, klo, khi)
     v0 += kc * a4[0][0]
     v1 += kc * a4[1][0]
     v2 += kc * a4[2][0]
@@ -295,6 +301,22 @@ def _lane_attitude4(T, i0, L, a4, fr0, fast):
     u = MX.alloc_final(v3, lam, a4[3][3], tz, lo, hi)
     c3 = min(max(C.rotor_feedback(u, T[fr0 + 3 * L + i0], K, wlo, whi), pl), ph)
     return c0, c1, c2, c3, cut, slow
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _k_bound_hit(f, c, v, lo, hi):
+    """0 where mixer.alloc_k_bounds certainly keeps f inside this rotor's interval of the
+    collective k, i.e. (lo − v)/c ≤ f ≤ (hi − v)/c after rounding, decided without dividing;
+    else 1 (also for c ≤ 0 and NaN: the caller then runs the full update).
+
+    For c > 0, (lo − v)/c ≤ f exactly iff lo − v ≤ f·c, and then also after rounding (the
+    quotient rounds monotonically to at most the representable f). f·c is compared in
+    floating point with a margin (1e-12 relative plus 1e-300 absolute) far above its
+    rounding error (2⁻⁵³ relative, 2⁻¹⁰⁷⁴ absolute), so a pass is exact; a lane within the
+    margin merely takes the full update."""
+    p = f * c
+    m = 1e-12 * abs(p) + 1e-300
+    return 0 if (c > 0.0 and lo - v <= p - m and hi - v >= p + m) else 1
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -458,7 +480,8 @@ def _fly_group(X, nf, n, ta, tb, alive_count, CP, Mc, inv, Mp, ref, dt, n_steps,
             # ---- attitude loop: torque (vectorised), allocation (scalar), feedback
             if att_now and n == 4:  # the whole attitude update lane-wise (vectorised)
                 # first without the rarely active limits (torque sat_gd, roll/pitch scale,
-                # yaw bound: 8 of the 20 divisions); a lane that reaches one flags the tile,
+                # yaw bound, collective bounds: 16 of the 20 divisions); a lane that reaches
+                # one (or is near a collective bound) flags the tile,
                 # which then runs the full update (both give the same numbers where no
                 # limit is active: the limits' factors are exactly 1 then)
                 nslow = 0
