@@ -20,17 +20,17 @@ def thesis_run():
 
 def test_thesis_mode_reproduces_the_published_behaviour(thesis_run):
     # Spec (flight.md, "What appendix G actually does"): altitude error under 3 cm; an
-    # independent port gives max |x| ≈ 0.63 m, |y| ≈ 0.26 m, |z| ≈ 2.8 cm.
-    # Tolerances: z < 3 cm (the published claim); x within 10 % of 0.63 m; y within 25 %
-    # of 0.26 m, because the y error comes from the corner transients and depends on how
-    # the mean of the integrator samples is taken (the spec: "changes the y error
-    # slightly"); our RK4 stand-in gives 0.21 m with the mean and 0.22 m without.
+    # independent port gives max |x| ≈ 0.63 m, |y| ≈ 0.26 m, |z| ≈ 2.8 cm. That port's
+    # sampling of the two-step mean is not given; tests/flight/test_thesis_mode_port.py
+    # ports the spec's listed behaviour with the sampling written out and matches the
+    # kernel to 1e-9 m (0.604 / 0.213 / 0.0291 m). Here: z < 3 cm (the published claim),
+    # z and x near the quoted port (10 %, 5 %), y at the port of the spec (±0.5 mm).
     r = thesis_run
     assert r.exit_status is ExitStatus.COMPLETED
     assert r.max_abs_error_m[2] < 0.03
     assert r.max_abs_error_m[2] == pytest.approx(0.028, rel=0.1)
-    assert r.max_abs_error_m[0] == pytest.approx(0.63, rel=0.10)
-    assert r.max_abs_error_m[1] == pytest.approx(0.26, rel=0.25)
+    assert r.max_abs_error_m[0] == pytest.approx(0.63, rel=0.05)
+    assert r.max_abs_error_m[1] == pytest.approx(0.213, abs=5e-4)
     # the program's negative ω_d² happen at the corners, and are counted (the signed ω_d²
     # is applied, docs/flight.md "Negative ω_d²")
     assert r.negative_speed_squared_clamps > 0
