@@ -55,7 +55,7 @@ def test_json_output(tmp_path):
         assert key in m
     assert m["hover_endurance_min"] == pytest.approx(21.5, abs=0.05)
     assert m["efficiency"] == pytest.approx(0.7792, abs=0.0005)
-    assert m["max_distance_m"] == pytest.approx(5484.84, rel=1e-3)
+    assert m["max_distance_m"] == pytest.approx(5484.84, abs=0.15)  # see test_evaluate_reference
     assert data["options"]["mode"] == "thesis"
     assert [p.name for p in path.parent.iterdir()] == ["build.json"]  # no temp files left
 

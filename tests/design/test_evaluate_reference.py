@@ -2,8 +2,12 @@
 (propulsion spec, "Reference values"), thesis mode, at the published rounding:
 hover endurance ±0.05 min, efficiency ±0.05 points, thrust ±0.01 N, payload ±0.005 kg,
 pitch equal after rounding to 0.01 rad (the published degrees are that rounded angle),
-speed ±0.05 m/s, distance ±0.1 %, mass ±0.0005 kg, cost ±0.2 USD (appendix B prints the
-costs of motors 27-50 to one decimal, so costs come out ~0.1 USD above the table).
+speed ±0.05 m/s, mass ±0.0005 kg, cost ±0.2 USD (appendix B prints the costs of motors
+27-50 to one decimal, so costs come out ~0.1 USD above the table). Distance: printed to
+0.01 m, but thesis mode is 0.127 m and 0.052 m above the two published values (2.3e-5 and
+6.8e-6 relative, an offset not explained by ρ, the θ grid or the printed coefficients;
+docs/design-model.md), so ±0.15 m against the table, and ±0.005 m against the figures
+docs/design-model.md gives for copterlab (5484.97 m, 7579.99 m) so that a change shows.
 """
 
 import math
@@ -26,6 +30,8 @@ REFERENCE = {
     (32, 1, 37, 20): (21.5, 77.92, 13.68, 4.798, 81.93, 23.51, 5484.84, 0.781, 199.48),
     (32, 6, 41, 3): (17.24, 69.46, 5.47, 1.778, 78.49, 33.74, 7579.94, 0.4525, 153.09),
 }
+# Z_max of thesis mode as docs/design-model.md prints it ("Reference figures") [m]
+DOCUMENTED_DISTANCE = {(32, 1, 37, 20): 5484.97, (32, 6, 41, 3): 7579.99}
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +50,8 @@ def test_published_row(catalog, build):
     assert perf.payload_kg == pytest.approx(payload, abs=0.005)
     assert round(perf.max_pitch_rad, 2) == round(math.radians(pitch_deg), 2)
     assert perf.max_speed_m_s == pytest.approx(speed, abs=0.05)
-    assert perf.max_distance_m == pytest.approx(distance, rel=1e-3)
+    assert perf.max_distance_m == pytest.approx(distance, abs=0.15)
+    assert perf.max_distance_m == pytest.approx(DOCUMENTED_DISTANCE[build], abs=0.005)
     assert perf.mass_kg == pytest.approx(mass, abs=0.0005)
     assert perf.cost_usd == pytest.approx(cost, abs=0.2)
 
