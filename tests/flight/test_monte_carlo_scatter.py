@@ -85,9 +85,10 @@ def test_drawn_mass_and_gain_give_the_closed_form_hover_offset(hover_study):
     offset = (m - v.mass_kg) * v.gravity_m_s2 / (v.mass_kg * kpz)
     got = r.batch.max_abs_error_after_settle_m[:, 2]
     np.testing.assert_allclose(got, np.abs(offset), rtol=1e-6)
-    # the offset grows with the weight the controller was not told about
-    heavier = np.argsort(m)
-    assert np.all(np.diff((offset * kpz)[heavier]) > 0)
+    # the offset times the drawn gain grows with the weight the controller was not told
+    # about, |m − m₀|·g/m₀
+    order = np.argsort(np.abs(m - v.mass_kg))
+    assert np.all(np.diff((got * kpz)[order]) > 0)
     assert np.all(r.batch.max_abs_error_m[:, :2] < 1e-12)
 
 

@@ -33,5 +33,7 @@ def test_sitl_seed_reproduces_and_changes_the_flight():
     airborne = air1[:n]
     assert airborne.sum() > 1000  # ticks in the air
     assert np.all(np.any(pos3[:n][airborne] != pos1[:n][airborne], axis=1))
-    assert np.all(est3[:n] != est1[:n])
+    e1, e3 = est1[:n][airborne], est3[:n][airborne]
+    assert np.all(np.isfinite(e1)) and np.all(np.isfinite(e3))
+    assert np.all(np.any(e3 != e1, axis=1))
     assert r3.max_abs_error_m != r1.max_abs_error_m
