@@ -44,7 +44,7 @@ def test_thesis_catalog_ids_sorted_and_dtypes():
         assert frame.index.name == "id"
         assert frame.index.dtype == np.int64
         assert list(frame.index) == list(range(1, len(frame) + 1))  # thesis ids 1..N
-        for column in SCHEMAS[name].numeric:
+        for column in (c for c in SCHEMAS[name].numeric if not c.empty_ok):
             expected = np.int64 if column.kind == "int" else np.float64
             assert frame[column.name].dtype == expected, (name, column.name)
 
@@ -54,7 +54,7 @@ def test_thesis_values_equal_shared_csv(shared_data_dir):
     catalog = load_catalog()
     for name in TABLES:
         raw = pd.read_csv(shared_data_dir / "thesis-catalog" / f"{name}.csv", index_col="id")
-        for column in SCHEMAS[name].numeric:
+        for column in (c for c in SCHEMAS[name].numeric if not c.empty_ok):
             np.testing.assert_array_equal(catalog.table(name)[column.name].to_numpy(),
                                           raw[column.name].to_numpy(dtype=float))
 
@@ -116,7 +116,7 @@ def test_arrays_are_float64_in_id_order():
         frame = catalog.table(name)
         assert table.id.dtype == np.int64
         np.testing.assert_array_equal(table.id, frame.index.to_numpy())
-        for column in SCHEMAS[name].numeric:
+        for column in (c for c in SCHEMAS[name].numeric if not c.empty_ok):
             values = getattr(table, column.name)
             assert values.dtype == np.float64 and values.flags.c_contiguous
             np.testing.assert_array_equal(values, frame[column.name].to_numpy(dtype=float))

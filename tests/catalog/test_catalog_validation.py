@@ -82,7 +82,8 @@ def test_empty_cell(thesis_copy):
     assert problem.message == "empty cell"
 
 
-POSITIVE = [(t, c.name) for t in TABLES for c in SCHEMAS[t].columns if c.rule == "positive"]
+POSITIVE = [(t, c.name) for t in TABLES for c in SCHEMAS[t].columns if c.rule == "positive"
+            and not c.empty_ok]  # the optional limit columns: tests/catalog/test_market.py
 NON_NEGATIVE = [(t, c.name) for t in TABLES for c in SCHEMAS[t].columns
                 if c.rule == "non-negative"]
 

@@ -29,8 +29,11 @@ from copterlab.catalog.loader import (
     Catalog,
     CatalogInspection,
     catalog_from_tables,
+    BUILT_IN_CATALOGS,
     inspect_catalog,
     load_catalog,
+    market_catalog_dir,
+    resolve_catalog,
     save_catalog,
     thesis_catalog_dir,
     validate_catalog,
@@ -40,6 +43,7 @@ from copterlab.catalog.schema import SCHEMAS, TABLES, Column, TableSchema
 from copterlab.errors import CatalogError
 
 __all__ = [
+    "BUILT_IN_CATALOGS",
     "BatteryArrays",
     "Catalog",
     "CatalogArrays",
@@ -60,7 +64,9 @@ __all__ = [
     "format_propeller_designation",
     "inspect_catalog",
     "load_catalog",
+    "market_catalog_dir",
     "parse_propeller_designation",
+    "resolve_catalog",
     "save_catalog",
     "thesis_catalog_dir",
     "validate_catalog",

@@ -122,6 +122,63 @@ def thesis_catalog_dir() -> Path:
     return Path(str(resources.files("copterlab.catalog") / "data"))
 
 
+BUILT_IN_CATALOGS = ("thesis", "market")
+"""Names accepted wherever a catalog folder is (``--catalog market``): the thesis catalog
+(appendices A-D) and the market catalog of real parts (``data/market``, docs/catalog.md)."""
+
+
+def market_catalog_dir() -> Path:
+    """Folder of the built-in market catalog of real, current parts (data/market)."""
+    return thesis_catalog_dir() / "market"
+
+
+def resolve_catalog(directory=None) -> Path:
+    """The folder or workbook a catalog argument means.
+
+    Parameters
+    ----------
+    directory : str, Path or None
+        None or ``"thesis"``: the thesis catalog; ``"market"``: the market catalog; any
+        other value is a path. The bare names always mean the built-in catalogs; a folder
+        called ``market`` in the working directory is ``./market``.
+    """
+    if directory is None:
+        return thesis_catalog_dir()
+    if str(directory) == "thesis":
+        return thesis_catalog_dir()
+    if str(directory) == "market":
+        return market_catalog_dir()
+    return Path(directory)
+
+
+def _settings(path: Path, problems: list) -> bool:
+    """``allow_unknown_cost`` of the folder's ``catalog.toml`` (False without one); a
+    malformed file is a problem."""
+    import tomllib
+
+    from copterlab.catalog.schema import CATALOG_SETTINGS_FILE
+
+    file = path / CATALOG_SETTINGS_FILE
+    if not (path.is_dir() and file.is_file()):
+        return False
+    try:
+        settings = tomllib.loads(file.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
+        problems.append(CatalogProblem(CATALOG_SETTINGS_FILE, None, None, None,
+                                       f"cannot read the settings: {e}"))
+        return False
+    value = settings.get("allow_unknown_cost", False)
+    unknown = sorted(set(settings) - {"allow_unknown_cost"})
+    if not isinstance(value, bool) or unknown:
+        problems.append(CatalogProblem(
+            CATALOG_SETTINGS_FILE, None, None, "allow_unknown_cost" if not unknown else None,
+            "allow_unknown_cost must be true or false" if not isinstance(value, bool)
+            else f"unknown setting(s) {', '.join(unknown)}; the only one is "
+                 "allow_unknown_cost"))
+        return False
+    return value
+
+
 def inspect_catalog(directory=None) -> CatalogInspection:
     """Read and check a catalog without raising on its problems.
 
@@ -132,16 +189,17 @@ def inspect_catalog(directory=None) -> CatalogInspection:
         ``.csv``, ``.xlsx`` or ``.parquet``) or one ``.xlsx`` workbook with a sheet per
         table. None: the built-in thesis catalog.
     """
-    path = Path(directory) if directory is not None else thesis_catalog_dir()
+    path = resolve_catalog(directory)
     sources, problems = locate_tables(path)
+    allow_unknown_cost = _settings(path, problems)
     tables: dict[str, ValidatedTable] = {}
     for source in sources:
-        checked = validate_table(read_table(source))
+        checked = validate_table(read_table(source), allow_unknown_cost=allow_unknown_cost)
         tables[source.name] = checked
         problems.extend(checked.problems)
     measured: Mapping = {}
     error = None
-    if directory is not None and path.is_dir() and "propellers" in tables:
+    if path != thesis_catalog_dir() and path.is_dir() and "propellers" in tables:
         from copterlab.measured import MeasuredDataError
         from copterlab.measured.measured_propeller import read_catalog_measured
 
@@ -273,6 +331,11 @@ def save_catalog(catalog: Catalog, path, format: str = "csv") -> Path:
 
     path = Path(path)
     measured = _named_measured(catalog)
+    unknown_cost = any(catalog.table(name)["cost_usd"].isna().any() for name in TABLES)
+    if format == "workbook" and unknown_cost:
+        raise CatalogError(f"{path}: the catalog has unknown costs, which need the "
+                           "allow_unknown_cost setting of a folder's catalog.toml; save to a "
+                           "folder")
     if format == "workbook":
         if path.suffix.lower() != ".xlsx":
             raise CatalogError(f"{path}: a workbook must end in .xlsx")
@@ -311,6 +374,12 @@ def save_catalog(catalog: Catalog, path, format: str = "csv") -> Path:
             ".parquet": lambda tmp, f=frame: f.to_parquet(tmp, index=False),
         }[suffix]
         write_file(path / f"{name}{suffix}", writer)
+    if unknown_cost:
+        from copterlab.catalog.schema import CATALOG_SETTINGS_FILE
+
+        write_file(path / CATALOG_SETTINGS_FILE, lambda tmp: Path(tmp).write_text(
+            "# An empty cost_usd cell is an unknown price (docs/catalog.md).\n"
+            "allow_unknown_cost = true\n", encoding="utf-8"))
     if measured:
         from copterlab.measured.measured_propeller import write_measured_propellers
 

@@ -43,6 +43,10 @@ class Column:
     required : bool
         Whether the column must be present (``diameter_m``/``pitch_m``/``blades`` of a
         propeller may instead come from its ``designation``).
+    empty_ok : bool
+        Whether a cell may be empty: an empty cell of such an optional limit column
+        (``min_cells``, ``max_voltage_v`` ...) means "not given", i.e. no constraint; it
+        is NaN in the table. A column that is absent is not added to the table.
     """
 
     name: str
@@ -51,6 +55,7 @@ class Column:
     unit: str
     description: str
     required: bool = True
+    empty_ok: bool = False
 
     @property
     def rule_text(self) -> str:
@@ -110,6 +115,10 @@ def _text(name: str, description: str) -> Column:
     return Column(name, "text", "none", "", description, required=False)
 
 
+def _limit(name: str, kind: Kind, unit: str, description: str) -> Column:
+    return Column(name, kind, "positive", unit, description, required=False, empty_ok=True)
+
+
 _NAME = _text("name", "product name (optional)")
 _NOTE = _text("note", "free remark, e.g. why a value is doubtful (optional)")
 
@@ -138,6 +147,14 @@ MOTORS = TableSchema("motors", (
     _mass(),
     _cost(),
     Column("max_speed_rpm", "float", "positive", "rpm", "maximum allowed speed N_max"),
+    _limit("min_cells", "int", "", "fewest battery cells in series the motor is rated for "
+           "(optional; empty: no limit)"),
+    _limit("max_cells", "int", "", "most battery cells in series the motor is rated for "
+           "(optional; empty: no limit)"),
+    _limit("min_propeller_diameter_m", "float", "m", "smallest recommended propeller "
+           "diameter (optional; empty: no limit)"),
+    _limit("max_propeller_diameter_m", "float", "m", "largest recommended propeller "
+           "diameter (optional; empty: no limit)"),
     _NAME,
     _NOTE,
 ))
@@ -148,6 +165,8 @@ ESCS = TableSchema("escs", (
     Column("resistance_ohm", "float", "non-negative", "ohm", "internal resistance R_e (eq 3.13)"),
     _mass(),
     _cost(),
+    _limit("max_voltage_v", "float", "V", "highest battery voltage the ESC is rated for, "
+           "compared with the battery's nominal voltage_v (optional; empty: no limit)"),
     _NAME,
     _NOTE,
 ))
@@ -161,6 +180,8 @@ BATTERIES = TableSchema("batteries", (
            "maximum discharge rate K_b in C: I_bmax = C_b*K_b/1000 [A]"),
     _mass(),
     _cost(),
+    _limit("cells", "int", "", "number of cells in series, e.g. 4 for a 4S pack (optional; "
+           "empty: not given, no compatibility check)"),
     _NAME,
     _NOTE,
 ))
@@ -179,3 +200,7 @@ SCHEMAS: dict[str, TableSchema] = {
 DESIGNATION_TOLERANCE_M = 0.5e-3
 """Largest allowed difference between a propeller's designation and its ``diameter_m`` /
 ``pitch_m`` columns when both are given [m]."""
+
+CATALOG_SETTINGS_FILE = "catalog.toml"
+"""Optional settings file of a catalog folder: ``allow_unknown_cost = true`` lets a
+``cost_usd`` cell be empty, meaning the price is unknown (the built-in market catalog)."""

@@ -124,7 +124,8 @@ def _text_series(values: list, index: pd.Index) -> pd.Series:
     return pd.Series(values, index=index, dtype=dtype)
 
 
-def validate_table(raw: RawTable, schema: TableSchema | None = None) -> ValidatedTable:
+def validate_table(raw: RawTable, schema: TableSchema | None = None,
+                   allow_unknown_cost: bool = False) -> ValidatedTable:
     """Check a raw table against its schema and convert it.
 
     Parameters
@@ -133,6 +134,9 @@ def validate_table(raw: RawTable, schema: TableSchema | None = None) -> Validate
         The table as read by :mod:`copterlab.catalog.readers`.
     schema : TableSchema, optional
         Defaults to the schema of ``raw.name``.
+    allow_unknown_cost : bool
+        An empty ``cost_usd`` cell is an unknown price (NaN) instead of a problem (a
+        catalog whose ``catalog.toml`` says ``allow_unknown_cost = true``).
 
     Returns
     -------
@@ -185,6 +189,9 @@ def validate_table(raw: RawTable, schema: TableSchema | None = None) -> Validate
                 record[column.name] = None  # missing column: reported above (or designation)
                 continue
             if is_empty(cell):
+                if column.empty_ok or (allow_unknown_cost and column.name == "cost_usd"):
+                    record[column.name] = np.nan  # not given: no limit / unknown price
+                    continue
                 if column.name in _DIMENSIONS and has_designation:
                     record[column.name] = None  # may come from the designation
                     continue
@@ -344,6 +351,12 @@ def _motor_cross_rules(record, row_id, line, problem) -> None:
     if _ok(i0, imax) and not i0 < imax:
         problem(row_id, line, "no_load_current_a",
                 f"value {i0:g} A must be below max_current_a = {imax:g} A")
+    for low, high, unit in (("min_cells", "max_cells", ""),
+                            ("min_propeller_diameter_m", "max_propeller_diameter_m", " m")):
+        lo, hi = record.get(low), record.get(high)
+        if _ok(lo, hi) and not lo <= hi:
+            problem(row_id, line, low, f"value {lo:g}{unit} must not exceed {high} = "
+                                       f"{hi:g}{unit}")
 
 
 def _duplicates(ids, lines, valid, problem, line_kind) -> None:
@@ -371,6 +384,8 @@ def _frame(records: list[dict], schema: TableSchema, header: list[str]) -> pd.Da
                 continue
             data[column.name] = _text_series([r[column.name] for r in records], index)
         else:
+            if column.empty_ok and column.name not in header:
+                continue  # optional limit column not given: no column, no limit
             values = np.array([r[column.name] for r in records], dtype=np.float64)
             if column.kind == "int" and np.isfinite(values).all():
                 values = values.astype(np.int64)  # else a missing column: keep NaN, float
