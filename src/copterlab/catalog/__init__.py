@@ -26,10 +26,10 @@ from copterlab.catalog.designation import (
     parse_propeller_designation,
 )
 from copterlab.catalog.loader import (
+    BUILT_IN_CATALOGS,
     Catalog,
     CatalogInspection,
     catalog_from_tables,
-    BUILT_IN_CATALOGS,
     inspect_catalog,
     load_catalog,
     market_catalog_dir,

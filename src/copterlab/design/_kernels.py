@@ -99,7 +99,12 @@ speed_for_thrust_table = _jit.speed_for_thrust_table
 full_throttle_speed_table = _jit.full_throttle_speed_table
 
 N_METRICS = 16
-N_CHECKS = 11
+N_CHECKS = 14
+# Count slots (CHECK_NAMES order): 0 ESC/motor margin, 1-3 the compatibility checks (battery/
+# ESC voltage, battery/motor cells, propeller/motor size), 4-9 hover and full throttle,
+# 10 cannot hover, 11-13 distance, 14 feasible.
+C_MARGIN, C_BATTERY_ESC, C_BATTERY_MOTOR, C_PROPELLER_MOTOR = range(4)
+C_CANNOT_HOVER, C_DISTANCE_SPEED, C_DISTANCE_ESC, C_DISTANCE_BATTERY, C_FEASIBLE = range(10, 15)
 N_OBJECTIVES = 13
 
 # Option vector layout (float64 array `opt`).
@@ -302,6 +307,7 @@ def search_blocks(
     speed_shape, sec, sqrt_sec, cos_grid,
     ft_battery_group, ft_esc_group, ft_speed, ft_torque, ft_current,
     cons_metric, cons_op, cons_value,
+    be_ok, bm_ok, mp_ok,
     block_start, block_stop,
     counts, best_value, best_index, best_rows,
     rows, row_index, row_start,
@@ -320,7 +326,11 @@ def search_blocks(
     ``count > 1`` gets its hover, full-throttle and distance-grid speeds from the table
     roots and its flight-distance angle from the linear scan.
 
-    Updates in place: ``counts`` (int64[12]: sets rejected by each check 0-10 in order, then
+    ``be_ok`` (n_battery × n_esc), ``bm_ok`` (n_battery × n_motor) and ``mp_ok`` (n_motor ×
+    n_prop) are the compatibility checks of the pairs (:mod:`copterlab.design.compatibility`);
+    an incompatible pair rejects its sets before any physics.
+
+    Updates in place: ``counts`` (int64[15]: sets rejected by each check 0-13 in order, then
     feasible sets), ``best_value``/``best_index``/``best_rows`` (13 objectives, larger is
     better, with the metric row of the best set; strictly better replaces, so the first set
     in loop order wins ties), and writes each feasible set
@@ -374,7 +384,11 @@ def search_blocks(
         q1 = pair_start[j + 1]
         if written + (q1 - q0) * n_prop > cap:
             break
-        counts[0] += (n_motor - (q1 - q0)) * n_prop
+        counts[C_MARGIN] += (n_motor - (q1 - q0)) * n_prop
+        if not be_ok[i, j]:
+            counts[C_BATTERY_ESC] += (q1 - q0) * n_prop
+            b += 1
+            continue
         use_table = ft_battery_group[i] >= 0
         if use_table:
             tab_w = ft_speed[ft_battery_group[i], ft_esc_group[j]]
@@ -395,6 +409,10 @@ def search_blocks(
         base_cost = b_cost[i] + n * e_cost[j]
         for q in range(q0, q1):
             k = pair_motor[q]
+            if not bm_ok[i, k]:
+                counts[C_BATTERY_MOTOR] += n_prop
+                continue
+            mp_row = mp_ok[k]
             ke = m_ke[k]
             kt = m_kt[k]
             ikt = m_ikt[k]
@@ -459,6 +477,8 @@ def search_blocks(
                     code = 3
                 if not w_h <= wmax:
                     code = 2
+                if not mp_row[r]:
+                    code = 1
                 v_code[r] = code
                 v_mass[r] = mass
                 v_wh[r] = w_h
@@ -543,7 +563,7 @@ def search_blocks(
                     v_max = forward_speed(theta_max, mass, rho, area, g, cd1, cd2)
                 else:
                     if not thesis_mode:
-                        counts[7] += 1
+                        counts[C_CANNOT_HOVER] += 1
                         continue
                     payload = 0.0
                     theta_max = 0.0
@@ -572,13 +592,13 @@ def search_blocks(
                         t_z, p_wk[r], p_mk[r], d, rho, ke, ikt, im0, rm, re, iub, n, i_other,
                         r_count, r_speed, r_ct, r_cm)
                     if not w_z <= wmax:
-                        counts[8] += 1
+                        counts[C_DISTANCE_SPEED] += 1
                         continue
                     if not ie_z <= iemax:
-                        counts[9] += 1
+                        counts[C_DISTANCE_ESC] += 1
                         continue
                     if not ib_z <= ibmax:
-                        counts[10] += 1
+                        counts[C_DISTANCE_BATTERY] += 1
                         continue
                     if exact:
                         v_z = forward_speed(theta_z, mass, rho, area, g, cd1, cd2)
@@ -590,7 +610,7 @@ def search_blocks(
                     # Grid {0}: the distance checks are the hover checks, already passed.
                     theta_z = 0.0
                     z_max = 0.0
-                counts[11] += 1
+                counts[C_FEASIBLE] += 1
                 t_hover_min = endurance(cb, ib_h, bmcf) / MINUTE
                 cost = set_cost_km + n * p_cost[r]
                 metric[0] = t_hover_min
@@ -651,8 +671,8 @@ def search_blocks(
                 row_index[written] = index
                 written += 1
         b += 1
-    for code in range(2, 8):
-        counts[code - 1] += hist[code]
+    for code in range(1, 8):
+        counts[code + 2] += hist[code]  # code 1: propeller/motor size, 2-7: slots 4-9
     return b, written
 
 

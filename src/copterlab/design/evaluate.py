@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from copterlab.design import compatibility as _compat
 from copterlab.design.options import DesignOptions
 from copterlab.errors import CatalogError, CopterlabError
 from copterlab.measured.measured_propeller import PackedCoefficients, design_coefficients
@@ -42,7 +43,7 @@ from copterlab.physics import motor as _motor
 from copterlab.physics import performance as _performance
 from copterlab.physics import propeller as _propeller
 from copterlab.physics.powertrain import full_throttle_speed
-from copterlab.units import DEG, MINUTE, RPM
+from copterlab.units import DEG, INCH, MINUTE, RPM
 
 # Columns of the catalog tables the model reads (SI units in the names).
 PROPELLER_COLUMNS = ("diameter_m", "pitch_m", "blades", "mass_kg", "cost_usd")
@@ -51,9 +52,19 @@ MOTOR_COLUMNS = ("kv_rpm_per_v", "max_current_a", "no_load_current_a", "no_load_
 ESC_COLUMNS = ("max_current_a", "resistance_ohm", "mass_kg", "cost_usd")
 BATTERY_COLUMNS = ("capacity_mah", "resistance_ohm", "voltage_v", "max_discharge_c", "mass_kg",
                    "cost_usd")
+# Optional limit columns of the compatibility checks (NaN or absent: no constraint).
+OPTIONAL_COLUMNS = {
+    "propeller": (),
+    "motor": ("min_cells", "max_cells", "min_propeller_diameter_m", "max_propeller_diameter_m"),
+    "esc": ("max_voltage_v",),
+    "battery": ("cells",),
+}
 
 CHECK_NAMES = (
     "esc_motor_current_margin",
+    "battery_esc_voltage",
+    "battery_motor_cells",
+    "propeller_motor_size",
     "hover_speed",
     "hover_esc_current",
     "hover_battery_current",
@@ -140,6 +151,14 @@ class PowertrainParameters:
         Row of ``coefficients`` of each set (batch shape); a row with ``count`` 1 is a
         constant coefficient, more points are a table C_T(ω), C_M(ω) interpolated linearly
         in ω and clamped at its ends.
+    battery_cells : ndarray or None
+        Cells in series of the battery [-] (NaN or None: not given).
+    motor_min_cells, motor_max_cells : ndarray or None
+        Cell range the motor is rated for [-] (NaN or None: no limit).
+    motor_min_propeller_diameter_m, motor_max_propeller_diameter_m : ndarray or None
+        The motor's recommended propeller diameters [m] (NaN or None: no limit).
+    esc_max_voltage_v : ndarray or None
+        Highest battery voltage the ESC is rated for [V] (NaN or None: no limit).
     """
 
     rotors: np.ndarray
@@ -168,6 +187,12 @@ class PowertrainParameters:
     air_density_kg_m3: float
     coefficients: PackedCoefficients | None = None
     coefficient_row: np.ndarray | None = None
+    battery_cells: np.ndarray | None = None
+    motor_min_cells: np.ndarray | None = None
+    motor_max_cells: np.ndarray | None = None
+    motor_min_propeller_diameter_m: np.ndarray | None = None
+    motor_max_propeller_diameter_m: np.ndarray | None = None
+    esc_max_voltage_v: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -218,6 +243,9 @@ class PowertrainParameters:
         m = _columns(motor, MOTOR_COLUMNS, "motors")
         e = _columns(esc, ESC_COLUMNS, "escs")
         b = _columns(battery, BATTERY_COLUMNS, "batteries")
+        m.update(_optional_columns(motor, OPTIONAL_COLUMNS["motor"]))
+        e.update(_optional_columns(esc, OPTIONAL_COLUMNS["esc"]))
+        b.update(_optional_columns(battery, OPTIONAL_COLUMNS["battery"]))
         n = np.asarray(rotors, dtype=float)
         arrays = np.broadcast_arrays(n, *p.values(), *m.values(), *e.values(), *b.values())
         n = arrays[0]
@@ -282,6 +310,12 @@ class PowertrainParameters:
             air_density_kg_m3=options.air_density_kg_m3,
             coefficients=coefficients,
             coefficient_row=row,
+            battery_cells=b["cells"],
+            motor_min_cells=m["min_cells"],
+            motor_max_cells=m["max_cells"],
+            motor_min_propeller_diameter_m=m["min_propeller_diameter_m"],
+            motor_max_propeller_diameter_m=m["max_propeller_diameter_m"],
+            esc_max_voltage_v=e["max_voltage_v"],
         )
 
 
@@ -403,6 +437,18 @@ def _check_coefficient(symbol: str, coeff: np.ndarray, p: dict, propeller: Mappi
         which = "a propeller"
     raise _non_positive_error(which, p["diameter_m"][k], p["pitch_m"][k], p["blades"][k],
                               symbol, coeff[k])
+
+
+def _optional_columns(table: Mapping, names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Optional limit columns as float arrays; NaN (no constraint) where absent."""
+    out = {}
+    for name in names:
+        try:
+            column = table[name]
+        except (KeyError, IndexError):
+            column = np.nan
+        out[name] = np.asarray(column, dtype=float)
+    return out
 
 
 def _columns(table: Mapping, names: tuple[str, ...], table_name: str) -> dict[str, np.ndarray]:
@@ -807,9 +853,21 @@ def _check_table(params: PowertrainParameters, hover: OperatingPoint, full: Full
     p = params
     n_max, e_max, b_max = p.motor_max_speed_rad_s, p.esc_max_current_a, p.battery_max_current_a
     margin_limit = options.esc_current_margin * p.motor_max_current_a
+    cells, lo_cells, hi_cells = (p.battery_cells, p.motor_min_cells, p.motor_max_cells)
+    lo_d, hi_d = p.motor_min_propeller_diameter_m, p.motor_max_propeller_diameter_m
+    nan = np.nan
     table = {
         "esc_motor_current_margin": (p.esc_max_current_a, margin_limit,
                                      p.esc_max_current_a >= margin_limit),
+        "battery_esc_voltage": (p.battery_voltage_v,
+                                nan if p.esc_max_voltage_v is None else p.esc_max_voltage_v,
+                                _compat.battery_esc_voltage_ok(p.battery_voltage_v,
+                                                               p.esc_max_voltage_v)),
+        "battery_motor_cells": (nan if cells is None else cells,
+                                _compat.cells_limit(cells, lo_cells, hi_cells),
+                                _compat.battery_motor_cells_ok(cells, lo_cells, hi_cells)),
+        "propeller_motor_size": (p.diameter_m, _compat.size_limit(p.diameter_m, lo_d, hi_d),
+                                 _compat.propeller_motor_size_ok(p.diameter_m, lo_d, hi_d)),
         "hover_speed": (hover.speed_rad_s, n_max, hover.speed_rad_s <= n_max),
         "hover_esc_current": (hover.esc_current_a, e_max, hover.esc_current_a <= e_max),
         "hover_battery_current": (hover.battery_current_a, b_max,
@@ -868,6 +926,8 @@ def _check_finite(arrays: BuildArrays) -> None:
     input rules (catalog validation, option sign rules, C_T, C_M > 0)."""
     for name, values in arrays.metrics().items():
         bad = ~np.isfinite(np.asarray(values, dtype=float))
+        if name == "cost_usd":
+            bad &= ~np.isnan(values)  # NaN: a part's price is unknown (catalog.toml)
         if bad.any():
             raise CopterlabError(
                 f"metric {name} is not finite for {int(bad.sum())} of {bad.size} set(s) "
@@ -966,6 +1026,10 @@ def component_rows(catalog, kind: str, ids) -> dict[str, np.ndarray]:
         column = table[name].to_numpy(dtype=float)
         positions = table.index.get_indexer(flat)
         out[name] = column[positions].reshape(values.shape)
+    for name in OPTIONAL_COLUMNS[kind]:
+        if name in table.columns:
+            column = table[name].to_numpy(dtype=float)
+            out[name] = column[table.index.get_indexer(flat)].reshape(values.shape)
     out["id"] = values
     return out
 
@@ -1219,6 +1283,24 @@ def _failed_check(name: str, value: float, limit: float, arrays: BuildArrays) ->
         message = (f"ESC max current {v} A < {o.esc_current_margin:g} × motor max current "
                    f"{_one(p.motor_max_current_a):g} A = {lim} A")
         return FailedCheck(name, message, value, limit, "A")
+    if name == "battery_esc_voltage":
+        message = (f"battery voltage {value:g} V > ESC maximum {limit:g} V")
+        return FailedCheck(name, message, value, limit, "V")
+    if name == "battery_motor_cells":
+        low = _one(p.motor_min_cells)
+        high = _one(p.motor_max_cells)
+        rated = (f"{low:g}-{high:g}S" if np.isfinite(low) and np.isfinite(high) else
+                 f"at least {low:g}S" if np.isfinite(low) else f"at most {high:g}S")
+        message = f"battery {value:g}S outside the motor's rated {rated}"
+        return FailedCheck(name, message, value, limit, "cells")
+    if name == "propeller_motor_size":
+        low = _one(p.motor_min_propeller_diameter_m) / INCH
+        high = _one(p.motor_max_propeller_diameter_m) / INCH
+        rated = (f"{low:.1f}-{high:.1f} in" if np.isfinite(low) and np.isfinite(high) else
+                 f"at least {low:.1f} in" if np.isfinite(low) else f"up to {high:.1f} in")
+        message = (f"propeller diameter {value / INCH:.1f} in outside the motor's "
+                   f"recommended {rated}")
+        return FailedCheck(name, message, value, limit, "m")
     if name == "cannot_hover":
         lift = _one(p.rotors) * _one(arrays.full.thrust_n)
         weight = _one(p.mass_kg) * o.gravity_m_s2

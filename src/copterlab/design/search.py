@@ -373,6 +373,8 @@ def _column(df, name, table):
         raise CatalogError(f"catalog table {table}: column {name!r} is missing")
     values = df[name].to_numpy(dtype=float)
     bad = ~np.isfinite(values)
+    if name == "cost_usd":
+        bad &= ~np.isnan(values)  # NaN: unknown price (catalog.toml allow_unknown_cost)
     if bad.any():
         row = df.index[np.flatnonzero(bad)[0]]
         raise CatalogError(f"catalog table {table}, id {row}: column {name!r} is not a "
@@ -397,6 +399,7 @@ class _Prepared:
     full_throttle: tuple  # (battery group, ESC group, speed, torque, current) tables
     coefficients: object  # PackedCoefficients of the propellers, in loop order
     tables: tuple | None  # (count, speed, C_T, C_M) for the kernel; None: all constant
+    compatible: tuple  # (battery × ESC, battery × motor, motor × propeller) bool tables
 
 
 def _packed_in_loop_order(catalog, options: DesignOptions):
@@ -498,7 +501,31 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
     sec = 1.0 / cos_grid
     full = _full_throttle_tables(prop, mot, esc, bat, opt[0], tables)
     return _Prepared(prop, mot, esc, bat, ids, opt, speed_shape, sec, np.sqrt(sec), cos_grid,
-                     full, packed, tables)
+                     full, packed, tables, _compatibility_tables(p, m, e, b))
+
+
+def _optional(df, name) -> np.ndarray:
+    """An optional limit column as float (NaN: no limit), all NaN when absent."""
+    if name not in df.columns:
+        return np.full(len(df), np.nan)
+    return df[name].to_numpy(dtype=float)
+
+
+def _compatibility_tables(p, m, e, b) -> tuple:
+    """The pair tables of the compatibility checks (:mod:`copterlab.design.compatibility`,
+    the functions evaluate applies per set), in loop order: battery × ESC (voltage),
+    battery × motor (cells), motor × propeller (size)."""
+    from copterlab.design import compatibility as compat
+
+    be = compat.battery_esc_voltage_ok(b["voltage_v"].to_numpy(float)[:, None],
+                                       _optional(e, "max_voltage_v")[None, :])
+    cells = _optional(b, "cells")[:, None]
+    bm = compat.battery_motor_cells_ok(cells, _optional(m, "min_cells")[None, :],
+                                       _optional(m, "max_cells")[None, :])
+    mp = compat.propeller_motor_size_ok(p["diameter_m"].to_numpy(float)[None, :],
+                                        _optional(m, "min_propeller_diameter_m")[:, None],
+                                        _optional(m, "max_propeller_diameter_m")[:, None])
+    return tuple(np.ascontiguousarray(t, dtype=np.bool_) for t in (be, bm, mp))
 
 
 FULL_THROTTLE_TABLE_ENTRIES = 1 << 22
@@ -796,7 +823,7 @@ class _KernelRun:
             p.battery["mass"], p.battery["cost"],
             self.pair_start, self.pair_motor, p.speed_shape, p.sec, p.sqrt_sec, p.cos_grid,
             *p.full_throttle,
-            *self.cons, b, stop, counts, best_value, best_index, best_rows, rows, row_index,
+            *self.cons, *p.compatible, b, stop, counts, best_value, best_index, best_rows, rows, row_index,
             start)
 
     def _run_range(self, b, stop, on_rows, keep_rows) -> None:
