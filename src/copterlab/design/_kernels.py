@@ -307,7 +307,7 @@ def search_blocks(
     speed_shape, sec, sqrt_sec, cos_grid,
     ft_battery_group, ft_esc_group, ft_speed, ft_torque, ft_current,
     cons_metric, cons_op, cons_value,
-    be_ok, bm_ok, mp_ok,
+    be_ok, bm_ok, mp_ok, mp_range, write_rows,
     block_start, block_stop,
     counts, best_value, best_index, best_rows,
     rows, row_index, row_start,
@@ -328,7 +328,12 @@ def search_blocks(
 
     ``be_ok`` (n_battery × n_esc), ``bm_ok`` (n_battery × n_motor) and ``mp_ok`` (n_motor ×
     n_prop) are the compatibility checks of the pairs (:mod:`copterlab.design.compatibility`);
-    an incompatible pair rejects its sets before any physics.
+    an incompatible pair rejects its sets before any physics; ``mp_ok`` is None when no
+    motor limits the propeller size (numba prunes the mask then, as for ``tables``).
+    With ``write_rows`` False nothing is written: ``row_end − row_start`` is then only the
+    number of such sets (no buffer limit). ``mp_range[k]`` is the
+    propeller range [first, last + 1) of motor k's compatible propellers: the propellers
+    outside it are counted, not visited.
 
     Updates in place: ``counts`` (int64[15]: sets rejected by each check 0-13 in order, then
     feasible sets), ``best_value``/``best_index``/``best_rows`` (13 objectives, larger is
@@ -382,7 +387,7 @@ def search_blocks(
         j = b % n_esc
         q0 = pair_start[j]
         q1 = pair_start[j + 1]
-        if written + (q1 - q0) * n_prop > cap:
+        if write_rows and written + (q1 - q0) * n_prop > cap:
             break
         counts[C_MARGIN] += (n_motor - (q1 - q0)) * n_prop
         if not be_ok[i, j]:
@@ -412,7 +417,13 @@ def search_blocks(
             if not bm_ok[i, k]:
                 counts[C_BATTERY_MOTOR] += n_prop
                 continue
-            mp_row = mp_ok[k]
+            if mp_ok is None:  # no propeller size limits (compiled without the mask)
+                r_lo = 0
+                r_hi = n_prop
+            else:
+                r_lo = mp_range[k, 0]
+                r_hi = mp_range[k, 1]
+                counts[C_PROPELLER_MOTOR] += n_prop - (r_hi - r_lo)
             ke = m_ke[k]
             kt = m_kt[k]
             ikt = m_ikt[k]
@@ -429,7 +440,7 @@ def search_blocks(
                 f_m = tab_m[k]
                 f_im = tab_im[k]
             else:
-                for r in range(n_prop):
+                for r in range(r_lo, r_hi):
                     if tables is None:
                         w_f = full_throttle_speed(ub, p_cm[r], rho, p_d[r], ke, kt, im0, rm, re)
                         m_f = torque(p_cm[r], rho, w_f, p_d[r])
@@ -445,7 +456,7 @@ def search_blocks(
                 f_m = s_m
                 f_im = s_im
             # Checks 2-7 for every propeller, branch-free so that the loop vectorises.
-            for r in range(n_prop):
+            for r in range(r_lo, r_hi):
                 d = p_d[r]
                 mass = total_mass(p_af_mass[r], mb, p_mass[r], mm, me, n, battery_in_factor,
                                   mass_factor)
@@ -477,8 +488,9 @@ def search_blocks(
                     code = 3
                 if not w_h <= wmax:
                     code = 2
-                if not mp_row[r]:
-                    code = 1
+                if mp_ok is not None:
+                    if not mp_ok[k, r]:
+                        code = 1
                 v_code[r] = code
                 v_mass[r] = mass
                 v_wh[r] = w_h
@@ -487,7 +499,7 @@ def search_blocks(
                 v_ibh[r] = ib_h
             # Count rejections by code and compact the survivors, without branches.
             n_surv = 0
-            for r in range(n_prop):
+            for r in range(r_lo, r_hi):
                 code = v_code[r]
                 hist[code] += 1
                 survivors[n_surv] = r
@@ -666,9 +678,10 @@ def search_blocks(
                         best_index[o] = index
                         for c in range(N_METRICS):
                             best_rows[o, c] = metric[c]
-                for c in range(N_METRICS):
-                    rows[written, c] = metric[c]
-                row_index[written] = index
+                if write_rows:
+                    for c in range(N_METRICS):
+                        rows[written, c] = metric[c]
+                    row_index[written] = index
                 written += 1
         b += 1
     for code in range(1, 8):
@@ -718,7 +731,8 @@ def criterion_values(rows, weights, maxima, columns, cost_term):
 
     ``columns`` are the metric columns of the six terms, ``maxima`` their p_max over the
     admissible sets; term ``cost_term`` is min_cost/cost (p_max is min cost there); a term
-    whose p_max is 0 (or whose weight is 0) adds nothing. The coefficients w/(p_max·Σw)
+    whose p_max is 0 (or whose weight is 0) adds nothing; a row of unknown cost (NaN) gets
+    −inf unless the cost weight is 0. The coefficients w/(p_max·Σw)
     are formed once, so P is a few ulp from the literal formula.
     """
     n = rows.shape[0]
@@ -740,8 +754,17 @@ def criterion_values(rows, weights, maxima, columns, cost_term):
     out = np.empty(n)
     for i in range(n):
         cost = rows[i, cost_col]
-        # min_cost/cost; a set that costs nothing is the cheapest (term 1), never 0/0
-        acc = cost_coeff / cost if cost > 0.0 else cost_weight
+        # min_cost/cost; a set that costs nothing is the cheapest (term 1), never 0/0; a
+        # set of unknown cost (NaN) gets -inf when the cost term counts (never picked)
+        if cost_weight == 0.0:
+            acc = 0.0
+        elif cost > 0.0:
+            acc = cost_coeff / cost
+        elif cost != cost:
+            out[i] = -np.inf
+            continue
+        else:
+            acc = cost_weight
         for q in range(m):
             acc += coeff[q] * rows[i, columns[q]]
         out[i] = acc

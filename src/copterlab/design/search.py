@@ -200,6 +200,15 @@ def parse_weights(text: str | Sequence[float]) -> tuple[float, ...]:
 # Results
 
 
+def json_metrics(metrics: dict) -> dict:
+    """Metrics for JSON: an unknown cost (NaN, a part without a price) becomes null."""
+    out = dict(metrics)
+    cost = out.get("cost_usd")
+    if cost is not None and cost != cost:
+        out["cost_usd"] = None
+    return out
+
+
 @dataclass(frozen=True)
 class SetResult:
     """One component set with its metrics.
@@ -233,7 +242,7 @@ class SetResult:
         """``{"set": {...}, "metrics": {...}[, "criterion": P]}`` as in the JSON output."""
         out = {"set": {"rotors": self.rotors, "battery": self.battery, "esc": self.esc,
                        "motor": self.motor, "propeller": self.propeller},
-               "metrics": dict(self.metrics)}
+               "metrics": json_metrics(self.metrics)}
         if criterion and self.criterion is not None:
             out["criterion"] = self.criterion
         return out
@@ -268,6 +277,11 @@ class RotorSearchResult:
         The top k admissible sets by ``top_by``, best first (ties in loop order).
     sample : pandas.DataFrame or None
         A uniform sample of the admissible sets (ids and metrics) when asked for.
+    unknown_cost_sets : int
+        Admissible sets whose cost is unknown (a part without a price): the per-cost
+        objectives (``min_cost`` and the ``*_per_cost`` ones), P when its cost weight is
+        not 0, a Pareto front or top k over cost skip them; they are otherwise
+        evaluated and ranked normally.
     """
 
     rotors: int
@@ -281,6 +295,7 @@ class RotorSearchResult:
     pareto: list = field(default_factory=list)
     top: list = field(default_factory=list)
     sample: object = None
+    unknown_cost_sets: int = 0
 
     def best_table(self):
         """The best sets as a DataFrame: one row per objective, ids and metrics."""
@@ -303,6 +318,7 @@ class RotorSearchResult:
             "feasible_sets": self.feasible_sets,
             "admissible_sets": self.admissible_sets,
             "rejected_by_check": dict(self.rejected_by_check),
+            "unknown_cost_sets": self.unknown_cost_sets,
             "best": {k: (None if v is None else v.to_dict()) for k, v in self.best.items()},
             "pareto": [s.to_dict(criterion=False) for s in self.pareto],
         }
@@ -399,7 +415,8 @@ class _Prepared:
     full_throttle: tuple  # (battery group, ESC group, speed, torque, current) tables
     coefficients: object  # PackedCoefficients of the propellers, in loop order
     tables: tuple | None  # (count, speed, C_T, C_M) for the kernel; None: all constant
-    compatible: tuple  # (battery × ESC, battery × motor, motor × propeller) bool tables
+    compatible: tuple  # battery × ESC, battery × motor, motor × propeller (bool), the
+    #                    motors' compatible propeller ranges (int64 n_motor × 2)
 
 
 def _packed_in_loop_order(catalog, options: DesignOptions):
@@ -525,7 +542,15 @@ def _compatibility_tables(p, m, e, b) -> tuple:
     mp = compat.propeller_motor_size_ok(p["diameter_m"].to_numpy(float)[None, :],
                                         _optional(m, "min_propeller_diameter_m")[:, None],
                                         _optional(m, "max_propeller_diameter_m")[:, None])
-    return tuple(np.ascontiguousarray(t, dtype=np.bool_) for t in (be, bm, mp))
+    tables = tuple(np.ascontiguousarray(t, dtype=np.bool_) for t in (be, bm, mp))
+    # per motor the range [first, last + 1) of compatible propellers (0, 0: none)
+    any_ok = tables[2].any(axis=1)
+    first = np.where(any_ok, np.argmax(tables[2], axis=1), 0)
+    last = np.where(any_ok, mp.shape[1] - np.argmax(tables[2][:, ::-1], axis=1), 0)
+    ranges = np.ascontiguousarray(np.stack([first, last], axis=1), dtype=np.int64)
+    if tables[2].all():  # no propeller size limit: the kernel compiled without the mask
+        return tables[0], tables[1], None, ranges
+    return (*tables, ranges)
 
 
 FULL_THROTTLE_TABLE_ENTRIES = 1 << 22
@@ -670,6 +695,18 @@ def search(
     method = K.THETA_FAST if theta_search == "fast" else K.THETA_SCAN
 
     prep = _prepare(catalog, options)
+    criterion_uses_cost = w[CRITERION_TERMS.index("cost_usd")] > 0
+    unknown_cost = any(np.isnan(prep_table["cost"]).any() for prep_table in
+                       (prep.prop, prep.motor, prep.esc, prep.battery))
+    all_unknown = any(np.isnan(prep_table["cost"]).all() for prep_table in
+                      (prep.prop, prep.motor, prep.esc, prep.battery))
+    # The admissible rows are needed by P, the front, top k, the sample and Parquet; when
+    # every set's cost is unknown (a table without any price), P with a cost term and a
+    # front over cost have nothing to take: the kernel then only counts the sets.
+    need_rows = (bool(top) or sample_rows > 0 or parquet_path is not None
+                 or not (all_unknown and criterion_uses_cost)
+                 or (bool(pobj) and not (all_unknown and any(o.metric == "cost_usd"
+                                                             for o in pobj))))
     nb, ne, nm, npr = (len(x) for x in prep.ids)
     per_n_sets = nb * ne * nm * npr
     # two threads: half-size chunks, so that both threads have work (measured best)
@@ -694,6 +731,8 @@ def search(
             kernel_run = _KernelRun(K, prep, n, options, method, cons_metric, cons_op,
                                     cons_value, rows, row_index, blocks_per_call, progress,
                                     progress_state)
+            kernel_run.drop_unknown_cost = criterion_uses_cost and unknown_cost
+            kernel_run.write_rows = need_rows
             front = _ParetoFront(pobj)
             topk = _TopK(top, top_by)
             sample = _Sample(sample_rows, seed + n)
@@ -701,6 +740,8 @@ def search(
             def on_rows_pass1(r, idx, _n=n, _front=front, _topk=topk, _res=res,
                               _sample=sample):
                 _res.admissible_sets += len(idx)
+                if unknown_cost:
+                    _res.unknown_cost_sets += int(np.isnan(r[:, _M["cost_usd"]]).sum())
                 _sample.add(r, idx)
                 _front.add(r, idx)
                 _topk.add(r, idx, None)
@@ -712,6 +753,8 @@ def search(
             finally:
                 # Also after an interrupt: everything over the sets done.
                 kernel_run.finish(res)
+                if not need_rows:  # every set's cost is unknown: counted, not kept
+                    res.admissible_sets = res.unknown_cost_sets = kernel_run.admitted
                 # Decision criterion P: the maxima over all admissible sets of this n are
                 # known now; P is computed on the kept rows, or in a second pass when they
                 # overflowed.
@@ -779,7 +822,9 @@ def _set_result(prep: _Prepared, n: int, index: int, row, criterion=None) -> Set
     metrics = {name: float(row[c]) for c, name in enumerate(METRIC_NAMES)}
     return SetResult(rotors=n, battery=int(prep.ids[0][i]), esc=int(prep.ids[1][j]),
                      motor=int(prep.ids[2][k]), propeller=int(prep.ids[3][r]),
-                     metrics=metrics, criterion=None if criterion is None else float(criterion))
+                     metrics=metrics,
+                     criterion=None if criterion is None or not math.isfinite(criterion)
+                     else float(criterion))  # -inf: unknown cost, P not defined
 
 
 class _KernelRun:
@@ -809,6 +854,24 @@ class _KernelRun:
         self.best_rows = np.zeros((K.N_OBJECTIVES, K.N_METRICS))
         self.pos = 0
         self.overflowed = False
+        self.drop_unknown_cost = False  # P uses cost: rows of unknown cost are not kept
+        self.write_rows = True  # False: nothing needs the rows; only count them
+        self.admitted = 0  # admissible sets counted without rows
+        self.block_rows = len(prep.ids[2]) * len(prep.ids[3])  # most rows of one block
+
+    def _kept(self, rows, row_index, start, end) -> int:
+        """Drop the rows P cannot use (unknown cost, when P has a cost term) from the
+        buffer's ``[start, end)``; the new end."""
+        if not self.drop_unknown_cost or end == start:
+            return end
+        cost = rows[start:end, _M["cost_usd"]]
+        known = ~np.isnan(cost)
+        if known.all():
+            return end
+        k = int(known.sum())
+        rows[start:start + k] = rows[start:end][known]
+        row_index[start:start + k] = row_index[start:end][known]
+        return start + k
 
     def _call(self, b, stop, counts, best_value, best_index, best_rows, rows, row_index, start):
         K, p, o = self.K, self.prep, self.options
@@ -823,7 +886,7 @@ class _KernelRun:
             p.battery["mass"], p.battery["cost"],
             self.pair_start, self.pair_motor, p.speed_shape, p.sec, p.sqrt_sec, p.cos_grid,
             *p.full_throttle,
-            *self.cons, *p.compatible, b, stop, counts, best_value, best_index, best_rows, rows, row_index,
+            *self.cons, *p.compatible, self.write_rows, b, stop, counts, best_value, best_index, best_rows, rows, row_index,
             start)
 
     def _run_range(self, b, stop, on_rows, keep_rows) -> None:
@@ -832,11 +895,16 @@ class _KernelRun:
             start = self.pos if (keep_rows and not self.overflowed) else 0
             b, end = self._call(b, stop, self.counts, self.best_value, self.best_index,
                                 self.best_rows, self.rows, self.row_index, start)
+            if not self.write_rows:
+                self.admitted += end - start
+                continue
             if end > start:
                 on_rows(self.rows[start:end], self.row_index[start:end])
             if keep_rows and not self.overflowed:
+                end = self._kept(self.rows, self.row_index, start, end)
                 self.pos = end
-                if b < stop:  # the buffer is full: P needs a second pass
+                if b < stop and end + self.block_rows > self.rows.shape[0]:
+                    # the buffer is full: P needs a second pass
                     self.overflowed = True
                     self.pos = 0
 
@@ -910,9 +978,13 @@ class _KernelRun:
         self.best_index[better] = other["index"][better]
         self.best_rows[better] = other["rows"][better]
         end = other["end"]
+        if not self.write_rows:
+            self.admitted += end
+            return
         if end == 0:
             return
         on_rows(rows[:end], row_index[:end])
+        end = self._kept(rows, row_index, 0, end)
         if keep_rows and not self.overflowed:
             if self.pos + end <= self.rows.shape[0]:
                 self.rows[self.pos:self.pos + end] = rows[:end]
@@ -964,7 +1036,7 @@ class _BestCriterion:
     def add(self, rows, idx, p) -> None:
         if len(p) == 0:
             return
-        a = int(np.argmax(p))  # first maximiser: rows arrive in loop order
+        a = int(np.argmax(p))  # -inf for a set of unknown cost: never picked  # first maximiser: rows arrive in loop order
         if p[a] > self.value:
             self.value = float(p[a])
             self.index = int(idx[a])
@@ -1003,6 +1075,9 @@ class _TopK:
             v = criterion
         else:
             v = _objective_values(self.by, rows)
+        known = ~np.isnan(v)  # a per-cost objective of a set of unknown cost: skipped
+        if not known.all():
+            v, idx, rows = v[known], idx[known], rows[known]
         if len(v) > self.k:
             # candidates: every row at least as good as the k-th best of the batch (ties
             # included), then the exact order (value desc, index asc) among those only
@@ -1049,6 +1124,10 @@ class _ParetoFront:
         if not self.objectives:
             return
         from copterlab.design._kernels import pareto_insert
+
+        known = ~np.isnan(rows[:, self.cols]).any(axis=1)  # unknown cost on a cost axis
+        if not known.all():
+            rows, idx = np.ascontiguousarray(rows[known]), np.ascontiguousarray(idx[known])
 
         start = 0
         while True:
