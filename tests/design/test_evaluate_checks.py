@@ -157,7 +157,8 @@ def test_first_failed_check_and_ranking_metrics(catalog):
 
 def test_check_names_are_canonical():
     assert CHECK_NAMES == (
-        "esc_motor_current_margin", "hover_speed", "hover_esc_current",
+        "esc_motor_current_margin", "battery_esc_voltage", "battery_motor_cells",
+        "propeller_motor_size", "hover_speed", "hover_esc_current",
         "hover_battery_current", "full_throttle_speed", "full_throttle_esc_current",
         "full_throttle_battery_current", "cannot_hover", "distance_speed",
         "distance_esc_current", "distance_battery_current")

@@ -65,9 +65,57 @@ def _rotor_table(r, mode: str):
             f"{m['hover_endurance_min']:.2f}", f"{100 * m['efficiency']:.2f}",
             f"{m['max_thrust_per_rotor_n']:.2f}", f"{m['payload_kg']:.3f}",
             f"{math.degrees(pitch(m['max_pitch_rad'])):.2f}", f"{m['max_speed_m_s']:.2f}",
-            f"{m['max_distance_m']:.1f}", f"{m['mass_kg']:.4f}", f"{m['cost_usd']:.2f}",
+            f"{m['max_distance_m']:.1f}", f"{m['mass_kg']:.4f}", _cost(m['cost_usd']),
             "" if s.criterion is None else f"{s.criterion:.3f}")
     return table
+
+
+def _cost(value: float) -> str:
+    """A set's cost, or "?" when a part's price is unknown (NaN)."""
+    return "?" if value != value else f"{value:.2f}"
+
+
+_KINDS = (("battery", "batteries"), ("esc", "escs"), ("motor", "motors"),
+          ("propeller", "propellers"))
+
+
+def _parts_table(cat, sets):
+    """The named parts of ``sets`` (id and name per table), or None when the catalog has no
+    names (the thesis catalog)."""
+    from rich.markup import escape
+    from rich.table import Table
+
+    named = {table: cat.table(table)["name"] for _, table in _KINDS
+             if "name" in cat.table(table).columns}
+    if not named:
+        return None
+    table = Table(title="parts of the sets above", title_justify="left", padding=(0, 1),
+                  show_header=True)
+    table.add_column("part", no_wrap=True)
+    table.add_column("id", justify="right", no_wrap=True)
+    table.add_column("name")
+    for kind, name in _KINDS:
+        if name not in named:
+            continue
+        ids = sorted({getattr(s, kind) for s in sets if s is not None})
+        for pid in ids:
+            text = named[name].get(pid)
+            table.add_row(kind, str(pid), escape("" if text is None or text != text
+                                                 else str(text)))
+    return table
+
+
+def _unknown_cost_note(r, result) -> str | None:
+    """How many sets of unknown cost the cost-based picks skipped (None: no such set)."""
+    if not r.unknown_cost_sets:
+        return None
+    skipped = ["the per-cost objectives"]
+    if result.weights[1] > 0:
+        skipped.append("P")
+    if any(o.metric == "cost_usd" for o in result.pareto_objectives):
+        skipped.append("the Pareto front")
+    return (f"{r.unknown_cost_sets:,} of the {r.admissible_sets:,} sets have an unknown cost "
+            f"(a part without a price): {', '.join(skipped)} skipped them")
 
 
 def _rejections(r) -> str:
@@ -87,7 +135,7 @@ def _sets_table(title, sets):
         table.add_row(str(q), f"{s.battery},{s.esc},{s.motor},{s.propeller}",
                       f"{m['hover_endurance_min']:.2f}", f"{m['payload_kg']:.3f}",
                       f"{m['max_distance_m']:.1f}", f"{m['mass_kg']:.4f}",
-                      f"{m['cost_usd']:.2f}",
+                      _cost(m['cost_usd']),
                       "" if s.criterion is None else f"{s.criterion:.3f}")
     return table
 
@@ -138,7 +186,8 @@ def design(
     rotors: Annotated[str, typer.Option(
         "--rotors", help="Rotor counts, comma-separated (each ≥ 3).")] = "3,4,6",
     catalog: Annotated[Path | None, typer.Option(
-        "--catalog", help="Catalog folder or workbook (default: the thesis catalog).")] = None,
+        "--catalog", help="Catalog folder or workbook, or a built-in catalog: thesis "
+        "(default) or market (real parts).")] = None,
     weights: Annotated[str, typer.Option(
         "--weights", help="Weights of P: hover endurance, cost, efficiency, payload, speed, "
         "distance.")] = "4,1,1,4,1,2",
@@ -233,7 +282,13 @@ def design(
             if options.thesis_mode:
                 console.print("* θ_max rounded to 0.01 rad, then in degrees, as the thesis "
                               "tables show it (--json has the exact angle)", highlight=False)
+            parts = _parts_table(cat, list(r.best.values()) + list(r.top))
+            if parts is not None:
+                console.print(parts)
             console.print(_rejections(r), highlight=False)
+            note = _unknown_cost_note(r, result)
+            if note is not None:
+                console.print(note, highlight=False)
             if r.pareto:
                 axes = ", ".join(str(o) for o in result.pareto_objectives)
                 if len(r.pareto) <= 25:
