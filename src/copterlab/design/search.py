@@ -886,8 +886,8 @@ class _KernelRun:
             p.battery["mass"], p.battery["cost"],
             self.pair_start, self.pair_motor, p.speed_shape, p.sec, p.sqrt_sec, p.cos_grid,
             *p.full_throttle,
-            *self.cons, *p.compatible, self.write_rows, b, stop, counts, best_value, best_index, best_rows, rows, row_index,
-            start)
+            *self.cons, *p.compatible, self.write_rows, b, stop, counts, best_value,
+            best_index, best_rows, rows, row_index, start)
 
     def _run_range(self, b, stop, on_rows, keep_rows) -> None:
         """Blocks [b, stop) in order on this thread, into the row buffer."""
@@ -1036,7 +1036,8 @@ class _BestCriterion:
     def add(self, rows, idx, p) -> None:
         if len(p) == 0:
             return
-        a = int(np.argmax(p))  # -inf for a set of unknown cost: never picked  # first maximiser: rows arrive in loop order
+        # first maximiser: rows arrive in loop order (-inf, unknown cost: never picked)
+        a = int(np.argmax(p))
         if p[a] > self.value:
             self.value = float(p[a])
             self.index = int(idx[a])
