@@ -269,8 +269,8 @@ def load_catalog(directory=None) -> Catalog:
     return inspection.to_catalog()
 
 
-def catalog_from_tables(tables: Mapping[str, pd.DataFrame], source: str = "<memory>"
-                        ) -> Catalog:
+def catalog_from_tables(tables: Mapping[str, pd.DataFrame], source: str = "<memory>",
+                        allow_unknown_cost: bool = False) -> Catalog:
     """Validate in-memory DataFrames as a catalog (same rules as files).
 
     Parameters
@@ -279,6 +279,9 @@ def catalog_from_tables(tables: Mapping[str, pd.DataFrame], source: str = "<memo
         The four tables by name; ``id`` either a column or the index name.
     source : str
         Name used in messages and as ``Catalog.source``.
+    allow_unknown_cost : bool
+        An empty (NaN) ``cost_usd`` is an unknown price, as with a folder's
+        ``catalog.toml`` setting ``allow_unknown_cost = true``.
     """
     problems: list[CatalogProblem] = []
     checked: dict[str, ValidatedTable] = {}
@@ -286,7 +289,8 @@ def catalog_from_tables(tables: Mapping[str, pd.DataFrame], source: str = "<memo
         if name not in tables:
             problems.append(CatalogProblem(name, None, None, None, f"no {name} table given"))
             continue
-        result = validate_table(read_frame(name, tables[name], name))
+        result = validate_table(read_frame(name, tables[name], name),
+                                allow_unknown_cost=allow_unknown_cost)
         checked[name] = result
         problems.extend(result.problems)
     unknown = sorted(set(tables) - set(TABLES))

@@ -737,11 +737,16 @@ def search(
             topk = _TopK(top, top_by)
             sample = _Sample(sample_rows, seed + n)
 
+            known_maxima = _KnownCostMaxima()
+
             def on_rows_pass1(r, idx, _n=n, _front=front, _topk=topk, _res=res,
-                              _sample=sample):
+                              _sample=sample, _known=known_maxima):
                 _res.admissible_sets += len(idx)
                 if unknown_cost:
-                    _res.unknown_cost_sets += int(np.isnan(r[:, _M["cost_usd"]]).sum())
+                    unknown = np.isnan(r[:, _M["cost_usd"]])
+                    _res.unknown_cost_sets += int(unknown.sum())
+                    if criterion_uses_cost:
+                        _known.add(r[~unknown])
                 _sample.add(r, idx)
                 _front.add(r, idx)
                 _topk.add(r, idx, None)
@@ -759,6 +764,8 @@ def search(
                 # known now; P is computed on the kept rows, or in a second pass when they
                 # overflowed.
                 maxima = _criterion_maxima(kernel_run.best_value, kernel_run.best_index)
+                if unknown_cost and criterion_uses_cost:
+                    maxima = known_maxima.maxima()  # P over the sets of known cost only
                 res.criterion_maxima = dict(zip(CRITERION_TERMS, maxima.tolist(), strict=True))
                 res.pareto = front.results(prep, n, w, maxima)
                 res.sample = sample.table(prep, n)
@@ -1023,6 +1030,31 @@ def _criterion(rows: np.ndarray, weights, maxima: np.ndarray) -> np.ndarray:
     return criterion_values(rows, np.asarray(weights, dtype=float),
                             np.asarray(maxima, dtype=float), columns,
                             CRITERION_TERMS.index("cost_usd"))
+
+
+class _KnownCostMaxima:
+    """The p_max of the six P terms over the admissible sets of known cost (P skips the
+    others, so its scale is theirs: as if the unknown-cost sets were not in the catalog)."""
+
+    def __init__(self):
+        self.values = None
+
+    def add(self, rows) -> None:
+        if len(rows) == 0:
+            return
+        cols = [_M[name] for name in CRITERION_TERMS]
+        best = rows[:, cols].max(axis=0)
+        best[CRITERION_TERMS.index("cost_usd")] = rows[:, _M["cost_usd"]].min()
+        if self.values is None:
+            self.values = best
+        else:
+            c = CRITERION_TERMS.index("cost_usd")
+            cost = min(self.values[c], best[c])
+            self.values = np.maximum(self.values, best)
+            self.values[c] = cost
+
+    def maxima(self) -> np.ndarray:
+        return np.zeros(6) if self.values is None else self.values.copy()
 
 
 class _BestCriterion:
