@@ -766,7 +766,8 @@ def criterion_values(rows, weights, maxima, columns, cost_term):
         else:
             acc = cost_weight
         for q in range(m):
-            acc += coeff[q] * rows[i, columns[q]]
+            if q != cost_term:  # its coefficient is 0 (+0.0 changes nothing; NaN·0 would)
+                acc += coeff[q] * rows[i, columns[q]]
         out[i] = acc
     return out
 
