@@ -114,7 +114,9 @@ _LABELS = {
     "cost_usd": "cost [USD]", "kv_rpm_per_v": "KV [rpm/V]", "max_current_a": "I max [A]",
     "no_load_current_a": "I0 [A]", "no_load_voltage_v": "U0 [V]", "resistance_ohm": "R [ohm]",
     "max_speed_rpm": "N max [rpm]", "capacity_mah": "C [mAh]", "voltage_v": "U [V]",
-    "max_discharge_c": "K [C]",
+    "max_discharge_c": "K [C]", "min_cells": "min S", "max_cells": "max S",
+    "min_propeller_diameter_m": "D min [m]", "max_propeller_diameter_m": "D max [m]",
+    "max_voltage_v": "U max [V]", "cells": "S",
 }
 """Short column headers (thesis symbols with units); the caption names the columns."""
 

@@ -19,6 +19,11 @@ FALLBACK_HELP = "Model of --propeller-model auto for propellers without a table:
     "(default) or refit."
 
 
+def _usd(value: float) -> str:
+    """A price, or "unknown" for a part without one (NaN)."""
+    return "unknown" if value != value else f"{value:.2f}"
+
+
 def propeller_model_summary(model: str, fallback: str | None, sources) -> str:
     """``propeller model auto (fallback formula): measured tables for 3 of 46 propellers``.
 
@@ -49,18 +54,18 @@ def _component_table(catalog, perf):
     table.add_column("cost \\[USD]", justify="right", min_width=10)
     table.add_row("battery", str(perf.battery),
                   f"{b.capacity_mah:g} mAh, {b.voltage_v:g} V, {b.max_discharge_c:g} C, "
-                  f"{b.resistance_ohm:g} Ω", f"{b.mass_kg / GRAM:.1f}", f"{b.cost_usd:.2f}")
+                  f"{b.resistance_ohm:g} Ω", f"{b.mass_kg / GRAM:.1f}", _usd(b.cost_usd))
     table.add_row("ESC", str(perf.esc),
                   f"{e.max_current_a:g} A max, {e.resistance_ohm:g} Ω",
-                  f"{e.mass_kg / GRAM:.1f}", f"{e.cost_usd:.2f}")
+                  f"{e.mass_kg / GRAM:.1f}", _usd(e.cost_usd))
     table.add_row("motor", str(perf.motor),
                   f"{m.kv_rpm_per_v:g} rpm/V, {m.max_current_a:g} A max, "
                   f"{m.max_speed_rpm:,.0f} rpm max, I0 {m.no_load_current_a:g} A, "
-                  f"{m.resistance_ohm:g} Ω", f"{m.mass_kg / GRAM:.1f}", f"{m.cost_usd:.2f}")
+                  f"{m.resistance_ohm:g} Ω", f"{m.mass_kg / GRAM:.1f}", _usd(m.cost_usd))
     table.add_row("propeller", str(perf.propeller),
                   f"{p.diameter_m / INCH:g}×{p.pitch_m / INCH:g} in "
                   f"({p.diameter_m:.4f}×{p.pitch_m:.4f} m), {p.blades:g} blades",
-                  f"{p.mass_kg / GRAM:.1f}", f"{p.cost_usd:.2f}")
+                  f"{p.mass_kg / GRAM:.1f}", _usd(p.cost_usd))
     return table
 
 
@@ -91,7 +96,7 @@ def _metric_table(perf):
         ("build", "mass (no payload)", f"{perf.mass_kg:.4f}", "kg"),
         ("", "airframe mass", f"{perf.airframe_mass_kg:.4f}", "kg"),
         ("", "frontal area", f"{perf.frontal_area_m2:.4f}", "m²"),
-        ("", "cost", f"{perf.cost_usd:.2f}", "USD"),
+        ("", "cost", _usd(perf.cost_usd), "USD"),
         ("air", "density", f"{perf.air_density_kg_m3:.5f}", "kg/m³"),
     ]
     table = Table(title="Performance", title_justify="left")

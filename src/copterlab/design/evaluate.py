@@ -1238,7 +1238,8 @@ class BuildPerformance:
             "feasible": bool(self.feasible),
             "failed_checks": [c.message for c in self.failed_checks],
             "failed_check_names": [c.name for c in self.failed_checks],
-            "metrics": self.metrics_dict(),
+            "metrics": {k: (None if k == "cost_usd" and v != v else v)  # null: unknown
+                        for k, v in self.metrics_dict().items()},
             "details": self.details_dict(),
             "options": {
                 "mode": o.mode, "mass_model": o.mass_model, "altitude_m": o.altitude_m,

@@ -202,7 +202,7 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
     max_speed_rpm : float or None
         N_max [rpm]; None: the highest measured speed rounded up to 100 rpm.
     """
-    from copterlab.catalog import catalog_from_tables, load_catalog, thesis_catalog_dir
+    from copterlab.catalog import catalog_from_tables, load_catalog, resolve_catalog
     from copterlab.errors import CatalogError
 
     m = calibration.motor
@@ -210,7 +210,7 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
         raise MeasuredDataError(
             f"ESC resistance {esc_resistance_ohm:g} Ω must lie within 0 and the fitted series "
             f"resistance {m.resistance_ohm:.4g} Ω")
-    base_dir = Path(base) if base is not None else thesis_catalog_dir()
+    base_dir = resolve_catalog(base)  # "thesis", "market" or a folder
     cat = load_catalog(base)
     out = Path(directory)
     check_writable(out, folder=True)
@@ -267,14 +267,18 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
               "batteries": cat.batteries.copy()}
     # the rows must pass the catalog's own validation before anything is written, else
     # the folder would not load (e.g. a K_V0 <= 0 when I_m0·R_m >= U_m0, or blades < 2)
+    unknown_cost = any(frame["cost_usd"].isna().any() for frame in tables.values())
     try:
-        catalog_from_tables(tables, source=f"calibrated rows for {out}")
+        catalog_from_tables(tables, source=f"calibrated rows for {out}",
+                            allow_unknown_cost=unknown_cost)
     except CatalogError as e:
         raise MeasuredDataError(f"the calibrated rows would not make a valid catalog: {e}"
                                 ) from None
     for table, frame in tables.items():
         frame.index.name = "id"
         atomic_write_text(out / f"{table}.csv", frame.to_csv())
+    if unknown_cost:  # a base such as the market catalog: keep its unknown prices loadable
+        atomic_write_text(out / "catalog.toml", "allow_unknown_cost = true\n")
 
     # side files: carry over the base's, then add the calibrated ones
     from copterlab.measured.uiuc import read_uiuc
