@@ -10,6 +10,9 @@ about 0.01 s on the thesis catalog).
 counts (thesis parts resampled with ±25 % log-normal jitter, so physically plausible), run
 once; reports time, counts and the peak resident memory of the process.
 
+``--catalog market``: the built-in market catalog of real parts (88,032,516 sets over
+n = 3, 4, 6; target ≤ 1 s warm on one thread); ``--catalog thesis`` or any folder works too.
+
 ``--catalog DIR --propeller-coefficients auto``: any catalog folder, e.g. one with measured
 propeller tables (``measured_propellers.csv``); table propellers take the exact table roots
 and the linear θ scan, so expect them to cost far more per set than the formula's.
@@ -77,7 +80,8 @@ def main(argv=None) -> int:
     parser.add_argument("--synthetic-sets", type=float, default=0.0,
                         help="run once on a synthetic catalog of about this many sets")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--catalog", default=None, help="catalog folder (default: thesis)")
+    parser.add_argument("--catalog", default=None,
+                        help="catalog folder, or thesis (default) or market")
     parser.add_argument("--propeller-coefficients", default="formula",
                         choices=("formula", "measured", "auto"))
     parser.add_argument("--threads", type=int, default=1, choices=(1, 2),

@@ -8,7 +8,8 @@ contract shared with the search of :mod:`copterlab.design.search`):
 2. full throttle σ = 1 (quadratic in the rotor speed), efficiency and maximum thrust,
 3. payload, maximum pitch and maximum forward speed (eqs 3.26-3.33),
 4. maximum flight distance over the pitch grid 0, 0.01, …, θ_max rad,
-5. eleven feasibility checks in a canonical order.
+5. fourteen feasibility checks in a canonical order (the thesis's eleven and three
+   compatibility checks of real parts, :mod:`copterlab.design.compatibility`).
 
 Every step is a small function of numpy arrays built from :mod:`copterlab.physics`, so the
 same code evaluates one set (:func:`evaluate_build`) or a broadcast batch
