@@ -35,10 +35,17 @@ def _best_build(catalog, rotors: int, options) -> tuple[dict, str]:
             progress.update(task, completed=done, total=total)
 
         result = search(catalog, rotors=(rotors,), options=options, progress=on_chunk)
-    best = result.rotors[rotors].best.get("best_criterion")
+    r = result.rotors[rotors]
+    best = r.best.get("best_criterion")
     if best is None:
         from copterlab.errors import CopterlabError
 
+        if r.unknown_cost_sets:
+            raise CopterlabError(
+                f"no set with {rotors} rotors has a criterion P: its cost term needs prices, "
+                f"and {r.unknown_cost_sets:,} of the {r.admissible_sets:,} feasible sets have "
+                f"a part of unknown price; give --build rotors=...,battery=...,esc=...,"
+                f"motor=...,propeller=...")
         raise CopterlabError(f"the search found no feasible set with {rotors} rotors")
     ids = {"rotors": rotors, "battery": best.battery, "esc": best.esc, "motor": best.motor,
            "propeller": best.propeller}

@@ -93,10 +93,13 @@ def plot_pareto(result: SearchResult, out_dir) -> Path | None:
     Returns
     -------
     Path or None
-        ``pareto_front.png``; None without at least two Pareto objectives.
+        ``pareto_front.png``; None without at least two Pareto objectives or when every
+        front is empty.
     """
     if len(result.pareto_objectives) < 2:
         return None
+    if not any(r.pareto for r in result.rotors.values()):
+        return None  # e.g. a front over cost when every set's cost is unknown
     plt = _pyplot()
     ox, oy = result.pareto_objectives[:2]
     fig, ax = plt.subplots(figsize=(8, 6))
