@@ -192,3 +192,35 @@ def test_thesis_catalog_has_no_settings_file():
     for licence in ("LICENSE-symbench-Apache-2.0", "LICENSE-cwru-vtol-MIT",
                     "LICENSE-turbeye-MIT", "SOURCE.md"):
         assert (market_catalog_dir() / licence).is_file()
+
+
+def test_cli_catalog_market_and_design_names(tmp_path):
+    from typer.testing import CliRunner
+
+    from copterlab.cli import app
+
+    runner = CliRunner()
+    listed = runner.invoke(app, ["catalog", "market", "--json", str(tmp_path / "c.json")])
+    assert listed.exit_code == 0, listed.output
+    assert "motors: 122 components" in listed.stdout and "no problems" in listed.stdout
+    assert json.loads((tmp_path / "c.json").read_text())["problem_count"] == 0
+    # a small market catalog (the design CLI on the full one is the benchmark's job)
+    market = load_catalog("market")
+    small = tmp_path / "small"
+    from copterlab.catalog import Catalog
+
+    save_catalog(Catalog(propellers=market.propellers.iloc[150:200],
+                         motors=market.motors.iloc[40:60], escs=market.escs,
+                         batteries=market.batteries.iloc[10:20], source="small"), small)
+    report = tmp_path / "d.json"
+    result = runner.invoke(app, ["design", "--catalog", str(small), "--rotors", "4",
+                                 "--json", str(report)])
+    assert result.exit_code == 0, result.output
+    text = " ".join(result.stdout.split())
+    assert "parts of the sets above" in text and "Turnigy Graphene" in text
+    assert "T-Motor" in text and "APC" in text
+    assert "have an unknown cost (a part without a price): the per-cost objectives, P" in text
+    r = json.loads(report.read_text())["rotors"]["4"]
+    assert r["unknown_cost_sets"] == r["admissible_sets"] > 0
+    assert r["best"]["max_payload"]["metrics"]["cost_usd"] is None
+    assert r["best"]["min_cost"] is None
