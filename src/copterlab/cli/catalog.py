@@ -12,7 +12,8 @@ from copterlab.cli import app
 def catalog(
     directory: Annotated[Path | None, typer.Argument(
         help="Catalog folder (propellers/motors/escs/batteries as .csv, .xlsx or .parquet) "
-             "or one .xlsx workbook. Default: the built-in thesis catalog.")] = None,
+             "or one .xlsx workbook, or a built-in catalog: thesis (default) or market.")
+    ] = None,
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Also write counts and problems as JSON to this file.")] = None,
     notes: Annotated[bool, typer.Option(
