@@ -193,3 +193,18 @@ def test_market_search_every_objective_without_a_price():
             assert r.rejected_by_check[name] > 0, (n, name)
         assert r.best["max_payload"] is not None and r.best["min_cost"] is None
     json.dumps(result.to_json_dict(), allow_nan=False)
+
+
+@pytest.mark.parametrize("sample_rows", [0, 10**6])  # rows only counted / rows kept
+def test_two_threads_and_small_chunks_give_the_same_market_results(sample_rows):
+    catalog = _market_sample()
+    options = DesignOptions(mode="default")
+    one = search(catalog, rotors=(4,), options=options, sample_rows=sample_rows).rotors[4]
+    two = search(catalog, rotors=(4,), options=options, sample_rows=sample_rows, threads=2,
+                 chunk_sets=3000).rotors[4]
+    assert one.rejected_by_check == two.rejected_by_check
+    assert (one.admissible_sets, one.unknown_cost_sets) == (two.admissible_sets,
+                                                            two.unknown_cost_sets)
+    assert one.admissible_sets > 0
+    for name, s in one.best.items():
+        assert (s is None and two.best[name] is None) or s.ids == two.best[name].ids, name
