@@ -12,7 +12,8 @@ from copterlab.cli import app
 def catalog(
     directory: Annotated[Path | None, typer.Argument(
         help="Catalog folder (propellers/motors/escs/batteries as .csv, .xlsx or .parquet) "
-             "or one .xlsx workbook. Default: the built-in thesis catalog.")] = None,
+             "or one .xlsx workbook, or a built-in catalog: thesis (default) or market.")
+    ] = None,
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Also write counts and problems as JSON to this file.")] = None,
     notes: Annotated[bool, typer.Option(
@@ -114,7 +115,9 @@ _LABELS = {
     "cost_usd": "cost [USD]", "kv_rpm_per_v": "KV [rpm/V]", "max_current_a": "I max [A]",
     "no_load_current_a": "I0 [A]", "no_load_voltage_v": "U0 [V]", "resistance_ohm": "R [ohm]",
     "max_speed_rpm": "N max [rpm]", "capacity_mah": "C [mAh]", "voltage_v": "U [V]",
-    "max_discharge_c": "K [C]",
+    "max_discharge_c": "K [C]", "min_cells": "min S", "max_cells": "max S",
+    "min_propeller_diameter_m": "D min [m]", "max_propeller_diameter_m": "D max [m]",
+    "max_voltage_v": "U max [V]", "cells": "S",
 }
 """Short column headers (thesis symbols with units); the caption names the columns."""
 
