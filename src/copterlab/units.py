@@ -36,3 +36,19 @@ ZERO_CELSIUS = 273.0
 
 STANDARD_PRESSURE = 101325.0
 """Sea-level standard pressure [Pa]."""
+
+STANDARD_GRAVITY = 9.80665
+"""Standard gravity g_n that defines the gram- and kilogram-force [m/s²] (CGPM 1901). Not
+the thesis's g = 9.81 of ``physics.constants.GRAVITY``, which the design model uses."""
+
+GRAM_FORCE = 1e-3 * STANDARD_GRAVITY
+"""One gram-force [N]."""
+
+KILOGRAM_FORCE = STANDARD_GRAVITY
+"""One kilogram-force [N]."""
+
+POUND_FORCE = 0.45359237 * STANDARD_GRAVITY
+"""One pound-force [N] (avoirdupois pound 0.45359237 kg exactly)."""
+
+OUNCE_FORCE = POUND_FORCE / 16.0
+"""One ounce-force [N]."""

@@ -212,7 +212,7 @@ def test_calibration_errors(example, tmp_path):
                            example.torque_nm[:4], example.thrust_n[:4],
                            example.speed_rad_s[:4], example.current_a[:4], None,
                            example.lines[:4])
-    with pytest.raises(MeasuredDataError, match="3 points with the rotor turning"):
+    with pytest.raises(MeasuredDataError, match="3 usable points"):
         calibrate(few, d, h, 11.1)
     # line 15 of the example (1800 µs): M·ω = 0.077096 N·m × 7185 rpm = 58.0 W of shaft
     # power from 5.73 A; at 10 V that is more than the 57.3 W going in
@@ -224,10 +224,12 @@ def test_calibration_errors(example, tmp_path):
         calibrate(example, d, h, 11.1, command_max_us=1900.0)
     path = tmp_path / "zero_current.txt"
     path.write_text("1500 0.04 2.9 5500 2.8\n1600 0.05 3.6 6100 0\n1700 0.06 4.3 6600 4.5\n"
-                    "1800 0.07 5.0 7100 5.5\n")
-    with pytest.raises(MeasuredDataError,
-                       match=r"zero_current\.txt, line 2, column current_a: 0 with the rotor"):
-        calibrate(read_thrust_stand(path), d, h, 11.1)
+                    "1800 0.07 5.0 7100 5.5\n1900 0.08 5.6 7500 6.4\n")
+    # issue 10: an unusable point is dropped with a note, not an error
+    cal = calibrate(read_thrust_stand(path), d, h, 11.1)
+    assert cal.excluded_lines == (2,)
+    assert any(n.endswith("zero_current.txt, line 2: excluded (current <= 0)")
+               for n in cal.notes)
 
 
 def test_bench_full_throttle_equals_physics():

@@ -215,10 +215,11 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
     out = Path(directory)
     check_writable(out, folder=True)
 
-    run = calibration.points[calibration.points["running"]]
-    # I_m = M/K_T + I_m0 (eq 3.12) with the fitted I_m0 = α/K: I_m = (M + α)/K
-    motor_current = mot.motor_current(run["torque_nm"].to_numpy(), m.torque_constant_nm_a,
-                                      m.no_load_current_a)
+    run = calibration.points[calibration.used]
+    # I_m = M/K_T + I_m0 (eq 3.12) with the fitted I_m0 = α/K: I_m = (M + α)/K, M measured
+    # or (without a torque cell) from the fitted C_M
+    motor_current = mot.motor_current(run["torque_model_nm"].to_numpy(),
+                                      m.torque_constant_nm_a, m.no_load_current_a)
     imax = motor_max_current_a if motor_max_current_a is not None else _ceil(
         float(motor_current.max()), 0.1)
     emax = esc_max_current_a if esc_max_current_a is not None else _ceil(1.2 * imax, 1.0)

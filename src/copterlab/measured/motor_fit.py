@@ -59,6 +59,16 @@ MIN_RUNNING_POINTS = 4
 """Fewest points with the rotor turning that a calibration needs."""
 
 
+MIN_VOLTAGE_SPREAD = 0.03
+"""Relative spread (max − min)/mean of the supply voltage over the usable points from which
+the ESC switching coefficient k_sw is fitted (below it k_sw is not identifiable from the
+data and is 0 unless given)."""
+
+SATURATION_SPEED_RISE = 0.01
+"""A sweep shows full throttle when the mean speed at its highest command is less than this
+fraction above the speed at the next lower command (the ESC passes the whole supply)."""
+
+
 @dataclass(frozen=True, eq=False)
 class Calibration:
     """Result of :func:`calibrate`.
@@ -66,9 +76,9 @@ class Calibration:
     Attributes
     ----------
     source : str
-        Sweep file.
+        Sweep file (files joined by ``"; "``).
     supply_voltage_v : float
-        U_b [V] (given, or the mean measured voltage).
+        U_b [V] (given, or the mean measured voltage over the usable points).
     air_density_kg_m3 : float
         ρ used for the coefficients [kg/m³].
     motor : MotorConstants
@@ -76,28 +86,39 @@ class Calibration:
     propeller : ConstantPropeller
         Constant C_T, C_M for this pairing.
     propeller_table : MeasuredPropeller
-        C_T(ω), C_M(ω) from the sweep.
+        C_T(ω), C_M(ω) from the sweep (C_M constant when the sweep has no torque).
     throttle_map : ThrottleMap
         σ against throttle u.
     command_min_us, command_max_us : float
         ESC command range mapped to u = 0..1 [µs].
     full_throttle_command_us : float
-        Commands ≥ this are taken as σ = 1 [µs].
+        Commands ≥ this are taken as σ = 1 [µs] (the highest of the sweeps' when several;
+        NaN when K_V was given).
     no_load_torque_nm : float
         α = K·I_m0 [N·m].
     copper_loss_w_per_nm2 : float
         β = R/K² [W/(N·m)²].
     points : DataFrame
-        Per sweep row: measured values, ``running``, per-point ``thrust_coeff``,
-        ``torque_coeff``, ``voltage_fraction``, and the model's predictions and relative
-        errors (model/measured − 1): at the measured speed ``thrust_at_speed``,
-        ``current_at_speed`` (and ``*_table`` with the measured propeller table); through
-        the throttle map at the commanded throttle ``speed_at_command``,
-        ``thrust_at_command``, ``current_at_command``; ``power_balance_error``. Rows with
-        the motor stopped have ``running`` False, ``excluded`` "motor stopped" and 0 in
-        every fitted column (they take no part in any fit).
+        Per sweep row: measured values, ``running``, ``excluded`` (reason, "" if used),
+        per-point ``thrust_coeff``, ``torque_coeff``, ``voltage_fraction``,
+        ``motor_current_a``, ``supply_voltage_v`` (the U used), the model's torque
+        ``torque_model_nm``, and the model's predictions and relative errors
+        (model/measured − 1) at each point's own supply voltage: at the measured speed
+        ``thrust_at_speed``, ``current_at_speed`` (and ``*_table`` with the measured
+        propeller table); through the throttle map at the commanded throttle
+        ``speed_at_command``, ``thrust_at_command``, ``current_at_command``;
+        ``power_balance_error``. Excluded rows have 0 in every fitted column.
     excluded_lines : tuple of int
-        File lines of the rows left out (motor stopped).
+        File lines of the rows left out.
+    esc_switching_coeff : float
+        k_sw [-]: ESC switching loss k_sw·U_b·I_m (fitted, given, or 0).
+    kv_source : str
+        Where K_V under load came from: ``"data (full throttle)"`` or ``"--kv"``.
+    torque_measured : bool
+        False: the sweep had no torque; C_M was fitted from the electrical power.
+    notes : tuple of str
+        Decisions and warnings of the fit (excluded rows, unit conversions, full-throttle
+        assumption, identifiability of k_sw).
     """
 
     source: str
@@ -114,10 +135,19 @@ class Calibration:
     copper_loss_w_per_nm2: float
     points: object
     excluded_lines: tuple[int, ...]
+    esc_switching_coeff: float = 0.0
+    kv_source: str = "data (full throttle)"
+    torque_measured: bool = True
+    notes: tuple[str, ...] = ()
+
+    @property
+    def used(self):
+        """Boolean mask of the points rows used in the fit."""
+        return self.points["excluded"].to_numpy() == ""
 
     def rms_errors(self) -> dict[str, float]:
-        """RMS of the relative errors over the running points (fractions)."""
-        run = self.points[self.points["running"]]
+        """RMS of the relative errors over the used points (fractions)."""
+        run = self.points[self.used]
         out = {}
         for name in ("thrust_at_speed", "current_at_speed", "thrust_at_speed_table",
                      "current_at_speed_table", "speed_at_command", "thrust_at_command",
@@ -129,26 +159,34 @@ class Calibration:
     def summary(self) -> dict:
         """JSON-ready summary of the fit."""
         m = self.motor
+        volts = self.points.loc[self.used, "supply_voltage_v"].to_numpy()
         return {
             "source": self.source,
             "supply_voltage_v": self.supply_voltage_v,
+            "supply_voltage_range_v": [float(volts.min()), float(volts.max())],
             "air_density_kg_m3": self.air_density_kg_m3,
             "diameter_m": self.propeller.diameter_m,
             "pitch_m": self.propeller.pitch_m,
             "blades": self.propeller.blades,
+            "torque_measured": self.torque_measured,
+            "kv_source": self.kv_source,
             "kv_under_load_rpm_per_v": m.kv_rpm_per_v,
             "back_emf_constant_v_s_rad": m.back_emf_constant_v_s_rad,
             "resistance_ohm": m.resistance_ohm,
             "no_load_current_a": m.no_load_current_a,
             "no_load_torque_nm": self.no_load_torque_nm,
+            "esc_switching_coeff": self.esc_switching_coeff,
             "thrust_coeff": self.propeller.thrust_coeff,
             "torque_coeff": self.propeller.torque_coeff,
             "power_coeff": power_coefficient(self.propeller.torque_coeff),
-            "full_throttle_command_us": self.full_throttle_command_us,
+            "full_throttle_command_us": (None if not np.isfinite(self.full_throttle_command_us)
+                                         else self.full_throttle_command_us),
             "command_range_us": [self.command_min_us, self.command_max_us],
             "throttle_map": self.throttle_map.to_dataframe().to_dict(orient="list"),
             "running_points": int(self.points["running"].sum()),
+            "used_points": int(self.used.sum()),
             "excluded_lines": list(self.excluded_lines),
+            "notes": list(self.notes),
             "rms_errors": self.rms_errors(),
         }
 
@@ -159,22 +197,58 @@ def _relative_lsq_scale(model_unit, measured) -> float:
     return float(np.sum(r) / np.sum(r * r))
 
 
-def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
-              supply_voltage_v: float | None = None, blades: int = 2,
+def _as_list(value, n: int, label: str):
+    if value is None or np.isscalar(value):
+        return [value] * n
+    values = list(value)
+    if len(values) != n:
+        raise MeasuredDataError(f"{len(values)} {label} for {n} sweeps; give one per sweep")
+    return values
+
+
+def shows_full_throttle(command_us, speed_rad_s,
+                        rise: float = SATURATION_SPEED_RISE) -> tuple[bool, float]:
+    """Whether a sweep's speed saturates at its highest command.
+
+    Returns (saturated, relative speed rise from the next lower command to the highest);
+    the rise is NaN when the sweep has a single command.
+    """
+    c = np.asarray(command_us, float)
+    w = np.asarray(speed_rad_s, float)
+    commands = np.unique(c)
+    if commands.size < 2:
+        return False, float("nan")
+    top = float(np.mean(w[c == commands[-1]]))
+    below = float(np.mean(w[c == commands[-2]]))
+    gain = top / below - 1.0 if below > 0 else float("inf")
+    return bool(gain < rise), float(gain)
+
+
+def calibrate(sweep, diameter_m: float, pitch_m: float,
+              supply_voltage_v=None, blades: int = 2,
               air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
               command_min_us: float = 1000.0, command_max_us: float = 2000.0,
               full_throttle_command_us: float | None = None,
-              name: str = "") -> Calibration:
-    """Fit motor constants, propeller coefficients and the ESC throttle map to a sweep.
+              name: str = "", kv_rpm_per_v: float | None = None,
+              esc_switching_coeff: float | None = None) -> Calibration:
+    """Fit motor constants, propeller coefficients, the ESC throttle map and its switching
+    loss to one sweep or several sweeps of one motor, propeller and ESC.
+
+    Model (module doc): battery power U·I_e = M·ω + α·ω + β·(M + α)² + γ·U·(M + α) with
+    α = K·I_m0, β = R/K², γ = k_sw/K, and I_m = (M + α)/K. Without measured torque
+    M = C_M·ρ·n²·D⁵ and C_M is fitted with α, β (and γ) from the electrical power and the
+    speed. The scale K comes from ``kv_rpm_per_v`` if given (K = 1/K_V), else from the
+    full-throttle points (σ = 1: U = K·ω + β·K·(M + α)).
 
     Parameters
     ----------
-    sweep : ThrustStandSweep
+    sweep : ThrustStandSweep or sequence of them
+        Several sweeps (e.g. at two supply voltages) are fitted together.
     diameter_m, pitch_m : float
         Propeller D and H [m].
-    supply_voltage_v : float or None
-        U_b [V]. Required unless the sweep has a voltage column (then the measured voltage
-        of each point is used in the power balance and U_b defaults to its mean).
+    supply_voltage_v : float, sequence of float (one per sweep), or None
+        U_b [V] for sweeps without a voltage column; a sweep with one uses its per-point
+        voltage in the fit and the residuals.
     blades : int
         B [-] (only recorded in the result).
     air_density_kg_m3 : float
@@ -182,9 +256,15 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
     command_min_us, command_max_us : float
         ESC command range [µs] mapped to throttle 0..1.
     full_throttle_command_us : float or None
-        Commands ≥ this give σ = 1 (default: the highest command with the rotor turning).
+        Commands ≥ this give σ = 1 (default: each sweep's highest command with the rotor
+        turning; a note warns when the speed does not saturate there).
     name : str
         Label of the pairing.
+    kv_rpm_per_v : float or None
+        K_V under load [rpm/V]: fixes K = 1/K_V instead of the full-throttle assumption.
+    esc_switching_coeff : float or None
+        k_sw [-] to use; None: fitted when the supply voltage varies by at least
+        :data:`MIN_VOLTAGE_SPREAD` over the usable points, else 0.
 
     Returns
     -------
@@ -193,97 +273,213 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
     Raises
     ------
     MeasuredDataError
-        Too few running points, a running point with non-positive torque, thrust or
-        current, no voltage, shaft power not below the electrical input (voltage too low),
-        or a non-positive motor constant.
+        Too few usable points, no voltage, shaft power not below the electrical input
+        (voltage too low), or a non-positive fitted constant. Unusable rows (rotor stopped,
+        thrust, current or torque ≤ 0) are excluded with a note, not an error.
     """
     from scipy.optimize import least_squares
 
-    file = sweep.source
+    sweeps = [sweep] if isinstance(sweep, ThrustStandSweep) else list(sweep)
+    if not sweeps:
+        raise MeasuredDataError("calibration needs at least one sweep")
+    file = "; ".join(s.source for s in sweeps)
     for label, value in (("diameter", diameter_m), ("pitch", pitch_m),
                          ("air density", air_density_kg_m3)):
         if not (np.isfinite(value) and value > 0):
             raise MeasuredDataError(f"calibration of {file}: {label} must be > 0, got {value}")
-    if supply_voltage_v is None:
-        if sweep.voltage_v is None:
-            raise MeasuredDataError(f"{file}: the sweep has no voltage column; give the supply "
-                                    f"voltage (--voltage)")
-        supply_voltage_v = float(np.mean(sweep.voltage_v))
-    if not (np.isfinite(supply_voltage_v) and supply_voltage_v > 0):
-        raise MeasuredDataError(f"supply voltage must be > 0, got {supply_voltage_v}")
-    run = sweep.running
-    if run.sum() < MIN_RUNNING_POINTS:
-        raise MeasuredDataError(f"{file}: {int(run.sum())} points with the rotor turning; a "
-                                f"calibration needs at least {MIN_RUNNING_POINTS}")
-    for label, values in (("torque_nm", sweep.torque_nm), ("thrust_n", sweep.thrust_n),
-                          ("current_a", sweep.current_a)):
-        bad = run & ~(values > 0)
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise MeasuredDataError(f"{file}, line {sweep.lines[i]}, column {label}: "
-                                    f"{values[i]:g} with the rotor turning; must be > 0")
-    c = sweep.command_us[run]
-    torque = sweep.torque_nm[run]
-    thrust = sweep.thrust_n[run]
-    w = sweep.speed_rad_s[run]
-    current = sweep.current_a[run]
-    volts = (np.full(w.shape, supply_voltage_v) if sweep.voltage_v is None
-             else sweep.voltage_v[run])
+    if kv_rpm_per_v is not None and not (np.isfinite(kv_rpm_per_v) and kv_rpm_per_v > 0):
+        raise MeasuredDataError(f"--kv must be > 0, got {kv_rpm_per_v}")
+    if esc_switching_coeff is not None and not (np.isfinite(esc_switching_coeff)
+                                                and esc_switching_coeff >= 0):
+        raise MeasuredDataError(f"ESC switching coefficient must be >= 0, got "
+                                f"{esc_switching_coeff}")
+    given_volts = _as_list(supply_voltage_v, len(sweeps), "supply voltages")
+    has_torque = all(s.has_torque for s in sweeps)
+    notes: list[str] = [f"{s.source}: {n}" for s in sweeps for n in s.notes]
+    if not has_torque and any(s.has_torque for s in sweeps):
+        notes.append("not every sweep has torque: torque ignored, C_M fitted from power")
+
+    frames, volts_all, keep_all = [], [], []
+    for k, (s, u_given) in enumerate(zip(sweeps, given_volts, strict=True)):
+        if s.voltage_v is not None:
+            volts = np.asarray(s.voltage_v, float)
+        elif u_given is None:
+            raise MeasuredDataError(f"{s.source}: the sweep has no voltage column; give the "
+                                    f"supply voltage (--voltage)")
+        elif not (np.isfinite(u_given) and u_given > 0):
+            raise MeasuredDataError(f"supply voltage must be > 0, got {u_given}")
+        else:
+            volts = np.full(len(s), float(u_given))
+        reason = np.full(len(s), "", dtype=object)
+        checks = [("thrust <= 0", s.thrust_n <= 0), ("current <= 0", s.current_a <= 0)]
+        if has_torque:
+            checks.append(("torque <= 0", s.torque_nm <= 0))
+        for why, bad in reversed(checks):
+            reason[bad] = why
+        reason[~s.running] = "motor stopped"
+        frame = s.to_dataframe()
+        if not has_torque and "torque_nm" in frame:
+            frame = frame.drop(columns="torque_nm")
+        if len(sweeps) > 1:
+            frame.insert(0, "sweep", k)
+            frame.insert(1, "source", s.source)
+        frame["excluded"] = reason
+        for line, why in zip(s.lines[reason != ""], reason[reason != ""], strict=True):
+            if why != "motor stopped":
+                notes.append(f"{s.source}, line {int(line)}: excluded ({why})")
+        frames.append(frame)
+        volts_all.append(volts)
+        keep_all.append(reason == "")
+    import pandas as pd
+
+    frame = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
+    keep = np.concatenate(keep_all)
+    volts_row = np.concatenate(volts_all)
+    if keep.sum() < MIN_RUNNING_POINTS:
+        raise MeasuredDataError(f"{file}: {int(keep.sum())} usable points (rotor turning, "
+                                f"thrust and current > 0); a calibration needs at least "
+                                f"{MIN_RUNNING_POINTS}")
+    cat = np.concatenate
+    c = cat([s.command_us for s in sweeps])[keep]
+    thrust = cat([s.thrust_n for s in sweeps])[keep]
+    w = cat([s.speed_rad_s for s in sweeps])[keep]
+    current = cat([s.current_a for s in sweeps])[keep]
+    torque_measured = cat([s.torque_nm for s in sweeps])[keep] if has_torque else None
+    sweep_of = cat([np.full(len(s), k) for k, s in enumerate(sweeps)])[keep]
+    lines = cat([s.lines for s in sweeps])[keep]
+    volts = volts_row[keep]
     d = diameter_m
     rho = air_density_kg_m3
 
-    # 1. propeller: T = C_T·ρ·n²·D⁴, M = C_M·ρ·n²·D⁵ (eq 3.5), so the unit-coefficient
-    # thrust and torque are the regressors
+    # 1. thrust: T = C_T·ρ·n²·D⁴ (eq 3.5), the unit-coefficient thrust is the regressor
     thrust_unit = prop.thrust(1.0, rho, w, d)
     torque_unit = prop.torque(1.0, rho, w, d)
     ct_i = thrust / thrust_unit
-    cm_i = torque / torque_unit
     ct = _relative_lsq_scale(thrust_unit, thrust)
-    cm = _relative_lsq_scale(torque_unit, torque)
+
+    # 2. power balance: U·I = M·ω + α·ω + β·(M + α)² + γ·U·(M + α)
+    p_in = volts * current
+    spread = float((volts.max() - volts.min()) / volts.mean())
+    fit_gamma = esc_switching_coeff is None and spread >= MIN_VOLTAGE_SPREAD
+    if esc_switching_coeff is None and not fit_gamma:
+        notes.append(f"supply voltage varies by {100 * spread:.1f} % (< "
+                     f"{100 * MIN_VOLTAGE_SPREAD:g} %): ESC switching loss not identifiable, "
+                     f"k_sw = 0 (give sweeps at two voltages or --esc-switching)")
+    if has_torque:
+        loss = p_in - torque_measured * w
+        if np.any(loss <= 0):
+            i = int(np.argmax(loss <= 0))
+            raise MeasuredDataError(
+                f"{sweeps[int(sweep_of[i])].source}, line {int(lines[i])}: shaft power "
+                f"{torque_measured[i] * w[i]:.3g} W is not below the electrical input U·I = "
+                f"{p_in[i]:.3g} W at U = {volts[i]:g} V; the supply voltage is too low (or a "
+                f"column is in the wrong unit)")
+        basis = [w, torque_measured**2] + ([volts * torque_measured] if fit_gamma else [])
+        start, *_ = np.linalg.lstsq(np.column_stack(basis) / p_in[:, None], loss / p_in,
+                                    rcond=None)
+        start = np.maximum(start, 1e-6)
+    else:
+        basis = [torque_unit * w, w, torque_unit**2] + ([volts * torque_unit]
+                                                         if fit_gamma else [])
+        lin, *_ = np.linalg.lstsq(np.column_stack(basis) / p_in[:, None], np.ones_like(p_in),
+                                  rcond=None)
+        if not lin[0] > 0:
+            raise MeasuredDataError(f"{file}: the electrical power does not grow with speed "
+                                    f"as a propeller load does; cannot fit C_M without torque")
+        start = [lin[0], lin[1], lin[2] / lin[0] ** 2] + ([lin[3] / lin[0]] if fit_gamma
+                                                           else [])
+        start = np.maximum(start, 1e-6 * np.array([lin[0]] + [1.0] * (len(start) - 1)))
+
+    def unpack(x, gamma_fixed):
+        x = list(x)
+        cm = x.pop(0) if not has_torque else None
+        alpha, beta = x[0], x[1]
+        gamma = x[2] if fit_gamma else gamma_fixed
+        torque = torque_measured if has_torque else cm * torque_unit
+        return cm, alpha, beta, gamma, torque
+
+    def solve(gamma_fixed):
+        def residual(x):
+            _, alpha, beta, gamma, torque = unpack(x, gamma_fixed)
+            model = (torque * w + alpha * w + beta * (torque + alpha) ** 2
+                     + gamma * volts * (torque + alpha))
+            return model / p_in - 1.0
+
+        fit = least_squares(residual, start, bounds=(0.0, np.inf), x_scale="jac",
+                            xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=10000)
+        return fit, residual
+
+    # 3. scale: K from --kv, or from σ = 1 at full throttle
+    full = np.zeros(c.shape, bool)
+    if kv_rpm_per_v is None:
+        for k, s in enumerate(sweeps):
+            mine = sweep_of == k
+            if full_throttle_command_us is not None:
+                full_cmd_k = float(full_throttle_command_us)
+            else:
+                full_cmd_k = float(c[mine].max())
+                saturated, gain = shows_full_throttle(c[mine], w[mine])
+                if not saturated:
+                    notes.append(
+                        f"warning: {s.source}: the highest command {full_cmd_k:g} µs is "
+                        f"taken as full throttle (σ = 1), but the speed still rises "
+                        f"{100 * gain:.1f} % over the last command step, so the data do not "
+                        f"show it; K_V, R and I_m0 scale with this assumption (give --kv or "
+                        f"--full-throttle-command)")
+                else:
+                    notes.append(f"{s.source}: full throttle at {full_cmd_k:g} µs (speed "
+                                 f"saturates: {100 * gain:+.1f} % over the last step)")
+            full |= mine & (c >= full_cmd_k)
+        if not full.any():
+            raise MeasuredDataError(f"{file}: no usable point at or above the full-throttle "
+                                    f"command {full_throttle_command_us:g} µs")
+        full_cmd = float(c[full].min())
+    else:
+        full_cmd = float("nan")
+
+    def scale(alpha, beta, torque):
+        if kv_rpm_per_v is not None:
+            return 1.0 / (kv_rpm_per_v * RPM)
+        return float(np.mean(volts[full] / (w[full] + beta * (torque[full] + alpha))))
+
+    k_sw_fixed = 0.0 if esc_switching_coeff is None else float(esc_switching_coeff)
+    k = scale(0.0, 0.0, torque_measured if has_torque else start[0] * torque_unit)
+    for _ in range(50):  # γ = k_sw/K depends on K when k_sw is given: fixed point
+        fit, residual = solve(k_sw_fixed / k)
+        cm_fit, alpha, beta, gamma, torque = unpack(fit.x, k_sw_fixed / k)
+        k_new = scale(alpha, beta, torque)
+        converged = abs(k_new / k - 1.0) < 1e-13
+        k = k_new
+        if fit_gamma or k_sw_fixed == 0.0 or converged:
+            break
+    if not k > 0:
+        raise MeasuredDataError(f"{file}: the fit gives a non-positive motor constant")
+    alpha, beta, gamma = float(alpha), float(beta), float(gamma)
+    k_sw = gamma * k if fit_gamma else k_sw_fixed
+    if fit_gamma:
+        jac = fit.jac
+        try:
+            cov = np.linalg.inv(jac.T @ jac) * float(np.mean(fit.fun**2))
+            rel = float(np.sqrt(cov[-1, -1]) / gamma) if gamma > 0 else float("inf")
+            notes.append(f"ESC switching coefficient k_sw = {k_sw:.4g} fitted from a "
+                         f"{100 * spread:.1f} % supply-voltage spread (relative standard "
+                         f"error {100 * rel:.0f} %)")
+        except np.linalg.LinAlgError:
+            notes.append("ESC switching coefficient: singular fit (not identifiable)")
+    resistance = beta * k * k
+    motor = MotorConstants(k, alpha / k, resistance, name=name)
+    cm = float(cm_fit) if not has_torque else _relative_lsq_scale(torque_unit, torque)
+    cm_i = torque / torque_unit if has_torque else np.full(w.shape, cm)
     label = name or f"{d / INCH:g}x{pitch_m / INCH:g} ({file})"
     constant = ConstantPropeller(label, float(d), float(pitch_m), int(blades), ct, cm,
                                  "calibration")
     table = MeasuredPropeller.from_samples(label, d, pitch_m, blades, w, ct_i, cm_i, file)
 
-    # 2. power balance: U·I − M·ω = α·ω + β·(M + α)²
-    p_in = volts * current
-    loss = p_in - torque * w
-    if np.any(loss <= 0):
-        i = int(np.argmax(loss <= 0))
-        line = int(sweep.lines[run][i])
-        raise MeasuredDataError(
-            f"{file}, line {line}: shaft power {torque[i] * w[i]:.3g} W is not below the "
-            f"electrical input U·I = {p_in[i]:.3g} W at U = {volts[i]:g} V; the supply voltage "
-            f"is too low (or a column is in the wrong unit)")
-    design = np.column_stack([w, torque**2])
-    start, *_ = np.linalg.lstsq(design / p_in[:, None], loss / p_in, rcond=None)
-    start = np.maximum(start, [1e-6, 1e-6])
-
-    def residual(x):
-        alpha, beta = x
-        return (alpha * w + beta * (torque + alpha) ** 2 - loss) / p_in
-
-    fit = least_squares(residual, start, bounds=([0.0, 0.0], [np.inf, np.inf]),
-                        x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14)
-    alpha, beta = (float(v) for v in fit.x)
-
-    # 3. scale from σ = 1 at full throttle
-    full_cmd = float(c.max()) if full_throttle_command_us is None else float(
-        full_throttle_command_us)
-    full = c >= full_cmd
-    if not full.any():
-        raise MeasuredDataError(f"{file}: no running point at or above the full-throttle "
-                                f"command {full_cmd:g} µs")
-    k = float(np.mean(volts[full] / (w[full] + beta * (torque[full] + alpha))))
-    if not k > 0:
-        raise MeasuredDataError(f"{file}: the fit gives a non-positive motor constant")
-    resistance = beta * k * k
-    motor = MotorConstants(k, alpha / k, resistance, name=name)
-
     # 4. throttle map
-    if sweep.command_us.min() < command_min_us or sweep.command_us.max() > command_max_us:
+    commands_all = cat([s.command_us for s in sweeps])
+    if commands_all.min() < command_min_us or commands_all.max() > command_max_us:
         raise MeasuredDataError(
-            f"{file}: commands {sweep.command_us.min():g}-{sweep.command_us.max():g} µs lie "
+            f"{file}: commands {commands_all.min():g}-{commands_all.max():g} µs lie "
             f"outside the ESC command range {command_min_us:g}-{command_max_us:g} µs (set "
             f"--command-min/--command-max)")
     # I_m = M/K_T + I_m0 with I_m0 = α/K (eq 3.12); σ = (K_E·ω + R·I_m)/U (eqs 3.13-3.14)
@@ -294,8 +490,8 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
     commands = np.unique(c)
     knots_u = [float(u) for u in command_to_throttle(commands, command_min_us, command_max_us)]
     knots_s = [float(np.mean(sigma_i[c == v])) for v in commands]
-    stopped = ~run
-    lower = sweep.command_us[stopped & (sweep.command_us < commands.min())]
+    stopped = ~cat([s.running for s in sweeps])
+    lower = commands_all[stopped & (commands_all < commands.min())]
     prefix_u, prefix_s = [0.0], [0.0]
     if lower.size:
         u_stop = float(command_to_throttle(lower.max(), command_min_us, command_max_us))
@@ -304,19 +500,20 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
             prefix_s.append(0.0)
     all_u = np.array(prefix_u + knots_u)
     all_s = np.array(prefix_s + knots_s)
-    keep = np.concatenate([[True], np.diff(all_u) > 0])
-    all_u, all_s = all_u[keep], np.clip(np.maximum.accumulate(all_s[keep]), 0.0, 1.0)
+    keep_knot = np.concatenate([[True], np.diff(all_u) > 0])
+    all_u = all_u[keep_knot]
+    all_s = np.clip(np.maximum.accumulate(all_s[keep_knot]), 0.0, 1.0)
     throttle_map = ThrottleMap(all_u, all_s, file)
 
-    # residuals
-    at_speed = operating_at_speed(w, constant, motor, supply_voltage_v, rho)
-    at_speed_table = operating_at_speed(w, table, motor, supply_voltage_v, rho)
+    # residuals, each point at its own supply voltage
+    at_speed = operating_at_speed(w, constant, motor, volts, rho, 0.0, k_sw)
+    at_speed_table = operating_at_speed(w, table, motor, volts, rho, 0.0, k_sw)
     sig_cmd = throttle_map.voltage_fraction_at(u_i)
-    at_cmd = operating_at_voltage_fraction(sig_cmd, constant, motor, supply_voltage_v, rho)
-    frame = sweep.to_dataframe()
-    frame["excluded"] = np.where(run, "", "motor stopped")
+    at_cmd = operating_at_voltage_fraction(sig_cmd, constant, motor, volts, rho, 0.0, k_sw)
     cols = {
-        "thrust_coeff": ct_i, "torque_coeff": cm_i, "voltage_fraction": sigma_i,
+        "supply_voltage_v": volts, "thrust_coeff": ct_i, "torque_coeff": cm_i,
+        "torque_model_nm": torque, "voltage_fraction": sigma_i,
+        "motor_current_a": motor_current,
         "thrust_at_speed_n": at_speed.thrust_n, "current_at_speed_a": at_speed.current_a,
         "thrust_at_speed_table_n": at_speed_table.thrust_n,
         "current_at_speed_table_a": at_speed_table.current_a,
@@ -333,30 +530,48 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
     }
     for key, values in cols.items():
         full_col = np.zeros(len(frame))
-        full_col[run] = values
+        full_col[keep] = values
         frame[key] = full_col
-    return Calibration(file, float(supply_voltage_v), float(rho), motor, constant, table,
+    frame.loc[~keep, "supply_voltage_v"] = volts_row[~keep]
+    excluded = tuple(int(x) for x in cat([s.lines for s in sweeps])[~keep])
+    return Calibration(file, float(np.mean(volts)), float(rho), motor, constant, table,
                        throttle_map, float(command_min_us), float(command_max_us), full_cmd,
-                       alpha, beta, frame, tuple(int(x) for x in sweep.lines[~run]))
+                       alpha, beta, frame, excluded, float(k_sw),
+                       "--kv" if kv_rpm_per_v is not None else "data (full throttle)",
+                       has_torque, tuple(notes))
 
 
 def synthetic_sweep(motor: MotorConstants, propeller, supply_voltage_v: float,
                     commands_us, throttle_map: ThrottleMap,
                     air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
                     command_min_us: float = 1000.0, command_max_us: float = 2000.0,
-                    source: str = "synthetic") -> ThrustStandSweep:
+                    source: str = "synthetic", esc_switching_coeff: float = 0.0,
+                    battery_resistance_ohm: float = 0.0, with_torque: bool = True,
+                    with_voltage: bool = False) -> ThrustStandSweep:
     """A sweep generated by the model itself (for tests and demonstrations).
 
-    Each command c gives u, σ = map(u), and the operating point at σ·U_b; the sweep holds
-    the command, torque, thrust, speed and supply current of each.
+    Each command c gives u, σ = map(u), and the operating point at σ·U; the sweep holds
+    the command, torque, thrust, speed and supply current of each. With
+    ``battery_resistance_ohm`` R_b > 0 the supply sags, U = U_b − R_b·I_e (solved to
+    rounding by fixed-point iteration), and the sweep records the per-point voltage (as
+    it does with ``with_voltage``).
     """
     c = np.asarray(commands_us, dtype=float)
     sigma = throttle_map.voltage_fraction_at(command_to_throttle(c, command_min_us,
                                                                  command_max_us))
-    p = operating_at_voltage_fraction(sigma, propeller, motor, supply_voltage_v,
-                                      air_density_kg_m3)
+    volts = np.full(c.shape, float(supply_voltage_v))
+    for _ in range(200):
+        p = operating_at_voltage_fraction(sigma, propeller, motor, volts, air_density_kg_m3,
+                                          0.0, esc_switching_coeff)
+        new = supply_voltage_v - battery_resistance_ohm * np.asarray(p.current_a, float)
+        if np.array_equal(new, volts):
+            break
+        volts = new
     stopped = np.asarray(p.speed_rad_s) <= 0
     current = np.where(stopped, 0.0, p.current_a)
-    return ThrustStandSweep(source, "synthetic", c, np.asarray(p.torque_nm, float),
+    record_voltage = with_voltage or battery_resistance_ohm > 0
+    return ThrustStandSweep(source, "synthetic", c,
+                            np.asarray(p.torque_nm, float) if with_torque else None,
                             np.asarray(p.thrust_n, float), np.asarray(p.speed_rad_s, float),
-                            current, None, np.arange(1, c.size + 1))
+                            current, volts.copy() if record_voltage else None,
+                            np.arange(1, c.size + 1))

@@ -169,7 +169,8 @@ class OperatingPoints:
     motor_current_a : ndarray
         I_m [A].
     current_a : ndarray
-        Supply current I_e = σ·I_m [A] (eq 3.15).
+        Supply current I_e = (σ + k_sw)·I_m [A] (eq 3.15 when the ESC has no switching
+        loss, k_sw = 0).
     power_w : ndarray
         Electrical input power U_b·I_e [W].
     """
@@ -226,13 +227,16 @@ def speed_at_esc_voltage(esc_voltage_v, propeller, motor: MotorConstants,
     return np.vectorize(root, otypes=[float])(u)[()]
 
 
-def operating_at_speed(speed_rad_s, propeller, motor: MotorConstants, supply_voltage_v: float,
+def operating_at_speed(speed_rad_s, propeller, motor: MotorConstants, supply_voltage_v,
                        air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
-                       esc_resistance_ohm: float = 0.0) -> OperatingPoints:
+                       esc_resistance_ohm: float = 0.0,
+                       esc_switching_coeff: float = 0.0) -> OperatingPoints:
     """Operating points at given rotor speeds (the voltage fraction they need follows).
 
     σ = (K_E·ω + (R_m + R_e)·I_m)/U_b may exceed 1: the speed is then out of reach on
-    this supply (check ``voltage_fraction``).
+    this supply (check ``voltage_fraction``). ``supply_voltage_v`` U_b [V] may be an array
+    of the speeds' shape (a per-point measured voltage). The supply current is
+    I_e = (σ + k_sw)·I_m with ``esc_switching_coeff`` k_sw (0: eq 3.15).
     """
     w = np.asarray(speed_rad_s, dtype=float)
     d = propeller.diameter_m
@@ -242,29 +246,31 @@ def operating_at_speed(speed_rad_s, propeller, motor: MotorConstants, supply_vol
     esc_voltage = mot.motor_voltage(w, current, motor.back_emf_constant_v_s_rad,
                                     motor.resistance_ohm + esc_resistance_ohm)
     sigma = esc_model.throttle(esc_voltage, supply_voltage_v)  # eq 3.14
-    supply = esc_model.esc_input_current(sigma, current)  # eq 3.15
+    supply = esc_model.esc_input_current_with_switching(sigma, current, esc_switching_coeff)
     return OperatingPoints(*(np.asarray(a, float)[()] for a in (
         esc_voltage, sigma, w, thrust, torque, current, supply, supply * supply_voltage_v)))
 
 
 def operating_at_voltage_fraction(voltage_fraction, propeller, motor: MotorConstants,
-                                  supply_voltage_v: float,
+                                  supply_voltage_v,
                                   air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
-                                  esc_resistance_ohm: float = 0.0) -> OperatingPoints:
+                                  esc_resistance_ohm: float = 0.0,
+                                  esc_switching_coeff: float = 0.0) -> OperatingPoints:
     """Operating points at ESC output voltage σ·U_b.
 
     Where the rotor cannot start (σ·U_b ≤ (R_m + R_e)·I_m0) the speed, thrust and torque
-    are 0 and the motor current is σ·U_b/(R_m + R_e) (0 without resistance).
+    are 0 and the motor current is σ·U_b/(R_m + R_e) (0 without resistance). U_b may be
+    an array (per-point voltage); the supply current is I_e = (σ + k_sw)·I_m.
     """
     sigma = np.asarray(voltage_fraction, dtype=float)
     u = sigma * supply_voltage_v
     w = speed_at_esc_voltage(u, propeller, motor, air_density_kg_m3, esc_resistance_ohm)
     p = operating_at_speed(w, propeller, motor, supply_voltage_v, air_density_kg_m3,
-                           esc_resistance_ohm)
+                           esc_resistance_ohm, esc_switching_coeff)
     series = motor.resistance_ohm + esc_resistance_ohm
     stalled = np.asarray(w) <= 0
     stall_current = u / series if series > 0 else np.zeros_like(u)
     current = np.where(stalled, stall_current, p.motor_current_a)
-    supply = esc_model.esc_input_current(sigma, current)  # eq 3.15
+    supply = esc_model.esc_input_current_with_switching(sigma, current, esc_switching_coeff)
     return OperatingPoints(*(np.asarray(a, float)[()] for a in (
         u, sigma, w, p.thrust_n, p.torque_nm, current, supply, supply * supply_voltage_v)))

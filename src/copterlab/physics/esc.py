@@ -32,3 +32,45 @@ def throttle_inverse(esc_input_voltage_v, inverse_battery_voltage_1_v):
     :func:`inverse_battery_voltage` computed once per battery: no division per set.
     """
     return esc_input_voltage_v * inverse_battery_voltage_1_v
+
+
+# --- ESC losses beyond R_e (default mode; docs/measured-data.md "ESC losses") -------------
+#
+# The thesis ESC is lossless apart from R_e: U_b·I_e = U_e0·I_m. A real ESC also loses power
+# that grows with the supply voltage it switches (MOSFET switching, gate drive, and the
+# PWM-ripple losses it causes in the motor): modelled as k_sw·U_b·I_m, so the battery feeds
+#   U_b·I_e = U_e0·I_m + k_sw·U_b·I_m,   I_e = (σ + k_sw)·I_m,
+# while the motor side (U_e0 = σ·U_b = U_m + R_e·I_m) is the thesis's. At equal thrust the
+# motor side is the same on any supply, so the battery power differs by k_sw·ΔU_b·I_m.
+# With k_sw = 0 every function below reduces to the thesis's exactly (x + 0.0 == x).
+
+
+def esc_input_current_with_switching(throttle_fraction, motor_current_a, switching_loss_coeff):
+    """ESC input current with switching loss: I_e = (σ + k_sw)·I_m [A].
+
+    Parameters
+    ----------
+    throttle_fraction : float or array
+        σ = U_e0/U_b [-] (eq 3.14).
+    motor_current_a : float or array
+        I_m [A].
+    switching_loss_coeff : float or array
+        k_sw ≥ 0 [-]: switching loss per unit supply voltage and motor current,
+        P_sw = k_sw·U_b·I_m. 0 gives eq 3.15.
+    """
+    return (throttle_fraction + switching_loss_coeff) * motor_current_a
+
+
+def esc_switching_loss(battery_voltage_v, motor_current_a, switching_loss_coeff):
+    """Switching loss P_sw = k_sw·U_b·I_m [W]."""
+    return switching_loss_coeff * battery_voltage_v * motor_current_a
+
+
+def esc_loss_power(battery_voltage_v, motor_current_a, esc_resistance_ohm,
+                   switching_loss_coeff):
+    """All ESC losses: conduction R_e·I_m² (eq 3.13) plus switching k_sw·U_b·I_m [W].
+
+    Equals U_b·I_e − U_m·I_m with I_e from :func:`esc_input_current_with_switching`.
+    """
+    return (esc_resistance_ohm * motor_current_a * motor_current_a
+            + esc_switching_loss(battery_voltage_v, motor_current_a, switching_loss_coeff))
