@@ -20,6 +20,7 @@ from copterlab.catalog import (
     thesis_catalog_dir,
     validate_catalog,
 )
+from copterlab.catalog.arrays import OPTIONAL_DEFAULTS
 from copterlab.units import INCH
 
 
@@ -55,6 +56,8 @@ def test_thesis_values_equal_shared_csv(shared_data_dir):
     for name in TABLES:
         raw = pd.read_csv(shared_data_dir / "thesis-catalog" / f"{name}.csv", index_col="id")
         for column in SCHEMAS[name].numeric:
+            if not column.required and column.name not in raw:
+                continue  # an optional column the thesis catalog does not have
             np.testing.assert_array_equal(catalog.table(name)[column.name].to_numpy(),
                                           raw[column.name].to_numpy(dtype=float))
 
@@ -119,7 +122,11 @@ def test_arrays_are_float64_in_id_order():
         for column in SCHEMAS[name].numeric:
             values = getattr(table, column.name)
             assert values.dtype == np.float64 and values.flags.c_contiguous
-            np.testing.assert_array_equal(values, frame[column.name].to_numpy(dtype=float))
+            expected = frame[column.name].to_numpy(dtype=float)
+            default = OPTIONAL_DEFAULTS.get(name, {}).get(column.name)
+            if default is not None:  # absent optional column: its documented default
+                expected = np.where(np.isnan(expected), default, expected)
+            np.testing.assert_array_equal(values, expected)
     arrays.motors.kv_rpm_per_v[0] = -1.0  # a copy: the catalog is unchanged
     assert catalog.motors.loc[1, "kv_rpm_per_v"] == 4500.0
 

@@ -4,6 +4,7 @@ Each test breaks one cell (or header, or file) of a real CSV/XLSX/Parquet copy o
 thesis catalog in tmp_path; in the thesis CSVs component id k is on line k + 1.
 """
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -84,7 +85,7 @@ def test_empty_cell(thesis_copy):
 
 POSITIVE = [(t, c.name) for t in TABLES for c in SCHEMAS[t].columns if c.rule == "positive"]
 NON_NEGATIVE = [(t, c.name) for t in TABLES for c in SCHEMAS[t].columns
-                if c.rule == "non-negative"]
+                if c.rule == "non-negative" and c.required]  # optional: test_catalog_optional
 
 
 @pytest.mark.parametrize(("table", "column"), POSITIVE)
@@ -522,3 +523,23 @@ def test_csv_with_byte_order_mark(thesis_copy):
     path = thesis_copy.file("escs")
     path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
     assert len(load_catalog(thesis_copy.path).escs) == 38
+
+
+def test_catalog_optional_switching_loss_column(thesis_copy):
+    # issue 10 item 4: an optional ESC column; absent or empty means the default 0, a
+    # negative value is reported with file, row and column
+    from copterlab.catalog import load_catalog
+
+    header, rows = thesis_copy.read("escs")
+    header.append("switching_loss_coeff")
+    for i, row in enumerate(rows):
+        row.append("" if i else "0.04")
+    thesis_copy.write("escs", header, rows)
+    cat = load_catalog(thesis_copy.path)
+    k = cat.arrays().escs.switching_loss_coeff
+    assert k[0] == 0.04 and np.all(k[1:] == 0.0)
+    rows[1][-1] = "-0.1"
+    thesis_copy.write("escs", header, rows)
+    located = [p for p in validate_catalog(thesis_copy.path)
+               if p.column == "switching_loss_coeff"]
+    assert len(located) == 1 and located[0].message == 'value "-0.1" must be >= 0'

@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from copterlab.catalog.schema import ESC_SWITCHING_DEFAULT
+
 if TYPE_CHECKING:  # only for the type hint: importing this module needs no pandas
     import pandas as pd
 
@@ -74,6 +76,8 @@ class EscArrays:
     """Mass [kg]."""
     cost_usd: np.ndarray
     """Price [USD]."""
+    switching_loss_coeff: np.ndarray
+    """ESC switching loss k_sw [-] (optional column; absent or empty: 0)."""
 
 
 @dataclass(frozen=True)
@@ -114,6 +118,10 @@ ARRAY_CLASSES = {
 }
 
 
+OPTIONAL_DEFAULTS = {"escs": {"switching_loss_coeff": ESC_SWITCHING_DEFAULT}}
+"""Value of an optional column where a table lacks it or a cell is empty."""
+
+
 def table_arrays(name: str, frame: pd.DataFrame):
     """One validated table (indexed by id) as its arrays dataclass, in ascending id order."""
     cls = ARRAY_CLASSES[name]
@@ -121,6 +129,13 @@ def table_arrays(name: str, frame: pd.DataFrame):
     values = {"id": np.array(frame.index.to_numpy(), dtype=np.int64, order="C", copy=True)}
     for f in fields(cls):
         if f.name != "id":
+            if f.name in OPTIONAL_DEFAULTS.get(name, {}):
+                default = OPTIONAL_DEFAULTS[name][f.name]
+                column = (frame[f.name].to_numpy(dtype=np.float64, na_value=np.nan)
+                          if f.name in frame else np.full(len(frame), np.nan))
+                values[f.name] = np.array(np.where(np.isnan(column), default, column),
+                                          dtype=np.float64, order="C", copy=True)
+                continue
             values[f.name] = np.array(frame[f.name].to_numpy(), dtype=np.float64, order="C",
                                       copy=True)
     return cls(**values)

@@ -150,7 +150,14 @@ ESCS = TableSchema("escs", (
     _cost(),
     _NAME,
     _NOTE,
+    Column("switching_loss_coeff", "float", "non-negative", "-",
+           "switching loss k_sw: P_sw = k_sw*U_b*I_m, I_e = (sigma + k_sw)*I_m (optional; "
+           "absent: 0, the thesis's lossless switching; thesis mode ignores it)",
+           required=False),
 ))
+
+ESC_SWITCHING_DEFAULT = 0.0
+"""k_sw of an ESC without a ``switching_loss_coeff`` (docs/measured-data.md, ESC losses)."""
 
 BATTERIES = TableSchema("batteries", (
     _id(),

@@ -185,6 +185,9 @@ def validate_table(raw: RawTable, schema: TableSchema | None = None) -> Validate
                 record[column.name] = None  # missing column: reported above (or designation)
                 continue
             if is_empty(cell):
+                if not column.required and column.name not in _DIMENSIONS:
+                    record[column.name] = None  # optional column: empty means its default
+                    continue
                 if column.name in _DIMENSIONS and has_designation:
                     record[column.name] = None  # may come from the designation
                     continue

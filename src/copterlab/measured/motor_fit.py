@@ -460,10 +460,9 @@ def calibrate(sweep, diameter_m: float, pitch_m: float,
         jac = fit.jac
         try:
             cov = np.linalg.inv(jac.T @ jac) * float(np.mean(fit.fun**2))
-            rel = float(np.sqrt(cov[-1, -1]) / gamma) if gamma > 0 else float("inf")
-            notes.append(f"ESC switching coefficient k_sw = {k_sw:.4g} fitted from a "
-                         f"{100 * spread:.1f} % supply-voltage spread (relative standard "
-                         f"error {100 * rel:.0f} %)")
+            std = float(np.sqrt(max(cov[-1, -1], 0.0))) * k
+            notes.append(f"ESC switching coefficient k_sw = {k_sw:.4g} ± {std:.2g} (standard "
+                         f"error) fitted from a {100 * spread:.1f} % supply-voltage spread")
         except np.linalg.LinAlgError:
             notes.append("ESC switching coefficient: singular fit (not identifiable)")
     resistance = beta * k * k
