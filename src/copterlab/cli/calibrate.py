@@ -12,10 +12,19 @@ from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 
 @app.command()
 def calibrate(
-    file: Annotated[Path, typer.Argument(help="Thrust-stand sweep file.")],
-    voltage: Annotated[float | None, typer.Option(
-        "--voltage", help="Supply voltage in V during the test (required unless the file "
-        "has a voltage column).")] = None,
+    files: Annotated[list[Path], typer.Argument(
+        help="Thrust-stand sweep file(s): whitespace rcbenchmark text or an RCbenchmark/Tyto "
+        "CSV export. Several sweeps of the same motor, propeller and ESC (e.g. at two supply "
+        "voltages) are fitted together.")],
+    voltage: Annotated[str | None, typer.Option(
+        "--voltage", help="Supply voltage in V during the test, one value or one per file "
+        "(comma-separated); needed for files without a voltage column.")] = None,
+    kv: Annotated[float | None, typer.Option(
+        "--kv", help="Motor K_V under load in rpm/V: fixes the motor constant instead of "
+        "taking the highest command as full throttle.")] = None,
+    esc_switching: Annotated[float | None, typer.Option(
+        "--esc-switching", help="ESC switching-loss coefficient k_sw (P = k_sw·U_b·I_m); "
+        "default: fitted when the supply voltage varies, else 0.")] = None,
     format: Annotated[str | None, typer.Option(
         "--format", help="rcbenchmark (whitespace, no header) or csv (named columns); "
         "default: detected.")] = None,
@@ -83,7 +92,18 @@ def calibrate(
             check_writable(plot)
         if json_path is not None:
             check_writable(json_path)
-        sweep = read_thrust_stand(file, format)
+        file = files[0]
+        sweeps = [read_thrust_stand(f, format) for f in files]
+        volts = None
+        if voltage is not None:
+            from copterlab.cli.bench import _floats
+
+            volts = _floats(voltage, "voltage")
+            if len(volts) == 1:
+                volts = volts * len(files)
+            elif len(volts) != len(files):
+                raise CopterlabError(f"--voltage: {len(volts)} values for {len(files)} files; "
+                                     f"give one, or one per file")
         size = propeller_size_from_name(str(file))
         if diameter_in is None or pitch_in is None:
             if size is None:
@@ -91,26 +111,39 @@ def calibrate(
                                      f"--diameter-in and --pitch-in")
         d = diameter_in * INCH if diameter_in is not None else size[0]
         h = pitch_in * INCH if pitch_in is not None else size[1]
-        cal = fit(sweep, d, h, voltage, blades, air_density, command_min, command_max,
-                  full_throttle_command, name)
+        cal = fit(sweeps if len(sweeps) > 1 else sweeps[0], d, h, volts, blades, air_density,
+                  command_min, command_max, full_throttle_command, name, kv, esc_switching)
         m = cal.motor
-        console.print(f"{file}: {len(sweep)} rows ({sweep.format}), "
-                      f"{int(sweep.running.sum())} with the rotor turning; excluded (motor "
-                      f"stopped): lines {', '.join(map(str, cal.excluded_lines)) or 'none'}",
-                      highlight=False)
-        t = Table(title=f"fit at {cal.supply_voltage_v:g} V, ρ = {air_density:g} kg/m³, "
+        for sweep in sweeps:
+            console.print(f"{sweep.source}: {len(sweep)} rows ({sweep.format}), "
+                          f"{int(sweep.running.sum())} with the rotor turning, "
+                          f"{'with' if sweep.has_torque else 'no'} torque, "
+                          f"{'per-point' if sweep.voltage_v is not None else 'given'} "
+                          f"voltage", highlight=False)
+        console.print(f"excluded rows (lines): "
+                      f"{', '.join(map(str, cal.excluded_lines)) or 'none'}", highlight=False)
+        for note in cal.notes:
+            style = "yellow" if note.startswith("warning") else None
+            console.print(note, style=style, highlight=False, markup=False)
+        volts_used = cal.points.loc[cal.used, "supply_voltage_v"]
+        t = Table(title=f"fit at {volts_used.min():g}-{volts_used.max():g} V (mean "
+                        f"{cal.supply_voltage_v:.3g} V), ρ = {air_density:g} kg/m³, "
                         f"{d / INCH:g}×{h / INCH:g} in", title_justify="left")
         t.add_column("quantity")
         t.add_column("value", justify="right")
         t.add_column("unit")
         for row in (
-            ("K_V under load 1/K_E", f"{m.kv_rpm_per_v:.1f}", "rpm/V"),
+            (f"K_V under load 1/K_E (from {cal.kv_source})", f"{m.kv_rpm_per_v:.1f}",
+             "rpm/V"),
             ("K_E = K_T", f"{m.back_emf_constant_v_s_rad:.6f}", "V·s/rad"),
             ("series resistance R_m + R_e", f"{1000 * m.resistance_ohm:.1f}", "mΩ"),
             ("no-load current I_m0", f"{m.no_load_current_a:.3f}", "A"),
             ("no-load torque K_T·I_m0", f"{1000 * cal.no_load_torque_nm:.3f}", "mN·m"),
             ("C_T (constant)", f"{cal.propeller.thrust_coeff:.5f}", "-"),
-            ("C_M (constant) = C_P/2π", f"{cal.propeller.torque_coeff:.6f}", "-"),
+            ("C_M (constant) = C_P/2π" + ("" if cal.torque_measured else
+                                          ", fitted from power"),
+             f"{cal.propeller.torque_coeff:.6f}", "-"),
+            ("ESC switching loss k_sw", f"{cal.esc_switching_coeff:.4f}", "-"),
             ("full-throttle command", f"{cal.full_throttle_command_us:g}", "µs"),
         ):
             t.add_row(*row)
@@ -124,18 +157,20 @@ def calibrate(
             tm.add_row(f"{command_min + u * (command_max - command_min):g}", f"{100 * u:.1f}",
                        f"{100 * s:.1f}")
         console.print(tm)
-        res = Table(title="residuals per point, model/measured − 1 [%] (T thrust, I current; "
-                          "@ω at the measured speed, tab with the C_T(ω), C_M(ω) table, @cmd "
-                          "through the throttle map)", title_justify="left")
-        for col in ("line", "µs", "rpm", "T@ω", "I@ω", "T@ω tab", "I@ω tab", "ω@cmd", "T@cmd",
-                    "I@cmd"):
+        res = Table(title="residuals per point at its own supply voltage U, model/measured − 1 "
+                          "[%] (T thrust, I current; @ω at the measured speed, tab with the "
+                          "C_T(ω), C_M(ω) table, @cmd through the throttle map)",
+                    title_justify="left")
+        for col in ("line", "µs", "U [V]", "rpm", "T@ω", "I@ω", "T@ω tab", "I@ω tab", "ω@cmd",
+                    "T@cmd", "I@cmd"):
             res.add_column(Text(col), justify="right")
         for _, r in cal.points.iterrows():
-            if not r.running:
-                res.add_row(str(r.line), f"{r.command_us:g}", "0",
-                            *(["stopped", "excluded"] + [""] * 5))
+            if r.excluded:
+                res.add_row(str(r.line), f"{r.command_us:g}", f"{r.supply_voltage_v:.2f}",
+                            f"{r.speed_rpm:.0f}", "excluded", r.excluded, *[""] * 5)
                 continue
-            res.add_row(str(r.line), f"{r.command_us:g}", f"{r.speed_rpm:.0f}",
+            res.add_row(str(r.line), f"{r.command_us:g}", f"{r.supply_voltage_v:.2f}",
+                        f"{r.speed_rpm:.0f}",
                         *(f"{100 * r[c]:+.1f}" for c in (
                             "thrust_at_speed_error", "current_at_speed_error",
                             "thrust_at_speed_table_error", "current_at_speed_table_error",
@@ -145,6 +180,7 @@ def calibrate(
         rms = cal.rms_errors()
         console.print("RMS errors: " + ", ".join(f"{k.replace('_', ' ')} {100 * v:.1f} %"
                                                  for k, v in rms.items()), highlight=False)
+        written = None
         if out is not None:
             written = write_calibrated_catalog(
                 cal, out, catalog, name, esc_resistance, motor_mass_kg, motor_cost_usd,
@@ -162,6 +198,10 @@ def calibrate(
             console.print(f"wrote {plot_calibration(cal, plot)}")
         if json_path is not None:
             doc = cal.summary()
+            if written is not None:
+                doc["catalog"] = str(written.directory)
+                doc["catalog_ids"] = {"motor": written.motor_id, "esc": written.esc_id,
+                                      "propeller": written.propeller_id}
             doc["points"] = cal.points.to_dict(orient="records")
             write_json(json_path, doc, default=float)
             console.print(f"wrote {json_path}")

@@ -1,5 +1,5 @@
 """``copterlab validate propellers``: the thesis propeller formula against the UIUC static
-tests, and its refit."""
+tests, and its refit; ``copterlab validate bench``: the model against a thrust-stand sweep."""
 
 from pathlib import Path
 from typing import Annotated
@@ -100,6 +100,93 @@ def propellers(
             console.print(f"wrote {plot_propeller_validation(report, plot)}")
         if json_path is not None:
             write_json(json_path, report.to_dict())
+            console.print(f"wrote {json_path}")
+    except CopterlabError as e:
+        typer.echo(str(e), err=True)
+        raise typer.Exit(2) from None
+
+
+@validate_app.command("bench")
+def bench_sweep(
+    file: Annotated[Path, typer.Argument(help="Thrust-stand sweep (rcbenchmark text or an "
+                                              "RCbenchmark/Tyto CSV export).")],
+    motor: Annotated[int, typer.Option("--motor", help="Motor id.")],
+    propeller: Annotated[int, typer.Option("--propeller", help="Propeller id.")],
+    esc: Annotated[int | None, typer.Option(
+        "--esc", help="ESC id (resistance, switching loss, throttle map); default: an ideal "
+        "ESC with σ = throttle.")] = None,
+    catalog: Annotated[Path | None, typer.Option(
+        "--catalog", help="Catalog folder (default: the thesis catalog).")] = None,
+    voltage: Annotated[float | None, typer.Option(
+        "--voltage", help="Supply voltage in V for a sweep without a voltage column.")] = None,
+    propeller_model: Annotated[str, typer.Option(
+        "--propeller-model", help="auto (measured table if the catalog has one, else "
+        "formula), formula, refit or measured.")] = "auto",
+    format: Annotated[str | None, typer.Option(
+        "--format", help="rcbenchmark or csv; default: detected.")] = None,
+    air_density: Annotated[float, typer.Option(
+        "--air-density", help="Air density during the test in kg/m³.")] = 1.225,
+    command_min: Annotated[float, typer.Option(
+        "--command-min", help="ESC command in µs at throttle 0.")] = 1000.0,
+    command_max: Annotated[float, typer.Option(
+        "--command-max", help="ESC command in µs at throttle 1.")] = 2000.0,
+    plot: Annotated[Path | None, typer.Option(
+        "--plot", help="PNG of measured against predicted.")] = Path("bench_validation.png"),
+    no_plot: Annotated[bool, typer.Option("--no-plot", help="Do not write the plot.")] = False,
+    json_path: Annotated[Path | None, typer.Option(
+        "--json", help="Write the errors and the per-point table as JSON.")] = None,
+) -> None:
+    """Compare a measured sweep with the model's prediction at the sweep's voltages: median
+    and p90 error of thrust at command, current at thrust and speed at thrust."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from copterlab.errors import CopterlabError
+
+    console = Console()
+    try:
+        from copterlab.catalog import load_catalog
+        from copterlab.design.bench import validate_sweep_catalog
+        from copterlab.io import check_writable, write_json
+        from copterlab.measured.thrust_stand import read_thrust_stand
+
+        if plot is not None and not no_plot:
+            check_writable(plot)
+        if json_path is not None:
+            check_writable(json_path)
+        sweep = read_thrust_stand(file, format)
+        cat = load_catalog(catalog)
+        result = validate_sweep_catalog(sweep, cat, motor, propeller, esc, voltage,
+                                        propeller_model, air_density_kg_m3=air_density,
+                                        command_min_us=command_min, command_max_us=command_max,
+                                        directory=catalog)
+        volts = result.points.loc[result.used, "supply_voltage_v"]
+        console.print(f"{file}: {len(sweep)} rows, {int(result.used.sum())} compared at "
+                      f"{volts.min():.3g}-{volts.max():.3g} V "
+                      f"({'per-point' if sweep.voltage_v is not None else '--voltage'}); "
+                      f"{result.motor}, {result.propeller} ({result.propeller_model}), "
+                      f"{result.esc}", highlight=False)
+        for note in sweep.notes:
+            console.print(note, highlight=False, markup=False)
+        excluded = result.points[~result.used]
+        if len(excluded):
+            console.print("excluded: " + ", ".join(f"line {r.line} ({r.excluded})"
+                                                   for r in excluded.itertuples()),
+                          highlight=False)
+        t = Table(title="|model/measured − 1| over the compared points [%]",
+                  title_justify="left")
+        for col in ("quantity", "median", "p90", "bias (median signed)"):
+            t.add_column(col, justify="left" if col == "quantity" else "right")
+        for metric, e in result.errors().items():
+            t.add_row(metric.replace("_", " "), f"{100 * e['median']:.1f}",
+                      f"{100 * e['p90']:.1f}", f"{100 * e['bias']:+.1f}")
+        console.print(t)
+        if plot is not None and not no_plot:
+            from copterlab.report.measured_plots import plot_bench_validation
+
+            console.print(f"wrote {plot_bench_validation(result, plot)}")
+        if json_path is not None:
+            write_json(json_path, result.to_dict(), default=float)
             console.print(f"wrote {json_path}")
     except CopterlabError as e:
         typer.echo(str(e), err=True)

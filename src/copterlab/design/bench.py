@@ -5,8 +5,9 @@ For each throttle u the ESC feeds the motor U_e0 = σ(u)·U_b, with σ the ESC's
 (the thesis's σ = u unless the ESC has a calibrated map). The rotor runs where
 U_e0 = K_E·ω + (R_m + R_e)·I_m, I_m = M(ω)/K_T + I_m0 (eqs 3.12-3.13); at u = 1 with the
 linear map this is exactly ``physics.powertrain.full_throttle_speed``. The table gives the
-speed, thrust, supply current I_e = σ·I_m (eq 3.15), electrical power U_b·I_e and
-efficiency thrust [g] / power [W].
+speed, thrust, supply current I_e = (σ + k_sw)·I_m (eq 3.15 plus the ESC's switching loss
+k_sw·U_b·I_m, 0 unless the ESC row has ``switching_loss_coeff``), electrical power U_b·I_e
+and efficiency thrust [g] / power [W].
 
 The propeller may use the thesis formula, the UIUC refit or a measured table
 (``copterlab.measured.measured_propeller``).
@@ -134,7 +135,8 @@ def bench(motor: MotorConstants, propeller, supply_voltage_v: float,
           throttle=DEFAULT_THROTTLES, esc_resistance_ohm: float = 0.0,
           throttle_map: ThrottleMap | None = None,
           air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY, esc: str = "ideal ESC",
-          propeller_model: str | None = None) -> BenchTable:
+          propeller_model: str | None = None,
+          esc_switching_coeff: float = 0.0) -> BenchTable:
     """Predict a thrust-stand table at throttle settings.
 
     Parameters
@@ -151,6 +153,8 @@ def bench(motor: MotorConstants, propeller, supply_voltage_v: float,
         σ(u); None: the thesis's σ = u.
     air_density_kg_m3 : float
         ρ [kg/m³] (default ISA sea level 1.225).
+    esc_switching_coeff : float
+        k_sw [-]: supply current I_e = (σ + k_sw)·I_m (0: the thesis's eq 3.15).
     """
     _check(supply_voltage_v, air_density_kg_m3, esc_resistance_ohm)
     u = np.atleast_1d(np.asarray(throttle, dtype=float))
@@ -159,7 +163,8 @@ def bench(motor: MotorConstants, propeller, supply_voltage_v: float,
     tmap = throttle_map if throttle_map is not None else ThrottleMap.linear()
     sigma = np.asarray(tmap.voltage_fraction_at(u), float)
     points = operating_at_voltage_fraction(sigma, propeller, motor, supply_voltage_v,
-                                           air_density_kg_m3, esc_resistance_ohm)
+                                           air_density_kg_m3, esc_resistance_ohm,
+                                           esc_switching_coeff)
     return BenchTable(motor.name, propeller.name, esc, propeller_model or _model_of(propeller),
                       float(supply_voltage_v), float(air_density_kg_m3), u, points)
 
@@ -167,7 +172,8 @@ def bench(motor: MotorConstants, propeller, supply_voltage_v: float,
 def bench_at_speeds(motor: MotorConstants, propeller, supply_voltage_v: float, speed_rad_s,
                     esc_resistance_ohm: float = 0.0, throttle_map: ThrottleMap | None = None,
                     air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY, esc: str = "ideal ESC",
-                    propeller_model: str | None = None) -> BenchTable:
+                    propeller_model: str | None = None,
+                    esc_switching_coeff: float = 0.0) -> BenchTable:
     """The same table at given rotor speeds (e.g. the speeds of a measured sweep).
 
     The throttle column is the command that gives the needed voltage fraction through the
@@ -179,7 +185,7 @@ def bench_at_speeds(motor: MotorConstants, propeller, supply_voltage_v: float, s
     if w.size == 0 or not np.all(np.isfinite(w)) or w.min() < 0:
         raise CopterlabError("bench: speeds must be finite and >= 0")
     points = operating_at_speed(w, propeller, motor, supply_voltage_v, air_density_kg_m3,
-                                esc_resistance_ohm)
+                                esc_resistance_ohm, esc_switching_coeff)
     tmap = throttle_map if throttle_map is not None else ThrottleMap.linear()
     u = np.asarray(tmap.throttle_for(np.asarray(points.voltage_fraction)), float)
     return BenchTable(motor.name, propeller.name, esc, propeller_model or _model_of(propeller),
@@ -200,6 +206,7 @@ class BenchSetup:
     throttle_map: ThrottleMap | None
     esc: str
     propeller_model: str
+    esc_switching_coeff: float = 0.0
 
 
 def _label(row, kind: str, rid: int) -> str:
@@ -257,7 +264,20 @@ def setup_from_catalog(catalog, motor_id: int, propeller_id: int, esc_id: int | 
     erow = catalog.escs.loc[esc_id]
     tmap = read_throttle_maps(folder, catalog.escs.index).get(int(esc_id))
     return BenchSetup(motor, model, float(erow["resistance_ohm"]), tmap,
-                      _label(erow, "ESC", esc_id), _model_of(model))
+                      _label(erow, "ESC", esc_id), _model_of(model), esc_switching(erow))
+
+
+def esc_switching(row) -> float:
+    """k_sw of a catalog ESC row (``switching_loss_coeff``; absent or empty: the documented
+    default :data:`copterlab.catalog.schema.ESC_SWITCHING_DEFAULT`) [-]."""
+    from copterlab.catalog.schema import ESC_SWITCHING_DEFAULT
+
+    value = row.get("switching_loss_coeff") if hasattr(row, "get") else None
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return ESC_SWITCHING_DEFAULT
+    return ESC_SWITCHING_DEFAULT if not np.isfinite(value) else value
 
 
 def bench_catalog(catalog, motor_id: int, propeller_id: int, supply_voltage_v: float,
@@ -273,6 +293,173 @@ def bench_catalog(catalog, motor_id: int, propeller_id: int, supply_voltage_v: f
     if speeds_rad_s is not None:
         return bench_at_speeds(s.motor, s.propeller, supply_voltage_v, speeds_rad_s,
                                s.esc_resistance_ohm, s.throttle_map, air_density_kg_m3, s.esc,
-                               s.propeller_model)
+                               s.propeller_model, s.esc_switching_coeff)
     return bench(s.motor, s.propeller, supply_voltage_v, throttle, s.esc_resistance_ohm,
-                 s.throttle_map, air_density_kg_m3, s.esc, s.propeller_model)
+                 s.throttle_map, air_density_kg_m3, s.esc, s.propeller_model,
+                 s.esc_switching_coeff)
+
+
+# --- the model against a measured sweep (``copterlab validate bench``) --------------------
+
+VALIDATION_METRICS = ("thrust_at_command", "current_at_thrust", "speed_at_thrust")
+"""Compared per point: thrust at the sweep's ESC command (through the ESC's throttle map),
+supply current and rotor speed at the measured thrust."""
+
+
+@dataclass(frozen=True, eq=False)
+class BenchValidation:
+    """A sweep against the model's prediction at the sweep's own supply voltages.
+
+    Attributes
+    ----------
+    source : str
+        Sweep file.
+    motor, propeller, esc, propeller_model : str
+        Labels.
+    points : DataFrame
+        One row per sweep row: ``line, command_us, supply_voltage_v, thrust_n, speed_rpm,
+        current_a, excluded`` ("" when compared), the model's ``thrust_at_command_n``,
+        ``speed_at_thrust_rpm``, ``current_at_thrust_a`` and the relative errors
+        ``<metric>_error`` = model/measured − 1 (0 on excluded rows).
+    """
+
+    source: str
+    motor: str
+    propeller: str
+    esc: str
+    propeller_model: str
+    points: object
+
+    @property
+    def used(self) -> np.ndarray:
+        """Rows compared."""
+        return self.points["excluded"].to_numpy() == ""
+
+    def errors(self) -> dict[str, dict[str, float]]:
+        """Per metric the median and 90th percentile of |model/measured − 1| and the median
+        signed error (``bias``), over the compared points (fractions)."""
+        run = self.points[self.used]
+        out = {}
+        for m in VALIDATION_METRICS:
+            e = run[f"{m}_error"].to_numpy()
+            out[m] = {"median": float(np.median(np.abs(e))),
+                      "p90": float(np.percentile(np.abs(e), 90)),
+                      "bias": float(np.median(e))}
+        return out
+
+    def to_dict(self) -> dict:
+        """JSON document: labels, ``errors`` and the per-point table."""
+        return {"source": self.source, "motor": self.motor, "propeller": self.propeller,
+                "esc": self.esc, "propeller_model": self.propeller_model,
+                "compared_points": int(self.used.sum()), "errors": self.errors(),
+                "points": self.points.to_dict(orient="records")}
+
+
+def speed_at_thrust(thrust_n, propeller, air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY):
+    """Rotor speed at which the propeller model gives a thrust [rad/s].
+
+    Constant C_T: ω = 2π·sqrt(T/(C_T·ρ·D⁴)) (eq 3.5 inverted). A C_T(ω) table: the root of
+    C_T(ω)·ρ·(ω/2π)²·D⁴ = T by bisection (to rounding) from that start.
+    """
+    from copterlab.physics import propeller as prop
+    from copterlab.physics.propeller import TWO_PI
+
+    t = np.asarray(thrust_n, dtype=float)
+    d = propeller.diameter_m
+    if propeller.is_constant:
+        return TWO_PI * np.sqrt(np.maximum(t, 0.0) / (propeller.thrust_coeff * air_density_kg_m3
+                                                        * d**4))
+    ct_min = float(np.min(propeller.thrust_coeff))
+    lo = np.zeros_like(t)
+    hi = TWO_PI * np.sqrt(np.maximum(t, 0.0) / (ct_min * air_density_kg_m3 * d**4)) * 1.01
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        above = prop.thrust(propeller.thrust_coeff_at(mid), air_density_kg_m3, mid, d) >= t
+        hi = np.where(above, mid, hi)
+        lo = np.where(above, lo, mid)
+        if np.all(hi - lo <= 1e-12 * np.maximum(hi, 1.0)):
+            break
+    return 0.5 * (lo + hi)
+
+
+def validate_sweep(sweep, motor: MotorConstants, propeller, supply_voltage_v=None,
+                   esc_resistance_ohm: float = 0.0, esc_switching_coeff: float = 0.0,
+                   throttle_map: ThrottleMap | None = None,
+                   air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
+                   command_min_us: float = 1000.0, command_max_us: float = 2000.0,
+                   esc: str = "ideal ESC", propeller_model: str | None = None
+                   ) -> BenchValidation:
+    """Compare a measured sweep with the model at the sweep's supply voltages.
+
+    Per point (rotor turning, thrust and current > 0; other rows excluded with their
+    reason): the thrust at the command (u = (c − c_min)/(c_max − c_min), σ = map(u), the
+    operating point at σ·U), and the speed and supply current where the model's thrust
+    equals the measured thrust, at that point's voltage U (the sweep's per-point voltage,
+    else ``supply_voltage_v``).
+
+    Raises
+    ------
+    CopterlabError
+        No voltage, or fewer than one comparable point.
+    """
+    from copterlab.measured.operating import command_to_throttle
+
+    _check(1.0 if supply_voltage_v is None else supply_voltage_v, air_density_kg_m3,
+           esc_resistance_ohm)
+    if sweep.voltage_v is not None:
+        volts = np.asarray(sweep.voltage_v, float)
+    elif supply_voltage_v is None:
+        raise CopterlabError(f"{sweep.source}: the sweep has no voltage column; give the "
+                             f"supply voltage (--voltage)")
+    else:
+        volts = np.full(len(sweep), float(supply_voltage_v))
+    reason = np.full(len(sweep), "", dtype=object)
+    reason[sweep.current_a <= 0] = "current <= 0"
+    reason[sweep.thrust_n <= 0] = "thrust <= 0"
+    reason[~sweep.running] = "motor stopped"
+    use = reason == ""
+    if not use.any():
+        raise CopterlabError(f"{sweep.source}: no point with the rotor turning and thrust and "
+                             f"current > 0")
+    tmap = throttle_map if throttle_map is not None else ThrottleMap.linear()
+    c, t, w, i_e, u_b = (a[use] for a in (sweep.command_us, sweep.thrust_n, sweep.speed_rad_s,
+                                           sweep.current_a, volts))
+    sigma = tmap.voltage_fraction_at(np.clip(command_to_throttle(c, command_min_us,
+                                                                 command_max_us), 0.0, 1.0))
+    at_cmd = operating_at_voltage_fraction(sigma, propeller, motor, u_b, air_density_kg_m3,
+                                           esc_resistance_ohm, esc_switching_coeff)
+    w_t = speed_at_thrust(t, propeller, air_density_kg_m3)
+    at_t = operating_at_speed(w_t, propeller, motor, u_b, air_density_kg_m3,
+                              esc_resistance_ohm, esc_switching_coeff)
+    import pandas as pd
+
+    frame = pd.DataFrame({"line": sweep.lines, "command_us": sweep.command_us,
+                          "supply_voltage_v": volts, "thrust_n": sweep.thrust_n,
+                          "speed_rpm": sweep.speed_rpm, "current_a": sweep.current_a,
+                          "excluded": reason})
+    cols = {"thrust_at_command_n": at_cmd.thrust_n, "speed_at_thrust_rpm": w_t / RPM,
+            "current_at_thrust_a": at_t.current_a,
+            "voltage_fraction_at_thrust": at_t.voltage_fraction,
+            "thrust_at_command_error": np.asarray(at_cmd.thrust_n) / t - 1.0,
+            "current_at_thrust_error": np.asarray(at_t.current_a) / i_e - 1.0,
+            "speed_at_thrust_error": w_t / w - 1.0}
+    for key, values in cols.items():
+        full = np.zeros(len(sweep))
+        full[use] = values
+        frame[key] = full
+    return BenchValidation(sweep.source, motor.name, propeller.name, esc,
+                           propeller_model or _model_of(propeller), frame)
+
+
+def validate_sweep_catalog(sweep, catalog, motor_id: int, propeller_id: int,
+                           esc_id: int | None = None, supply_voltage_v=None,
+                           propeller_model: str = "auto", fallback: str = "formula",
+                           air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
+                           command_min_us: float = 1000.0, command_max_us: float = 2000.0,
+                           directory=None) -> BenchValidation:
+    """:func:`validate_sweep` for catalog components (see :func:`setup_from_catalog`)."""
+    s = setup_from_catalog(catalog, motor_id, propeller_id, esc_id, propeller_model, fallback,
+                           directory)
+    return validate_sweep(sweep, s.motor, s.propeller, supply_voltage_v, s.esc_resistance_ohm,
+                          s.esc_switching_coeff, s.throttle_map, air_density_kg_m3,
+                          command_min_us, command_max_us, s.esc, s.propeller_model)

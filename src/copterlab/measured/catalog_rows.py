@@ -252,7 +252,8 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
                  "max_speed_rpm": nmax, "name": motor_name}
     esc_row = {"max_current_a": emax, "resistance_ohm": esc_resistance_ohm,
                "mass_kg": value(esc_mass_kg, "esc mass_kg"),
-               "cost_usd": value(esc_cost_usd, "esc cost_usd"), "name": esc_name}
+               "cost_usd": value(esc_cost_usd, "esc cost_usd"), "name": esc_name,
+               "switching_loss_coeff": calibration.esc_switching_coeff}
     prop_row = {"diameter_m": d, "pitch_m": h, "blades": calibration.propeller.blades,
                 "mass_kg": value(propeller_mass_kg, "propeller mass_kg"),
                 "cost_usd": value(propeller_cost_usd, "propeller cost_usd"),

@@ -70,7 +70,7 @@ def plot_calibration(calibration, path) -> Path:
     path : path of the PNG
     """
     fig, ax = _figure(2, 2)
-    pts = calibration.points[calibration.points["running"]]
+    pts = calibration.points[calibration.used]
     order = np.argsort(pts["speed_rpm"].to_numpy())
     rpm = pts["speed_rpm"].to_numpy()[order]
 
@@ -115,4 +115,41 @@ def plot_calibration(calibration, path) -> Path:
     a.set_xlabel("ESC command [µs]")
     a.set_ylabel("ESC output / supply voltage σ [-]")
     a.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def plot_bench_validation(validation, path) -> Path:
+    """Three panels of ``copterlab validate bench``: thrust against ESC command, supply
+    current against thrust and speed against thrust, measured and predicted.
+
+    Parameters
+    ----------
+    validation : copterlab.design.bench.BenchValidation
+    path : path of the PNG
+    """
+    fig, ax = _figure(1, 3, size=(14.0, 4.6))
+    p = validation.points[validation.used]
+    errs = validation.errors()
+    panels = (
+        ("command_us", "thrust_n", "thrust_at_command_n", "ESC command [µs]", "thrust [N]",
+         "thrust_at_command"),
+        ("thrust_n", "current_a", "current_at_thrust_a", "thrust [N]", "supply current [A]",
+         "current_at_thrust"),
+        ("thrust_n", "speed_rpm", "speed_at_thrust_rpm", "thrust [N]", "rotor speed [rpm]",
+         "speed_at_thrust"),
+    )
+    for a, (x, measured, model, xlabel, ylabel, metric) in zip(ax, panels, strict=True):
+        order = np.argsort(p[x].to_numpy(), kind="stable")
+        a.scatter(p[x], p[measured], s=14, color="black", label="measured")
+        a.plot(p[x].to_numpy()[order], p[model].to_numpy()[order], color="tab:red", lw=1.2,
+               marker=".", label="model")
+        e = errs[metric]
+        a.set_title(f"{metric.replace('_', ' ')}: median {100 * e['median']:.1f} %, "
+                    f"p90 {100 * e['p90']:.1f} %", fontsize=9)
+        a.set_xlabel(xlabel)
+        a.set_ylabel(ylabel)
+        a.legend(fontsize=8)
+    fig.suptitle(f"{Path(validation.source).name}: {validation.motor}, "
+                 f"{validation.propeller} ({validation.propeller_model}), {validation.esc}",
+                 fontsize=9)
     return _save(fig, path)
