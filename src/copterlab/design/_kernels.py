@@ -81,6 +81,7 @@ motor_voltage = _inline(_motor.motor_voltage)
 esc_input_voltage = _inline(_esc.esc_input_voltage)
 throttle_inverse = _inline(_esc.throttle_inverse)
 esc_input_current = _inline(_esc.esc_input_current)
+esc_input_current_with_switching = _inline(_esc.esc_input_current_with_switching)
 battery_current = _inline(_battery.battery_current)
 endurance = _inline(_battery.endurance)
 total_mass = _inline(_airframe.total_mass)
@@ -171,38 +172,40 @@ def _table_value(speed_rad_s, tab_speed, tab_value, count):
 
 @numba.njit(inline="always")
 def _hover_chain_current(thrust_n, speed_factor, torque_factor, diameter_m, rho, ke, ikt, im0,
-                         rm, re, iub, rotors, other_current_a, count, tab_speed, tab_ct, tab_cm):
+                         rm, re, ksw, iub, rotors, other_current_a, count, tab_speed, tab_ct,
+                         tab_cm):
     """Speed, ESC current and battery current of one rotor producing ``thrust_n`` (step 1);
     the propeller's table row (``count`` > 1) or its constants (``count`` ≤ 1). ``ikt`` is
-    1/K_T, ``iub`` 1/U_b (the design model's forms of eqs 3.12, 3.14)."""
+    1/K_T, ``iub`` 1/U_b (the design model's forms of eqs 3.12, 3.14), ``ksw`` the ESC's
+    switching loss k_sw (I_e = (σ + k_sw)·I_m; 0 in thesis mode)."""
     w, m = _rotor_at_thrust(thrust_n, speed_factor, torque_factor, diameter_m, rho, count,
                             tab_speed, tab_ct, tab_cm)
     im = motor_current_inverse(m, ikt, im0)
     um = motor_voltage(w, im, ke, rm)
     ue0 = esc_input_voltage(um, im, re)
     sig = throttle_inverse(ue0, iub)
-    ie = esc_input_current(sig, im)
+    ie = esc_input_current_with_switching(sig, im, ksw)
     ib = battery_current(ie, rotors, other_current_a)
     return w, m, im, sig, ie, ib
 
 
 @numba.njit(inline="always")
 def _distance_at(k, step, mass, g, rotors, speed_factor, torque_factor, diameter_m, rho, area,
-                 ke, ikt, im0, rm, re, iub, cb, bmcf, other_current_a, cd1, cd2, count,
+                 ke, ikt, im0, rm, re, ksw, iub, cb, bmcf, other_current_a, cd1, cd2, count,
                  tab_speed, tab_ct, tab_cm):
     """Flight distance Z(θ_k) = V(θ_k)·t(θ_k) [m] with the shared physics (step 4)."""
     theta = k * step
     t_rotor = mass * g / (rotors * math.cos(theta))
     w, m, im, sig, ie, ib = _hover_chain_current(t_rotor, speed_factor, torque_factor,
-                                                 diameter_m, rho, ke, ikt, im0, rm, re, iub,
-                                                 rotors, other_current_a, count, tab_speed,
-                                                 tab_ct, tab_cm)
+                                                 diameter_m, rho, ke, ikt, im0, rm, re, ksw,
+                                                 iub, rotors, other_current_a, count,
+                                                 tab_speed, tab_ct, tab_cm)
     v = forward_speed(theta, mass, rho, area, g, cd1, cd2)
     return v * endurance(cb, ib, bmcf)
 
 
 @numba.njit(inline="always")
-def _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub, rotors,
+def _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, ksw, iub, rotors,
                        other_current_a):
     """Battery current at θ_k from the hover state by the exact scaling T ∝ sec θ.
 
@@ -216,28 +219,28 @@ def _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iu
     um = motor_voltage(w, im, ke, rm)
     ue0 = esc_input_voltage(um, im, re)
     sig = throttle_inverse(ue0, iub)
-    ie = esc_input_current(sig, im)
+    ie = esc_input_current_with_switching(sig, im, ksw)
     return battery_current(ie, rotors, other_current_a)
 
 
 @numba.njit(inline="always")
-def _descends(k, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub, rotors,
-              other_current_a):
+def _descends(k, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, ksw, iub,
+              rotors, other_current_a):
     """Z(θ_k) ≥ Z(θ_{k+1}) for one set, as u_k·I_b(k+1) ≥ u_{k+1}·I_b(k) (no division).
 
     Z(θ_k) = V(θ_k)·t(θ_k) ∝ u_k / I_b(θ_k): u_k = forward_speed(θ_k, 1, 1, 1, 1)
     (``speed_shape``; V(θ) = sqrt(m·g/(ρ·S))·u(θ), eq 3.33) and t ∝ 1/I_b (eq 3.18).
     """
-    i0 = _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub, rotors,
-                            other_current_a)
-    i1 = _surrogate_current(k + 1, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub,
+    i0 = _surrogate_current(k, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, ksw, iub,
                             rotors, other_current_a)
+    i1 = _surrogate_current(k + 1, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, ksw,
+                            iub, rotors, other_current_a)
     return speed_shape[k] * i1 >= speed_shape[k + 1] * i0
 
 
 @numba.njit(inline="always")
-def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub,
-                 rotors, other_current_a):
+def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, ksw,
+                 iub, rotors, other_current_a):
     """First maximiser of Z over k = 0..kmax: the first k with Z(k) ≥ Z(k+1).
 
     Constant propeller coefficients only (the scaling ω ∝ sqrt(sec θ) of the surrogate).
@@ -251,8 +254,8 @@ def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, 
     hi = kmax
     while lo < hi:
         mid = (lo + hi) >> 1
-        if _descends(mid, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, iub,
-                     rotors, other_current_a):
+        if _descends(mid, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, rm, re, ksw,
+                     iub, rotors, other_current_a):
             hi = mid
         else:
             lo = mid + 1
@@ -261,8 +264,8 @@ def _argmax_fast(kmax, speed_shape, sec, sqrt_sec, w_h, torque_h, ke, ikt, im0, 
 
 @numba.njit(inline="always")
 def _argmax_scan(kmax, step, mass, g, rotors, speed_factor, torque_factor, diameter_m, rho,
-                 area, ke, ikt, im0, rm, re, iub, cb, bmcf, other_current_a, cd1, cd2, count,
-                 tab_speed, tab_ct, tab_cm):
+                 area, ke, ikt, im0, rm, re, ksw, iub, cb, bmcf, other_current_a, cd1, cd2,
+                 count, tab_speed, tab_ct, tab_cm):
     """Reference: first maximiser of Z over k = 0..kmax by a linear scan (shared physics).
 
     The only search for a tabulated propeller (``count`` > 1): the scaling ω ∝ sqrt(sec θ)
@@ -272,8 +275,8 @@ def _argmax_scan(kmax, step, mass, g, rotors, speed_factor, torque_factor, diame
     best_z = -1.0
     for k in range(kmax + 1):
         z = _distance_at(k, step, mass, g, rotors, speed_factor, torque_factor, diameter_m, rho,
-                         area, ke, ikt, im0, rm, re, iub, cb, bmcf, other_current_a, cd1, cd2,
-                         count, tab_speed, tab_ct, tab_cm)
+                         area, ke, ikt, im0, rm, re, ksw, iub, cb, bmcf, other_current_a, cd1,
+                         cd2, count, tab_speed, tab_ct, tab_cm)
         if z > best_z:
             best_z = z
             best_k = k
@@ -296,7 +299,7 @@ def search_blocks(
     rotors, thesis_mode, battery_in_factor, theta_method, opt,
     p_d, p_ct, p_cm, p_wk, p_mk, tables, p_mass, p_cost, p_af_mass, p_area,
     m_ke, m_kt, m_ikt, m_im0, m_rm, m_mass, m_cost, m_wmax,
-    e_re, e_imax, e_mass, e_cost,
+    e_re, e_ksw, e_imax, e_mass, e_cost,
     b_cb, b_ub, b_iub, b_ibmax, b_mass, b_cost,
     pair_start, pair_motor,
     speed_shape, sec, sqrt_sec, cos_grid,
@@ -390,6 +393,7 @@ def search_blocks(
         ibmax = b_ibmax[i]
         mb = b_mass[i]
         re = e_re[j]
+        ksw = e_ksw[j]
         iemax = e_imax[j]
         me = e_mass[j]
         base_cost = b_cost[i] + n * e_cost[j]
@@ -441,11 +445,13 @@ def search_blocks(
                 im_h = motor_current_inverse(m_h, ikt, im0)
                 um_h = motor_voltage(w_h, im_h, ke, rm)
                 sig_h = throttle_inverse(esc_input_voltage(um_h, im_h, re), iub)
-                ie_h = esc_input_current(sig_h, im_h)
+                ie_h = esc_input_current_with_switching(sig_h, im_h, ksw)
                 ib_h = battery_current(ie_h, n, i_other)
                 w_f = f_w[r]
                 im_f = f_im[r]
-                ib_f = battery_current(im_f, n, i_other)
+                # at σ = 1 the ESC draws (1 + k_sw)·I_m (I_m in thesis mode, k_sw = 0)
+                ib_f = battery_current(esc_input_current_with_switching(1.0, im_f, ksw), n,
+                                       i_other)
                 code = 0
                 if not ib_f <= ibmax:
                     code = 7
@@ -507,7 +513,7 @@ def search_blocks(
                         mid = (lo + hi) >> 1
                         r = survivors[s]
                         desc = _descends(mid, speed_shape, sec, sqrt_sec, v_wh[r], v_mh[r], ke,
-                                         ikt, im0, rm, re, iub, n, i_other)
+                                         ikt, im0, rm, re, ksw, iub, n, i_other)
                         go = lo < hi
                         a_hi[s] = mid if go and desc else hi
                         a_lo[s] = mid + 1 if go and not desc else lo
@@ -524,7 +530,8 @@ def search_blocks(
                 ib_h = v_ibh[r]
                 w_f = f_w[r]
                 m_f = f_m[r]
-                ib_f = battery_current(f_im[r], n, i_other)  # as in the check loop
+                ib_f = battery_current(esc_input_current_with_switching(1.0, f_im[r], ksw), n,
+                                       i_other)  # as in the check loop
                 if tables is None:
                     r_count = 1
                     r_speed = sec
@@ -555,8 +562,8 @@ def search_blocks(
                     scan = theta_method == THETA_SCAN or kmax > kmax_table or r_count > 1
                     if scan:
                         kz = _argmax_scan(kmax, step, mass, g, n, p_wk[r], p_mk[r], d, rho, area,
-                                          ke, ikt, im0, rm, re, iub, cb, bmcf, i_other, cd1,
-                                          cd2, r_count, r_speed, r_ct, r_cm)
+                                          ke, ikt, im0, rm, re, ksw, iub, cb, bmcf, i_other,
+                                          cd1, cd2, r_count, r_speed, r_ct, r_cm)
                     else:
                         kz = a_lo[s]
                     theta_z = kz * step
@@ -569,8 +576,8 @@ def search_blocks(
                         cos_z = cos_grid[kz]
                     t_z = mass * g / (n * cos_z)
                     w_z, m_z, im_z, sig_z, ie_z, ib_z = _hover_chain_current(
-                        t_z, p_wk[r], p_mk[r], d, rho, ke, ikt, im0, rm, re, iub, n, i_other,
-                        r_count, r_speed, r_ct, r_cm)
+                        t_z, p_wk[r], p_mk[r], d, rho, ke, ikt, im0, rm, re, ksw, iub, n,
+                        i_other, r_count, r_speed, r_ct, r_cm)
                     if not w_z <= wmax:
                         counts[8] += 1
                         continue

@@ -49,6 +49,8 @@ PROPELLER_COLUMNS = ("diameter_m", "pitch_m", "blades", "mass_kg", "cost_usd")
 MOTOR_COLUMNS = ("kv_rpm_per_v", "max_current_a", "no_load_current_a", "no_load_voltage_v",
                  "resistance_ohm", "mass_kg", "cost_usd", "max_speed_rpm")
 ESC_COLUMNS = ("max_current_a", "resistance_ohm", "mass_kg", "cost_usd")
+OPTIONAL_COLUMNS = {"esc": ("switching_loss_coeff",)}
+"""Optional catalog columns the chain reads when present (:func:`esc_switching_column`)."""
 BATTERY_COLUMNS = ("capacity_mah", "resistance_ohm", "voltage_v", "max_discharge_c", "mass_kg",
                    "cost_usd")
 
@@ -140,6 +142,9 @@ class PowertrainParameters:
         Row of ``coefficients`` of each set (batch shape); a row with ``count`` 1 is a
         constant coefficient, more points are a table C_T(ω), C_M(ω) interpolated linearly
         in ω and clamped at its ends.
+    esc_switching_coeff : ndarray or float
+        ESC switching loss k_sw [-]: I_e = (σ + k_sw)·I_m (``physics.esc``); the ESC
+        column ``switching_loss_coeff`` in default mode (absent: 0), 0 in thesis mode.
     """
 
     rotors: np.ndarray
@@ -168,6 +173,7 @@ class PowertrainParameters:
     air_density_kg_m3: float
     coefficients: PackedCoefficients | None = None
     coefficient_row: np.ndarray | None = None
+    esc_switching_coeff: np.ndarray | float = 0.0
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -218,10 +224,13 @@ class PowertrainParameters:
         m = _columns(motor, MOTOR_COLUMNS, "motors")
         e = _columns(esc, ESC_COLUMNS, "escs")
         b = _columns(battery, BATTERY_COLUMNS, "batteries")
+        ksw = esc_switching_column(esc, e["resistance_ohm"].shape, options)
         n = np.asarray(rotors, dtype=float)
-        arrays = np.broadcast_arrays(n, *p.values(), *m.values(), *e.values(), *b.values())
+        arrays = np.broadcast_arrays(n, *p.values(), *m.values(), *e.values(), *b.values(),
+                                     ksw)
         n = arrays[0]
-        split = iter(arrays[1:])
+        ksw = np.array(arrays[-1], dtype=float)
+        split = iter(arrays[1:-1])
         p = {k: next(split) for k in p}
         m = {k: next(split) for k in m}
         e = {k: next(split) for k in e}
@@ -282,6 +291,7 @@ class PowertrainParameters:
             air_density_kg_m3=options.air_density_kg_m3,
             coefficients=coefficients,
             coefficient_row=row,
+            esc_switching_coeff=ksw,
         )
 
 
@@ -403,6 +413,21 @@ def _check_coefficient(symbol: str, coeff: np.ndarray, p: dict, propeller: Mappi
         which = "a propeller"
     raise _non_positive_error(which, p["diameter_m"][k], p["pitch_m"][k], p["blades"][k],
                               symbol, coeff[k])
+
+
+def esc_switching_column(esc: Mapping, shape, options: DesignOptions) -> np.ndarray:
+    """k_sw [-] of ESC rows: the optional column ``switching_loss_coeff`` (absent or empty:
+    :data:`copterlab.catalog.schema.ESC_SWITCHING_DEFAULT`); 0 in thesis mode (the thesis's
+    lossless switching, bit for bit)."""
+    from copterlab.catalog.schema import ESC_SWITCHING_DEFAULT
+
+    if options.thesis_mode:
+        return np.zeros(shape)
+    try:
+        column = np.asarray(esc["switching_loss_coeff"], dtype=float)
+    except (KeyError, IndexError, TypeError, ValueError):
+        return np.full(shape, ESC_SWITCHING_DEFAULT)
+    return np.where(np.isnan(column), ESC_SWITCHING_DEFAULT, column)
 
 
 def _columns(table: Mapping, names: tuple[str, ...], table_name: str) -> dict[str, np.ndarray]:
@@ -536,7 +561,8 @@ def operating_point(params: PowertrainParameters, thrust_n, options: DesignOptio
                                    p.motor_resistance_ohm)
     esc_voltage = _esc.esc_input_voltage(voltage, current, p.esc_resistance_ohm)
     sigma = _esc.throttle_inverse(esc_voltage, _esc.inverse_battery_voltage(p.battery_voltage_v))
-    esc_current = _esc.esc_input_current(sigma, current)
+    # I_e = (σ + k_sw)·I_m: eq 3.15 plus the ESC's switching loss (k_sw = 0 in thesis mode)
+    esc_current = _esc.esc_input_current_with_switching(sigma, current, p.esc_switching_coeff)
     battery_current = _battery.battery_current(esc_current, p.rotors, options.other_current_a)
     endurance = _battery.endurance(p.capacity_mah, battery_current, options.min_charge_fraction)
     return OperatingPoint(
@@ -557,9 +583,9 @@ class FullThrottle:
     torque_nm : ndarray
         M(ω_f) [N·m].
     motor_current_a : ndarray
-        I_mf = I_ef [A].
+        I_mf [A] (the ESC draws I_ef = (1 + k_sw)·I_mf; I_mf in thesis mode).
     battery_current_a : ndarray
-        I_bf = n·I_mf + I_other [A].
+        I_bf = n·I_ef + I_other [A].
     efficiency : ndarray
         η = n·M·ω/(U_b·I_bf) [-] (a fraction).
     thrust_n : ndarray
@@ -603,7 +629,9 @@ def full_throttle(params: PowertrainParameters, options: DesignOptions) -> FullT
     thrust_coeff, torque_coeff = coefficients_at(p, speed)
     torque = _propeller.torque(torque_coeff, rho, speed, p.diameter_m)
     current = _motor.motor_current(torque, p.torque_constant_nm_a, p.no_load_current_a)
-    battery_current = _battery.battery_current(current, p.rotors, options.other_current_a)
+    # at σ = 1 the ESC draws I_e = (1 + k_sw)·I_m (I_m exactly in thesis mode, k_sw = 0)
+    esc_current = _esc.esc_input_current_with_switching(1.0, current, p.esc_switching_coeff)
+    battery_current = _battery.battery_current(esc_current, p.rotors, options.other_current_a)
     power_in = p.battery_voltage_v * battery_current
     shaft = p.rotors * torque * speed
     efficiency = np.divide(shaft, power_in, out=np.zeros_like(shaft), where=power_in > 0)
@@ -966,6 +994,10 @@ def component_rows(catalog, kind: str, ids) -> dict[str, np.ndarray]:
         column = table[name].to_numpy(dtype=float)
         positions = table.index.get_indexer(flat)
         out[name] = column[positions].reshape(values.shape)
+    for name in OPTIONAL_COLUMNS.get(kind, ()):  # absent: the default of the consumer
+        if name in table.columns:
+            column = table[name].to_numpy(dtype=float, na_value=np.nan)
+            out[name] = column[table.index.get_indexer(flat)].reshape(values.shape)
     out["id"] = values
     return out
 

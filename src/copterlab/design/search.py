@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from copterlab.design.evaluate import CHECK_NAMES, METRIC_NAMES
+from copterlab.design.evaluate import CHECK_NAMES, METRIC_NAMES, esc_switching_column
 from copterlab.design.options import DesignOptions
 from copterlab.errors import CatalogError, CopterlabError
 from copterlab.units import RPM
@@ -472,6 +472,9 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
         "re": _column(e, "resistance_ohm", "escs"), "imax": _column(e, "max_current_a", "escs"),
         "mass": _column(e, "mass_kg", "escs"), "cost": _column(e, "cost_usd", "escs"),
     }
+    # ESC switching loss k_sw (the model evaluate uses; 0 in thesis mode and when absent)
+    esc["ksw"] = np.ascontiguousarray(
+        esc_switching_column(e, esc["re"].shape, options), float)
     cb = _column(b, "capacity_mah", "batteries")
     bat = {
         "cb": cb, "ub": _column(b, "voltage_v", "batteries"),
@@ -791,7 +794,7 @@ class _KernelRun:
             p.prop["mass"], p.prop["cost"], self.airframe_mass, self.area,
             p.motor["ke"], p.motor["kt"], p.motor["ikt"], p.motor["im0"], p.motor["rm"],
             p.motor["mass"], p.motor["cost"], p.motor["wmax"],
-            p.esc["re"], p.esc["imax"], p.esc["mass"], p.esc["cost"],
+            p.esc["re"], p.esc["ksw"], p.esc["imax"], p.esc["mass"], p.esc["cost"],
             p.battery["cb"], p.battery["ub"], p.battery["iub"], p.battery["ibmax"],
             p.battery["mass"], p.battery["cost"],
             self.pair_start, self.pair_motor, p.speed_shape, p.sec, p.sqrt_sec, p.cos_grid,
