@@ -7,7 +7,8 @@ not re-typed). At each plant step, from the rotor speeds ω_i of the flight stat
    evaluated as ``torque(C_M·ρ·D⁵, 1, ω, 1)`` with the coefficient computed once);
 2. motor current I_m,i = M_i/K_T + I_m0 and voltage U_m,i = K_E·ω_i + R_m·I_m,i (eq 3.12);
 3. ESC: U_e0,i = U_m,i + I_m,i·R_e (eq 3.13), σ_i = U_e0,i/U_t (eq 3.14) with U_t the
-   battery's terminal voltage, I_e,i = σ_i·I_m,i (eq 3.15);
+   battery's terminal voltage, I_e,i = (σ_i + k_sw)·I_m,i (eq 3.15 plus the ESC's
+   switching loss k_sw·U_t·I_m,i, ``physics.esc``; k_sw = 0 in thesis mode);
 4. battery: I_b = Σ I_e,i + I_other (eq 3.16), U_t = U_b − I_b·R_b (eq 3.17). Steps 3-4
    are implicit in U_t; the fixed point U_t ← U_b − R_b·I_b(U_t) contracts at the rate
    R_b·I_b/U_t (≈ 1 % here), so one pass per step from the previous step's U_t suffices
@@ -56,6 +57,7 @@ nb_motor_voltage = _jit(_motor.motor_voltage)
 nb_esc_input_voltage = _jit(_esc.esc_input_voltage)
 nb_throttle = _jit(_esc.throttle)
 nb_esc_input_current = _jit(_esc.esc_input_current)
+nb_esc_input_current_with_switching = _jit(_esc.esc_input_current_with_switching)
 nb_battery_current = _jit(_battery.battery_current)
 nb_terminal_voltage = _jit(_battery.terminal_voltage)
 nb_full_throttle_speed = _jit(_powertrain.full_throttle_speed)
@@ -65,8 +67,8 @@ nb_drag_coefficient = _jit(_drag.drag_coefficient)
 # k speeds [rad/s], k values of C_T, k values of C_M.
 (E_RHO, E_D, E_CT, E_CM, E_KE, E_KT, E_IM0, E_RM, E_RE, E_UB, E_RB, E_CAP_C, E_BMCF,
  E_IOTHER, E_WMAX_MOTOR, E_V_CUTOFF, E_ESC_AT_TERMINAL, E_TORQUE_REV, E_TABLE_COUNT,
- E_TORQUE_REV_UNIT) = range(20)
-N_ENERGY_PARAMS = 20
+ E_TORQUE_REV_UNIT, E_KSW) = range(21)
+N_ENERGY_PARAMS = 21
 """Length of the energy vector without a propeller table."""
 E_TABLE_START = N_ENERGY_PARAMS
 
@@ -115,6 +117,8 @@ class EnergyParameters:
         Measured propeller (speeds [rad/s], C_T(ω), C_M(ω) [-]), speeds strictly
         increasing; then ``thrust_coeff``/``torque_coeff`` are only the nominal (hover)
         values and the loop uses the table. None: constant coefficients.
+    esc_switching_coeff : float
+        ESC switching loss k_sw [-]: I_e = (σ + k_sw)·I_m (0: the thesis's lossless ESC).
     """
 
     air_density_kg_m3: float
@@ -135,6 +139,7 @@ class EnergyParameters:
     voltage_cutoff_v: float = 0.0
     esc_at_terminal_voltage: bool = True
     coefficient_table: tuple | None = None
+    esc_switching_coeff: float = 0.0
 
     @classmethod
     def from_build(cls, build, voltage_cutoff_v: float = 0.0,
@@ -156,7 +161,8 @@ class EnergyParameters:
             motor_max_speed_rad_s=build.motor_max_speed_rad_s,
             voltage_cutoff_v=float(voltage_cutoff_v),
             esc_at_terminal_voltage=bool(esc_at_terminal_voltage),
-            coefficient_table=build.coefficient_table)
+            coefficient_table=build.coefficient_table,
+            esc_switching_coeff=float(getattr(build, "esc_switching_coeff", 0.0)))
 
     @property
     def table_count(self) -> int:
@@ -204,6 +210,7 @@ class EnergyParameters:
         e[E_IM0] = self.no_load_current_a
         e[E_RM] = self.motor_resistance_ohm
         e[E_RE] = self.esc_resistance_ohm
+        e[E_KSW] = self.esc_switching_coeff
         e[E_UB] = self.battery_voltage_v
         e[E_RB] = self.battery_resistance_ohm
         e[E_CAP_C] = self.capacity_c
@@ -276,8 +283,9 @@ def powertrain_state(speeds, n, e, u_guess, chain, iterations):
     for _ in range(iterations):
         u_esc = u if at_terminal else e[E_UB]
         ie_sum = 0.0
-        for i in range(n):  # I_e,i = σ_i·I_m,i, σ_i = U_e0,i/U (eqs 3.14-3.15)
-            ie_sum += nb_esc_input_current(nb_throttle(chain[1, i], u_esc), chain[0, i])
+        for i in range(n):  # I_e,i = (σ_i + k_sw)·I_m,i, σ_i = U_e0,i/U (eqs 3.14-3.15)
+            ie_sum += nb_esc_input_current_with_switching(nb_throttle(chain[1, i], u_esc),
+                                                          chain[0, i], e[E_KSW])
         ib = nb_battery_current(ie_sum, 1.0, e[E_IOTHER])
         u_new = nb_terminal_voltage(e[E_UB], ib, e[E_RB])
         if u_new <= 1e-3 * e[E_UB]:  # voltage collapse: the battery cannot feed this power

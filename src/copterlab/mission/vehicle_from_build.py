@@ -197,6 +197,7 @@ class BuildVehicle:
     hover_endurance_s: float
     design: object
     powertrain: object
+    esc_switching_coeff: float = 0.0
 
     @property
     def mass_kg(self) -> float:
@@ -337,7 +338,7 @@ def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: i
         full_throttle_speed_rad_s=w_full, inertia=inertia,
         hover_current_a=float(design.hover_current_a),
         hover_endurance_s=float(design.hover_endurance_min) * 60.0, design=design,
-        powertrain=p)
+        powertrain=p, esc_switching_coeff=_f(p.esc_switching_coeff))
 
 
 def parse_build(text: str) -> dict:
