@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 
 validate_app = typer.Typer(help="Compare copterlab's models with measured data.",
                            no_args_is_help=True)
@@ -125,7 +126,8 @@ def bench_sweep(
     format: Annotated[str | None, typer.Option(
         "--format", help="rcbenchmark or csv; default: detected.")] = None,
     air_density: Annotated[float, typer.Option(
-        "--air-density", help="Air density during the test in kg/m³.")] = 1.225,
+        "--air-density", help="Air density during the test in kg/m³.")
+    ] = SEA_LEVEL_AIR_DENSITY,
     command_min: Annotated[float, typer.Option(
         "--command-min", help="ESC command in µs at throttle 0.")] = 1000.0,
     command_max: Annotated[float, typer.Option(

@@ -404,8 +404,13 @@ def validate_sweep(sweep, motor: MotorConstants, propeller, supply_voltage_v=Non
     """
     from copterlab.measured.operating import command_to_throttle
 
-    _check(1.0 if supply_voltage_v is None else supply_voltage_v, air_density_kg_m3,
-           esc_resistance_ohm)
+    _check(1.0, air_density_kg_m3, esc_resistance_ohm)
+    if supply_voltage_v is not None and not (np.isfinite(supply_voltage_v)
+                                             and supply_voltage_v > 0):
+        raise CopterlabError(f"bench: supply voltage {supply_voltage_v!r} is out of range")
+    if not (np.isfinite(esc_switching_coeff) and esc_switching_coeff >= 0):
+        raise CopterlabError(f"bench: ESC switching coefficient {esc_switching_coeff!r} is "
+                             f"out of range")
     if sweep.voltage_v is not None:
         volts = np.asarray(sweep.voltage_v, float)
     elif supply_voltage_v is None:

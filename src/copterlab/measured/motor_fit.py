@@ -1,32 +1,36 @@
-"""Calibration of a motor, its propeller and the ESC's throttle map from one thrust-stand
-sweep at a known supply voltage (``copterlab calibrate``, ``docs/measured-data.md``).
+"""Calibration of a motor, its propeller, the ESC's throttle map and the ESC's switching
+loss from one or more thrust-stand sweeps (``copterlab calibrate``,
+``docs/measured-data.md``).
 
 Model: the chain of :mod:`copterlab.measured.operating` (thesis eqs 3.5, 3.12-3.15) with
-the ESC a lossless converter, U_b·I_e = U_e0·I_m, and all series resistance R = R_m + R_e
-lumped. Measured per point: command c, torque M, thrust T, speed ω, supply current I_e
-(and the supply voltage U if the file has it, else the given U_b).
+the ESC's switching loss (``physics.esc``: I_e = (σ + k_sw)·I_m) and all series resistance
+R = R_m + R_e lumped. Measured per point: command c, thrust T, speed ω, supply current I_e,
+the torque M when the stand has a torque cell, and the supply voltage U if the file has it
+(else the given U_b).
 
 What is identifiable, and how it is fitted:
 
-1. Propeller: C_T = T/(ρ·n²·D⁴) and C_M = M/(ρ·n²·D⁵) per point; a constant C_T, C_M by
-   least squares of the relative residuals, and the per-point values as a
-   :class:`~copterlab.measured.measured_propeller.MeasuredPropeller` table (up and down
-   points at the same command averaged, as their speeds agree within 1 %).
-2. Power balance: U·I_e − M·ω = K·I_m0·ω + R·I_m² with I_m = (M + K·I_m0)/K. With
-   α = K·I_m0 (no-load torque) and β = R/K² it reads U·I_e − M·ω = α·ω + β·(M + α)²:
-   α and β are identifiable from the sweep, K, I_m0 and R separately are not (the
-   scaling K → s·K, I_m0 → I_m0/s, R → s²·R, σ → s·σ leaves every measured quantity
-   unchanged). α and β are fitted by least squares on the relative power residuals.
-3. Scale: the ESC passes the full supply at full throttle (σ = 1 at the highest command of
-   the sweep, or at every command ≥ ``full_throttle_command_us``), so there I_m = I_e and
-   K = (M + α)/I_e (mean over those points). Then R = β·K², I_m0 = α/K,
-   K_V under load = 1/K.
-4. Throttle map: σ_i = I_e/I_m at each running point; averaged per command; knots at
+1. Propeller: C_T = T/(ρ·n²·D⁴) per point, a constant C_T by least squares of the relative
+   residuals; with torque C_M = M/(ρ·n²·D⁵) likewise, and the per-point values as a
+   :class:`~copterlab.measured.measured_propeller.MeasuredPropeller` table.
+2. Power balance: U·I_e = M·ω + α·ω + β·(M + α)² + γ·U·(M + α) with α = K·I_m0 (no-load
+   torque), β = R/K², γ = k_sw/K and I_m = (M + α)/K. Without torque M = C_M·ρ·n²·D⁵
+   and C_M is fitted with them (the terms grow as ω³, ω, ω⁴, U·ω²). γ is fitted only when
+   the supply voltage varies (:data:`MIN_VOLTAGE_SPREAD`), else k_sw is 0 or given. K,
+   I_m0 and R separately are not identifiable from this balance (K → s·K, I_m0 → I_m0/s,
+   R → s²·R, σ → s·σ leaves it unchanged).
+3. Scale: K = 1/K_V from ``kv_rpm_per_v``, else the ESC passes the full supply at full
+   throttle (σ = 1 at each sweep's highest command, with a warning note unless its speed
+   saturates there, or at every command ≥ ``full_throttle_command_us``): U = K·ω + R·I_m,
+   K = U/(ω + β·(M + α)) (mean over those points). Then R = β·K², I_m0 = α/K,
+   k_sw = γ·K, K_V under load = 1/K.
+4. Throttle map: σ_i = (K·ω + R·I_m)/U at each used point; averaged per command; knots at
    u = (c − c_min)/(c_max − c_min), σ forced non-decreasing and ≤ 1, with σ = 0 at u = 0
    and at the highest command where the rotor stood still.
 
-Rows with zero speed (motor stopped) are excluded from every fit and listed. On data
-generated from the model itself every constant is recovered to rounding.
+Unusable rows (rotor stopped; thrust, current or torque ≤ 0) are excluded from every fit
+and listed with a note. On data generated from the model itself every constant is
+recovered to rounding.
 """
 
 from __future__ import annotations
