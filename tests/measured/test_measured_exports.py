@@ -312,3 +312,40 @@ def test_kde_spec_sheet_motor_alone_on_the_kde_sweep(shared_data_dir):
     assert e["current_at_thrust"]["median"] < 0.08
     assert e["current_at_thrust"]["median"] == pytest.approx(0.042, abs=0.005)
     assert e["speed_at_thrust"]["median"] < 1e-6
+
+
+def test_calibrate_cli_two_sweeps_voltages_and_warning(tmp_path):
+    a = DATA / "tyto1520_notorque_gf_bom_cr.csv"
+    b = DATA / "rcbenchmark_cp1252_lbf.csv"
+    r = runner.invoke(app, ["calibrate", str(a), str(b), "--voltage", "12,11,10",
+                            "--diameter-in", "10", "--pitch-in", "4.5", "--no-plot"])
+    assert r.exit_code == 2 and "3 values for 2 files" in r.output
+    out = tmp_path / "two.json"
+    r = runner.invoke(app, ["calibrate", str(a), str(b), "--diameter-in", "10", "--pitch-in",
+                            "4.5", "--no-plot", "--json", str(out)])
+    assert r.exit_code == 0, r.output
+    # the 2000 µs points of the truth still gain speed: σ = 1 is assumed, with a warning
+    assert "warning" in r.output and "the data do not show it" in " ".join(r.output.split())
+    doc = json.loads(out.read_text())
+    assert doc["torque_measured"] is False and doc["kv_source"] == "data (full throttle)"
+    assert doc["used_points"] == 19 and "catalog_ids" not in doc
+    r = runner.invoke(app, ["calibrate", str(a), "--kv", "800", "--diameter-in", "10",
+                            "--pitch-in", "4.5", "--no-plot", "--json", str(out)])
+    assert r.exit_code == 0 and "from --kv" in r.output and "warning" not in r.output
+
+
+def test_bench_uses_the_esc_switching_loss(tmp_path):
+    from copterlab.catalog import load_catalog
+    from copterlab.design.bench import bench_catalog
+
+    cat = load_catalog()
+    escs = cat.escs.copy()
+    escs["switching_loss_coeff"] = 0.0
+    escs.loc[1, "switching_loss_coeff"] = 0.05
+    lossy = type(cat)(propellers=cat.propellers, motors=cat.motors, escs=escs,
+                      batteries=cat.batteries, source="k")
+    a = bench_catalog(cat, 37, 20, 11.1, esc_id=1, throttle=[0.5, 1.0])
+    b = bench_catalog(lossy, 37, 20, 11.1, esc_id=1, throttle=[0.5, 1.0])
+    assert np.array_equal(a.speed_rpm, b.speed_rpm)
+    np.testing.assert_allclose(b.points.current_a - a.points.current_a,
+                               0.05 * a.points.motor_current_a, rtol=1e-12)
