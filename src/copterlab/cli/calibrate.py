@@ -120,14 +120,16 @@ def calibrate(
                           f"{'with' if sweep.has_torque else 'no'} torque, "
                           f"{'per-point' if sweep.voltage_v is not None else 'given'} "
                           f"voltage", highlight=False)
-        console.print(f"excluded rows (lines): "
+        console.print(f"excluded rows: lines "
                       f"{', '.join(map(str, cal.excluded_lines)) or 'none'}", highlight=False)
         for note in cal.notes:
             style = "yellow" if note.startswith("warning") else None
             console.print(note, style=style, highlight=False, markup=False)
         volts_used = cal.points.loc[cal.used, "supply_voltage_v"]
-        t = Table(title=f"fit at {volts_used.min():g}-{volts_used.max():g} V (mean "
-                        f"{cal.supply_voltage_v:.3g} V), ρ = {air_density:g} kg/m³, "
+        volts_text = (f"{cal.supply_voltage_v:g} V" if volts_used.min() == volts_used.max()
+                      else f"{volts_used.min():.3g}-{volts_used.max():.3g} V (mean "
+                           f"{cal.supply_voltage_v:.3g} V)")
+        t = Table(title=f"fit at {volts_text}, ρ = {air_density:g} kg/m³, "
                         f"{d / INCH:g}×{h / INCH:g} in", title_justify="left")
         t.add_column("quantity")
         t.add_column("value", justify="right")
