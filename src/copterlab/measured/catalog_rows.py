@@ -215,10 +215,11 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
     out = Path(directory)
     check_writable(out, folder=True)
 
-    run = calibration.points[calibration.points["running"]]
-    # I_m = M/K_T + I_m0 (eq 3.12) with the fitted I_m0 = α/K: I_m = (M + α)/K
-    motor_current = mot.motor_current(run["torque_nm"].to_numpy(), m.torque_constant_nm_a,
-                                      m.no_load_current_a)
+    run = calibration.points[calibration.used]
+    # I_m = M/K_T + I_m0 (eq 3.12) with the fitted I_m0 = α/K: I_m = (M + α)/K, M measured
+    # or (without a torque cell) from the fitted C_M
+    motor_current = mot.motor_current(run["torque_model_nm"].to_numpy(),
+                                      m.torque_constant_nm_a, m.no_load_current_a)
     imax = motor_max_current_a if motor_max_current_a is not None else _ceil(
         float(motor_current.max()), 0.1)
     emax = esc_max_current_a if esc_max_current_a is not None else _ceil(1.2 * imax, 1.0)
@@ -251,7 +252,8 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
                  "max_speed_rpm": nmax, "name": motor_name}
     esc_row = {"max_current_a": emax, "resistance_ohm": esc_resistance_ohm,
                "mass_kg": value(esc_mass_kg, "esc mass_kg"),
-               "cost_usd": value(esc_cost_usd, "esc cost_usd"), "name": esc_name}
+               "cost_usd": value(esc_cost_usd, "esc cost_usd"), "name": esc_name,
+               "switching_loss_coeff": calibration.esc_switching_coeff}
     prop_row = {"diameter_m": d, "pitch_m": h, "blades": calibration.propeller.blades,
                 "mass_kg": value(propeller_mass_kg, "propeller mass_kg"),
                 "cost_usd": value(propeller_cost_usd, "propeller cost_usd"),
