@@ -26,13 +26,13 @@ is predicted by constants fitted without it).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
 from copterlab.measured import MeasuredDataError
 from copterlab.physics import propeller as prop
-from copterlab.physics.constants import PropellerConstants
+from copterlab.physics.constants import FittedPropellerConstants, PropellerConstants
 
 FITTED = ("downwash_correction", "zero_lift_angle_rad", "zero_lift_drag", "oswald_efficiency")
 """Constants the refit adjusts (fields of :class:`PropellerConstants`)."""
@@ -59,6 +59,22 @@ thesis's. C_fd ends on its bound 0: with the thesis's C_M ∝ B²·C_d the data 
 blade drag in the a²-term. Shipped so that ``model="refit"`` works without the data file;
 ``tests/measured/test_measured_propeller_fit.py`` checks that refitting the file gives these
 values."""
+
+
+BLADE_BINS = (2, 3, 4)
+"""Blade counts of the error report; the last bin holds every count from it up."""
+
+_FITTED_TERMS = ("log_coeff", "pitch_ratio_exponent", "pitch_ratio_curvature",
+                 "blade_exponent", "diameter_exponent")
+"""Terms c0..c4 of the fitted model (fields ``thrust_<term>`` and ``torque_<term>`` of
+:class:`FittedPropellerConstants`)."""
+
+UIUC_FITTED_CONSTANTS = FittedPropellerConstants()
+"""The empirical static model fitted by :func:`fit_static_model` to the 235 plausible
+propellers of the UIUC static set (volumes 1-3); the defaults of
+:class:`FittedPropellerConstants`, shipped so that ``model="fitted"`` works without the data
+file. ``tests/measured/test_measured_propeller_fit.py`` checks that refitting the file gives
+these values."""
 
 
 def formula_points(data, constants: PropellerConstants | None = None):
@@ -147,6 +163,36 @@ class PropellerErrors:
                 continue
             row = {"bin": f"{lo:g}-{hi:g}" if np.isfinite(hi) else f">={lo:g}",
                    "propellers": int(len(sel))}
+            for name in ("thrust", "torque"):
+                e = sel[f"{name}_error"].to_numpy()
+                row[f"{name}_median"] = float(np.median(np.abs(e)))
+                row[f"{name}_p90"] = float(np.percentile(np.abs(e), 90))
+                row[f"{name}_bias"] = float(np.median(e))
+            rows.append(row)
+        return pd.DataFrame(rows)
+
+    def by_blades(self, bins=BLADE_BINS):
+        """Error distribution per blade count (over propellers); the last bin holds every
+        count from it up.
+
+        Returns
+        -------
+        DataFrame
+            One row per non-empty bin: ``bin`` ("2", "3", "4+" ...), ``propellers``, and
+            the columns of :meth:`by_pitch_ratio`.
+        """
+        import pandas as pd
+
+        props = self.propellers
+        blades = props["blades"].to_numpy()
+        rows = []
+        for i, lo in enumerate(bins):
+            last = i == len(bins) - 1
+            mask = blades >= lo if last else blades == lo
+            sel = props[mask]
+            if len(sel) == 0:
+                continue
+            row = {"bin": f"{lo}+" if last else f"{lo}", "propellers": int(len(sel))}
             for name in ("thrust", "torque"):
                 e = sel[f"{name}_error"].to_numpy()
                 row[f"{name}_median"] = float(np.median(np.abs(e)))
@@ -296,7 +342,7 @@ def cross_validated_errors(data, folds: int = 5, exclude_doubtful: bool = True,
 
 @dataclass(frozen=True, eq=False)
 class ValidationReport:
-    """``copterlab validate propellers``: the formula against measured data.
+    """``copterlab validate propellers``: the propeller models against measured data.
 
     Attributes
     ----------
@@ -309,9 +355,18 @@ class ValidationReport:
     refit_in_sample : PropellerErrors
         The fitted constants on the same data.
     refit_cross_validated : PropellerErrors
-        Out-of-fold errors (5 folds by propeller).
+        Out-of-fold errors (k folds by propeller).
     shipped : PropellerErrors
         :data:`UIUC_REFIT_CONSTANTS` (the ``refit`` model option) on this data.
+    fitted : StaticFitResult
+        The fitted static model (``model="fitted"``) fitted to this file.
+    fitted_in_sample : PropellerErrors
+        Its constants on the same data.
+    fitted_shipped : PropellerErrors
+        :data:`UIUC_FITTED_CONSTANTS` (the ``fitted`` model option) on this data.
+    leave_one_out : dict of str to PropellerErrors
+        Leave-one-propeller-out errors of every constant model (``formula``, ``refit``,
+        ``fitted``; :func:`leave_one_out_errors`): the cross-validated error of each.
     """
 
     source: str
@@ -320,13 +375,27 @@ class ValidationReport:
     refit_in_sample: PropellerErrors
     refit_cross_validated: PropellerErrors
     shipped: PropellerErrors
+    fitted: StaticFitResult | None = None
+    fitted_in_sample: PropellerErrors | None = None
+    fitted_shipped: PropellerErrors | None = None
+    leave_one_out: dict = field(default_factory=dict)
+
+    def all_errors(self) -> list[PropellerErrors]:
+        """Every error set of the report, in table order."""
+        out = [self.formula, self.refit_in_sample, self.refit_cross_validated]
+        if "refit" in self.leave_one_out:
+            out.append(self.leave_one_out["refit"])
+        out.append(self.shipped)
+        out += [e for e in (self.fitted_in_sample, self.leave_one_out.get("fitted"),
+                            self.fitted_shipped) if e is not None]
+        return out
 
     def summary_table(self):
         """One row per model: propeller and point medians and p90 of |error| (fractions)."""
         import pandas as pd
 
         rows = []
-        for e in (self.formula, self.refit_in_sample, self.refit_cross_validated, self.shipped):
+        for e in self.all_errors():
             s = e.summary()
             rows.append({"model": e.label, "propellers": s["propellers"],
                          **{f"{q}_{k}": s[q][k] for q in ("thrust", "torque")
@@ -335,23 +404,34 @@ class ValidationReport:
 
     def to_dict(self) -> dict:
         """JSON-ready summary (errors as fractions)."""
-        return {
+        out = {
             "source": self.source,
             "fitted_constants": {f.name: getattr(self.refit.constants, f.name)
                                  for f in fields(self.refit.constants)},
             "fit_propellers": self.refit.propellers,
             "fit_points": self.refit.points,
-            "models": [e.summary() for e in (self.formula, self.refit_in_sample,
-                                             self.refit_cross_validated, self.shipped)],
+            "models": [e.summary() for e in self.all_errors()],
             "by_pitch_ratio": {e.label: e.by_pitch_ratio().to_dict(orient="records")
                                for e in (self.formula, self.refit_cross_validated)},
         }
+        if self.fitted is not None:
+            out["static_fit_constants"] = {f.name: getattr(self.fitted.constants, f.name)
+                                           for f in fields(self.fitted.constants)}
+            out["static_fit_propellers"] = self.fitted.propellers
+        out["leave_one_out"] = {
+            model: {"summary": e.summary(), "summary_plausible": e.summary(doubtful=False),
+                    "by_pitch_ratio": e.by_pitch_ratio().to_dict(orient="records"),
+                    "by_blades": e.by_blades().to_dict(orient="records")}
+            for model, e in self.leave_one_out.items()}
+        return out
 
 
 def validate_propellers(data, folds: int = 5) -> ValidationReport:
-    """Compare the formula, the refit (in sample and cross-validated) and the shipped refit
-    constants with measured static coefficients."""
+    """Compare every constant propeller model with measured static coefficients: the
+    formula, the refit (in sample, k-fold and leave-one-out cross-validated, shipped) and
+    the fitted static model (in sample, leave-one-out, shipped)."""
     fit = refit(data)
+    static = fit_static_model(data)
     return ValidationReport(
         data.source,
         formula_errors(data, PropellerConstants(), "formula (thesis Table 2)"),
@@ -359,4 +439,187 @@ def validate_propellers(data, folds: int = 5) -> ValidationReport:
         formula_errors(data, fit.constants, "refit (in sample)"),
         cross_validated_errors(data, folds),
         formula_errors(data, UIUC_REFIT_CONSTANTS, "refit (shipped constants)"),
+        static,
+        fitted_errors(data, static.constants, "fitted (in sample)"),
+        fitted_errors(data, UIUC_FITTED_CONSTANTS, "fitted (shipped constants)"),
+        {model: leave_one_out_errors(data, model) for model in CROSS_VALIDATED_MODELS},
     )
+
+
+# --- the fitted static model (``model="fitted"``) -----------------------------------------
+
+
+def _design_matrix(diameter_m, pitch_m, blades, c: FittedPropellerConstants):
+    """Columns 1, x, x², ln(B/B_ref), ln(D/D_ref) of the fitted model (x = ln H/D clamped)."""
+    d = np.asarray(diameter_m, float)
+    ratio = np.clip(np.asarray(pitch_m, float) / d, c.pitch_ratio_min, c.pitch_ratio_max)
+    size = np.clip(d, c.diameter_min_m, c.diameter_max_m) / c.reference_diameter_m
+    x = np.log(ratio)
+    return np.column_stack([np.ones_like(x), x, x * x,
+                            np.log(np.asarray(blades, float) / c.reference_blades),
+                            np.log(size)])
+
+
+@dataclass(frozen=True)
+class StaticFitResult:
+    """The fitted static model's constants and the quality of its fit.
+
+    Attributes
+    ----------
+    constants : FittedPropellerConstants
+    propellers, points : int
+        Propellers fitted on, and their test points.
+    rms_log_thrust, rms_log_torque : float
+        RMS of the residuals ln(model/measured) over the propellers [-].
+    """
+
+    constants: FittedPropellerConstants
+    propellers: int
+    points: int
+    rms_log_thrust: float
+    rms_log_torque: float
+
+
+def fit_static_model(data, propeller_ids=None, exclude_doubtful: bool = True
+                     ) -> StaticFitResult:
+    """Fit the empirical static model to measured static coefficients
+    (:func:`copterlab.physics.propeller.fitted_thrust_coefficient` and
+    :func:`~copterlab.physics.propeller.fitted_torque_coefficient`).
+
+    Each propeller is one observation, its mean measured C_T and C_M over its test points
+    (the model is speed-independent, and the error metric of :class:`PropellerErrors` is
+    per propeller), every propeller weighted the same. ln C_T and ln C_M are each fitted by
+    ordinary least squares in the five terms 1, x, x², ln(B/2), ln(D/0.254 m) with
+    x = ln(H/D); the clamping range of H/D and D is the range of the propellers fitted.
+
+    Parameters
+    ----------
+    data : UiucData
+    propeller_ids : iterable of int, optional
+        Propellers to fit on (default: all).
+    exclude_doubtful : bool
+        Leave out propellers flagged doubtful (default True).
+
+    Returns
+    -------
+    StaticFitResult
+    """
+    props = data.propellers
+    keep = np.ones(len(props), bool) if propeller_ids is None else props.index.isin(
+        list(propeller_ids))
+    if exclude_doubtful:
+        keep &= ~props["doubtful"].to_numpy()
+    chosen = props.index[keep]
+    if len(chosen) < 2 * len(_FITTED_TERMS):
+        raise MeasuredDataError(f"the static fit needs at least {2 * len(_FITTED_TERMS)} "
+                                f"propellers, got {len(chosen)}")
+    pts = data.points[data.points["propeller"].isin(chosen)]
+    for label, col in (("C_T", "thrust_coeff"), ("C_P", "torque_coeff")):
+        values = pts[col].to_numpy(float)
+        bad = ~(np.isfinite(values) & (values > 0))
+        if bad.any():
+            line = int(pts["line"].to_numpy()[np.argmax(bad)])
+            raise MeasuredDataError(f"{data.source}, line {line}: the static fit needs "
+                                    f"positive measured {label} at every point")
+    mean = pts.groupby("propeller")[["thrust_coeff", "torque_coeff"]].mean()
+    sel = props.loc[chosen].join(mean)
+    d = sel["diameter_m"].to_numpy(float)
+    h = sel["pitch_m"].to_numpy(float)
+    b = sel["blades"].to_numpy(float)
+    ratio = h / d
+    base = replace(FittedPropellerConstants(), pitch_ratio_min=float(ratio.min()),
+                   pitch_ratio_max=float(ratio.max()), diameter_min_m=float(d.min()),
+                   diameter_max_m=float(d.max()))
+    x = _design_matrix(d, h, b, base)
+    values = {}
+    rms = {}
+    for prefix, col in (("thrust", "thrust_coeff"), ("torque", "torque_coeff")):
+        y = np.log(sel[col].to_numpy(float))
+        coef, *_ = np.linalg.lstsq(x, y, rcond=None)
+        values.update({f"{prefix}_{t}": float(v) for t, v in zip(_FITTED_TERMS, coef,
+                                                                  strict=True)})
+        rms[prefix] = float(np.sqrt(np.mean((x @ coef - y) ** 2)))
+    return StaticFitResult(replace(base, **values), int(len(chosen)), int(len(pts)),
+                           rms["thrust"], rms["torque"])
+
+
+def fitted_points(data, constants: FittedPropellerConstants | None = None):
+    """The fitted model's C_T and C_M at every UIUC test point (constant per propeller).
+
+    Returns
+    -------
+    thrust_coeff, torque_coeff : ndarray, shape (points,)
+    """
+    c = constants if constants is not None else UIUC_FITTED_CONSTANTS
+    pts = data.points
+    d = pts["diameter_m"].to_numpy()
+    h = pts["pitch_m"].to_numpy()
+    b = pts["blades"].to_numpy(float)
+    return (np.asarray(prop.fitted_thrust_coefficient(d, h, b, c), float),
+            np.asarray(prop.fitted_torque_coefficient(d, h, b, c), float))
+
+
+def fitted_errors(data, constants: FittedPropellerConstants | None = None,
+                  label: str = "fitted") -> PropellerErrors:
+    """Errors of the fitted model with given constants (default: the shipped fit)."""
+    ct, cm = fitted_points(data, constants)
+    return errors(data, ct, cm, label)
+
+
+CROSS_VALIDATED_MODELS = ("formula", "refit", "fitted")
+"""Constant propeller models that :func:`leave_one_out_errors` validates."""
+
+
+def leave_one_out_errors(data, model: str, exclude_doubtful: bool = True,
+                         label: str | None = None) -> PropellerErrors:
+    """Leave-one-propeller-out errors of a constant propeller model.
+
+    Every propeller is predicted by the model fitted without it (``refit``: the formula's
+    four constants, :func:`refit`, started from the fit on all propellers; ``fitted``:
+    :func:`fit_static_model`). A propeller left out of every fit (doubtful geometry) is
+    predicted by the fit on all the others. ``formula`` fits nothing: its errors are those
+    of thesis Table 2.
+
+    Parameters
+    ----------
+    data : UiucData
+    model : {"formula", "refit", "fitted"}
+    exclude_doubtful : bool
+        Leave doubtful propellers out of every fit (default True).
+    label : str, optional
+        Default ``"<model> (leave-one-out)"``; ``"formula (thesis Table 2)"`` for the formula.
+    """
+    if model not in CROSS_VALIDATED_MODELS:
+        raise MeasuredDataError(f"unknown propeller model {model!r} for cross-validation; "
+                                f"choose one of {', '.join(CROSS_VALIDATED_MODELS)}")
+    if model == "formula":
+        return formula_errors(data, PropellerConstants(), label or "formula (thesis Table 2)")
+    props = data.propellers
+    ids = props.index.to_numpy()
+    fitted_on = ids[~props["doubtful"].to_numpy()] if exclude_doubtful else ids
+    point_ids = data.points["propeller"].to_numpy()
+    ct = np.empty(len(point_ids))
+    cm = np.empty(len(point_ids))
+
+    if model == "refit":
+        full = refit(data, exclude_doubtful=exclude_doubtful).constants
+
+        def predict(train):
+            c = refit(data, propeller_ids=train, exclude_doubtful=exclude_doubtful,
+                      start=full).constants
+            return formula_points(data, c)
+    else:
+        def predict(train):
+            c = fit_static_model(data, propeller_ids=train,
+                                 exclude_doubtful=exclude_doubtful).constants
+            return fitted_points(data, c)
+
+    outside = np.isin(point_ids, np.setdiff1d(ids, fitted_on))
+    if outside.any():
+        all_ct, all_cm = predict(fitted_on)
+        ct[outside], cm[outside] = all_ct[outside], all_cm[outside]
+    for pid in fitted_on:
+        sel = point_ids == pid
+        one_ct, one_cm = predict(fitted_on[fitted_on != pid])
+        ct[sel], cm[sel] = one_ct[sel], one_cm[sel]
+    return errors(data, ct, cm, label or f"{model} (leave-one-out)")

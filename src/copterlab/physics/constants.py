@@ -47,6 +47,57 @@ class PropellerConstants:
 
 
 @dataclass(frozen=True)
+class FittedPropellerConstants:
+    """Constants of the empirical static propeller model (``physics.propeller``,
+    :func:`~copterlab.physics.propeller.fitted_thrust_coefficient`).
+
+    ln C = c0 + c1·x + c2·x² + c3·ln(B/B_ref) + c4·ln(D/D_ref) for C_T (``thrust_*``) and
+    C_M (``torque_*``), with x = ln(H/D); H/D and D are first clamped to the fitted range.
+    The defaults are the fit to the 235 plausible propellers of the UIUC static set
+    (volumes 1-3), :data:`copterlab.measured.propeller_fit.UIUC_FITTED_CONSTANTS`.
+
+    Attributes
+    ----------
+    thrust_log_coeff, torque_log_coeff : float
+        c0, ln C at H/D = 1, B = B_ref, D = D_ref [-].
+    thrust_pitch_ratio_exponent, torque_pitch_ratio_exponent : float
+        c1, slope in ln(H/D) [-].
+    thrust_pitch_ratio_curvature, torque_pitch_ratio_curvature : float
+        c2, curvature in ln(H/D) [-].
+    thrust_blade_exponent, torque_blade_exponent : float
+        c3, exponent of the blade count [-].
+    thrust_diameter_exponent, torque_diameter_exponent : float
+        c4, exponent of the diameter (the size, a Reynolds-number proxy) [-].
+    reference_blades : float
+        B_ref [-].
+    reference_diameter_m : float
+        D_ref [m] (10 in).
+    pitch_ratio_min, pitch_ratio_max : float
+        Range of H/D of the fitted propellers; H/D outside it is clamped [-].
+    diameter_min_m, diameter_max_m : float
+        Range of D of the fitted propellers; D outside it is clamped (in the size term
+        only) [m].
+    """
+
+    thrust_log_coeff: float = -2.1032629
+    thrust_pitch_ratio_exponent: float = 0.093569084
+    thrust_pitch_ratio_curvature: float = -0.42351067
+    thrust_blade_exponent: float = 0.57669372
+    thrust_diameter_exponent: float = -0.12468986
+    torque_log_coeff: float = -4.1984501
+    torque_pitch_ratio_exponent: float = 1.5878582
+    torque_pitch_ratio_curvature: float = 0.37231745
+    torque_blade_exponent: float = 0.78669664
+    torque_diameter_exponent: float = -0.29676131
+    reference_blades: float = 2.0
+    reference_diameter_m: float = 0.254
+    pitch_ratio_min: float = 0.27272727
+    pitch_ratio_max: float = 1.2857143
+    diameter_min_m: float = 0.057
+    diameter_max_m: float = 0.4826
+
+
+@dataclass(frozen=True)
 class AirframeConstants:
     """Geometry and material of the thesis's sized airframe (eqs 3.6-3.11).
 

@@ -7,9 +7,10 @@ the UIUC convention). Speeds enter and leave these functions in rad/s.
 
 import numpy as np
 
-from copterlab.physics.constants import PropellerConstants
+from copterlab.physics.constants import FittedPropellerConstants, PropellerConstants
 
 _THESIS = PropellerConstants()
+_FITTED = FittedPropellerConstants()
 TWO_PI = 2.0 * np.pi
 
 
@@ -72,6 +73,67 @@ def torque_coefficient(diameter_m, pitch_m, blades, constants: PropellerConstant
     c = constants
     drag = blade_drag_coefficient(diameter_m, pitch_m, constants)
     return np.pi**2 * drag * c.span_fraction**2 * c.chord_ratio * blades**2 / (8.0 * c.aspect_ratio)
+
+
+def _fitted_log_coefficient(diameter_m, pitch_m, blades, c: FittedPropellerConstants,
+                            prefix: str):
+    """ln C of the fitted static model (``prefix`` "thrust" or "torque")."""
+    diameter_m = np.asarray(diameter_m, dtype=float)
+    ratio = np.clip(np.asarray(pitch_m, dtype=float) / diameter_m, c.pitch_ratio_min,
+                    c.pitch_ratio_max)
+    size = np.clip(diameter_m, c.diameter_min_m, c.diameter_max_m) / c.reference_diameter_m
+    x = np.log(ratio)
+    return (getattr(c, f"{prefix}_log_coeff")
+            + getattr(c, f"{prefix}_pitch_ratio_exponent") * x
+            + getattr(c, f"{prefix}_pitch_ratio_curvature") * x * x
+            + getattr(c, f"{prefix}_blade_exponent")
+            * np.log(np.asarray(blades, dtype=float) / c.reference_blades)
+            + getattr(c, f"{prefix}_diameter_exponent") * np.log(size))
+
+
+def fitted_thrust_coefficient(diameter_m, pitch_m, blades,
+                              constants: FittedPropellerConstants = _FITTED):
+    """Static thrust coefficient C_T of the empirical model fitted to measured data.
+
+    ln C_T = c0 + c1·x + c2·x² + c3·ln(B/B_ref) + c4·ln(D/D_ref),  x = ln(H/D)
+
+    with H/D and D clamped to the range of the fitted propellers (never extrapolated).
+    Speed-independent, like :func:`thrust_coefficient`; the fit and its cross-validated
+    error are in :mod:`copterlab.measured.propeller_fit` (docs/measured-data.md).
+
+    Parameters
+    ----------
+    diameter_m, pitch_m : float or array
+        Propeller diameter D and pitch H [m].
+    blades : int or array
+        Number of blades B [-].
+    constants : FittedPropellerConstants
+        Fitted constants (default: the UIUC static fit).
+
+    Returns
+    -------
+    float or array
+        C_T [-], with T = C_T·ρ·n²·D⁴, n in rev/s.
+    """
+    return np.exp(_fitted_log_coefficient(diameter_m, pitch_m, blades, constants,
+                                          "thrust"))[()]
+
+
+def fitted_torque_coefficient(diameter_m, pitch_m, blades,
+                              constants: FittedPropellerConstants = _FITTED):
+    """Static torque coefficient C_M of the empirical model fitted to measured data.
+
+    ln C_M = c0 + c1·x + c2·x² + c3·ln(B/B_ref) + c4·ln(D/D_ref),  x = ln(H/D)
+
+    (the ``torque_*`` constants; H/D and D clamped as in :func:`fitted_thrust_coefficient`).
+
+    Returns
+    -------
+    float or array
+        C_M [-], with M = C_M·ρ·n²·D⁵, n in rev/s (C_M = C_P/2π).
+    """
+    return np.exp(_fitted_log_coefficient(diameter_m, pitch_m, blades, constants,
+                                          "torque"))[()]
 
 
 def thrust(thrust_coeff, air_density_kg_m3, speed_rad_s, diameter_m):
