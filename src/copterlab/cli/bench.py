@@ -40,7 +40,7 @@ def bench(
         "--catalog", help="Catalog folder (default: the thesis catalog).")] = None,
     propeller_model: Annotated[str, typer.Option(
         "--propeller-model", help="auto (measured table if the catalog has one, else "
-        "formula), formula, refit or measured.")] = "auto",
+        "fitted), formula, refit, fitted or measured.")] = "auto",
     air_density: Annotated[float, typer.Option(
         "--air-density", help="Air density in kg/m³ (ISA sea level).")
     ] = SEA_LEVEL_AIR_DENSITY,

@@ -11,7 +11,13 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
-from copterlab.cli.evaluate import FALLBACK_HELP, PROPELLER_MODEL_HELP, propeller_model_summary
+from copterlab.cli.evaluate import (
+    FALLBACK_HELP,
+    PROPELLER_MODEL_HELP,
+    default_fallback,
+    default_propeller_model,
+    propeller_model_summary,
+)
 
 _OBJECTIVE_LABELS = {
     "max_hover_endurance": "max hover endurance",
@@ -155,8 +161,8 @@ def design(
     mass_model: Annotated[str, typer.Option(
         "--mass-model", help="program: m_af + 1.25·(m_b + n·(m_p+m_m+m_e)); eq3.19: the "
         "battery outside the 1.25 factor.")] = "program",
-    propeller_model: Annotated[str, typer.Option(
-        "--propeller-model", help=PROPELLER_MODEL_HELP)] = "formula",
+    propeller_model: Annotated[str | None, typer.Option(
+        "--propeller-model", help=PROPELLER_MODEL_HELP, show_default=False)] = None,
     fallback: Annotated[str | None, typer.Option("--fallback", help=FALLBACK_HELP)] = None,
     out: Annotated[Path | None, typer.Option(
         "--out", help="Folder for plots (PNG) and tables (CSV).")] = None,
@@ -206,6 +212,8 @@ def design(
             check_writable(out, folder=True)
         options = DesignOptions(mode=mode, mass_model=mass_model,
                                 **propeller_model_options(propeller_model, fallback))
+        propeller_model = default_propeller_model(propeller_model, options.mode)
+        fallback = default_fallback(propeller_model, fallback, options.mode)
         cat = load_catalog(catalog)
         parquet_path = out / "feasible_sets.parquet" if (parquet and out is not None) else None
         result = search(cat, rotors=rotor_list, options=options, weights=weights,

@@ -12,18 +12,39 @@ BATTERIES_PNG = "endurance_vs_batteries.png"
 
 PROPELLER_MODEL_HELP = (
     "formula: the thesis propeller formula (Table 2); refit: its constants refitted to the "
-    "UIUC static tests; measured: the catalog's measured C_T(ω), C_M(ω) tables "
+    "UIUC static tests; fitted: the empirical static model C_T, C_M(B, H/D, D) fitted to "
+    "the UIUC static tests; measured: the catalog's measured C_T(ω), C_M(ω) tables "
     "(measured_propellers.csv; an error for a propeller without one); auto: measured where "
-    "a table exists, else the --fallback.")
-FALLBACK_HELP = "Model of --propeller-model auto for propellers without a table: formula " \
-    "(default) or refit."
+    "a table exists, else the --fallback. Default: auto in default mode, formula in "
+    "thesis mode.")
+FALLBACK_HELP = "Model of --propeller-model auto for propellers without a table: fitted " \
+    "(default in default mode), formula (default in thesis mode) or refit."
+
+
+def default_propeller_model(model: str | None, mode: str) -> str:
+    """The ``--propeller-model`` in force: the one given, else ``formula`` in thesis mode
+    and ``auto`` otherwise (the :class:`~copterlab.design.options.DesignOptions` default)."""
+    if model is not None:
+        return model
+    return "formula" if mode == "thesis" else "auto"
+
+
+def default_fallback(model: str, fallback: str | None, mode: str) -> str | None:
+    """The ``--fallback`` in force for ``auto``: the one given, else ``formula`` in thesis
+    mode and ``fitted`` otherwise; None for the other models."""
+    if model != "auto":
+        return fallback
+    if fallback is not None:
+        return fallback
+    return "formula" if mode == "thesis" else "fitted"
 
 
 def propeller_model_summary(model: str, fallback: str | None, sources) -> str:
-    """``propeller model auto (fallback formula): measured tables for 3 of 46 propellers``.
+    """``propeller model auto (fallback fitted): measured tables for 3 of 46 propellers``.
 
-    ``sources`` maps each coefficient source (``formula``, ``refit``, ``measured``) to its
-    number of propellers."""
+    ``sources`` maps each coefficient source (``formula``, ``refit``, ``fitted``,
+    ``measured``) to its number of propellers; ``fallback`` is the one in force
+    (:func:`default_fallback`)."""
     total = sum(sources.values())
     text = f"propeller model {model}"
     if model == "auto":
@@ -119,8 +140,8 @@ def evaluate(
     mass_model: Annotated[str, typer.Option(
         "--mass-model", help="program: m_af + 1.25·(m_b + n·(m_p+m_m+m_e)); eq3.19: the "
         "battery outside the 1.25 factor.")] = "program",
-    propeller_model: Annotated[str, typer.Option(
-        "--propeller-model", help=PROPELLER_MODEL_HELP)] = "formula",
+    propeller_model: Annotated[str | None, typer.Option(
+        "--propeller-model", help=PROPELLER_MODEL_HELP, show_default=False)] = None,
     fallback: Annotated[str | None, typer.Option("--fallback", help=FALLBACK_HELP)] = None,
     altitude_m: Annotated[float, typer.Option("--altitude-m", help="Design altitude h \\[m].")
                           ] = 200.0,
@@ -158,6 +179,8 @@ def evaluate(
                                 temperature_c=temperature_c, min_charge_fraction=bmcf,
                                 other_current_a=other_current_a,
                                 **propeller_model_options(propeller_model, fallback))
+        propeller_model = default_propeller_model(propeller_model, options.mode)
+        fallback = default_fallback(propeller_model, fallback, options.mode)
         cat = load_catalog(catalog)
         perf = evaluate_build(cat, battery=battery, esc=esc, motor=motor, propeller=propeller,
                               rotors=rotors, options=options)

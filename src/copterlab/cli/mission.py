@@ -18,6 +18,7 @@ class DesignMode(StrEnum):
 class PropellerModel(StrEnum):
     formula = "formula"
     refit = "refit"
+    fitted = "fitted"
     measured = "measured"
     auto = "auto"
 
@@ -80,8 +81,8 @@ def mission(
     design_mode: Annotated[DesignMode, typer.Option("--design-mode",
                                                     help="Design-model mode.")] =
         DesignMode.default,
-    propeller_model: Annotated[PropellerModel, typer.Option(
-        "--propeller-model", help=PROPELLER_MODEL_HELP)] = PropellerModel.formula,
+    propeller_model: Annotated[PropellerModel | None, typer.Option(
+        "--propeller-model", help=PROPELLER_MODEL_HELP, show_default=False)] = None,
     fallback: Annotated[str | None, typer.Option("--fallback", help=FALLBACK_HELP)] = None,
     plots: Annotated[Path | None, typer.Option(
         "--plots", help="Write the path and time-series PNGs into this folder.")] = None,
@@ -105,10 +106,11 @@ def mission(
             check_writable(json_path)
         from copterlab.design.options import DesignOptions, propeller_model_options
 
-        # the propeller model as copterlab evaluate reads it (formula/refit: constants;
-        # measured/auto: the catalog's measured tables, auto falling back to --fallback)
-        options = DesignOptions(mode=design_mode.value,
-                                **propeller_model_options(propeller_model.value, fallback))
+        # the propeller model as copterlab evaluate reads it (formula/refit/fitted: constants;
+        # measured/auto: the catalog's measured tables, auto falling back to --fallback;
+        # none given: the mode's default, auto+fitted or, in thesis mode, formula)
+        options = DesignOptions(mode=design_mode.value, **propeller_model_options(
+            None if propeller_model is None else propeller_model.value, fallback))
         catalog = load_catalog(catalog_path)
         if build.strip().lower() == "best":
             ids, note = _best_build(catalog, rotors, options)

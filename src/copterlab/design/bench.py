@@ -8,8 +8,8 @@ linear map this is exactly ``physics.powertrain.full_throttle_speed``. The table
 speed, thrust, supply current I_e = σ·I_m (eq 3.15), electrical power U_b·I_e and
 efficiency thrust [g] / power [W].
 
-The propeller may use the thesis formula, the UIUC refit or a measured table
-(``copterlab.measured.measured_propeller``).
+The propeller may use the thesis formula, the UIUC refit, the fitted static model or a
+measured table (``copterlab.measured.measured_propeller``).
 """
 
 from __future__ import annotations
@@ -210,7 +210,7 @@ def _label(row, kind: str, rid: int) -> str:
 
 
 def setup_from_catalog(catalog, motor_id: int, propeller_id: int, esc_id: int | None = None,
-                       propeller_model: str = "auto", fallback: str = "formula",
+                       propeller_model: str = "auto", fallback: str = "fitted",
                        directory=None) -> BenchSetup:
     """Motor, propeller and ESC of a catalog for :func:`bench`.
 
@@ -223,9 +223,12 @@ def setup_from_catalog(catalog, motor_id: int, propeller_id: int, esc_id: int | 
     esc_id : int or None
         ESC id (its resistance, and its throttle map if the folder has one); None: an ideal
         ESC (R_e = 0, σ = u).
-    propeller_model : {"auto", "formula", "refit", "measured"}
+    propeller_model : {"auto", "formula", "refit", "fitted", "measured"}
         ``auto``: the measured table of the propeller if the catalog folder has one
         (``measured_propellers.csv``), else ``fallback``.
+    fallback : {"fitted", "formula", "refit"}
+        Model of ``auto`` for a propeller without a table (default: the fitted static
+        model, as the design commands' default mode).
     directory : path or None
         Catalog folder for the side files (default: ``catalog.source``).
     """
@@ -262,7 +265,7 @@ def setup_from_catalog(catalog, motor_id: int, propeller_id: int, esc_id: int | 
 
 def bench_catalog(catalog, motor_id: int, propeller_id: int, supply_voltage_v: float,
                   esc_id: int | None = None, throttle=DEFAULT_THROTTLES,
-                  propeller_model: str = "auto", fallback: str = "formula",
+                  propeller_model: str = "auto", fallback: str = "fitted",
                   air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
                   speeds_rad_s=None, directory=None) -> BenchTable:
     """:func:`bench` (or :func:`bench_at_speeds` if ``speeds_rad_s`` is given) for catalog

@@ -1183,6 +1183,7 @@ class BuildPerformance:
                 "pitch_step_rad": o.pitch_step_rad,
                 "esc_current_margin": o.esc_current_margin,
                 "propeller_coefficients": o.propeller_coefficients,
+                "propeller_fallback": o.propeller_fallback,
             },
         }
 

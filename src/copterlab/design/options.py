@@ -95,8 +95,12 @@ def _check_constants(name: str, constants) -> None:
                 f"design option {name}.{f.name} must be {rule}, got {value!r}")
 
 
-PROPELLER_COEFFICIENT_SOURCES = ("formula", "measured", "auto")
+PROPELLER_COEFFICIENT_SOURCES = ("formula", "fitted", "measured", "auto")
 """Sources of the propeller coefficients (``DesignOptions.propeller_coefficients``)."""
+
+PROPELLER_FALLBACKS = ("formula", "fitted")
+"""Constant models of ``propeller_coefficients == "auto"`` for a propeller without a
+measured table (``DesignOptions.propeller_fallback``)."""
 
 
 @dataclass(frozen=True)
@@ -132,12 +136,22 @@ class DesignOptions:
         Blade-element constants of eqs 3.3-3.5 (Table 2). Each constant of the three
         constant sets must obey its sign rule (:data:`_RULES`, docs/design-model.md).
         :func:`propeller_constants_for` gives the thesis's and the UIUC refit's.
-    propeller_coefficients : str
+    propeller_coefficients : str or None
         Where C_T and C_M come from (:data:`PROPELLER_COEFFICIENT_SOURCES`): ``"formula"``
-        (default) eqs 3.3-3.4 with ``propeller_constants`` for every propeller;
-        ``"measured"`` the catalog's measured C_T(ω), C_M(ω) table of every propeller (an
-        error for a propeller without one); ``"auto"`` the measured table where the
-        catalog has one, else the formula.
+        eqs 3.3-3.4 with ``propeller_constants`` for every propeller; ``"fitted"`` the
+        empirical static model fitted to the UIUC tests
+        (``physics.propeller.fitted_thrust_coefficient``); ``"measured"`` the catalog's
+        measured C_T(ω), C_M(ω) table of every propeller (an error for a propeller without
+        one); ``"auto"`` the measured table where the catalog has one, else
+        ``propeller_fallback``. None (default): the mode's default, ``"formula"`` in thesis
+        mode and ``"auto"`` in default mode (stored resolved).
+    propeller_fallback : str or None
+        Model of ``"auto"`` for a propeller without a table (:data:`PROPELLER_FALLBACKS`):
+        ``"formula"`` (with ``propeller_constants``) or ``"fitted"``. None (default): the
+        mode's default, ``"formula"`` in thesis mode and ``"fitted"`` in default mode
+        (stored resolved). So ``DesignOptions()`` uses measured tables where the catalog
+        has them and the fitted model elsewhere, and ``DesignOptions.thesis()`` is the
+        thesis formula everywhere.
     airframe_constants : AirframeConstants
         Airframe geometry and the 1.25 mass factor (eqs 3.6-3.9, 3.19).
     drag_constants : BodyDragConstants
@@ -154,7 +168,8 @@ class DesignOptions:
     pitch_step_rad: float = 0.01
     esc_current_margin: float = 1.2
     propeller_constants: PropellerConstants = field(default_factory=PropellerConstants)
-    propeller_coefficients: str = "formula"
+    propeller_coefficients: str | None = None
+    propeller_fallback: str | None = None
     airframe_constants: AirframeConstants = field(default_factory=AirframeConstants)
     drag_constants: BodyDragConstants = field(default_factory=BodyDragConstants)
 
@@ -195,10 +210,21 @@ class DesignOptions:
         _positive_finite("esc_current_margin", self.esc_current_margin)
         if not isinstance(self.propeller_constants, PropellerConstants):
             raise CopterlabError("design option propeller_constants must be PropellerConstants")
+        # mode-dependent defaults, stored resolved (frozen: set through object.__setattr__)
+        if self.propeller_coefficients is None:
+            object.__setattr__(self, "propeller_coefficients",
+                               "formula" if self.mode == "thesis" else "auto")
+        if self.propeller_fallback is None:
+            object.__setattr__(self, "propeller_fallback",
+                               "formula" if self.mode == "thesis" else "fitted")
         if self.propeller_coefficients not in PROPELLER_COEFFICIENT_SOURCES:
             raise CopterlabError(
                 f"design option propeller_coefficients must be one of "
                 f"{', '.join(PROPELLER_COEFFICIENT_SOURCES)}, got {self.propeller_coefficients!r}")
+        if self.propeller_fallback not in PROPELLER_FALLBACKS:
+            raise CopterlabError(
+                f"design option propeller_fallback must be one of "
+                f"{', '.join(PROPELLER_FALLBACKS)}, got {self.propeller_fallback!r}")
         if not isinstance(self.airframe_constants, AirframeConstants):
             raise CopterlabError("design option airframe_constants must be AirframeConstants")
         if not isinstance(self.drag_constants, BodyDragConstants):
@@ -239,24 +265,25 @@ class DesignOptions:
         return cls(mode="thesis", **overrides)
 
 
-CONSTANT_PROPELLER_MODELS = ("formula", "refit")
+CONSTANT_PROPELLER_MODELS = ("formula", "refit", "fitted")
 """Propeller models with speed-independent coefficients, selectable by name: the thesis
-formula with Table 2's constants, or the same formula with the constants refitted to the
-UIUC static tests (docs/measured-data.md)."""
+formula with Table 2's constants, the same formula with the constants refitted to the UIUC
+static tests, or the empirical static model fitted to them (docs/measured-data.md)."""
 
-PROPELLER_MODELS = ("formula", "refit", "measured", "auto")
-"""Every propeller model of ``--propeller-model``: the two constant ones, ``measured`` (the
+PROPELLER_MODELS = ("formula", "refit", "fitted", "measured", "auto")
+"""Every propeller model of ``--propeller-model``: the three constant ones, ``measured`` (the
 catalog's measured C_T(ω), C_M(ω) table of every propeller; an error for one without) and
 ``auto`` (the measured table where the catalog has one, else the fallback model)."""
 
 
 def propeller_constants_for(model: str) -> PropellerConstants:
-    """The propeller constants of a named constant model (:data:`CONSTANT_PROPELLER_MODELS`).
+    """The formula constants of a named constant model (:data:`CONSTANT_PROPELLER_MODELS`).
 
     ``"formula"``: Table 2 (the thesis); ``"refit"``:
-    :data:`copterlab.measured.propeller_fit.UIUC_REFIT_CONSTANTS`.
+    :data:`copterlab.measured.propeller_fit.UIUC_REFIT_CONSTANTS`; ``"fitted"`` does not use
+    the formula: Table 2 (unused).
     """
-    if model == "formula":
+    if model in ("formula", "fitted"):
         return PropellerConstants()
     if model == "refit":
         from copterlab.measured.propeller_fit import UIUC_REFIT_CONSTANTS
@@ -266,37 +293,49 @@ def propeller_constants_for(model: str) -> PropellerConstants:
         f"propeller model must be one of {', '.join(CONSTANT_PROPELLER_MODELS)}, got {model!r}")
 
 
-def propeller_model_options(model: str, fallback: str | None = None) -> dict:
+def propeller_model_options(model: str | None, fallback: str | None = None) -> dict:
     """The :class:`DesignOptions` fields of a named propeller model (the CLI's
     ``--propeller-model`` and ``--fallback``).
 
     Parameters
     ----------
-    model : {"formula", "refit", "measured", "auto"}
-        ``formula``/``refit``: constants for every propeller; ``measured``: every
-        propeller's measured table; ``auto``: the measured table where there is one, else
-        the fallback.
-    fallback : {"formula", "refit"} or None
-        Constants of ``auto`` for propellers without a table (None: ``formula``, so that a
+    model : {"formula", "refit", "fitted", "measured", "auto"} or None
+        ``formula``/``refit``: the formula's constants for every propeller; ``fitted``: the
+        fitted static model for every propeller; ``measured``: every propeller's measured
+        table; ``auto``: the measured table where there is one, else the fallback. None:
+        the mode's default (no fields; :class:`DesignOptions` resolves them: ``auto`` with
+        fallback ``fitted`` in default mode, ``formula`` in thesis mode).
+    fallback : {"formula", "refit", "fitted"} or None
+        Model of ``auto`` for propellers without a table (None: the mode's default,
+        ``fitted`` in default mode, ``formula`` in thesis mode, so that thesis mode on a
         catalog without measured data gives exactly the thesis's numbers). Only ``auto``
         takes one.
 
     Returns
     -------
     dict
-        ``propeller_coefficients`` and ``propeller_constants``.
+        Some of ``propeller_coefficients``, ``propeller_fallback`` and
+        ``propeller_constants``.
     """
-    if model not in PROPELLER_MODELS:
+    if model is not None and model not in PROPELLER_MODELS:
         raise CopterlabError(
             f"propeller model must be one of {', '.join(PROPELLER_MODELS)}, got {model!r}")
-    if fallback is not None and model != "auto":
+    if fallback is not None and model not in ("auto", None):
         raise CopterlabError(f"a fallback propeller model applies to the propeller model "
                              f"auto only, not {model!r}")
     if fallback is not None and fallback not in CONSTANT_PROPELLER_MODELS:
         raise CopterlabError(f"fallback propeller model must be one of "
                              f"{', '.join(CONSTANT_PROPELLER_MODELS)}, got {fallback!r}")
+    if model is None and fallback is None:
+        return {}
+    if model == "fitted":
+        return {"propeller_coefficients": "fitted",
+                "propeller_constants": propeller_constants_for("formula")}
     if model in CONSTANT_PROPELLER_MODELS:
         return {"propeller_coefficients": "formula",
                 "propeller_constants": propeller_constants_for(model)}
-    return {"propeller_coefficients": model,
-            "propeller_constants": propeller_constants_for(fallback or "formula")}
+    out = {"propeller_coefficients": model or "auto"}
+    if fallback is not None:
+        out["propeller_fallback"] = "fitted" if fallback == "fitted" else "formula"
+        out["propeller_constants"] = propeller_constants_for(fallback)
+    return out

@@ -355,6 +355,7 @@ class SearchResult:
         return {
             "mode": self.mode,
             "propeller_coefficients": self.options.propeller_coefficients,
+            "propeller_fallback": self.options.propeller_fallback,
             "coefficient_sources": dict(self.coefficient_sources),
             "complete": self.complete,
             "weights": list(self.weights),

@@ -9,8 +9,10 @@ Three propeller models share one small interface (``diameter_m``, ``thrust_coeff
 
 - :class:`ConstantPropeller`: speed-independent coefficients, from the thesis formula with
   Table 2 constants (``model="formula"``), with the UIUC refit constants
-  (``model="refit"``, :data:`copterlab.measured.propeller_fit.UIUC_REFIT_CONSTANTS`), or
-  given directly (a thrust-stand calibration).
+  (``model="refit"``, :data:`copterlab.measured.propeller_fit.UIUC_REFIT_CONSTANTS`), from
+  the empirical static model fitted to the UIUC data (``model="fitted"``,
+  :data:`copterlab.measured.propeller_fit.UIUC_FITTED_CONSTANTS`), or given directly (a
+  thrust-stand calibration).
 - :class:`MeasuredPropeller`: C_T(ω), C_M(ω) tabulated against speed, linearly
   interpolated, clamped to the end values outside the measured range (``model="measured"``).
 
@@ -38,15 +40,22 @@ import numpy as np
 from copterlab.measured import MeasuredDataError
 from copterlab.physics import propeller as prop
 from copterlab.physics.coefficient_table import speed_for_thrust_table, table_coefficient
-from copterlab.physics.constants import PropellerConstants
+from copterlab.physics.constants import FittedPropellerConstants, PropellerConstants
 from copterlab.units import INCH, RPM
 
-PropellerModelName = Literal["formula", "refit", "measured", "auto"]
+PropellerModelName = Literal["formula", "refit", "fitted", "measured", "auto"]
 """``formula``: thesis eqs 3.3-3.5 with Table 2 constants; ``refit``: the same formula with
-the constants refitted to the UIUC data; ``measured``: the propeller's measured table
-(error if it has none); ``auto``: measured where a table exists, else the fallback model."""
+the constants refitted to the UIUC data; ``fitted``: the empirical static model fitted to the
+UIUC data (``physics.propeller.fitted_thrust_coefficient``); ``measured``: the propeller's
+measured table (error if it has none); ``auto``: measured where a table exists, else the
+fallback model."""
 
-MODELS: tuple[str, ...] = ("formula", "refit", "measured", "auto")
+MODELS: tuple[str, ...] = ("formula", "refit", "fitted", "measured", "auto")
+
+FALLBACK_MODELS: tuple[str, ...] = ("formula", "refit", "fitted")
+"""Constant models that ``auto`` may fall back to."""
+
+FallbackName = Literal["formula", "refit", "fitted"]
 
 MEASURED_FILE = "measured_propellers.csv"
 """Name of the measured-coefficient table inside a catalog folder."""
@@ -229,6 +238,18 @@ def formula_propeller(diameter_m: float, pitch_m: float, blades: int,
                              source)
 
 
+def fitted_propeller(diameter_m: float, pitch_m: float, blades: int,
+                     constants: FittedPropellerConstants | None = None, name: str = ""
+                     ) -> ConstantPropeller:
+    """The fitted static model (``physics.propeller.fitted_thrust_coefficient``) as a
+    :class:`ConstantPropeller` (source ``"fitted"``)."""
+    c = constants if constants is not None else FittedPropellerConstants()
+    return ConstantPropeller(name, float(diameter_m), float(pitch_m), int(blades),
+                             float(prop.fitted_thrust_coefficient(diameter_m, pitch_m, blades, c)),
+                             float(prop.fitted_torque_coefficient(diameter_m, pitch_m, blades, c)),
+                             "fitted")
+
+
 def _refit_constants() -> PropellerConstants:
     from copterlab.measured.propeller_fit import UIUC_REFIT_CONSTANTS
 
@@ -238,7 +259,7 @@ def _refit_constants() -> PropellerConstants:
 def propeller_model(diameter_m: float, pitch_m: float, blades: int,
                     model: PropellerModelName = "formula",
                     measured: MeasuredPropeller | None = None,
-                    fallback: Literal["formula", "refit"] = "formula",
+                    fallback: FallbackName = "formula",
                     constants: PropellerConstants | None = None, name: str = ""):
     """The propeller model of one propeller.
 
@@ -248,11 +269,11 @@ def propeller_model(diameter_m: float, pitch_m: float, blades: int,
         D and H [m].
     blades : int
         B [-].
-    model : {"formula", "refit", "measured", "auto"}
+    model : {"formula", "refit", "fitted", "measured", "auto"}
         See :data:`PropellerModelName`.
     measured : MeasuredPropeller or None
         The propeller's measured table, if it has one.
-    fallback : {"formula", "refit"}
+    fallback : {"formula", "refit", "fitted"}
         Model used by ``"auto"`` when there is no measured table.
     constants : PropellerConstants or None
         Constants of ``"formula"`` (default: thesis Table 2). Ignored by the others.
@@ -264,7 +285,7 @@ def propeller_model(diameter_m: float, pitch_m: float, blades: int,
     if model not in MODELS:
         raise MeasuredDataError(f"unknown propeller model {model!r}; choose one of "
                                 f"{', '.join(MODELS)}")
-    if fallback not in ("formula", "refit"):
+    if fallback not in FALLBACK_MODELS:
         raise MeasuredDataError(f"unknown fallback propeller model {fallback!r}")
     if model == "auto":
         model = "measured" if measured is not None else fallback
@@ -277,6 +298,8 @@ def propeller_model(diameter_m: float, pitch_m: float, blades: int,
         return measured
     if model == "refit":
         return formula_propeller(diameter_m, pitch_m, blades, _refit_constants(), name, "refit")
+    if model == "fitted":
+        return fitted_propeller(diameter_m, pitch_m, blades, None, name)
     return formula_propeller(diameter_m, pitch_m, blades, constants, name, "formula")
 
 
@@ -291,7 +314,7 @@ class CatalogCoefficients:
     thrust_coeff, torque_coeff : ndarray, shape (n,) or broadcast with ``speed_rad_s``
         C_T and C_M [-].
     source : ndarray of str, shape (n,)
-        ``"formula"``, ``"refit"`` or ``"measured"`` per propeller.
+        ``"formula"``, ``"refit"``, ``"fitted"`` or ``"measured"`` per propeller.
     """
 
     ids: np.ndarray
@@ -302,7 +325,7 @@ class CatalogCoefficients:
 
 def catalog_coefficients(propellers, model: PropellerModelName = "auto",
                          measured: Mapping[int, MeasuredPropeller] | None = None,
-                         speed_rad_s=None, fallback: Literal["formula", "refit"] = "formula",
+                         speed_rad_s=None, fallback: FallbackName = "formula",
                          constants: PropellerConstants | None = None) -> CatalogCoefficients:
     """C_T and C_M of every propeller of a catalog table.
 
@@ -310,7 +333,7 @@ def catalog_coefficients(propellers, model: PropellerModelName = "auto",
     ----------
     propellers : DataFrame
         Catalog propeller table indexed by id with ``diameter_m, pitch_m, blades``.
-    model : {"formula", "refit", "measured", "auto"}
+    model : {"formula", "refit", "fitted", "measured", "auto"}
         Model for every propeller (``"measured"`` fails for a propeller without a table).
     measured : mapping of catalog id to MeasuredPropeller, optional
         Measured tables (e.g. from :func:`read_catalog_measured`).
@@ -474,7 +497,7 @@ class PackedCoefficients:
     Row j holds propeller ``ids[j]``: ``count[j]`` table points in
     ``speed_rad_s[j, :count[j]]`` (strictly increasing), ``thrust_coeff[j, :count[j]]`` and
     ``torque_coeff[j, :count[j]]``; the rest of the row repeats the last point. A constant
-    propeller (formula, refit) has one point (its speed 0). Evaluate with
+    propeller (formula, refit, fitted) has one point (its speed 0). Evaluate with
     :func:`packed_coefficient`, which is plain numpy-free arithmetic and compiles under
     ``numba.njit``.
 
@@ -496,7 +519,7 @@ class PackedCoefficients:
 
 def pack_coefficients(propellers, model: PropellerModelName = "auto",
                       measured: Mapping[int, MeasuredPropeller] | None = None,
-                      fallback: Literal["formula", "refit"] = "formula",
+                      fallback: FallbackName = "formula",
                       constants: PropellerConstants | None = None) -> PackedCoefficients:
     """:class:`PackedCoefficients` of a catalog propeller table (arguments as in
     :func:`catalog_coefficients`). Under ``"measured"`` every propeller without a table is
@@ -543,11 +566,13 @@ def design_coefficients(catalog, options, propeller_ids=None) -> PackedCoefficie
 
     The one place that turns ``DesignOptions.propeller_coefficients`` into coefficients
     (evaluation, the search, the mission vehicle): ``"formula"`` gives every propeller the
-    constants of eqs 3.3-3.4 with ``options.propeller_constants``; ``"measured"`` the
-    catalog's measured table (error for a propeller without one); ``"auto"`` the measured
-    table where the catalog has one, else the formula. The formula's rows have source
-    ``"refit"`` when ``options.propeller_constants`` are the UIUC refit constants
-    (:data:`copterlab.measured.propeller_fit.UIUC_REFIT_CONSTANTS`), else ``"formula"``.
+    constants of eqs 3.3-3.4 with ``options.propeller_constants``; ``"fitted"`` those of the
+    fitted static model (:func:`fitted_propeller`); ``"measured"`` the catalog's measured
+    table (error for a propeller without one); ``"auto"`` the measured table where the
+    catalog has one, else ``options.propeller_fallback`` (the formula or the fitted model).
+    The formula's rows have source ``"refit"`` when ``options.propeller_constants`` are the
+    UIUC refit constants (:data:`copterlab.measured.propeller_fit.UIUC_REFIT_CONSTANTS`),
+    else ``"formula"``.
 
     Parameters
     ----------
@@ -562,7 +587,8 @@ def design_coefficients(catalog, options, propeller_ids=None) -> PackedCoefficie
         table = table.loc[list(propeller_ids)]
     # the formula with the UIUC refit constants is labelled "refit" (same numbers)
     formula = "refit" if options.propeller_constants == _refit_constants() else "formula"
-    model = {"formula": formula, "measured": "measured",
+    model = {"formula": formula, "fitted": "fitted", "measured": "measured",
              "auto": "auto"}[options.propeller_coefficients]
-    return pack_coefficients(table, model, catalog.measured_propellers, formula,
+    fallback = "fitted" if options.propeller_fallback == "fitted" else formula
+    return pack_coefficients(table, model, catalog.measured_propellers, fallback,
                              options.propeller_constants)
