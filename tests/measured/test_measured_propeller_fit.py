@@ -127,7 +127,9 @@ def test_refit_on_formula_generated_data_recovers_constants(uiuc):
 def test_error_table_columns(report):
     table = report.summary_table()
     assert list(table["model"]) == ["formula (thesis Table 2)", "refit (in sample)",
-                                    "refit (cross-validated)", "refit (shipped constants)"]
+                                    "refit (cross-validated)", "refit (leave-one-out)",
+                                    "refit (shipped constants)", "fitted (in sample)",
+                                    "fitted (leave-one-out)", "fitted (shipped constants)"]
     doc = report.to_dict()
     assert doc["fit_propellers"] == 235
     assert np.isfinite(table.drop(columns="model").to_numpy(float)).all()

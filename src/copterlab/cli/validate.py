@@ -1,5 +1,5 @@
-"""``copterlab validate propellers``: the thesis propeller formula against the UIUC static
-tests, and its refit."""
+"""``copterlab validate propellers``: the propeller models (thesis formula, its refit, the
+fitted static model) against the UIUC static tests, cross-validated."""
 
 from pathlib import Path
 from typing import Annotated
@@ -30,8 +30,10 @@ def propellers(
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Write the report as JSON to this file.")] = None,
 ) -> None:
-    """Error of the formula's C_T and C_M (= C_P/2π) against every UIUC propeller, before
-    and after refitting its constants: median, 90th percentile, by pitch/diameter ratio."""
+    """Error of every propeller model's C_T and C_M (= C_P/2π) against every UIUC
+    propeller: the thesis formula, its refit and the fitted static model, in sample and
+    leave-one-propeller-out; median, 90th percentile, by pitch/diameter ratio and blade
+    count."""
     from rich.console import Console
     from rich.table import Table
     from rich.text import Text
@@ -54,7 +56,7 @@ def propellers(
         from copterlab.measured.uiuc import read_uiuc
 
         data = read_uiuc(uiuc)
-        with console.status("fitting and cross-validating the propeller constants"):
+        with console.status("fitting and cross-validating the propeller models"):
             report = validate_propellers(data, folds=folds)
         props = data.propellers
         console.print(f"{uiuc}: {len(props)} propellers, {len(data.points)} points; "
@@ -76,24 +78,43 @@ def propellers(
                 f"{100 * r.torque_p90:.1f} ({100 * r.torque_point_p90:.1f})",
                 f"{100 * r.torque_bias:+.1f}")
         console.print(summary)
-        for errs in (report.formula, report.refit_cross_validated):
-            t = Table(title=f"{errs.label}, by pitch/diameter H/D, errors in %",
-                      title_justify="left")
-            for name in ("H/D", "props", "C_T\nmedian", "C_T\np90", "C_T\nbias",
-                         "C_M\nmedian", "C_M\np90", "C_M\nbias"):
-                t.add_column(Text(name), justify="right")
-            for _, r in errs.by_pitch_ratio().iterrows():
-                t.add_row(r.bin, str(r.propellers), f"{100 * r.thrust_median:.1f}",
-                          f"{100 * r.thrust_p90:.1f}", f"{100 * r.thrust_bias:+.1f}",
-                          f"{100 * r.torque_median:.1f}", f"{100 * r.torque_p90:.1f}",
-                          f"{100 * r.torque_bias:+.1f}")
-            console.print(t)
+        loo = report.leave_one_out
+        t = Table(title="leave-one-propeller-out error in % (every propeller predicted by "
+                        "the model fitted without it); the default mode uses fitted",
+                  title_justify="left")
+        for name in ("model", "C_T\nmedian", "C_T\np90", "C_M\nmedian", "C_M\np90"):
+            t.add_column(Text(name), justify="left" if name == "model" else "right")
+        for model, errs in loo.items():
+            s = errs.summary()
+            t.add_row(model, f"{100 * s['thrust']['median']:.1f}",
+                      f"{100 * s['thrust']['p90']:.1f}", f"{100 * s['torque']['median']:.1f}",
+                      f"{100 * s['torque']['p90']:.1f}")
+        console.print(t)
+        for kind, column in (("pitch/diameter H/D", "H/D"), ("blade count", "B")):
+            for errs in loo.values():
+                frame = (errs.by_pitch_ratio() if column == "H/D" else errs.by_blades())
+                t = Table(title=f"{errs.label}, by {kind}, errors in %", title_justify="left")
+                for name in (column, "props", "C_T\nmedian", "C_T\np90", "C_T\nbias",
+                             "C_M\nmedian", "C_M\np90", "C_M\nbias"):
+                    t.add_column(Text(name), justify="right")
+                for _, r in frame.iterrows():
+                    t.add_row(r.bin, str(r.propellers), f"{100 * r.thrust_median:.1f}",
+                              f"{100 * r.thrust_p90:.1f}", f"{100 * r.thrust_bias:+.1f}",
+                              f"{100 * r.torque_median:.1f}", f"{100 * r.torque_p90:.1f}",
+                              f"{100 * r.torque_bias:+.1f}")
+                console.print(t)
         c = report.refit.constants
         console.print(f"refit on {report.refit.propellers} propellers, {report.refit.points} "
                       f"points: ε = {c.downwash_correction:.5g}, α0 = "
                       f"{c.zero_lift_angle_rad:.5g} rad, C_fd = {c.zero_lift_drag:.5f}, "
                       f"e = {c.oswald_efficiency:.5g} (select with propeller model 'refit')",
                       highlight=False)
+        f = report.fitted
+        console.print(
+            f"fitted static model on {f.propellers} propellers: RMS of ln(model/measured) "
+            f"{f.rms_log_thrust:.3f} (C_T), {f.rms_log_torque:.3f} (C_M) (propeller model "
+            f"'fitted', the default mode's fallback where a catalog has no measured table)",
+            highlight=False)
         if plot is not None and not no_plot:
             from copterlab.report.measured_plots import plot_propeller_validation
 

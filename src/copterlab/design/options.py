@@ -149,9 +149,10 @@ class DesignOptions:
         Model of ``"auto"`` for a propeller without a table (:data:`PROPELLER_FALLBACKS`):
         ``"formula"`` (with ``propeller_constants``) or ``"fitted"``. None (default): the
         mode's default, ``"formula"`` in thesis mode and ``"fitted"`` in default mode
-        (stored resolved). So ``DesignOptions()`` uses measured tables where the catalog
-        has them and the fitted model elsewhere, and ``DesignOptions.thesis()`` is the
-        thesis formula everywhere.
+        (stored resolved), except that ``propeller_constants`` other than Table 2's (e.g.
+        the refit's) make it ``"formula"``, so that the constants given are used. So
+        ``DesignOptions()`` uses measured tables where the catalog has them and the fitted
+        model elsewhere, and ``DesignOptions.thesis()`` is the thesis formula everywhere.
     airframe_constants : AirframeConstants
         Airframe geometry and the 1.25 mass factor (eqs 3.6-3.9, 3.19).
     drag_constants : BodyDragConstants
@@ -214,9 +215,10 @@ class DesignOptions:
         if self.propeller_coefficients is None:
             object.__setattr__(self, "propeller_coefficients",
                                "formula" if self.mode == "thesis" else "auto")
-        if self.propeller_fallback is None:
+        if self.propeller_fallback is None:  # constants given: the formula uses them
             object.__setattr__(self, "propeller_fallback",
-                               "formula" if self.mode == "thesis" else "fitted")
+                               "formula" if self.mode == "thesis"
+                               or self.propeller_constants != PropellerConstants() else "fitted")
         if self.propeller_coefficients not in PROPELLER_COEFFICIENT_SOURCES:
             raise CopterlabError(
                 f"design option propeller_coefficients must be one of "
