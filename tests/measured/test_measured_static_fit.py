@@ -145,3 +145,23 @@ def test_fit_needs_enough_positive_data(uiuc):
         fit_static_model(type(uiuc)(uiuc.source, pts, uiuc.propellers))
     with pytest.raises(CopterlabError, match="unknown propeller model"):
         leave_one_out_errors(uiuc, "measured")
+
+
+def test_fitted_model_predicts_the_kde_sweep(shared_data_dir):
+    # Independent propeller, not in the fit: the 10×3.3 in two-blade carbon propeller of
+    # the KDE2814XF-775 thrust-stand sweep (shared/data/measured). Its static C_T, C_M are
+    # the means over the points above 2,000 rpm of T/(ρ·n²·D⁴) and M/(ρ·n²·D⁵) with
+    # ρ = 1.225 kg/m³ (the stand's ISA default; the file gives no density). Measured:
+    # fitted −4.9 % (C_T), +0.4 % (C_M); the thesis formula +28 %, +47 %.
+    from copterlab.measured.thrust_stand import read_thrust_stand
+
+    s = read_thrust_stand(shared_data_dir / "measured" /
+                          "thrust_stand_KDE2814XF-775_10x3.3_3S.txt")
+    run = s.speed_rad_s > 2000 * 2 * np.pi / 60
+    n = s.speed_rad_s[run] / (2 * np.pi)
+    d, h = 10 * 0.0254, 3.3 * 0.0254
+    ct = np.mean(s.thrust_n[run] / (1.225 * n**2 * d**4))
+    cm = np.mean(s.torque_nm[run] / (1.225 * n**2 * d**5))
+    assert abs(prop.fitted_thrust_coefficient(d, h, 2) / ct - 1) < 0.08
+    assert abs(prop.fitted_torque_coefficient(d, h, 2) / cm - 1) < 0.08
+    assert prop.thrust_coefficient(d, h, 2) / ct - 1 > 0.2  # the formula does not
