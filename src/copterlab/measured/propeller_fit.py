@@ -623,3 +623,54 @@ def leave_one_out_errors(data, model: str, exclude_doubtful: bool = True,
         one_ct, one_cm = predict(fitted_on[fitted_on != pid])
         ct[sel], cm[sel] = one_ct[sel], one_cm[sel]
     return errors(data, ct, cm, label or f"{model} (leave-one-out)")
+
+
+# --- the validated error as a distribution (uncertainty bands, issue 10 item 5) ---------
+
+
+@dataclass(frozen=True)
+class CoefficientError:
+    """The validated error of a constant propeller model as a distribution: the per-propeller
+    log-ratios r = ln(measured/model) of C_T and C_M, taken as bivariate normal.
+
+    A true coefficient is then model·exp(r): ``thrust_log_mean`` and ``torque_log_mean`` are
+    the mean log-ratios (the model's bias, with the opposite sign), ``thrust_log_sd`` and
+    ``torque_log_sd`` their standard deviations and ``correlation`` theirs [-].
+    """
+
+    thrust_log_mean: float
+    torque_log_mean: float
+    thrust_log_sd: float
+    torque_log_sd: float
+    correlation: float
+
+    def quantile_factors(self, probability: float) -> tuple[float, float]:
+        """exp of the ``probability`` quantile of each log-ratio: (C_T factor, C_M factor)."""
+        from scipy.stats import norm
+
+        z = float(norm.ppf(probability))
+        return (float(np.exp(self.thrust_log_mean + z * self.thrust_log_sd)),
+                float(np.exp(self.torque_log_mean + z * self.torque_log_sd)))
+
+
+def coefficient_error(errs: PropellerErrors, doubtful: bool = False) -> CoefficientError:
+    """:class:`CoefficientError` of per-propeller errors (e.g. :func:`leave_one_out_errors`),
+    without the doubtful propellers unless ``doubtful``."""
+    props = errs.propellers if doubtful else errs.propellers[~errs.propellers["doubtful"]]
+    rt = np.log(props["thrust_coeff"].to_numpy(float)
+                / props["model_thrust_coeff"].to_numpy(float))
+    rm = np.log(props["torque_coeff"].to_numpy(float)
+                / props["model_torque_coeff"].to_numpy(float))
+    return CoefficientError(float(rt.mean()), float(rm.mean()), float(rt.std()),
+                            float(rm.std()), float(np.corrcoef(rt, rm)[0, 1]))
+
+
+UIUC_LOPO_ERRORS: dict[str, CoefficientError] = {
+    "formula": CoefficientError(-0.47687, -0.48054, 0.22123, 0.24579, 0.69182),
+    "refit": CoefficientError(0.0015121, 0.0011799, 0.18073, 0.24578, 0.66965),
+    "fitted": CoefficientError(-0.00051726, -0.00020456, 0.16589, 0.18293, 0.80073),
+}
+"""Leave-one-propeller-out error distribution of each constant model on the 235 plausible
+UIUC propellers (:func:`coefficient_error` of :func:`leave_one_out_errors`), shipped for
+the uncertainty bands of ``copterlab evaluate`` and ``design``; a test recomputes them
+from the file."""
