@@ -85,44 +85,79 @@ def _component_table(catalog, perf):
     return table
 
 
-def _metric_table(perf):
+def _metric_table(perf, band: dict | None = None):
     from rich.table import Table
 
     from copterlab.units import DEG
 
+    def b(name: str, fmt: str, scale: float = 1.0) -> str:
+        """The band of a metric, formatted like its value ('' without a band)."""
+        if band is None or name not in band:
+            return ""
+        low, high = band[name]
+        return f"{format(scale * low, fmt)}–{format(scale * high, fmt)}"
+
     rows = [
-        ("hover", "endurance", f"{perf.hover_endurance_min:.2f}", "min"),
-        ("", "rotor speed", f"{perf.hover_speed_rpm:,.0f}", "rpm"),
-        ("", "torque per rotor", f"{perf.hover_torque_nm:.4f}", "N·m"),
-        ("", "battery current", f"{perf.hover_current_a:.2f}", "A"),
-        ("", "motor current", f"{perf.hover_motor_current_a:.2f}", "A"),
-        ("", "throttle", f"{100 * perf.hover_throttle:.1f}", "%"),
-        ("full throttle", "rotor speed", f"{perf.full_throttle_speed_rpm:,.0f}", "rpm"),
-        ("", "thrust per rotor", f"{perf.max_thrust_per_rotor_n:.2f}", "N"),
-        ("", "efficiency", f"{100 * perf.efficiency:.2f}", "%"),
-        ("", "battery current", f"{perf.full_throttle_current_a:.2f}", "A"),
-        ("", "motor current", f"{perf.full_throttle_motor_current_a:.2f}", "A"),
-        ("flight", "payload", f"{perf.payload_kg:.3f}", "kg"),
-        ("", "maximum pitch", f"{perf.max_pitch_rad:.4f} ({perf.max_pitch_deg:.2f}°)", "rad"),
-        ("", "maximum forward speed", f"{perf.max_speed_m_s:.2f}", "m/s"),
-        ("", "maximum flight distance", f"{perf.max_distance_m:,.1f}", "m"),
+        ("hover", "endurance", f"{perf.hover_endurance_min:.2f}", "min",
+         b("hover_endurance_min", ".2f")),
+        ("", "rotor speed", f"{perf.hover_speed_rpm:,.0f}", "rpm", b("hover_speed_rpm", ",.0f")),
+        ("", "torque per rotor", f"{perf.hover_torque_nm:.4f}", "N·m",
+         b("hover_torque_nm", ".4f")),
+        ("", "battery current", f"{perf.hover_current_a:.2f}", "A", b("hover_current_a", ".2f")),
+        ("", "motor current", f"{perf.hover_motor_current_a:.2f}", "A", ""),
+        ("", "throttle", f"{100 * perf.hover_throttle:.1f}", "%",
+         b("hover_throttle", ".1f", 100.0)),
+        ("full throttle", "rotor speed", f"{perf.full_throttle_speed_rpm:,.0f}", "rpm",
+         b("full_throttle_speed_rpm", ",.0f")),
+        ("", "thrust per rotor", f"{perf.max_thrust_per_rotor_n:.2f}", "N",
+         b("max_thrust_per_rotor_n", ".2f")),
+        ("", "efficiency", f"{100 * perf.efficiency:.2f}", "%", b("efficiency", ".2f", 100.0)),
+        ("", "battery current", f"{perf.full_throttle_current_a:.2f}", "A",
+         b("full_throttle_current_a", ".2f")),
+        ("", "motor current", f"{perf.full_throttle_motor_current_a:.2f}", "A", ""),
+        ("flight", "payload", f"{perf.payload_kg:.3f}", "kg", b("payload_kg", ".3f")),
+        ("", "maximum pitch", f"{perf.max_pitch_rad:.4f} ({perf.max_pitch_deg:.2f}°)", "rad",
+         b("max_pitch_rad", ".4f")),
+        ("", "maximum forward speed", f"{perf.max_speed_m_s:.2f}", "m/s",
+         b("max_speed_m_s", ".2f")),
+        ("", "maximum flight distance", f"{perf.max_distance_m:,.1f}", "m",
+         b("max_distance_m", ",.1f")),
         ("", "pitch of max distance",
          f"{perf.max_distance_pitch_rad:.2f} ({perf.max_distance_pitch_rad / DEG:.2f}°)",
-         "rad"),
-        ("build", "mass (no payload)", f"{perf.mass_kg:.4f}", "kg"),
-        ("", "airframe mass", f"{perf.airframe_mass_kg:.4f}", "kg"),
-        ("", "frontal area", f"{perf.frontal_area_m2:.4f}", "m²"),
-        ("", "cost", f"{perf.cost_usd:.2f}", "USD"),
-        ("air", "density", f"{perf.air_density_kg_m3:.5f}", "kg/m³"),
+         "rad", b("max_distance_pitch_rad", ".2f")),
+        ("build", "mass (no payload)", f"{perf.mass_kg:.4f}", "kg", ""),
+        ("", "airframe mass", f"{perf.airframe_mass_kg:.4f}", "kg", ""),
+        ("", "frontal area", f"{perf.frontal_area_m2:.4f}", "m²", ""),
+        ("", "cost", f"{perf.cost_usd:.2f}", "USD", ""),
+        ("air", "density", f"{perf.air_density_kg_m3:.5f}", "kg/m³", ""),
     ]
     table = Table(title="Performance", title_justify="left")
     table.add_column("")
     table.add_column("metric")
     table.add_column("value", justify="right")
+    if band is not None:
+        table.add_column("p10–p90", justify="right")
     table.add_column("unit")
-    for row in rows:
-        table.add_row(*row)
+    for section, metric, value, unit, text in rows:
+        if band is not None:
+            table.add_row(section, metric, value, text, unit)
+        else:
+            table.add_row(section, metric, value, unit)
     return table
+
+
+def band_note(result, samples: int) -> str:
+    """One line saying what a band (:class:`copterlab.design.uncertainty.BuildBand`) holds."""
+    from copterlab.design.uncertainty import CatalogTolerances
+
+    t = CatalogTolerances()
+    model = (f"the {result.source} model's leave-one-propeller-out C_T, C_M error"
+             if result.source in ("formula", "refit", "fitted")
+             else f"no propeller error ({result.source} coefficients)")
+    return (f"band p10–p90 of {samples} perturbed evaluations: {model}, K_V ±"
+            f"{100 * t.kv_fraction:g} %, R_m ±{100 * t.motor_resistance_fraction:g} %, "
+            f"capacity ±{100 * t.capacity_fraction:g} %; "
+            f"{100 * result.feasible_fraction:.0f} % of them feasible")
 
 
 @app.command()
@@ -157,6 +192,12 @@ def evaluate(
         "--plots", help="Folder for the endurance-vs-payload and -batteries PNGs.")] = None,
     max_batteries: Annotated[int, typer.Option(
         "--max-batteries", help="Largest number of parallel batteries in the curve.")] = 50,
+    band: Annotated[bool | None, typer.Option(
+        "--band/--no-band", help="Uncertainty band (p10–p90) of every metric from the "
+        "propeller model's validated error and catalog tolerances (default: on in default "
+        "mode, off in thesis mode).", show_default=False)] = None,
+    samples: Annotated[int, typer.Option(
+        "--samples", help="Perturbed evaluations of the band (seeded).")] = 256,
 ) -> None:
     """Evaluate one build: hover, full throttle, payload, speed, distance, mass, cost and
     every feasibility check."""
@@ -184,8 +225,16 @@ def evaluate(
         cat = load_catalog(catalog)
         perf = evaluate_build(cat, battery=battery, esc=esc, motor=motor, propeller=propeller,
                               rotors=rotors, options=options)
+        bands = None
+        if band if band is not None else options.mode != "thesis":
+            from copterlab.design.uncertainty import build_band
+
+            bands = build_band(cat, battery, esc, motor, propeller, rotors, options,
+                               samples=samples)
         console.print(_component_table(cat, perf))
-        console.print(_metric_table(perf))
+        console.print(_metric_table(perf, None if bands is None else bands.band()))
+        if bands is not None:
+            console.print(band_note(bands, samples), highlight=False)
         console.print(f"options: mode {options.mode}, mass model {options.mass_model}, "
                       f"propeller model {propeller_model}, h = {options.altitude_m:g} m, "
                       f"T = {options.temperature_c:g} °C, "
@@ -204,7 +253,13 @@ def evaluate(
             for check in perf.failed_checks:
                 console.print(f"  - {check.name}: {escape(check.message)}", highlight=False)
         if json_path is not None:
-            write_json(json_path, perf.to_dict())
+            doc = perf.to_dict()
+            if bands is not None:
+                doc["metrics_band"] = {k: list(v) for k, v in bands.band().items()}
+                doc["band"] = {"probabilities": list(bands.probabilities),
+                               "samples": samples, "source": bands.source,
+                               "feasible_fraction": bands.feasible_fraction}
+            write_json(json_path, doc)
             console.print(f"wrote {escape(str(json_path))}")
         if plots is not None:
             from copterlab.design.curves import endurance_vs_batteries, endurance_vs_payload
