@@ -76,6 +76,43 @@ def _rotor_table(r, mode: str):
     return table
 
 
+_BAND_COLUMNS = (("t_hover\n\\[min]", "hover_endurance_min", ".2f", 1.0),
+                 ("T_max\n\\[N]", "max_thrust_per_rotor_n", ".2f", 1.0),
+                 ("payload\n\\[kg]", "payload_kg", ".3f", 1.0),
+                 ("V_max\n\\[m/s]", "max_speed_m_s", ".2f", 1.0),
+                 ("Z_max\n\\[m]", "max_distance_m", ".0f", 1.0),
+                 ("η\n\\[%]", "efficiency", ".1f", 100.0))
+
+
+def _band_table(catalog, r, options):
+    """Bands (p10–p90) of each pick of a rotor count: the table and ``{objective: band}``."""
+    from rich.table import Table
+
+    from copterlab.design.uncertainty import DEFAULT_SAMPLES, build_band
+
+    table = Table(title=f"n = {r.rotors}: uncertainty bands of the picks, p10–p90 of "
+                        f"{DEFAULT_SAMPLES} perturbed evaluations (propeller model error, "
+                        f"K_V ±5 %, R_m ±10 %, capacity ±5 %)", title_justify="left",
+                  padding=(0, 1))
+    table.add_column("objective", no_wrap=True)
+    table.add_column("set (b,e,m,p)", no_wrap=True)
+    for head, *_ in _BAND_COLUMNS:
+        table.add_column(head, justify="right", no_wrap=True)
+    cache: dict = {}
+    picked = {}
+    for name, s in r.best.items():
+        if s is None:
+            continue
+        key = (s.battery, s.esc, s.motor, s.propeller)
+        if key not in cache:
+            cache[key] = build_band(catalog, *key, r.rotors, options).band()
+        picked[name] = cache[key]
+        table.add_row(_OBJECTIVE_LABELS.get(name, name), ",".join(map(str, key)),
+                      *[f"{format(k * cache[key][m][0], f)}–{format(k * cache[key][m][1], f)}"
+                        for _, m, f, k in _BAND_COLUMNS])
+    return table, picked
+
+
 def _rejections(r) -> str:
     parts = [f"{name} {count:,}" for name, count in r.rejected_by_check.items() if count]
     return "rejected (first failing check): " + (", ".join(parts) if parts else "none")
@@ -179,6 +216,13 @@ def design(
     threads: Annotated[int, typer.Option(
         "--threads", help="1, or 2 to run the next chunk on a second thread (same results).")
     ] = 1,
+    robust: Annotated[bool, typer.Option(
+        "--robust", help="Rank by the pessimistic end of the band: search with the "
+        "propeller model's C_T at the p10 and C_M at the p90 of its validated error "
+        "(measured tables unchanged).")] = False,
+    band: Annotated[bool | None, typer.Option(
+        "--band/--no-band", help="Uncertainty bands (p10–p90) of the picks (default: on in "
+        "default mode, off in thesis mode).", show_default=False)] = None,
 ) -> None:
     """Search every (battery, ESC, motor, propeller) set of a catalog for each rotor count
     and print the best set per objective (the thesis's component optimisation)."""
@@ -214,6 +258,15 @@ def design(
                                 **propeller_model_options(propeller_model, fallback))
         propeller_model = default_propeller_model(propeller_model, options.mode)
         fallback = default_fallback(propeller_model, fallback, options.mode)
+        nominal = options
+        if robust:
+            import dataclasses
+
+            from copterlab.design.uncertainty import pessimistic_factors
+
+            corner_model = fallback if propeller_model == "auto" else propeller_model
+            options = dataclasses.replace(
+                options, propeller_coefficient_factors=pessimistic_factors(corner_model))
         cat = load_catalog(catalog)
         parquet_path = out / "feasible_sets.parquet" if (parquet and out is not None) else None
         result = search(cat, rotors=rotor_list, options=options, weights=weights,
@@ -236,8 +289,21 @@ def design(
         if result.requirements:
             console.print("requirements: " + ", ".join(str(q) for q in result.requirements),
                           highlight=False)
+        if robust:
+            ct_f, cm_f = options.propeller_coefficient_factors
+            console.print(f"robust: searched and ranked at the pessimistic corner, C_T × "
+                          f"{ct_f:.3f} and C_M × {cm_f:.3f} (p10 and p90 of the "
+                          f"{corner_model} model's validated error) on every propeller "
+                          f"without a measured table; the tables show those pessimistic "
+                          f"metrics, the bands the nominal p10–p90", highlight=False)
+        with_band = band if band is not None else not options.thesis_mode
+        bands = {}
         for r in result.rotors.values():
             console.print(_rotor_table(r, options.mode))
+            if with_band:
+                table, picked = _band_table(cat, r, nominal)
+                bands[r.rotors] = picked
+                console.print(table)
             if options.thesis_mode:
                 console.print("* θ_max rounded to 0.01 rad, then in degrees, as the thesis "
                               "tables show it (--json has the exact angle)", highlight=False)
@@ -259,7 +325,15 @@ def design(
         if not result.complete:
             console.print("[bold yellow]interrupted[/]: the results cover the sets done")
         if json_path is not None:
-            write_json(json_path, result.to_json_dict())
+            doc = result.to_json_dict()
+            if robust:
+                doc["robust"] = {"propeller_coefficient_factors":
+                                 list(options.propeller_coefficient_factors)}
+            for n, picked in bands.items():
+                for name, pick in doc["rotors"][str(n)]["best"].items():
+                    if pick is not None and name in picked:
+                        pick["metrics_band"] = {k: list(v) for k, v in picked[name].items()}
+            write_json(json_path, doc)
             console.print(f"wrote {escape(str(json_path))}")
         if out is not None:
             from copterlab.report.search_plots import (

@@ -153,6 +153,11 @@ class DesignOptions:
         the refit's) make it ``"formula"``, so that the constants given are used. So
         ``DesignOptions()`` uses measured tables where the catalog has them and the fitted
         model elsewhere, and ``DesignOptions.thesis()`` is the thesis formula everywhere.
+    propeller_coefficient_factors : tuple of two floats
+        Factors (on C_T, on C_M) applied to every propeller whose coefficients come from a
+        model (formula, refit, fitted), not to measured tables [-]; (1, 1) by default.
+        ``copterlab design --robust`` sets the pessimistic corner of the model's validated
+        error (:func:`copterlab.design.uncertainty.pessimistic_factors`).
     airframe_constants : AirframeConstants
         Airframe geometry and the 1.25 mass factor (eqs 3.6-3.9, 3.19).
     drag_constants : BodyDragConstants
@@ -171,6 +176,7 @@ class DesignOptions:
     propeller_constants: PropellerConstants = field(default_factory=PropellerConstants)
     propeller_coefficients: str | None = None
     propeller_fallback: str | None = None
+    propeller_coefficient_factors: tuple = (1.0, 1.0)
     airframe_constants: AirframeConstants = field(default_factory=AirframeConstants)
     drag_constants: BodyDragConstants = field(default_factory=BodyDragConstants)
 
@@ -227,6 +233,12 @@ class DesignOptions:
             raise CopterlabError(
                 f"design option propeller_fallback must be one of "
                 f"{', '.join(PROPELLER_FALLBACKS)}, got {self.propeller_fallback!r}")
+        factors = self.propeller_coefficient_factors
+        if not (isinstance(factors, tuple) and len(factors) == 2
+                and all(_is_number(f) and f > 0 for f in factors)):
+            raise CopterlabError(
+                f"design option propeller_coefficient_factors must be two finite numbers "
+                f"> 0 (on C_T, on C_M), got {factors!r}")
         if not isinstance(self.airframe_constants, AirframeConstants):
             raise CopterlabError("design option airframe_constants must be AirframeConstants")
         if not isinstance(self.drag_constants, BodyDragConstants):

@@ -572,7 +572,8 @@ def design_coefficients(catalog, options, propeller_ids=None) -> PackedCoefficie
     catalog has one, else ``options.propeller_fallback`` (the formula or the fitted model).
     The formula's rows have source ``"refit"`` when ``options.propeller_constants`` are the
     UIUC refit constants (:data:`copterlab.measured.propeller_fit.UIUC_REFIT_CONSTANTS`),
-    else ``"formula"``.
+    else ``"formula"``. ``options.propeller_coefficient_factors`` multiply the C_T and C_M
+    of every row that is not a measured table (``design --robust``).
 
     Parameters
     ----------
@@ -590,5 +591,15 @@ def design_coefficients(catalog, options, propeller_ids=None) -> PackedCoefficie
     model = {"formula": formula, "fitted": "fitted", "measured": "measured",
              "auto": "auto"}[options.propeller_coefficients]
     fallback = "fitted" if options.propeller_fallback == "fitted" else formula
-    return pack_coefficients(table, model, catalog.measured_propellers, fallback,
-                             options.propeller_constants)
+    packed = pack_coefficients(table, model, catalog.measured_propellers, fallback,
+                               options.propeller_constants)
+    ct_factor, cm_factor = options.propeller_coefficient_factors
+    if (ct_factor, cm_factor) == (1.0, 1.0):
+        return packed
+    # design --robust: the model rows (not measured tables) at a corner of their error
+    model_rows = (packed.source != "measured")[:, None]
+    return PackedCoefficients(packed.ids, packed.count, packed.speed_rad_s,
+                              np.where(model_rows, packed.thrust_coeff * ct_factor,
+                                       packed.thrust_coeff),
+                              np.where(model_rows, packed.torque_coeff * cm_factor,
+                                       packed.torque_coeff), packed.source)
