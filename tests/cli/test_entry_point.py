@@ -24,7 +24,8 @@ def _run(*args, cwd):
 
 def test_success_keeps_all_output_and_files(tmp_path):
     out = tmp_path / "e.json"
-    r = _run("evaluate", "--json", str(out), cwd=tmp_path)
+    # pinned to the thesis formula: the published figures below are the formula's
+    r = _run("evaluate", "--propeller-model", "formula", "--json", str(out), cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     # the table and the last line are there (flushed before the fast exit)
     assert "feasible: every check passes" in r.stdout

@@ -19,6 +19,8 @@ from copterlab.design.options import DesignOptions
 
 SET = dict(battery=32, esc=1, motor=37, propeller=20, rotors=4)
 THESIS = DesignOptions(mode="thesis")
+FORMULA = DesignOptions(propeller_coefficients="formula")
+"""Default mode pinned to the thesis formula: the reference numbers above are its."""
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +67,8 @@ CASES = {
 def test_failing_check(catalog, case, mode):
     table, row, changes, expected, message = CASES[case]
     cat = _changed(catalog, table, row, **changes)
-    perf = evaluate_build(cat, **SET, options=DesignOptions(mode=mode))
+    perf = evaluate_build(cat, **SET, options=DesignOptions(mode=mode,
+                                                            propeller_coefficients="formula"))
     assert not perf.feasible
     assert [c.name for c in perf.failed_checks] == expected
     assert perf.failed_checks[0].message == message
@@ -118,7 +121,7 @@ def test_cannot_hover_kept_in_thesis_mode(catalog):
 
 def test_cannot_hover_rejected_in_default_mode(catalog):
     cat = _changed(catalog, "batteries", 32, mass_kg=4.36)
-    perf = evaluate_build(cat, **SET)
+    perf = evaluate_build(cat, **SET, options=FORMULA)
     assert not perf.feasible
     assert [c.name for c in perf.failed_checks] == ["cannot_hover"]
     check = perf.failed_checks[0]
@@ -131,7 +134,8 @@ def test_cannot_hover_rejected_in_default_mode(catalog):
 
 def test_real_catalog_set_failing_many_checks(catalog):
     # A real thesis set: 450 mAh 1S battery, 25 A ESC, motor 3 with a 30-inch propeller.
-    perf = evaluate_build(catalog, battery=1, esc=4, motor=3, propeller=30, rotors=4)
+    perf = evaluate_build(catalog, battery=1, esc=4, motor=3, propeller=30, rotors=4,
+                          options=FORMULA)
     assert [c.name for c in perf.failed_checks] == [
         "esc_motor_current_margin", "hover_esc_current", "hover_battery_current",
         "cannot_hover", "distance_esc_current", "distance_battery_current"]

@@ -28,7 +28,8 @@ def _run(args):
 
 
 def test_readme_command_prints_the_table():
-    result = _run(README_COMMAND)
+    # pinned to the thesis formula: the figures are the thesis quadrotor's
+    result = _run([*README_COMMAND, "--propeller-model", "formula"])
     assert result.exit_code == 0, result.output
     out = result.output
     for text in ("battery", "ESC", "motor", "propeller", "3700 mAh", "hover", "endurance",
@@ -96,7 +97,7 @@ def test_plots(tmp_path):
 def test_other_catalog(tmp_path):
     folder = tmp_path / "cat"
     shutil.copytree(thesis_catalog_dir(), folder)
-    result = _run([*README_COMMAND, "--catalog", str(folder)])
+    result = _run([*README_COMMAND, "--catalog", str(folder), "--propeller-model", "formula"])
     assert result.exit_code == 0 and "21.52" in result.output
 
 

@@ -81,7 +81,9 @@ def test_mode_does_not_change_metrics(catalog):
     # Mode adds the cannot_hover check (semantics, step 5) and, in thesis mode, the
     # program's K_T = 9.55·K_E[V/rpm], 7.37e-5 above the exact K_T = K_E: currents move by
     # at most that fraction, so every metric agrees to 2e-4 relative.
-    a = evaluate_build(catalog, battery=1, esc=4, motor=3, propeller=30, rotors=4)
+    # (default mode pinned to the thesis formula, thesis mode's propeller model)
+    a = evaluate_build(catalog, battery=1, esc=4, motor=3, propeller=30, rotors=4,
+                       options=DesignOptions(propeller_coefficients="formula"))
     b = evaluate_build(catalog, battery=1, esc=4, motor=3, propeller=30, rotors=4,
                        options=DesignOptions(mode="thesis"))
     assert a.metrics_dict() == pytest.approx(b.metrics_dict(), rel=2e-4)

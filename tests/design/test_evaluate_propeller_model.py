@@ -30,7 +30,8 @@ def test_refit_changes_the_hover_speed_as_its_thrust_coefficient_says():
     ct_formula = prop.thrust_coefficient(d, h, b, PropellerConstants())
     ct_refit = prop.thrust_coefficient(d, h, b, UIUC_REFIT_CONSTANTS)
     assert ct_refit < ct_formula  # the refit corrects the formula's over-prediction
-    base = evaluate_build(catalog, 32, 1, 37, 20, 4)
+    base = evaluate_build(catalog, 32, 1, 37, 20, 4,
+                          DesignOptions(propeller_coefficients="formula"))
     refit = evaluate_build(catalog, 32, 1, 37, 20, 4,
                            DesignOptions(propeller_constants=UIUC_REFIT_CONSTANTS))
     assert refit.mass_kg == base.mass_kg

@@ -23,12 +23,12 @@ def catalog():
 @pytest.fixture(scope="module")
 def batch(catalog):
     rng = np.random.default_rng(11)
-    count = 5_000  # random sets of the thesis catalog, both modes
+    count = 5_000  # random sets of the thesis catalog, both modes (both on the formula)
     ids = [rng.integers(1, len(t) + 1, count) for t in
            (catalog.batteries, catalog.escs, catalog.motors, catalog.propellers)]
     rotors = rng.choice([3, 4, 6], count)
     return (evaluate_sets(catalog, *ids, rotors, THESIS),
-            evaluate_sets(catalog, *ids, rotors, DesignOptions()))
+            evaluate_sets(catalog, *ids, rotors, DesignOptions(propeller_coefficients="formula")))
 
 
 def test_default_feasible_is_thesis_feasible_minus_cannot_hover(batch):

@@ -51,11 +51,13 @@ def test_published_row(catalog, build):
 
 @pytest.mark.parametrize("build", list(REFERENCE))
 def test_default_mode_gives_the_same_numbers(catalog, build):
-    # Both published sets can hover, so default mode rejects nothing (semantics, step 5);
+    # Both published sets can hover, so default mode (pinned to the thesis formula) rejects
+    # nothing (semantics, step 5);
     # its exact K_T = K_E (vs the program's 9.55·K_E[V/rpm], 7.37e-5 larger) moves every
     # metric by less than 2e-4 relative, inside the published rounding.
     thesis = evaluate_build(catalog, *build, rotors=4, options=DesignOptions(mode="thesis"))
-    default = evaluate_build(catalog, *build, rotors=4)
+    default = evaluate_build(catalog, *build, rotors=4,
+                             options=DesignOptions(propeller_coefficients="formula"))
     assert default.feasible
     assert default.metrics_dict() == pytest.approx(thesis.metrics_dict(), rel=2e-4)
 

@@ -113,7 +113,8 @@ def _assert_close_to_formula(got: dict, ref: dict, lift_ratio=None):
 @pytest.mark.parametrize("mode", ["thesis", "default"])
 def test_formula_valued_tables_evaluate_as_the_formula(mode):
     grid = _grid(FORMULA_SUBSET)
-    ref = evaluate_sets(FORMULA_SUBSET, *grid, 4, DesignOptions(mode=mode))
+    ref = evaluate_sets(FORMULA_SUBSET, *grid, 4,
+                        DesignOptions(mode=mode, propeller_coefficients="formula"))
     got = evaluate_sets(FORMULA_TABLES, *grid, 4,
                         DesignOptions(mode=mode, propeller_coefficients="measured"))
     assert got.params.table_sets is not None and got.params.table_sets.all()  # table path
@@ -195,7 +196,8 @@ UIUC_SETS = dict(batteries=[1, 9, 12, 32], escs=[1, 6, 37, 38],
 def test_search_with_uiuc_tables_equals_evaluate(uiuc_folder, mode, n):
     folder, _ = uiuc_folder
     cat = _subset(load_catalog(folder), **UIUC_SETS)
-    options = DesignOptions(mode=mode, propeller_coefficients="auto")
+    options = DesignOptions(mode=mode, propeller_coefficients="auto",
+                            propeller_fallback="formula")
     grid = _grid(cat)
     ev = evaluate_sets(cat, *grid, n, options)
     metrics = {k: np.ravel(v) for k, v in ev.metrics().items()}
@@ -277,7 +279,7 @@ def test_hover_and_full_throttle_solve_their_equations_with_the_tables(uiuc_fold
 def test_build_reports_its_coefficient_source(uiuc_folder):
     folder, measured = uiuc_folder
     cat = load_catalog(folder)
-    options = DesignOptions(propeller_coefficients="auto")
+    options = DesignOptions(propeller_coefficients="auto", propeller_fallback="formula")
     perf = evaluate_build(cat, 32, 1, 37, 45, 4, options)
     m = measured[45]
     w = perf.hover_speed_rpm * RPM
@@ -331,7 +333,8 @@ def test_calibrate_then_evaluate_uses_the_measured_table(shared_data_dir, tmp_pa
     out = tmp_path / "eval.json"
     args = ["evaluate", "--catalog", str(folder), "--rotors", "4", "--battery", "32",
             "--esc", str(esc), "--motor", str(motor), "--propeller", str(prop)]
-    r = runner.invoke(app, args + ["--propeller-model", "auto", "--json", str(out)])
+    r = runner.invoke(app, args + ["--propeller-model", "auto", "--fallback", "formula",
+                                   "--json", str(out)])
     assert r.exit_code == 0, r.output
     text = " ".join(r.output.split())
     assert "propeller model auto (fallback formula): measured tables for 1 of 1 propeller" \
@@ -343,7 +346,7 @@ def test_calibrate_then_evaluate_uses_the_measured_table(shared_data_dir, tmp_pa
     assert doc["details"]["hover_thrust_coeff"] == pytest.approx(
         np.interp(w, table.speed_rad_s, table.thrust_coeff), rel=1e-12)
     # the formula (no table) gives other numbers for the same build
-    r = runner.invoke(app, args + ["--json", str(out)])
+    r = runner.invoke(app, args + ["--propeller-model", "formula", "--json", str(out)])
     assert r.exit_code == 0, r.output
     assert json.loads(out.read_text())["details"]["propeller_coefficients"] == "formula"
     assert json.loads(out.read_text())["metrics"]["hover_speed_rpm"] != pytest.approx(
@@ -375,7 +378,8 @@ def test_measured_without_a_table_names_the_propeller():
 def test_design_cli_states_the_model(uiuc_folder):
     folder, _ = uiuc_folder
     r = runner.invoke(app, ["design", "--catalog", str(folder), "--rotors", "4",
-                            "--propeller-model", "auto", "--pareto", ""])
+                            "--propeller-model", "auto", "--fallback", "formula",
+                            "--pareto", ""])
     assert r.exit_code == 0, r.output
     assert "propeller model auto (fallback formula): measured tables for 3 of 46 propellers" \
         in " ".join(r.output.split())

@@ -12,7 +12,10 @@ def catalog():
 
 @pytest.fixture(scope="session")
 def best_quad(catalog):
-    """The thesis's best quadrotor by P, default design options."""
+    """The thesis's best quadrotor by P, default design options pinned to the thesis
+    propeller formula (the mission tests' reference numbers are the formula's)."""
+    from copterlab.design.options import DesignOptions
     from copterlab.mission.vehicle_from_build import vehicle_from_build
 
-    return vehicle_from_build(catalog, 32, 1, 37, 20, 4)
+    return vehicle_from_build(catalog, 32, 1, 37, 20, 4,
+                              DesignOptions(propeller_coefficients="formula"))

@@ -85,8 +85,10 @@ def _motor(b):
 def test_formula_and_auto_without_table_are_today(measured_catalog, best_quad):
     # "formula" on the measured catalog is the thesis build exactly (no table, same c_T);
     # "auto" on the thesis catalog (no measured file) too
-    f = vehicle_from_build(measured_catalog, *BUILD, 4)
-    a = vehicle_from_build(load_catalog(), *BUILD, 4, DesignOptions(propeller_coefficients="auto"))
+    f = vehicle_from_build(measured_catalog, *BUILD, 4,
+                           DesignOptions(propeller_coefficients="formula"))
+    a = vehicle_from_build(load_catalog(), *BUILD, 4, DesignOptions(
+        propeller_coefficients="auto", propeller_fallback="formula"))
     for b in (f, a):
         assert b.vehicle.rotor_table is None and b.coefficient_table is None
         assert b.vehicle == best_quad.vehicle

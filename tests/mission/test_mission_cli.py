@@ -65,11 +65,12 @@ def test_mission_bad_build_exits_2():
 def test_mission_range_check(tmp_path):
     out = tmp_path / "r.json"
     r = CliRunner().invoke(app, ["mission", "--build", BUILD, "--range-check", "--payload-kg",
-                                 "0", "--json", str(out)])
+                                 "0", "--propeller-model", "formula", "--json", str(out)])
     assert r.exit_code == 0, r.output
     d = json.loads(out.read_text())
     assert KEYS <= set(d)
-    # design Z_max 5484.6 m (spec table 5484.84 m), flown within 3 % (sag)
+    # (pinned to the thesis formula) design Z_max 5484.6 m (spec table 5484.84 m), flown
+    # within 3 % (sag)
     assert d["design_max_distance_m"] == pytest.approx(5484.61, abs=0.01)
     assert 0.97 < d["range_ratio"] < 1.0
 
