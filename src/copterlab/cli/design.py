@@ -84,11 +84,23 @@ _BAND_COLUMNS = (("t_hover\n\\[min]", "hover_endurance_min", ".2f", 1.0),
                  ("η\n\\[%]", "efficiency", ".1f", 100.0))
 
 
-def _band_table(catalog, r, options):
+def _pick_bands(catalog, result, options) -> dict:
+    """Bands of every distinct pick of every rotor count, in one batched evaluation:
+    ``{(b, e, m, p, n): {metric: (low, high)}}``."""
+    from copterlab.design.uncertainty import build_bands
+
+    keys = list(dict.fromkeys((s.battery, s.esc, s.motor, s.propeller, r.rotors)
+                              for r in result.rotors.values()
+                              for s in r.best.values() if s is not None))
+    return {key: band.band() for key, band in zip(
+        keys, build_bands(catalog, keys, options), strict=True)}
+
+
+def _band_table(r, cache):
     """Bands (p10–p90) of each pick of a rotor count: the table and ``{objective: band}``."""
     from rich.table import Table
 
-    from copterlab.design.uncertainty import DEFAULT_SAMPLES, build_band
+    from copterlab.design.uncertainty import DEFAULT_SAMPLES
 
     table = Table(title=f"n = {r.rotors}: uncertainty bands of the picks, p10–p90 of "
                         f"{DEFAULT_SAMPLES} perturbed evaluations (propeller model error, "
@@ -98,16 +110,13 @@ def _band_table(catalog, r, options):
     table.add_column("set (b,e,m,p)", no_wrap=True)
     for head, *_ in _BAND_COLUMNS:
         table.add_column(head, justify="right", no_wrap=True)
-    cache: dict = {}
     picked = {}
     for name, s in r.best.items():
         if s is None:
             continue
-        key = (s.battery, s.esc, s.motor, s.propeller)
-        if key not in cache:
-            cache[key] = build_band(catalog, *key, r.rotors, options).band()
+        key = (s.battery, s.esc, s.motor, s.propeller, r.rotors)
         picked[name] = cache[key]
-        table.add_row(_OBJECTIVE_LABELS.get(name, name), ",".join(map(str, key)),
+        table.add_row(_OBJECTIVE_LABELS.get(name, name), ",".join(map(str, key[:4])),
                       *[f"{format(k * cache[key][m][0], f)}–{format(k * cache[key][m][1], f)}"
                         for _, m, f, k in _BAND_COLUMNS])
     return table, picked
@@ -297,11 +306,12 @@ def design(
                           f"without a measured table; the tables show those pessimistic "
                           f"metrics, the bands the nominal p10–p90", highlight=False)
         with_band = band if band is not None else not options.thesis_mode
+        cache = _pick_bands(cat, result, nominal) if with_band else {}
         bands = {}
         for r in result.rotors.values():
             console.print(_rotor_table(r, options.mode))
             if with_band:
-                table, picked = _band_table(cat, r, nominal)
+                table, picked = _band_table(r, cache)
                 bands[r.rotors] = picked
                 console.print(table)
             if options.thesis_mode:

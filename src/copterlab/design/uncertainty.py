@@ -100,19 +100,6 @@ def pessimistic_factors(source: str, probability: float = BAND_PROBABILITIES[0]
     return err.quantile_factors(probability)[0], err.quantile_factors(1.0 - probability)[1]
 
 
-def _scaled_coefficients(packed: PackedCoefficients, thrust_factor, torque_factor
-                         ) -> PackedCoefficients:
-    """One packed row per sample: the single row of ``packed`` scaled by each factor."""
-    n = np.size(thrust_factor)
-    tile = (n, 1)
-    return PackedCoefficients(
-        np.arange(1, n + 1, dtype=np.int64), np.repeat(packed.count, n),
-        np.tile(packed.speed_rad_s, tile),
-        np.tile(packed.thrust_coeff, tile) * np.asarray(thrust_factor)[:, None],
-        np.tile(packed.torque_coeff, tile) * np.asarray(torque_factor)[:, None],
-        np.repeat(packed.source, n))
-
-
 @dataclass(frozen=True, eq=False)
 class BuildBand:
     """The sampled metrics of one build and their bands.
@@ -172,41 +159,67 @@ def build_band(catalog, battery: int, esc: int, motor: int, propeller: int, roto
     -------
     BuildBand
     """
+    return build_bands(catalog, [(battery, esc, motor, propeller, rotors)], options, samples,
+                       seed, tolerances, model_error)[0]
+
+
+def build_bands(catalog, builds, options: DesignOptions | None = None,
+                samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED,
+                tolerances: CatalogTolerances | None = None, model_error: bool = True
+                ) -> list[BuildBand]:
+    """:func:`build_band` of several builds ``(battery, esc, motor, propeller, rotors)`` in
+    one batched evaluation. Every build takes the same random numbers (so each band equals
+    its own :func:`build_band`)."""
     options = options if options is not None else DesignOptions()
     tol = tolerances if tolerances is not None else CatalogTolerances()
     if isinstance(samples, bool) or int(samples) != samples or samples < 2:
         raise CopterlabError(f"a band needs at least 2 samples, got {samples!r}")
-    n_samples = int(samples)
+    ids = np.array([[int(x) for x in b] for b in builds], dtype=np.int64).reshape(-1, 5)
+    if ids.shape[0] == 0:
+        return []
+    n_samples, k = int(samples), ids.shape[0]
     rng = np.random.default_rng(seed)
     z = rng.standard_normal((2, n_samples))
     u = rng.uniform(-1.0, 1.0, (3, n_samples))
-    packed = propeller_coefficients(catalog, options, [int(propeller)])
-    source = str(packed.source[0])
-    err = coefficient_error_of(source) if model_error else None
-    if err is None:
-        ct_factor = np.ones(n_samples)
-        cm_factor = np.ones(n_samples)
-    else:
-        rho = err.correlation
-        ct_factor = np.exp(err.thrust_log_mean + err.thrust_log_sd * z[0])
-        cm_factor = np.exp(err.torque_log_mean + err.torque_log_sd
-                           * (rho * z[0] + np.sqrt(1.0 - rho * rho) * z[1]))
-    shape = (n_samples,)
-    prop = {k: np.broadcast_to(v, shape).astype(float)
-            for k, v in component_rows(catalog, "propeller", [int(propeller)]).items()}
-    prop["id"] = np.arange(1, n_samples + 1, dtype=np.int64)
-    mot = {k: np.broadcast_to(v, shape).astype(float)
-           for k, v in component_rows(catalog, "motor", [int(motor)]).items()}
+    distinct = np.unique(ids[:, 3])
+    packed = propeller_coefficients(catalog, options, distinct.tolist())
+    rows = np.searchsorted(distinct, ids[:, 3])
+    sources = [str(packed.source[r]) for r in rows]
+    ct_factor = np.ones((k, n_samples))
+    cm_factor = np.ones((k, n_samples))
+    for j, source in enumerate(sources):
+        err = coefficient_error_of(source) if model_error else None
+        if err is not None:
+            rho = err.correlation
+            ct_factor[j] = np.exp(err.thrust_log_mean + err.thrust_log_sd * z[0])
+            cm_factor[j] = np.exp(err.torque_log_mean + err.torque_log_sd
+                                  * (rho * z[0] + np.sqrt(1.0 - rho * rho) * z[1]))
+    shape = (k, n_samples)
+
+    def rows_of(kind, column):
+        return {name: np.broadcast_to(v[:, None], shape).astype(v.dtype)
+                for name, v in component_rows(catalog, kind, ids[:, column]).items()}
+
+    prop = rows_of("propeller", 3)
+    prop["id"] = np.arange(1, k * n_samples + 1, dtype=np.int64).reshape(shape)
+    mot = rows_of("motor", 2)
     mot["kv_rpm_per_v"] = mot["kv_rpm_per_v"] * (1.0 + tol.kv_fraction * u[0])
     mot["resistance_ohm"] = mot["resistance_ohm"] * (1.0 + tol.motor_resistance_fraction * u[1])
-    bat = {k: np.broadcast_to(v, shape).astype(float)
-           for k, v in component_rows(catalog, "battery", [int(battery)]).items()}
+    bat = rows_of("battery", 0)
     bat["capacity_mah"] = bat["capacity_mah"] * (1.0 + tol.capacity_fraction * u[2])
-    esc_rows = component_rows(catalog, "esc", [int(esc)])
+    coefficients = PackedCoefficients(
+        np.arange(1, k * n_samples + 1, dtype=np.int64), packed.count[np.repeat(rows, n_samples)],
+        packed.speed_rad_s[np.repeat(rows, n_samples)],
+        packed.thrust_coeff[np.repeat(rows, n_samples)] * ct_factor.reshape(-1, 1),
+        packed.torque_coeff[np.repeat(rows, n_samples)] * cm_factor.reshape(-1, 1),
+        packed.source[np.repeat(rows, n_samples)])
     params = PowertrainParameters.from_tables(
-        prop, mot, esc_rows, bat, check_rotors(rotors), options,
-        coefficients=_scaled_coefficients(packed, ct_factor, cm_factor))
+        prop, mot, rows_of("esc", 1), bat,
+        np.broadcast_to(check_rotors(ids[:, 4])[:, None], shape), options,
+        coefficients=coefficients)
     arrays = evaluate_arrays(params, options)
     metrics = arrays.metrics()
-    return BuildBand({name: np.asarray(np.broadcast_to(metrics[name], shape), float)
-                      for name in METRIC_NAMES}, np.asarray(arrays.feasible), source)
+    feasible = np.asarray(arrays.feasible)
+    return [BuildBand({name: np.array(np.broadcast_to(metrics[name], shape)[j], float)
+                       for name in METRIC_NAMES}, feasible[j].copy(), sources[j])
+            for j in range(k)]
