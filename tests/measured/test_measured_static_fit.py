@@ -165,3 +165,17 @@ def test_fitted_model_predicts_the_kde_sweep(shared_data_dir):
     assert abs(prop.fitted_thrust_coefficient(d, h, 2) / ct - 1) < 0.08
     assert abs(prop.fitted_torque_coefficient(d, h, 2) / cm - 1) < 0.08
     assert prop.thrust_coefficient(d, h, 2) / ct - 1 > 0.2  # the formula does not
+
+
+def test_shipped_error_distributions_match_the_file(lopo):
+    # the uncertainty bands' propeller error (design.uncertainty) is the LOPO distribution
+    from copterlab.measured.propeller_fit import UIUC_LOPO_ERRORS, coefficient_error
+
+    for model, errs in lopo.items():
+        got, shipped = coefficient_error(errs), UIUC_LOPO_ERRORS[model]
+        for f in fields(shipped):
+            assert getattr(got, f.name) == pytest.approx(getattr(shipped, f.name), rel=1e-3,
+                                                         abs=1e-5), (model, f.name)
+    fitted = UIUC_LOPO_ERRORS["fitted"]
+    assert abs(fitted.thrust_log_mean) < 0.01 and 0.7 < fitted.correlation < 0.9
+    assert UIUC_LOPO_ERRORS["formula"].thrust_log_mean < -0.4  # the formula over-predicts
