@@ -133,3 +133,14 @@ def test_cli_default_is_auto_fitted_and_thesis_is_formula(tmp_path):
     assert "metrics_band" not in doc
     thesis = evaluate_build(THESIS, *BUILD, DesignOptions.thesis())
     assert doc["metrics"]["payload_kg"] == thesis.payload_kg
+
+
+def test_bench_defaults_to_auto_with_the_fitted_fallback():
+    from copterlab.design.bench import bench_catalog
+
+    table = bench_catalog(THESIS, 37, 20, 14.8)
+    assert table.propeller_model == "fitted"
+    formula = bench_catalog(THESIS, 37, 20, 14.8, propeller_model="formula")
+    assert formula.propeller_model == "formula"
+    # same motor and voltage: the fitted propeller (lower C_M) turns faster at full throttle
+    assert table.points.speed_rad_s[-1] > formula.points.speed_rad_s[-1]
