@@ -25,8 +25,9 @@ def _save(fig, path) -> Path:
 
 
 def plot_propeller_validation(report, path) -> Path:
-    """Four panels: model against measured C_T and C_M per propeller (formula and
-    cross-validated refit), and the relative errors against pitch/diameter ratio.
+    """Four panels: model against measured C_T and C_M per propeller (formula,
+    cross-validated refit and, when the report has it, the leave-one-out fitted model),
+    and the relative errors against pitch/diameter ratio.
 
     Parameters
     ----------
@@ -35,6 +36,8 @@ def plot_propeller_validation(report, path) -> Path:
     """
     fig, ax = _figure(2, 2)
     models = ((report.formula, "tab:red"), (report.refit_cross_validated, "tab:blue"))
+    if "fitted" in getattr(report, "leave_one_out", {}):
+        models += ((report.leave_one_out["fitted"], "tab:green"),)
     for j, (name, symbol) in enumerate((("thrust", "C_T"), ("torque", "C_M"))):
         a = ax[0, j]
         top = 0.0
