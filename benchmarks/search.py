@@ -79,7 +79,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--catalog", default=None, help="catalog folder (default: thesis)")
     parser.add_argument("--propeller-coefficients", default="formula",
-                        choices=("formula", "measured", "auto"))
+                        choices=("formula", "fitted", "measured", "auto"))
     parser.add_argument("--threads", type=int, default=1, choices=(1, 2),
                         help="2: the bonus two-thread mode (the target is single-threaded)")
     args = parser.parse_args(argv)
