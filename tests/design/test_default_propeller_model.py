@@ -144,3 +144,11 @@ def test_bench_defaults_to_auto_with_the_fitted_fallback():
     assert formula.propeller_model == "formula"
     # same motor and voltage: the fitted propeller (lower C_M) turns faster at full throttle
     assert table.points.speed_rad_s[-1] > formula.points.speed_rad_s[-1]
+
+
+def test_mission_vehicle_names_its_propeller_source():
+    from copterlab.mission.vehicle_from_build import vehicle_from_build
+
+    assert vehicle_from_build(THESIS, *BUILD).propeller_source == "fitted"
+    thesis = vehicle_from_build(THESIS, *BUILD, DesignOptions.thesis())
+    assert thesis.propeller_source == "formula"

@@ -144,7 +144,8 @@ class BuildVehicle:
         The measured propeller (speeds [rad/s], C_T(ω), C_M(ω)) the plant and the energy
         chain follow; None for constant coefficients.
     propeller_source : str
-        ``"formula"`` (the formula with ``options.propeller_constants``) or ``"measured"``.
+        Where C_T, C_M come from: ``"formula"`` (the formula with
+        ``options.propeller_constants``), ``"refit"``, ``"fitted"`` or ``"measured"``.
     back_emf_constant_v_s_rad, torque_constant_nm_a : float
         K_E [V·s/rad], K_T [N·m/A] (eq 3.12).
     no_load_current_a, motor_resistance_ohm, motor_max_speed_rad_s : float
@@ -228,9 +229,11 @@ def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: i
     rotors : int
         n (even, ≥ 4: the flight simulator's mixer needs a symmetric layout).
     options : DesignOptions, optional
-        Design options (default ``DesignOptions()``). ``propeller_coefficients`` picks the
-        propeller's coefficients ("formula", "measured", "auto": the catalog's measured
-        table where it has one), ``propeller_constants`` the formula's constants.
+        Design options (default ``DesignOptions()``: measured table where the catalog has
+        one, else the fitted model). ``propeller_coefficients`` picks the propeller's
+        coefficients ("formula", "fitted", "measured", "auto": the catalog's measured
+        table where it has one, else ``propeller_fallback``), ``propeller_constants`` the
+        formula's constants.
     motor_time_constant_s : float
         Rotor lag T_m [s] (0.09 s, the thesis value).
     layout : {"x", "+"}
@@ -324,7 +327,7 @@ def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: i
         vehicle=vehicle, rotors=int(rotors), battery=int(battery), esc=int(esc),
         motor=int(motor), propeller=int(propeller), options=options, air_density_kg_m3=rho,
         diameter_m=D, thrust_coeff=ct, torque_coeff=cm, coefficient_table=table,
-        propeller_source="formula" if table is None else "measured",
+        propeller_source=str(packed.source[0]),
         back_emf_constant_v_s_rad=_f(p.back_emf_constant_v_s_rad),
         torque_constant_nm_a=_f(p.torque_constant_nm_a),
         no_load_current_a=_f(p.no_load_current_a),
