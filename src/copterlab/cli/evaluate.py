@@ -226,7 +226,8 @@ def evaluate(
         perf = evaluate_build(cat, battery=battery, esc=esc, motor=motor, propeller=propeller,
                               rotors=rotors, options=options)
         bands = None
-        if band if band is not None else options.mode != "thesis":
+        with_band = band if band is not None else not options.thesis_mode
+        if with_band:
             from copterlab.design.uncertainty import build_band
 
             bands = build_band(cat, battery, esc, motor, propeller, rotors, options,
