@@ -11,7 +11,13 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
-from copterlab.cli.evaluate import FALLBACK_HELP, PROPELLER_MODEL_HELP, propeller_model_summary
+from copterlab.cli.evaluate import (
+    FALLBACK_HELP,
+    PROPELLER_MODEL_HELP,
+    default_fallback,
+    default_propeller_model,
+    propeller_model_summary,
+)
 
 _OBJECTIVE_LABELS = {
     "max_hover_endurance": "max hover endurance",
@@ -116,6 +122,50 @@ def _unknown_cost_note(r, result) -> str | None:
         skipped.append("the Pareto front")
     return (f"{r.unknown_cost_sets:,} of the {r.admissible_sets:,} sets have an unknown cost "
             f"(a part without a price): {', '.join(skipped)} skipped them")
+_BAND_COLUMNS = (("t_hover\n\\[min]", "hover_endurance_min", ".2f", 1.0),
+                 ("T_max\n\\[N]", "max_thrust_per_rotor_n", ".2f", 1.0),
+                 ("payload\n\\[kg]", "payload_kg", ".3f", 1.0),
+                 ("V_max\n\\[m/s]", "max_speed_m_s", ".2f", 1.0),
+                 ("Z_max\n\\[m]", "max_distance_m", ".0f", 1.0),
+                 ("η\n\\[%]", "efficiency", ".1f", 100.0))
+
+
+def _pick_bands(catalog, result, options) -> dict:
+    """Bands of every distinct pick of every rotor count, in one batched evaluation:
+    ``{(b, e, m, p, n): {metric: (low, high)}}``."""
+    from copterlab.design.uncertainty import build_bands
+
+    keys = list(dict.fromkeys((s.battery, s.esc, s.motor, s.propeller, r.rotors)
+                              for r in result.rotors.values()
+                              for s in r.best.values() if s is not None))
+    return {key: band.band() for key, band in zip(
+        keys, build_bands(catalog, keys, options), strict=True)}
+
+
+def _band_table(r, cache):
+    """Bands (p10–p90) of each pick of a rotor count: the table and ``{objective: band}``."""
+    from rich.table import Table
+
+    from copterlab.design.uncertainty import DEFAULT_SAMPLES
+
+    table = Table(title=f"n = {r.rotors}: uncertainty bands of the picks, p10–p90 of "
+                        f"{DEFAULT_SAMPLES} perturbed evaluations (propeller model error, "
+                        f"K_V ±5 %, R_m ±10 %, capacity ±5 %)", title_justify="left",
+                  padding=(0, 1))
+    table.add_column("objective", no_wrap=True)
+    table.add_column("set (b,e,m,p)", no_wrap=True)
+    for head, *_ in _BAND_COLUMNS:
+        table.add_column(head, justify="right", no_wrap=True)
+    picked = {}
+    for name, s in r.best.items():
+        if s is None:
+            continue
+        key = (s.battery, s.esc, s.motor, s.propeller, r.rotors)
+        picked[name] = cache[key]
+        table.add_row(_OBJECTIVE_LABELS.get(name, name), ",".join(map(str, key[:4])),
+                      *[f"{format(k * cache[key][m][0], f)}–{format(k * cache[key][m][1], f)}"
+                        for _, m, f, k in _BAND_COLUMNS])
+    return table, picked
 
 
 def _rejections(r) -> str:
@@ -204,8 +254,8 @@ def design(
     mass_model: Annotated[str, typer.Option(
         "--mass-model", help="program: m_af + 1.25·(m_b + n·(m_p+m_m+m_e)); eq3.19: the "
         "battery outside the 1.25 factor.")] = "program",
-    propeller_model: Annotated[str, typer.Option(
-        "--propeller-model", help=PROPELLER_MODEL_HELP)] = "formula",
+    propeller_model: Annotated[str | None, typer.Option(
+        "--propeller-model", help=PROPELLER_MODEL_HELP, show_default=False)] = None,
     fallback: Annotated[str | None, typer.Option("--fallback", help=FALLBACK_HELP)] = None,
     out: Annotated[Path | None, typer.Option(
         "--out", help="Folder for plots (PNG) and tables (CSV).")] = None,
@@ -222,6 +272,13 @@ def design(
     threads: Annotated[int, typer.Option(
         "--threads", help="1, or 2 to run the next chunk on a second thread (same results).")
     ] = 1,
+    robust: Annotated[bool, typer.Option(
+        "--robust", help="Rank by the pessimistic end of the band: search with the "
+        "propeller model's C_T at the p10 and C_M at the p90 of its validated error "
+        "(measured tables unchanged).")] = False,
+    band: Annotated[bool | None, typer.Option(
+        "--band/--no-band", help="Uncertainty bands (p10–p90) of the picks (default: on in "
+        "default mode, off in thesis mode).", show_default=False)] = None,
 ) -> None:
     """Search every (battery, ESC, motor, propeller) set of a catalog for each rotor count
     and print the best set per objective (the thesis's component optimisation)."""
@@ -255,6 +312,17 @@ def design(
             check_writable(out, folder=True)
         options = DesignOptions(mode=mode, mass_model=mass_model,
                                 **propeller_model_options(propeller_model, fallback))
+        propeller_model = default_propeller_model(propeller_model, options.mode)
+        fallback = default_fallback(propeller_model, fallback, options.mode)
+        nominal = options
+        if robust:
+            import dataclasses
+
+            from copterlab.design.uncertainty import pessimistic_factors
+
+            corner_model = fallback if propeller_model == "auto" else propeller_model
+            options = dataclasses.replace(
+                options, propeller_coefficient_factors=pessimistic_factors(corner_model))
         cat = load_catalog(catalog)
         parquet_path = out / "feasible_sets.parquet" if (parquet and out is not None) else None
         result = search(cat, rotors=rotor_list, options=options, weights=weights,
@@ -277,8 +345,22 @@ def design(
         if result.requirements:
             console.print("requirements: " + ", ".join(str(q) for q in result.requirements),
                           highlight=False)
+        if robust:
+            ct_f, cm_f = options.propeller_coefficient_factors
+            console.print(f"robust: searched and ranked at the pessimistic corner, C_T × "
+                          f"{ct_f:.3f} and C_M × {cm_f:.3f} (p10 and p90 of the "
+                          f"{corner_model} model's validated error) on every propeller "
+                          f"without a measured table; the tables show those pessimistic "
+                          f"metrics, the bands the nominal p10–p90", highlight=False)
+        with_band = band if band is not None else not options.thesis_mode
+        cache = _pick_bands(cat, result, nominal) if with_band else {}
+        bands = {}
         for r in result.rotors.values():
             console.print(_rotor_table(r, options.mode))
+            if with_band:
+                table, picked = _band_table(r, cache)
+                bands[r.rotors] = picked
+                console.print(table)
             if options.thesis_mode:
                 console.print("* θ_max rounded to 0.01 rad, then in degrees, as the thesis "
                               "tables show it (--json has the exact angle)", highlight=False)
@@ -306,7 +388,15 @@ def design(
         if not result.complete:
             console.print("[bold yellow]interrupted[/]: the results cover the sets done")
         if json_path is not None:
-            write_json(json_path, result.to_json_dict())
+            doc = result.to_json_dict()
+            if robust:
+                doc["robust"] = {"propeller_coefficient_factors":
+                                 list(options.propeller_coefficient_factors)}
+            for n, picked in bands.items():
+                for name, pick in doc["rotors"][str(n)]["best"].items():
+                    if pick is not None and name in picked:
+                        pick["metrics_band"] = {k: list(v) for k, v in picked[name].items()}
+            write_json(json_path, doc)
             console.print(f"wrote {escape(str(json_path))}")
         if out is not None:
             from copterlab.report.search_plots import (
