@@ -208,3 +208,22 @@ def test_two_threads_and_small_chunks_give_the_same_market_results(sample_rows):
     assert one.admissible_sets > 0
     for name, s in one.best.items():
         assert (s is None and two.best[name] is None) or s.ids == two.best[name].ids, name
+
+
+def test_criterion_drops_its_cost_term_when_no_set_has_a_price():
+    # every propeller unpriced: P with a cost weight could rank nothing, so it ranks by its
+    # other five terms, exactly as the same weights with cost weight 0 on a priced catalog
+    unpriced = _priced(list(THESIS.propellers.index))
+    options = DesignOptions(mode="thesis")
+    a = search(unpriced, rotors=[4], options=options, pareto=None)
+    f = search(THESIS, rotors=[4], options=options, weights=(4, 0, 1, 4, 1, 2), pareto=None)
+    assert a.cost_term_dropped and not f.cost_term_dropped
+    assert a.weights == (4, 0, 1, 4, 1, 2) and a.requested_weights == (4, 1, 1, 4, 1, 2)
+    pa, pf = a.rotors[4].best[CRITERION], f.rotors[4].best[CRITERION]
+    assert pa is not None and pa.ids == pf.ids and pa.criterion == pf.criterion
+    document = a.to_json_dict()
+    assert document["cost_term_dropped"] is True
+    assert document["requested_weights"] == [4, 1, 1, 4, 1, 2]
+    # a partly priced catalog keeps the cost term (P over the sets of known cost)
+    partial = search(_priced([20, 3]), rotors=[4], options=options, pareto=None)
+    assert not partial.cost_term_dropped and partial.weights == (4, 1, 1, 4, 1, 2)

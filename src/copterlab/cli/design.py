@@ -120,8 +120,12 @@ def _unknown_cost_note(r, result) -> str | None:
         skipped.append("P")
     if any(o.metric == "cost_usd" for o in result.pareto_objectives):
         skipped.append("the Pareto front")
-    return (f"{r.unknown_cost_sets:,} of the {r.admissible_sets:,} sets have an unknown cost "
+    note = (f"{r.unknown_cost_sets:,} of the {r.admissible_sets:,} sets have an unknown cost "
             f"(a part without a price): {', '.join(skipped)} skipped them")
+    if result.cost_term_dropped:
+        note += ("; no set has a known price, so P ranks by its other five terms (cost "
+                 "weight 0)")
+    return note
 _BAND_COLUMNS = (("t_hover\n\\[min]", "hover_endurance_min", ".2f", 1.0),
                  ("T_max\n\\[N]", "max_thrust_per_rotor_n", ".2f", 1.0),
                  ("payload\n\\[kg]", "payload_kg", ".3f", 1.0),

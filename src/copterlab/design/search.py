@@ -365,6 +365,14 @@ class SearchResult:
     parquet_path: Path | None = None
     seconds: float = 0.0
     coefficient_sources: dict = field(default_factory=dict)
+    requested_weights: tuple | None = None
+
+    @property
+    def cost_term_dropped(self) -> bool:
+        """True when P was ranked without its cost term because no set of the catalog has a
+        known price (a table without any price): ``weights`` then has a 0 for cost and
+        ``requested_weights`` holds the weights asked for."""
+        return self.requested_weights is not None and self.requested_weights != self.weights
 
     def to_json_dict(self) -> dict:
         """The ``copterlab design --json`` document."""
@@ -375,6 +383,8 @@ class SearchResult:
             "coefficient_sources": dict(self.coefficient_sources),
             "complete": self.complete,
             "weights": list(self.weights),
+            "requested_weights": list(self.requested_weights or self.weights),
+            "cost_term_dropped": self.cost_term_dropped,
             "requirements": [str(r) for r in self.requirements],
             "pareto_objectives": [str(p) for p in self.pareto_objectives],
             "rotors": {str(n): r.to_dict() for n, r in self.rotors.items()},
@@ -699,11 +709,17 @@ def search(
     method = K.THETA_FAST if theta_search == "fast" else K.THETA_SCAN
 
     prep = _prepare(catalog, options)
-    criterion_uses_cost = w[CRITERION_TERMS.index("cost_usd")] > 0
     unknown_cost = any(np.isnan(prep_table["cost"]).any() for prep_table in
                        (prep.prop, prep.motor, prep.esc, prep.battery))
     all_unknown = any(np.isnan(prep_table["cost"]).all() for prep_table in
                       (prep.prop, prep.motor, prep.esc, prep.battery))
+    requested_w = w
+    cost_weight = CRITERION_TERMS.index("cost_usd")
+    if all_unknown and w[cost_weight] > 0 and sum(w) > w[cost_weight]:
+        # No set has a price (a whole table has none): P with a cost term would rank
+        # nothing, so it ranks the sets by its other terms and the result says so.
+        w = tuple(0.0 if k == cost_weight else v for k, v in enumerate(w))
+    criterion_uses_cost = w[cost_weight] > 0
     # The admissible rows are needed by P, the front, top k, the sample and Parquet; when
     # every set's cost is unknown (a table without any price), P with a cost term and a
     # front over cost have nothing to take: the kernel then only counts the sets.
@@ -812,6 +828,7 @@ def search(
             writer.close()
     return SearchResult(
         mode=options.mode, options=options, rotors=results, complete=complete, weights=w,
+        requested_weights=requested_w,
         requirements=reqs, pareto_objectives=pobj, top_by=top_by if top else None,
         parquet_path=Path(parquet_path) if parquet_path is not None else None,
         seconds=time.perf_counter() - started,
