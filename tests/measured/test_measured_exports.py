@@ -349,3 +349,22 @@ def test_bench_uses_the_esc_switching_loss(tmp_path):
     assert np.array_equal(a.speed_rpm, b.speed_rpm)
     np.testing.assert_allclose(b.points.current_a - a.points.current_a,
                                0.05 * a.points.motor_current_a, rtol=1e-12)
+
+
+def test_validate_bench_defaults_to_the_fitted_fallback(tmp_path):
+    # a propeller without a measured table is predicted with the default mode's model (the
+    # fitted static model), as bench and the design commands do — not the thesis formula
+    from copterlab.catalog import load_catalog
+    from copterlab.design.bench import validate_sweep_catalog
+    from copterlab.physics.propeller import fitted_thrust_coefficient
+
+    catalog = load_catalog()
+    sweep = truth_sweep()
+    v = validate_sweep_catalog(sweep, catalog, 37, 20, supply_voltage_v=12.0)
+    assert v.propeller_model == "fitted"
+    p = catalog.propellers.loc[20]
+    ct = float(fitted_thrust_coefficient(p["diameter_m"], p["pitch_m"], p["blades"]))
+    # the speed at the measured thrust is the fitted model's inverse, ω = 2π·√(T/(ρD⁴C_T))
+    row = v.points[v.used].iloc[-1]
+    expected_rpm = 60.0 * np.sqrt(row["thrust_n"] / (1.225 * p["diameter_m"] ** 4 * ct))
+    assert row["speed_at_thrust_rpm"] == pytest.approx(expected_rpm, rel=1e-9)

@@ -144,7 +144,7 @@ def bench_sweep(
         "--voltage", help="Supply voltage in V for a sweep without a voltage column.")] = None,
     propeller_model: Annotated[str, typer.Option(
         "--propeller-model", help="auto (measured table if the catalog has one, else "
-        "formula), formula, refit or measured.")] = "auto",
+        "the fitted static model), fitted, formula, refit or measured.")] = "auto",
     format: Annotated[str | None, typer.Option(
         "--format", help="rcbenchmark or csv; default: detected.")] = None,
     air_density: Annotated[float, typer.Option(

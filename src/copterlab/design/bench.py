@@ -461,7 +461,7 @@ def validate_sweep(sweep, motor: MotorConstants, propeller, supply_voltage_v=Non
 
 def validate_sweep_catalog(sweep, catalog, motor_id: int, propeller_id: int,
                            esc_id: int | None = None, supply_voltage_v=None,
-                           propeller_model: str = "auto", fallback: str = "formula",
+                           propeller_model: str = "auto", fallback: str = "fitted",
                            air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
                            command_min_us: float = 1000.0, command_max_us: float = 2000.0,
                            directory=None) -> BenchValidation:
