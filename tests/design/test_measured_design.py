@@ -8,9 +8,9 @@ References:
   every metric agrees to 1e-12 relative, except where the model itself cancels: payload
   = n·T_max/g − m is compared to 1e-12 of n·T_max/g, θ_max = acos(1/λ) through
   cos θ_max = 1/λ, and V_max where λ > 1.01 (near λ = 1 both are square-root-steep);
-- (b) real UIUC static tables: the search equals ``evaluate_sets`` on the same sets (the
-  contract of docs/design-model.md, metrics rel 1e-9, counts exact), and the hover and
-  full-throttle speeds solve their equations with ``np.interp`` of the tables (an
+- (b) UIUC-format tables (synthetic, tests/data): the search equals ``evaluate_sets`` on
+  the same sets (the contract of docs/design-model.md, metrics rel 1e-9, counts exact), and
+  the hover and full-throttle speeds solve their equations with ``np.interp`` of the tables (an
   independent interpolation) to rel 1e-12;
 - (c) the thrust-stand calibration's measured table drives ``copterlab evaluate``;
 - (d) ``measured`` without a table is an error naming the propeller id.
@@ -46,10 +46,11 @@ from copterlab.units import RPM
 THESIS = load_catalog()
 runner = CliRunner()
 
-UIUC_NAMES = ("apcsp 7.0x6.0 - 2", "gwsdd 4.5x3.0 - 2", "gwsdd 5.0x3.0 - 2")
-"""Three UIUC static tests (16, 20 and 17 points up to 7,002, 10,837 and 9,477 rpm): the
-hover speeds of the test sets (about 5,600-28,000 rpm) fall inside them, between their
-points and above their last point (clamped)."""
+UIUC_NAMES = ("synthetic 7.0x6.0 - 2", "synthetic 4.5x3.0 - 2", "synthetic 5.0x3.0 - 2")
+"""Three synthetic tables in the UIUC format (tests/data/uiuc_synthetic.csv; 16, 20 and 17
+points up to 7,002, 10,837 and 9,477 rpm, like three real UIUC tests): the hover speeds
+of the test sets (about 5,600-28,000 rpm) fall inside them, between their points and
+above their last point (clamped)."""
 
 
 def _subset(catalog, batteries, escs, motors, propellers) -> Catalog:
@@ -151,11 +152,11 @@ def test_formula_valued_tables_search_as_the_formula():
 
 
 @pytest.fixture(scope="module")
-def uiuc_folder(shared_data_dir, tmp_path_factory):
+def uiuc_folder(synthetic_uiuc_csv, tmp_path_factory):
     """Thesis components plus three UIUC propellers (ids 44-46, named as in the UIUC file,
     mass and cost of thesis propeller 20) with their measured tables, written by
     ``save_catalog`` (so ``measured_propellers.csv`` is written and linked back)."""
-    data = read_uiuc(shared_data_dir / "measured" / "uiuc_static_propellers.csv")
+    data = read_uiuc(synthetic_uiuc_csv)
     by_name = {data.propeller(k).name: data.propeller(k) for k in data.keys()}
     props = THESIS.propellers.copy()
     props["name"] = pd.Series([None] * len(props), index=props.index, dtype=object)
@@ -318,8 +319,8 @@ def test_auto_with_refit_fallback(uiuc_folder):
 # --- (c) calibrate, then evaluate with the calibrated table -----------------------------
 
 
-def test_calibrate_then_evaluate_uses_the_measured_table(shared_data_dir, tmp_path):
-    sweep = shared_data_dir / "measured" / "thrust_stand_KDE2814XF-775_10x3.3_3S.txt"
+def test_calibrate_then_evaluate_uses_the_measured_table(synthetic_sweep_txt, tmp_path):
+    sweep = synthetic_sweep_txt
     folder = tmp_path / "cat"
     r = runner.invoke(app, ["calibrate", str(sweep), "--voltage", "11.1", "--out", str(folder),
                             "--no-plot"])

@@ -1,7 +1,7 @@
 """Measured rotor coefficients k_T(ω), k_M(ω) in the flight plant (``Vehicle.rotor_table``).
 
 References: (a) the constant-coefficient plant itself (a table of equal values must fly the
-same flight); (b) the UIUC static tests (shared/data/measured/uiuc_static_propellers.csv)
+same flight); (b) a UIUC-format table (tests/data/uiuc_synthetic.csv)
 with the hover condition n·k_T(ω)·ω² = m·g and the yaw balance Σ s_i·k_M(ω_i)·ω_i² = 0;
 (d) closed forms of a piecewise-constant table.
 """
@@ -26,8 +26,6 @@ from copterlab.flight.vehicle import RotorCoefficientTable, thesis_vehicle
 from copterlab.measured.uiuc import read_uiuc
 from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 from copterlab.units import RPM
-
-UIUC_FILE = "measured/uiuc_static_propellers.csv"
 
 
 def _constant_table(v, speeds=(100.0, 500.0, 1200.0)):
@@ -78,20 +76,21 @@ def test_constant_valued_table_flies_the_constant_plant():
 # --- (b) hover with a real UIUC table -------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def uiuc_vehicle(shared_data_dir):
-    """The thesis vehicle with the rotors of UIUC 'apcsf 10x4.7' (two blades, 10 in), k_T and
+def uiuc_vehicle(synthetic_uiuc_csv):
+    """The thesis vehicle with the rotors of a UIUC-format table (synthetic 10x4.7 of
+    tests/data: two blades, 10 in, C_T rising 22 % over 2,377-6,500 rpm), k_T and
     k_M from the measured C_T(ω), C_M(ω) at sea level; nominal constants = the table's
     first point (2,377 rpm: a controller tuned with a low-speed coefficient, so hover is
     not at its nominal speed)."""
-    data = read_uiuc(shared_data_dir / UIUC_FILE)
-    m = data.propeller("apcsf 10.0x4.7 - 2")
+    data = read_uiuc(synthetic_uiuc_csv)
+    m = data.propeller("synthetic 10.0x4.7 - 2")
     table = RotorCoefficientTable.from_propeller(m.speed_rad_s, m.thrust_coeff, m.torque_coeff,
                                                  SEA_LEVEL_AIR_DENSITY, m.diameter_m)
     v = thesis_vehicle()
     kt = table.thrust_coefficient_n_s2[0]
     km = table.torque_coefficient_nm_s2[0]
     return v.replace(thrust_coefficient_n_s2=kt, torque_coefficient_nm_s2=km,
-                     rotor_table=table, name="thesis vehicle, UIUC apcsf 10x4.7")
+                     rotor_table=table, name="thesis vehicle, synthetic 10x4.7 table")
 
 
 def test_uiuc_table_varies_over_the_hover_range(uiuc_vehicle):

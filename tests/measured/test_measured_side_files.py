@@ -2,7 +2,7 @@
 one-line errors of every measured-data command on an unwritable output path.
 
 Every test writes real files into tmp_path (a copy of the thesis catalog and, where
-needed, the example thrust-stand sweep of shared/data/measured) and checks that the error
+needed, the synthetic thrust-stand sweep of tests/data) and checks that the error
 names the file, the line and the column.
 """
 
@@ -32,7 +32,6 @@ from copterlab.measured.uiuc import read_uiuc
 from copterlab.units import INCH
 
 runner = CliRunner()
-EXAMPLE = "thrust_stand_KDE2814XF-775_10x3.3_3S.txt"
 UIUC_HEADER = "volume,PropName,BladeName,Family,B,D,P,J,N,CT,CP,eta"
 
 
@@ -156,8 +155,8 @@ def test_refit_rejects_non_positive_power_coefficient_without_warnings(tmp_path)
 # --- calibrate --out (review finding 7) ---------------------------------------------------
 
 @pytest.fixture(scope="module")
-def example_calibration(shared_data_dir):
-    sweep = read_thrust_stand(shared_data_dir / "measured" / EXAMPLE)
+def example_calibration(synthetic_sweep_txt):
+    sweep = read_thrust_stand(synthetic_sweep_txt)
     return calibrate(sweep, 10 * INCH, 3.3 * INCH, 11.1)
 
 
@@ -179,8 +178,8 @@ def test_calibrated_rows_that_would_not_load_are_refused(example_calibration, tm
 
 
 @pytest.mark.parametrize("blades", ["0", "1", "13"])
-def test_calibrate_blade_count(shared_data_dir, tmp_path, blades):
-    r = runner.invoke(app, ["calibrate", str(shared_data_dir / "measured" / EXAMPLE),
+def test_calibrate_blade_count(synthetic_sweep_txt, tmp_path, blades):
+    r = runner.invoke(app, ["calibrate", str(synthetic_sweep_txt),
                             "--voltage", "11.1", "--blades", blades, "--no-plot",
                             "--out", str(tmp_path / "c")])
     assert r.exit_code == 2, r.output
@@ -215,9 +214,9 @@ def test_bench_json_unwritable(tmp_path):
 
 
 @pytest.mark.parametrize("option", ["--out", "--plot", "--json"])
-def test_calibrate_outputs_unwritable(shared_data_dir, tmp_path, option):
+def test_calibrate_outputs_unwritable(synthetic_sweep_txt, tmp_path, option):
     target = _blocked(tmp_path)
-    args = ["calibrate", str(shared_data_dir / "measured" / EXAMPLE), "--voltage", "11.1",
+    args = ["calibrate", str(synthetic_sweep_txt), "--voltage", "11.1",
             option, str(target)]
     if option != "--plot":
         args.append("--no-plot")
