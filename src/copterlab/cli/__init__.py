@@ -4,10 +4,56 @@ matplotlib) happen inside the command functions so that start-up stays fast.
 """
 
 import atexit
+import importlib
 import os
 import sys
 
 import typer
+from typer.core import TyperGroup
+
+# Click's exception classes, from wherever this Typer takes Click (0.29 vendors its own copy)
+_click_exceptions = importlib.import_module(typer.BadParameter.__module__)
+
+EXIT_OK, EXIT_INCOMPLETE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+"""Exit codes (README): 0 done; 1 ran but did not reach its goal (a mission that does not
+complete); 2 bad input or usage, with a one-line message on stderr; 130 interrupted."""
+
+
+def one_line(message: str) -> str:
+    """A message as one line (inner line breaks and runs of spaces become one space)."""
+    return " ".join(str(message).split())
+
+
+class _OneLineErrors(TyperGroup):
+    """The command group, with every usage error (Click's and Typer's: unknown option or
+    command, missing or bad value) and every :class:`CopterlabError` that reaches it shown
+    as one line on stderr with exit code 2, in place of Typer's multi-line box."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True,
+             **extra):
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        from copterlab.errors import CopterlabError
+
+        try:
+            code = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except _click_exceptions.ClickException as e:
+            message = one_line(e.format_message()).replace("Value error, ", "")
+            if not message:  # no arguments: the help was printed
+                sys.exit(e.exit_code)
+            ctx = getattr(e, "ctx", None)
+            where = f"{ctx.command_path}: " if ctx is not None else ""
+            hint = f" (see {ctx.command_path} --help)" if ctx is not None else ""
+            typer.echo(f"{where}{message}{hint}", err=True)
+            sys.exit(EXIT_BAD_INPUT)
+        except typer.Abort:
+            typer.echo("interrupted", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+        except CopterlabError as e:
+            typer.echo(one_line(e), err=True)
+            sys.exit(EXIT_BAD_INPUT)
+        sys.exit(code if isinstance(code, int) else EXIT_OK)
+
 
 app = typer.Typer(
     name="copterlab",
@@ -15,7 +61,27 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    cls=_OneLineErrors,
 )
+
+
+def _version(value: bool) -> None:
+    if value:
+        from copterlab import __version__
+
+        typer.echo(f"copterlab {__version__}")
+        raise typer.Exit(EXIT_OK)
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                 help="Print the version and exit."),
+) -> None:
+    """Design delivery multicopters: propulsion search, flight simulation, onboard control.
+
+    Exit codes: 0 done, 1 ran but did not reach its goal (a mission that does not
+    complete), 2 bad input (one line on stderr), 130 interrupted."""
 
 # Each command module registers itself on ``app`` when imported.
 from copterlab.cli import (  # noqa: E402,F401
@@ -44,7 +110,7 @@ def main() -> None:
     itself takes the normal path (its traceback, then the usual teardown).
     """
     try:
-        app()
+        app(prog_name="copterlab")
         code = 0
     except SystemExit as exit_:
         code = exit_.code

@@ -214,6 +214,8 @@ def mission(
                 typer.echo(f"  wrote {p}")
         if json_path is not None:
             write_json(json_path, d)
+        if not r.completed:
+            raise typer.Exit(1)  # ran, but did not complete (README: exit codes)
     except CopterlabError as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(2) from None
