@@ -103,7 +103,7 @@ def test_other_catalog(tmp_path):
 @pytest.mark.parametrize("args, message", [
     (["--battery", "99"], "battery id 99 is not in the batteries table"),
     (["--motor", "0"], "motor id 0 is not in the motors table"),
-    (["--rotors", "2"], "number of rotors must be an integer >= 3"),
+    (["--rotors", "2"], "number of rotors must be an integer from 3 to 32"),
     (["--mode", "strict"], "mode must be one of thesis, default"),
     (["--mass-model", "x"], "mass_model must be one of program, eq3.19"),
     (["--bmcf", "-0.2"], "min_charge_fraction (BMCF) must be in [0, 1)"),

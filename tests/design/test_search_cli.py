@@ -82,7 +82,7 @@ def test_thesis_mode_requirements_top_and_outputs(small_dir, tmp_path):
     (("--require", "speed>=3"), "unknown metric 'speed'"),
     (("--require", "payload_kg=1"), "cannot parse requirement"),
     (("--pareto", "payload_kg:up"), "sense must be max or min"),
-    (("--rotors", "2"), "rotor count must be an integer >= 3"),
+    (("--rotors", "2"), "rotor count must be an integer from 3 to 32"),
     (("--rotors", "four"), "--rotors must be integers"),
     (("--weights", "1,2"), "weights need 6 values"),
     (("--mode", "fast"), "mode must be one of"),

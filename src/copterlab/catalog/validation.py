@@ -28,6 +28,7 @@ from copterlab.catalog.schema import (
     Column,
     TableSchema,
 )
+from copterlab.numbers import NumberError, parse_int, parse_real
 
 _DIMENSIONS = ("diameter_m", "pitch_m", "blades")
 
@@ -66,24 +67,26 @@ def _empty(cell) -> str:
 def parse_number(cell) -> tuple[float | None, str | None]:
     """Parse a numeric cell: ``(value, None)`` or ``(None, what is wrong)``.
 
-    Accepts ints, floats and number text (no ``_`` separators); refuses empty cells,
+    Accepts ints, floats and number text of the one grammar of :mod:`copterlab.numbers`
+    (ASCII decimal; no ``_`` separators, no non-ASCII digits); refuses empty cells,
     booleans, non-finite values and decimal commas (with a hint)."""
     if is_empty(cell):
         return None, _empty(cell)
     if isinstance(cell, bool):
         return None, f"value {show(cell)} is not a number"
     if isinstance(cell, numbers.Real):
-        value = float(cell)
-    elif isinstance(cell, str):
-        text = cell.strip()
-        if "_" in text:
-            return None, f"value {show(cell)} is not a number"
         try:
-            value = float(text)
-        except ValueError:
-            if text.count(",") == 1 and text.replace(",", "", 1).lstrip("+-").isdigit():
-                return None, f"value {show(cell)} is not a number (decimal comma? use a point)"
-            return None, f"value {show(cell)} is not a number"
+            value = float(cell)
+        except OverflowError:  # an int beyond float range
+            return None, f"value {show(cell)} is not finite"
+    elif isinstance(cell, str):
+        try:
+            value = parse_real(cell)
+        except NumberError as e:
+            if "out of range" in str(e) or "not finite" in str(e):
+                return None, f"value {show(cell)} is not finite"
+            hint = " (decimal comma? use a point)" if "decimal comma" in str(e) else ""
+            return None, f"value {show(cell)} is not a number{hint}"
     else:
         return None, f"value {show(cell)} ({type(cell).__name__}) is not a number"
     if not math.isfinite(value):
@@ -226,8 +229,9 @@ def _clean_column(cells: list, column: Column) -> np.ndarray | None:
     types = set(map(type, cells))
     try:
         if types <= {str}:
-            if "_" in "".join(cells):
-                return None  # float() accepts "1_000"; the cell-by-cell check does not
+            joined = "".join(cells)
+            if "_" in joined or not joined.isascii():
+                return None  # float() accepts "1_000" and "٣"; the one grammar does not
             values = np.array([float(c) for c in cells], dtype=np.float64)
         elif types <= {float, int}:
             values = np.array(cells, dtype=np.float64)
@@ -239,6 +243,8 @@ def _clean_column(cells: list, column: Column) -> np.ndarray | None:
         return None
     if column.kind in ("int", "id") and not (values == np.round(values)).all():
         return None
+    if column.kind in ("int", "id") and (np.abs(values) >= 2.0**53).any():
+        return None  # near 2^53 float() may round: each cell is parsed exactly instead
     ok = {
         "positive": lambda v: v > 0,
         "non-negative": lambda v: v >= 0,
@@ -272,11 +278,28 @@ def _row_id(cells, position, schema, line, problem) -> int | None:
     if error is not None:
         problem(None, line, "id", error.replace("value", "id", 1))
         return None
+    exact = _exact_integer(cell)
+    if exact is not None and exact > MAX_ID:  # 2^53 + 1 must not round to 2^53
+        problem(None, line, "id", f"id {show(cell)} is too large (ids must be at most "
+                                  f"2^53 = {MAX_ID})")
+        return None
     error = _check_rule(schema.column("id"), value, cell)
     if error is not None:
         problem(None, line, "id", error.replace("value", "id", 1))
         return None
     return int(value)
+
+
+def _exact_integer(cell) -> int | None:
+    """The exact integer of a whole-number cell (text of digits, or an int), else None."""
+    if isinstance(cell, numbers.Integral) and not isinstance(cell, bool):
+        return int(cell)
+    if isinstance(cell, str):
+        try:
+            return parse_int(cell)
+        except NumberError:
+            return None
+    return None
 
 
 def _propeller_dimensions(record, has_designation, row_id, line, problem) -> None:

@@ -189,10 +189,11 @@ def design(
         from copterlab.catalog import load_catalog
         from copterlab.design.options import DesignOptions, propeller_model_options
         from copterlab.design.search import search
+        from copterlab.numbers import NumberError, parse_int
 
         try:
-            rotor_list = [int(t) for t in rotors.split(",") if t.strip()]
-        except ValueError:
+            rotor_list = [parse_int(t) for t in rotors.split(",") if t.strip()]
+        except NumberError:
             raise CopterlabError(f"--rotors must be integers separated by commas, got "
                                  f"{rotors!r}") from None
         if parquet and out is None:

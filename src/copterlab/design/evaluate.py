@@ -34,6 +34,7 @@ import numpy as np
 from copterlab.design.options import DesignOptions
 from copterlab.errors import CatalogError, CopterlabError
 from copterlab.measured.measured_propeller import PackedCoefficients, design_coefficients
+from copterlab.numbers import MAX_ID
 from copterlab.physics import airframe as _airframe
 from copterlab.physics import battery as _battery
 from copterlab.physics import drag as _drag
@@ -909,6 +910,8 @@ def integer_array(value, message: str) -> np.ndarray:
     except (OverflowError, ValueError):
         raise CopterlabError(f"{message}, got {value!r}") from None
     if values.dtype != bool and np.issubdtype(values.dtype, np.integer):
+        if values.dtype.kind == "u" and values.size and values.max() > np.iinfo(np.int64).max:
+            raise CopterlabError(f"{message}, got {value!r} (out of range)")
         return values.astype(np.int64)
     if (values.dtype != bool and np.issubdtype(values.dtype, np.floating)
             and np.all(np.isfinite(values)) and np.all(values == np.round(values))
@@ -917,11 +920,16 @@ def integer_array(value, message: str) -> np.ndarray:
     raise CopterlabError(f"{message}, got {value!r}")
 
 
+MAX_ROTORS = 32
+"""Most rotors of a build (docs/design-model.md): well above the largest multicopters built
+(octo-quad, 16-18 rotors) and far below where the counts overflow."""
+
+
 def check_rotors(rotors) -> np.ndarray:
     """Numbers of rotors as an int64 array; CopterlabError unless whole and >= 3."""
-    message = "number of rotors must be an integer >= 3"
+    message = f"number of rotors must be an integer from 3 to {MAX_ROTORS}"
     values = integer_array(rotors, message)
-    if np.any(values < 3):
+    if np.any(values < 3) or np.any(values > MAX_ROTORS):
         raise CopterlabError(f"{message}, got {rotors!r}")
     return values
 
@@ -950,6 +958,10 @@ def component_rows(catalog, kind: str, ids) -> dict[str, np.ndarray]:
     table = getattr(catalog, table_name)
     values = integer_array(ids, f"{kind} id must be an integer")
     flat = values.ravel()
+    bad = flat[flat > MAX_ID]
+    if bad.size:
+        raise CopterlabError(f"{kind} id {bad[0]} is out of range (ids are 1 to 2^53 = "
+                             f"{MAX_ID})")
     missing = sorted(set(flat.tolist()) - set(table.index.tolist()))
     if missing:
         shown = ", ".join(str(i) for i in missing[:5])

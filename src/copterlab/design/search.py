@@ -26,9 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
-from copterlab.design.evaluate import CHECK_NAMES, METRIC_NAMES
+from copterlab.design.evaluate import CHECK_NAMES, MAX_ROTORS, METRIC_NAMES
 from copterlab.design.options import DesignOptions
 from copterlab.errors import CatalogError, CopterlabError
+from copterlab.numbers import NumberError, as_real, is_real, parse_real
 from copterlab.units import RPM
 
 METRIC_UNITS = {
@@ -125,7 +126,7 @@ class Requirement:
         if self.op not in _OPS:
             raise CopterlabError(f"requirement operator must be one of >=, <=, >, <; "
                                  f"got {self.op!r}")
-        if not (isinstance(self.value, (int, float)) and math.isfinite(self.value)):
+        if not (is_real(self.value) and math.isfinite(self.value)):
             raise CopterlabError(f"requirement limit must be a finite number, got {self.value!r}")
 
     @classmethod
@@ -136,10 +137,9 @@ class Requirement:
             raise CopterlabError(f"cannot parse requirement {text!r}; expected e.g. "
                                  f"'payload_kg>=1' or 'cost_usd<=250'")
         try:
-            value = float(m.group(3))
-        except ValueError:
-            raise CopterlabError(f"requirement {text!r}: limit {m.group(3)!r} is not a "
-                                 f"number") from None
+            value = parse_real(m.group(3), "limit")
+        except NumberError as e:
+            raise CopterlabError(f"requirement {text!r}: {e}") from None
         return cls(m.group(1), m.group(2), value)
 
     def __str__(self) -> str:
@@ -183,9 +183,9 @@ def parse_pareto(text: str | Sequence[str]) -> tuple[ParetoObjective, ...]:
 def parse_weights(text: str | Sequence[float]) -> tuple[float, ...]:
     """Parse and check the six weights of P (``"4,1,1,4,1,2"``)."""
     try:
-        values = ([float(t) for t in text.split(",")] if isinstance(text, str)
-                  else [float(t) for t in text])
-    except ValueError:
+        values = ([parse_real(t, "weight") for t in text.split(",")] if isinstance(text, str)
+                  else [as_real(t, "weight") for t in text])
+    except NumberError:
         raise CopterlabError(f"weights must be six numbers, e.g. 4,1,1,4,1,2; got {text!r}") \
             from None
     if len(values) != 6:
@@ -617,8 +617,9 @@ def search(
     options = options if options is not None else DesignOptions()
     rotor_list = []
     for n in rotors:
-        if isinstance(n, bool) or int(n) != n or int(n) < 3:
-            raise CopterlabError(f"rotor count must be an integer >= 3, got {n!r}")
+        if not (is_real(n) and int(n) == n and 3 <= int(n) <= MAX_ROTORS):
+            raise CopterlabError(f"rotor count must be an integer from 3 to {MAX_ROTORS}, "
+                                 f"got {n!r}")
         if int(n) not in rotor_list:
             rotor_list.append(int(n))
     if not rotor_list:
