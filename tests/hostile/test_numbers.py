@@ -86,7 +86,7 @@ def test_catalog_id_above_2_53_is_refused_not_renumbered(thesis_copy):
     (["evaluate", "--battery", "9223372036854775808"], "out of range"),
     (["evaluate", "--battery", "9007199254740993"], "battery id 9007199254740993 is out of "
                                                     "range"),
-    (["design", "--rotors", "99999999999999999999"], "--rotors must be integers"),
+    (["design", "--rotors", "99999999999999999999"], "must be an integer from 3 to 32"),
     (["design", "--rotors", "٣"], "--rotors must be integers"),
     (["design", "--require", "cost_usd<=1_0"], "limit '1_0' is not a number"),
     (["design", "--require", "cost_usd<=٣"], "limit '٣' is not a number"),
