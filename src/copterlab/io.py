@@ -44,9 +44,10 @@ def _file_in_the_way(path: Path) -> Path | None:
 def _folder(target: Path) -> None:
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
+        is_folder = target.is_dir()  # may raise too (a name over 255 bytes)
     except (OSError, ValueError) as e:
         raise CopterlabError(f"cannot write {target}: {_reason(e)}") from None
-    if target.is_dir():
+    if is_folder:
         raise CopterlabError(f"cannot write {target}: it is a folder")
 
 
@@ -173,8 +174,9 @@ def check_writable(path, folder: bool = False) -> Path:
         fd, tmp = tempfile.mkstemp(prefix=".copterlab-check.", dir=where)
         os.close(fd)
         os.unlink(tmp)
+        is_folder = not folder and target.is_dir()  # may raise (a name over 255 bytes)
     except (OSError, ValueError) as e:
         raise CopterlabError(f"cannot write {target}: {_reason(e)}") from None
-    if not folder and target.is_dir():
+    if is_folder:
         raise CopterlabError(f"cannot write {target}: it is a folder")
     return target

@@ -26,7 +26,7 @@ import re
 from copterlab.errors import CopterlabError
 
 __all__ = ["MAX_ID", "MAX_SEED", "NumberError", "as_count", "as_real", "check_id",
-           "check_seed", "is_integer", "is_real", "parse_int", "parse_real"]
+           "check_seed", "is_integer", "is_real", "parse_int", "parse_real", "random_generator"]
 
 MAX_ID = 2**53
 """Largest catalog id (every integer up to 2^53 is exact in float64)."""
@@ -161,3 +161,13 @@ def as_count(value, what: str, low: int = 1, high: int | None = None) -> int:
         upper = f" to {high:,}" if high is not None else " or more"
         raise NumberError(f"{what} {n} is out of range ({low:,}{upper})")
     return n
+
+
+def random_generator(seed, what: str = "seed"):
+    """``numpy.random.default_rng(seed)`` for a seed checked by :func:`check_seed` (a
+    Generator is passed through)."""
+    import numpy as np
+
+    if isinstance(seed, np.random.Generator):
+        return seed
+    return np.random.default_rng(check_seed(seed, what))

@@ -80,6 +80,8 @@ def _report(truth, estimator, duration, seed, vibration, plot, csv) -> None:
 
 
 def _run(truth, estimator, duration, seed, vibration):
+    import math
+
     from copterlab.errors import CopterlabError
     from copterlab.onboard.estimators import AttitudeEKF, ComplementaryFilter
     from copterlab.onboard.sim.synthetic import hover_truth, manoeuvre_truth, run_sensor_chain
@@ -92,10 +94,10 @@ def _run(truth, estimator, duration, seed, vibration):
     if any(n not in kinds for n in names):
         raise CopterlabError(f"--estimator must be 'complementary', 'ekf' or 'both', "
                              f"got {estimator!r}")
-    if not duration > 0.0:
-        raise CopterlabError(f"--duration must be > 0 s, got {duration}")
-    if not vibration >= 0.0:
-        raise CopterlabError(f"--vibration must be >= 0 m/s², got {vibration}")
+    if not 0.0 < duration < math.inf:
+        raise CopterlabError(f"--duration must be a finite number > 0 s, got {duration}")
+    if not 0.0 <= vibration < math.inf:
+        raise CopterlabError(f"--vibration must be a finite number >= 0 m/s², got {vibration}")
     motion = makers[truth](duration_s=duration, vibration_mps2=vibration)
     return {n: run_sensor_chain(motion, kinds[n](), seed=seed) for n in names}
 

@@ -87,6 +87,8 @@ from copterlab.flight.simulate import (
     error_stats,
     run_kernel,
 )
+from copterlab.memory import check_memory
+from copterlab.numbers import check_seed, random_generator
 from copterlab.physics.rotation import _quat_to_matrix_core
 
 # R_eb of a quaternion: the same function as the single kernel's (physics.rotation), compiled
@@ -1081,6 +1083,10 @@ class MonteCarloResult:
         return plot_monte_carlo(self, path)
 
 
+MC_BYTES_PER_VEHICLE = 1536
+"""Peak memory of :func:`monte_carlo` per vehicle [B] (measured 0.84 kB, with margin)."""
+
+
 def monte_carlo(vehicles: int, ranges: MonteCarloRanges | None = None, seed: int = 0, *,
                 vehicle=None, trajectory=None, controller="default", mode="full", gains=None,
                 chunk: int = 1000, progress=None, **simulate_options) -> MonteCarloResult:
@@ -1111,12 +1117,17 @@ def monte_carlo(vehicles: int, ranges: MonteCarloRanges | None = None, seed: int
 
     if not (isinstance(vehicles, int | np.integer) and vehicles >= 1):
         raise CopterlabError(f"vehicles must be an integer ≥ 1, got {vehicles!r}")
+    check_seed(seed)
+    # every vehicle's draws, parameters and outcome are held at once: measured peak
+    # 0.84 kB per vehicle (tracemalloc, N = 2,000-4,000), 1.5 kB with the summary's copies
+    check_memory(vehicles, MC_BYTES_PER_VEHICLE, f"a Monte-Carlo of {int(vehicles):,} vehicles",
+                 "vehicle")
     ranges = MonteCarloRanges() if ranges is None else ranges
     vehicle = thesis_vehicle() if vehicle is None else vehicle
     trajectory = smooth_square() if trajectory is None else trajectory
     setup = build_setup(vehicle, trajectory, controller=controller, mode=mode, gains=gains,
                         **simulate_options)
-    rng = np.random.default_rng(seed)
+    rng = random_generator(seed)
     n = int(vehicles)
     payload = rng.uniform(*ranges.payload_kg, size=n)
     mass = vehicle.mass_kg * rng.uniform(*ranges.mass_scale, size=n)

@@ -33,6 +33,7 @@ from typing import Protocol
 import numpy as np
 
 from copterlab.errors import CopterlabError
+from copterlab.numbers import NumberError, parse_int
 from copterlab.onboard.modes import CommandResult, CommandStatus, Event, EventCause, FlightState
 from copterlab.onboard.params import ParameterStore, ParamType
 
@@ -103,6 +104,16 @@ def mavlink2_connection(url: str, system_id: int, component_id: int):
     if not isinstance(url, str) or not (url.startswith("udpin:") or url.startswith("udpout:")):
         raise TelemetryError(f"telemetry URL must be udpin:HOST:PORT or udpout:HOST:PORT, "
                              f"got {url!r}")
+    scheme, _, rest = url.partition(":")
+    host, _, port_text = rest.rpartition(":")
+    try:
+        port = parse_int(port_text, "port")
+    except NumberError:
+        port = None
+    low = 1 if scheme == "udpout" else 0
+    if not host or port is None or not low <= port <= 65535:
+        raise TelemetryError(f"telemetry URL {url!r}: expected {scheme}:HOST:PORT with a port "
+                             f"from {low} to 65535")
     for label, v in (("system_id", system_id), ("component_id", component_id)):
         if not (isinstance(v, int) and 1 <= v <= 255):
             raise TelemetryError(f"{label} must be an integer in 1..255, got {v!r}")
@@ -111,7 +122,7 @@ def mavlink2_connection(url: str, system_id: int, component_id: int):
     try:
         conn = mavutil.mavlink_connection(url, source_system=system_id,
                                           source_component=component_id)
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, OverflowError) as e:
         raise TelemetryError(f"cannot open telemetry link {url}: {e}") from e
     mav = mavlink2_module()
     conn.mav = mav.MAVLink(conn, srcSystem=system_id, srcComponent=component_id)

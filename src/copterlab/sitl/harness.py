@@ -40,6 +40,7 @@ import numba
 import numpy as np
 
 from copterlab.errors import CopterlabError
+from copterlab.numbers import random_generator
 from copterlab.onboard import mpu6050 as reg
 from copterlab.onboard.esc import pulse_to_command
 from copterlab.onboard.flight_controller import (
@@ -343,7 +344,7 @@ class Sitl:
         self.vehicle = vehicle
         self.plant = Plant(plant_vehicle if plant_vehicle is not None else vehicle,
                            dt_s=PLANT_DT_S)
-        rng = np.random.default_rng(seed)
+        rng = random_generator(seed)
         if imu_imperfections is None:
             imu_imperfections = MPU6050Imperfections.sample(rng, spread=imu_spread)
         self.imu = SimMPU6050(imu_imperfections, seed=rng)

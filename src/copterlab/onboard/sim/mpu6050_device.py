@@ -34,6 +34,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from copterlab.numbers import random_generator
 from copterlab.onboard import mpu6050 as reg
 from copterlab.physics.constants import GRAVITY
 from copterlab.units import DEG
@@ -222,7 +223,7 @@ class SimMPU6050:
     def __init__(self, imperfections: MPU6050Imperfections | None = None, *,
                  seed: int | np.random.Generator = 0, R_bs=reg.IDENTITY_3,
                  who_am_i: int = reg.WHO_AM_I_VALUE, temperature_c: float = 25.0) -> None:
-        self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self._rng = random_generator(seed)
         if imperfections is None:
             imperfections = MPU6050Imperfections.sample(self._rng)
         self.imperfections = imperfections

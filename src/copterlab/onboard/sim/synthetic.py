@@ -19,6 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from copterlab.errors import CopterlabError
+from copterlab.memory import check_memory
+from copterlab.numbers import as_real, random_generator
 from copterlab.onboard.calibration import (
     ImuCalibration,
     TemperatureCoefficients,
@@ -104,6 +107,26 @@ def _truth(t, rest_s, euler, deuler, vibration_mps2, rotor_hz, temperature_c, na
     return SyntheticTruth(t, euler, omega, f, temp, float(rest_s), name)
 
 
+BYTES_PER_SAMPLE = 512
+"""Peak memory of a sensor-chain run per simulation sample [B]: measured 266 B with both
+estimators (tracemalloc, 25-45 s at 1 kHz), with margin for the tables and plots."""
+
+
+def _time_grid(duration_s, rest_s, rate_hz, vibration_mps2) -> np.ndarray:
+    """The sample times 0, 1/rate, … < rest + duration [s], after checking the inputs
+    (finite, in range) and that the run fits in memory."""
+    for name, value, low in (("duration_s", duration_s, None), ("rate_hz", rate_hz, None),
+                             ("rest_s", rest_s, 0.0), ("vibration_mps2", vibration_mps2, 0.0)):
+        v = as_real(value, name)
+        if (low is None and not v > 0.0) or (low is not None and v < low):
+            raise CopterlabError(f"{name} must be {'> 0' if low is None else '>= 0'}, "
+                                 f"got {v:g}")
+    samples = (float(rest_s) + float(duration_s)) * float(rate_hz)
+    check_memory(samples, BYTES_PER_SAMPLE, f"a sensor run of {float(duration_s):g} s at "
+                 f"{float(rate_hz):g} Hz ({samples:,.0f} samples)", "sample")
+    return np.arange(0.0, rest_s + duration_s, 1.0 / rate_hz)
+
+
 def hover_truth(duration_s: float = 20.0, *, rest_s: float = 5.0, rate_hz: float = 1000.0,
                 vibration_mps2: float = 3.0, rotor_hz: float = HOVER_ROTOR_HZ,
                 wander_deg: float = 1.5, temperature_c: float = 25.0,
@@ -127,8 +150,8 @@ def hover_truth(duration_s: float = 20.0, *, rest_s: float = 5.0, rate_hz: float
     wander_deg : float
         Amplitude of the roll/pitch wander [°] (0.3 Hz and 0.23 Hz).
     """
-    rng = np.random.default_rng(seed)
-    t = np.arange(0.0, rest_s + duration_s, 1.0 / rate_hz)
+    rng = random_generator(seed)
+    t = _time_grid(duration_s, rest_s, rate_hz, vibration_mps2)
     r, dr = _smoothstep((t - rest_s) / 1.0)
     A = wander_deg * DEG
     w1, w2 = 2 * np.pi * 0.3, 2 * np.pi * 0.23
@@ -154,8 +177,8 @@ def manoeuvre_truth(duration_s: float = 20.0, *, rest_s: float = 5.0,
     φ = A·s(t)·sin(2πt/T_φ), θ = A·s(t)·sin(2πt/T_θ + π/3), ψ = A_ψ·s(t)·sin(2πt/T_ψ),
     s the smoothstep fade-in; rates and specific force analytic (module notes).
     """
-    rng = np.random.default_rng(seed)
-    t = np.arange(0.0, rest_s + duration_s, 1.0 / rate_hz)
+    rng = random_generator(seed)
+    t = _time_grid(duration_s, rest_s, rate_hz, vibration_mps2)
     r, dr = _smoothstep((t - rest_s) / 1.0)
     out = []
     for amp, period, phase in ((tilt_deg * DEG, roll_period_s, 0.0),
@@ -225,7 +248,7 @@ def truth_from_flight(result, *, rest_s: float = 5.0, rate_hz: float = 1000.0,
     truth = SyntheticTruth(t, eul, omega, f, np.full(len(t), float(temperature_c)),
                            float(rest_s), "flight")
     if vibration_mps2 > 0.0:
-        rng = np.random.default_rng(seed)
+        rng = random_generator(seed)
         phase = rng.uniform(0.0, 2.0 * np.pi, (2, 3))
         weights = np.array([0.6, 0.6, 1.0])
         vib = (np.sin(2 * np.pi * rotor_hz * t[:, None] + phase[0])
