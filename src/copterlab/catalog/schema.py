@@ -43,6 +43,10 @@ class Column:
     required : bool
         Whether the column must be present (``diameter_m``/``pitch_m``/``blades`` of a
         propeller may instead come from its ``designation``).
+    plausible : (float, float) or None
+        Physically plausible range, both ends included, in the column's unit: a value
+        outside is refused (a finite 1.7e308 would turn into inf in the model). Wide bounds
+        around any real small-UAV part (docs/catalog.md, "Plausible ranges"), not warnings.
     """
 
     name: str
@@ -51,6 +55,7 @@ class Column:
     unit: str
     description: str
     required: bool = True
+    plausible: tuple[float, float] | None = None
 
     @property
     def rule_text(self) -> str:
@@ -99,11 +104,13 @@ def _id() -> Column:
 
 
 def _mass() -> Column:
-    return Column("mass_kg", "float", "positive", "kg", "mass of one unit")
+    return Column("mass_kg", "float", "positive", "kg", "mass of one unit",
+                  plausible=(1e-6, 1e3))
 
 
 def _cost() -> Column:
-    return Column("cost_usd", "float", "positive", "USD", "price of one unit")
+    return Column("cost_usd", "float", "positive", "USD", "price of one unit",
+                  plausible=(1e-3, 1e7))
 
 
 def _text(name: str, description: str) -> Column:
@@ -116,8 +123,9 @@ _NOTE = _text("note", "free remark, e.g. why a value is doubtful (optional)")
 PROPELLERS = TableSchema("propellers", (
     _id(),
     Column("diameter_m", "float", "positive", "m", "tip-to-tip diameter D (eq 3.5)",
-           required=False),
-    Column("pitch_m", "float", "positive", "m", "geometric pitch H (eq 3.3)", required=False),
+           required=False, plausible=(1e-3, 10.0)),
+    Column("pitch_m", "float", "positive", "m", "geometric pitch H (eq 3.3)", required=False,
+           plausible=(1e-4, 10.0)),
     Column("blades", "int", "blades", "", "number of blades B (eqs 3.3-3.5)", required=False),
     _mass(),
     _cost(),
@@ -129,23 +137,30 @@ PROPELLERS = TableSchema("propellers", (
 
 MOTORS = TableSchema("motors", (
     _id(),
-    Column("kv_rpm_per_v", "float", "positive", "rpm/V", "speed constant K_V0 (eq 3.12)"),
-    Column("max_current_a", "float", "positive", "A", "maximum continuous current I_mMAX"),
-    Column("no_load_current_a", "float", "non-negative", "A", "no-load current I_m0 (eq 3.12)"),
+    Column("kv_rpm_per_v", "float", "positive", "rpm/V", "speed constant K_V0 (eq 3.12)",
+           plausible=(1.0, 1e5)),
+    Column("max_current_a", "float", "positive", "A", "maximum continuous current I_mMAX",
+           plausible=(1e-3, 1e4)),
+    Column("no_load_current_a", "float", "non-negative", "A", "no-load current I_m0 (eq 3.12)",
+           plausible=(0.0, 1e3)),
     Column("no_load_voltage_v", "float", "positive", "V",
-           "voltage at which I_m0 was measured, U_m0 (eq 3.12)"),
-    Column("resistance_ohm", "float", "non-negative", "ohm", "winding resistance R_m"),
+           "voltage at which I_m0 was measured, U_m0 (eq 3.12)", plausible=(1e-2, 1e4)),
+    Column("resistance_ohm", "float", "non-negative", "ohm", "winding resistance R_m",
+           plausible=(0.0, 1e3)),
     _mass(),
     _cost(),
-    Column("max_speed_rpm", "float", "positive", "rpm", "maximum allowed speed N_max"),
+    Column("max_speed_rpm", "float", "positive", "rpm", "maximum allowed speed N_max",
+           plausible=(1.0, 1e6)),
     _NAME,
     _NOTE,
 ))
 
 ESCS = TableSchema("escs", (
     _id(),
-    Column("max_current_a", "float", "positive", "A", "maximum continuous current I_eMAX"),
-    Column("resistance_ohm", "float", "non-negative", "ohm", "internal resistance R_e (eq 3.13)"),
+    Column("max_current_a", "float", "positive", "A", "maximum continuous current I_eMAX",
+           plausible=(1e-3, 1e4)),
+    Column("resistance_ohm", "float", "non-negative", "ohm", "internal resistance R_e (eq 3.13)",
+           plausible=(0.0, 1e3)),
     _mass(),
     _cost(),
     _NAME,
@@ -154,11 +169,15 @@ ESCS = TableSchema("escs", (
 
 BATTERIES = TableSchema("batteries", (
     _id(),
-    Column("capacity_mah", "float", "positive", "mAh", "capacity C_b (eq 3.18)"),
-    Column("resistance_ohm", "float", "non-negative", "ohm", "internal resistance R_b (eq 3.17)"),
-    Column("voltage_v", "float", "positive", "V", "nominal voltage U_b (eq 3.15)"),
+    Column("capacity_mah", "float", "positive", "mAh", "capacity C_b (eq 3.18)",
+           plausible=(1.0, 1e8)),
+    Column("resistance_ohm", "float", "non-negative", "ohm", "internal resistance R_b (eq 3.17)",
+           plausible=(0.0, 1e3)),
+    Column("voltage_v", "float", "positive", "V", "nominal voltage U_b (eq 3.15)",
+           plausible=(1e-2, 1e4)),
     Column("max_discharge_c", "float", "positive", "1/h",
-           "maximum discharge rate K_b in C: I_bmax = C_b*K_b/1000 [A]"),
+           "maximum discharge rate K_b in C: I_bmax = C_b*K_b/1000 [A]",
+           plausible=(1e-2, 1e4)),
     _mass(),
     _cost(),
     _NAME,

@@ -103,6 +103,11 @@ def _check_rule(column: Column, value: float, cell) -> str | None:
         return f"value {show(cell)} must be >= 0"
     if column.rule == "blades" and not MIN_BLADES <= value <= MAX_BLADES:
         return f"value {show(cell)} must be a whole number from {MIN_BLADES} to {MAX_BLADES}"
+    if column.plausible is not None:
+        low, high = column.plausible
+        if not low <= value <= high:
+            return (f"value {show(cell)} is outside the plausible range {low:g} to {high:g}"
+                    f"{' ' + column.unit if column.unit else ''}")
     if column.rule == "id" and value < 1:
         return f"id {show(cell)} must be a positive integer"
     if column.rule == "id" and value > MAX_ID:
@@ -252,6 +257,8 @@ def _clean_column(cells: list, column: Column) -> np.ndarray | None:
         "id": lambda v: (v >= 1) & (v <= MAX_ID),
         "none": lambda v: np.ones(v.shape, dtype=bool),
     }[column.rule](values)
+    if column.plausible is not None:
+        ok &= (values >= column.plausible[0]) & (values <= column.plausible[1])
     return values if ok.all() else None
 
 
