@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from copterlab.errors import CopterlabError
+from copterlab.numbers import is_integer, is_real
 from copterlab.physics.coefficient_table import first_speed_root, table_coefficient
 from copterlab.physics.constants import GRAVITY
 from copterlab.units import RPM
@@ -201,8 +202,9 @@ class Vehicle:
                       "torque_coefficient_nm_s2", "rotor_speed_max_rad_s",
                       "motor_time_constant_s", "gravity_m_s2"):
             v = getattr(self, field)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            if not (is_real(v) and math.isfinite(v) and v > 0):
                 raise bad(field, f"must be a finite number > 0, got {v!r}")
+            object.__setattr__(self, field, float(v))  # numpy scalars: a plain float
         J = tuple(float(j) for j in self.inertia_kg_m2)
         if len(J) != 3 or not all(math.isfinite(j) and j > 0 for j in J):
             raise bad("inertia_kg_m2",
@@ -210,8 +212,9 @@ class Vehicle:
         object.__setattr__(self, "inertia_kg_m2", J)
         if self.layout not in ("x", "+"):
             raise bad("layout", f"must be 'x' or '+', got {self.layout!r}")
-        if not isinstance(self.n_rotors, int) or self.n_rotors < 3 or self.n_rotors % 2:
+        if not is_integer(self.n_rotors) or self.n_rotors < 3 or self.n_rotors % 2:
             raise bad("n_rotors", f"must be an even integer ≥ 4, got {self.n_rotors!r}")
+        object.__setattr__(self, "n_rotors", int(self.n_rotors))
         spin = self.spin
         if spin is None:
             spin = tuple(1 if i % 2 == 0 else -1 for i in range(self.n_rotors))

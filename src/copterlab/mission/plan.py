@@ -25,6 +25,18 @@ import numpy as np
 
 from copterlab.errors import CopterlabError
 from copterlab.mission.flight_adapter import PiecewisePolynomial
+from copterlab.numbers import is_real
+
+MAX_WIND_M_S = 100.0
+"""Strongest plausible steady wind [m/s] (the strongest measured gusts are about 113 m/s;
+no small UAV flies near it). Beyond it the mission is refused, not flown into NaN."""
+
+_PLAUSIBLE_MAX = {"distance_m": 1e7, "cruise_altitude_m": 1e4, "climb_speed_m_s": 100.0,
+                  "descent_speed_m_s": 100.0, "max_acceleration_m_s2": 100.0,
+                  "hold_s": 1e5, "payload_kg": 1e3, "release_altitude_m": 1e4,
+                  "release_delay_s": 1e5, "settle_s": 1e5}
+"""Upper ends of the plausible ranges of a mission (docs/mission.md): 10,000 km, 10 km
+altitude, 100 m/s, 100 m/s², about a day of hold, 1 t of payload."""
 
 ORDER = 6
 """Polynomial order of every segment (the smooth-step speed profile integrates to τ⁶)."""
@@ -97,15 +109,20 @@ class MissionSpec:
         for name in ("distance_m", "cruise_altitude_m", "climb_speed_m_s", "descent_speed_m_s",
                      "max_acceleration_m_s2", "hold_s", "max_cruise_tilt_deg"):
             v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            if not (is_real(v) and math.isfinite(v) and v > 0):
                 raise bad(name, "must be a finite number > 0")
+            object.__setattr__(self, name, float(v))  # numpy scalars: a plain float
         for name in ("payload_kg", "release_altitude_m", "release_delay_s", "settle_s",
                      "bearing_deg"):
             v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v)):
+            if not (is_real(v) and math.isfinite(v)):
                 raise bad(name, "must be a finite number")
+            object.__setattr__(self, name, float(v))
             if name != "bearing_deg" and v < 0:
                 raise bad(name, "must be >= 0")
+        for name, high in _PLAUSIBLE_MAX.items():
+            if getattr(self, name) > high:
+                raise bad(name, f"is beyond the plausible range (at most {high:g})")
         if self.release_altitude_m > self.cruise_altitude_m:
             raise bad("release_altitude_m", "must not exceed cruise_altitude_m")
         if self.release_delay_s > self.hold_s:
@@ -116,6 +133,9 @@ class MissionSpec:
         w = tuple(float(x) for x in self.wind_e)
         if len(w) != 3 or not all(math.isfinite(x) for x in w):
             raise bad("wind_e", "must be three finite numbers [m/s]")
+        if math.hypot(*(x / MAX_WIND_M_S for x in w)) > 1.0:
+            raise bad("wind_e", f"is beyond the plausible range (a wind of at most "
+                                f"{MAX_WIND_M_S:g} m/s)")
         object.__setattr__(self, "wind_e", w)
         if self.max_cruise_tilt_deg >= 80:
             raise bad("max_cruise_tilt_deg", "must be < 80")

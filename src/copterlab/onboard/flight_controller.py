@@ -43,6 +43,7 @@ from copterlab.errors import CopterlabError
 from copterlab.flight import controllers as fc
 from copterlab.flight.controllers import DefaultGains
 from copterlab.flight.trajectory import PiecewisePolynomial, nb_sample_trajectory, waypoints
+from copterlab.numbers import is_integer
 from copterlab.onboard.calibration import (
     CalibrationError,
     ImuCalibration,
@@ -388,7 +389,7 @@ class FlightControllerConfig:
         if not (math.isfinite(self.loop_rate_hz) and 50.0 <= self.loop_rate_hz <= 1000.0):
             raise FlightControllerError(f"loop_rate_hz must be in [50, 1000] Hz, got "
                                         f"{self.loop_rate_hz!r}")
-        if not (isinstance(self.position_divider, int) and self.position_divider >= 1):
+        if not (is_integer(self.position_divider) and self.position_divider >= 1):
             raise FlightControllerError("position_divider must be an integer >= 1")
         if self.calibration_samples < 10:
             raise FlightControllerError("calibration_samples must be >= 10")

@@ -33,7 +33,7 @@ from typing import Protocol
 import numpy as np
 
 from copterlab.errors import CopterlabError
-from copterlab.numbers import NumberError, parse_int
+from copterlab.numbers import NumberError, is_integer, parse_int
 from copterlab.onboard.modes import CommandResult, CommandStatus, Event, EventCause, FlightState
 from copterlab.onboard.params import ParameterStore, ParamType
 
@@ -115,7 +115,7 @@ def mavlink2_connection(url: str, system_id: int, component_id: int):
         raise TelemetryError(f"telemetry URL {url!r}: expected {scheme}:HOST:PORT with a port "
                              f"from {low} to 65535")
     for label, v in (("system_id", system_id), ("component_id", component_id)):
-        if not (isinstance(v, int) and 1 <= v <= 255):
+        if not (is_integer(v) and 1 <= v <= 255):
             raise TelemetryError(f"{label} must be an integer in 1..255, got {v!r}")
     from pymavlink import mavutil
 
