@@ -149,6 +149,20 @@ def _sheet_names(path: Path) -> list[str]:
         wb.close()
 
 
+MAX_FILE_BYTES = 100_000_000
+"""Largest table file read [B] (100 MB: about a million CSV rows, far beyond any parts
+catalog; the cells of a larger file would take several GB of memory)."""
+
+MAX_LINE_CHARS = 65_536
+"""Longest CSV line read [characters] (a catalog row is about 100; the cap keeps a
+200,000-cell header from taking minutes and memory)."""
+
+
+class TableTooLarge(Exception):
+    """A table file or one of its lines is beyond :data:`MAX_FILE_BYTES` /
+    :data:`MAX_LINE_CHARS` (reported as a problem, not raised to the caller)."""
+
+
 def read_table(source: TableSource, suffix: str | None = None) -> RawTable:
     """Read one table's cells; an unreadable file gives a table with a problem and no rows.
 
@@ -156,14 +170,33 @@ def read_table(source: TableSource, suffix: str | None = None) -> RawTable:
     suffix = source.path.suffix.lower() if suffix is None else suffix
     reader = {".csv": _read_csv, ".xlsx": _read_xlsx, ".parquet": _read_parquet}[suffix]
     try:
+        size = source.path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise TableTooLarge(f"the file is {size:,} bytes; a table may have at most "
+                                f"{MAX_FILE_BYTES:,}")
         return reader(source)
     except Exception as e:  # unreadable file of whatever kind: report, don't crash
         kind = {".csv": "line", ".xlsx": "sheet row", ".parquet": "record"}[suffix]
         table = RawTable(source.name, source.label, [], [], [], kind, readable=False)
         hint = " (CSV files must be UTF-8 text)" if isinstance(e, UnicodeDecodeError) else ""
+        what = str(e) if isinstance(e, TableTooLarge) else f"{type(e).__name__}: {e}"
         table.problems.append(CatalogProblem(
-            source.label, None, None, None, f"cannot read file: {type(e).__name__}: {e}{hint}"))
+            source.label, None, None, None, f"cannot read file: {what}{hint}"))
         return table
+
+
+def _bounded_lines(f):
+    """The lines of an open text file, refusing one longer than :data:`MAX_LINE_CHARS`
+    (read in bounded pieces, so a huge line is never held whole)."""
+    number = 0
+    while True:
+        line = f.readline(MAX_LINE_CHARS + 1)
+        if not line:
+            return
+        number += 1
+        if len(line) > MAX_LINE_CHARS:
+            raise TableTooLarge(f"line {number} is longer than {MAX_LINE_CHARS:,} characters")
+        yield line
 
 
 def read_csv_cells(path, label: str | None = None, name: str = "") -> RawTable:
@@ -211,7 +244,7 @@ def _read_csv(source: TableSource) -> RawTable:
     table = RawTable(source.name, source.label, [], [], [], "line")
     with open(source.path, newline="", encoding="utf-8-sig") as f:
         header_found = False
-        for start, record in csv_records(f):
+        for start, record in csv_records(_bounded_lines(f)):
             if not header_found:
                 header_found = True
                 _set_header(table, record, start)

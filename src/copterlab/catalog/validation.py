@@ -149,8 +149,10 @@ def validate_table(raw: RawTable, schema: TableSchema | None = None) -> Validate
     """
     schema = schema if schema is not None else SCHEMAS[raw.name]
     problems: list[CatalogProblem] = list(raw.problems)
-    position = {name: j for j, name in enumerate(raw.header) if name and name not in
-                raw.header[:j]}
+    position: dict[str, int] = {}
+    for j, name in enumerate(raw.header):
+        if name:
+            position.setdefault(name, j)  # the first of a repeated name (linear)
 
     def problem(row_id, line, column, message):
         problems.append(CatalogProblem(raw.file, row_id, line, column, message, raw.line_kind))
@@ -405,8 +407,7 @@ def _frame(records: list[dict], schema: TableSchema, header: list[str]) -> pd.Da
             if column.kind == "int" and np.isfinite(values).all():
                 values = values.astype(np.int64)  # else a missing column: keep NaN, float
             data[column.name] = pd.Series(values, index=index)
-    extras = [h for j, h in enumerate(header) if h and h not in schema.names
-              and h not in header[:j]]
+    extras = [h for h in dict.fromkeys(header) if h and h not in schema.names]
     for name in extras:
         data[name] = pd.Series([r[name] for r in records], index=index)
     return pd.DataFrame(data, index=index)
