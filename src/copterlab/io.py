@@ -3,6 +3,9 @@
 Every output of copterlab (JSON results, CSV catalogs, PNG plots) is written to a temporary
 file in the target's folder and then renamed over the target with :func:`os.replace`, so a
 reader never sees a half-written file and an interrupted run leaves the old file intact.
+An existing FIFO or character device (``--json /dev/stdout``, a named pipe) is written in
+place, never replaced; a block device or socket is refused. Temporary files are named
+``.NAME.PID.XXXX.tmp``; the next write of ``NAME`` removes those a killed run left.
 A path that cannot be written (its folder is a file, no permission, disk full) raises a
 :class:`~copterlab.errors.CopterlabError` ``"cannot write PATH: reason"``, which the command
 line shows as a one-line message. :func:`check_writable` makes the same check up front, so a
@@ -13,7 +16,9 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 import tempfile
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -74,9 +79,16 @@ def write_file(path, write: Callable[[Path], None]) -> Path:
     """
     target = Path(path)
     _folder(target)
+    if _special(target):
+        try:
+            write(target)  # a FIFO or character device: written, never replaced
+        except (OSError, ValueError) as e:
+            raise CopterlabError(f"cannot write {target}: {_reason(e)}") from None
+        return target
+    _clean_stale(target)
     tmp: Path | None = None
     try:
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
+        fd, tmp_name = tempfile.mkstemp(prefix=_tmp_prefix(target), suffix=".tmp",
                                         dir=target.parent)
         os.close(fd)
         tmp = Path(tmp_name)
@@ -90,6 +102,70 @@ def write_file(path, write: Callable[[Path], None]) -> Path:
         if tmp is not None:
             tmp.unlink(missing_ok=True)
     return target
+
+
+_STARTED = time.time()
+"""When this process imported copterlab.io [s since the epoch]: a temporary file older than
+that and not owned by a live process is a leftover of a killed run."""
+
+
+def _tmp_prefix(target: Path) -> str:
+    """``.NAME.PID.``: the temporary file of ``target`` names the process writing it."""
+    return f".{target.name}.{os.getpid()}."
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):
+        return pid > 0  # exists (another user's) / not a pid at all
+    return True
+
+
+def _clean_stale(target: Path) -> None:
+    """Remove ``.NAME.*.tmp`` left beside ``target`` by a killed run (SIGKILL skips the
+    cleanup of :func:`write_file`): those whose writer's pid is not alive, and those without
+    a pid (older releases) that are older than this process. Never raises."""
+    prefix, folder = f".{target.name}.", target.parent
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return
+    for entry in entries:
+        name = entry.name
+        if not (name.startswith(prefix) and name.endswith(".tmp")):
+            continue
+        middle = name[len(prefix):-len(".tmp")]
+        pid_text, dot, _ = middle.partition(".")
+        try:
+            if dot and pid_text.isdigit() and pid_text.isascii():
+                stale = not _pid_alive(int(pid_text))
+            else:
+                stale = entry.stat(follow_symlinks=False).st_mtime < _STARTED
+            if stale and entry.is_file(follow_symlinks=False):
+                os.unlink(entry.path)
+        except OSError:
+            continue
+
+
+def _special(target: Path) -> bool:
+    """Whether ``target`` exists and is a FIFO or character device (``/dev/stdout``,
+    ``/dev/null``, a named pipe): written in place, never replaced by a regular file. A
+    block device or socket is refused."""
+    try:
+        mode = target.stat().st_mode
+    except (OSError, ValueError):
+        return False
+    if stat.S_ISREG(mode) or stat.S_ISDIR(mode):
+        return False
+    if stat.S_ISFIFO(mode) or stat.S_ISCHR(mode):
+        return True
+    raise CopterlabError(f"cannot write {target}: not a regular file, FIFO or character "
+                         "device")
 
 
 def _new_file_mode() -> int:
@@ -166,6 +242,10 @@ def check_writable(path, folder: bool = False) -> Path:
         when a file target is an existing folder.
     """
     target = Path(path)
+    if not folder and _special(target):
+        if not os.access(target, os.W_OK):
+            raise CopterlabError(f"cannot write {target}: Permission denied")
+        return target
     where = target if folder else target.parent
     try:
         where.mkdir(parents=True, exist_ok=True)

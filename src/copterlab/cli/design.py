@@ -92,6 +92,13 @@ def _sets_table(title, sets):
     return table
 
 
+def _partial_paths(json_path, out):
+    """Where an interrupted search writes: ``NAME.partial.json`` and ``DIR/partial/``."""
+    if json_path is not None:
+        json_path = json_path.with_name(f"{json_path.stem}.partial{json_path.suffix}")
+    return json_path, (out / "partial" if out is not None else None)
+
+
 class _Progress:
     """A rich progress bar on stderr that appears once a search takes more than a moment."""
 
@@ -250,7 +257,11 @@ def design(
         total = sum(r.evaluated_sets for r in result.rotors.values())
         console.print(f"{total:,} sets in {result.seconds:.2f} s", highlight=False)
         if not result.complete:
-            console.print("[bold yellow]interrupted[/]: the results cover the sets done")
+            # keep the last complete outputs: partial ones go beside them, named so
+            json_path, out = _partial_paths(json_path, out)
+            console.print("[bold yellow]interrupted[/]: the results cover the sets done; "
+                          "partial outputs are written as *.partial.json and to "
+                          "DIR/partial/", highlight=False)
         if json_path is not None:
             write_json(json_path, result.to_json_dict())
             console.print(f"wrote {escape(str(json_path))}")
@@ -269,7 +280,8 @@ def design(
                 if extra is not None:
                     written.append(extra)
             if parquet_path is not None:
-                written.append(parquet_path)
+                written.append(parquet_path if result.complete else parquet_path.with_name(
+                    "feasible_sets.partial.parquet"))
             console.print(f"wrote {len(written)} files to {escape(str(out))}")
         if not result.complete:
             raise typer.Exit(130)

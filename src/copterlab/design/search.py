@@ -729,7 +729,7 @@ def search(
     finally:
         _return_buffer(rows, row_index)
         if writer is not None:
-            writer.close()
+            writer.close(complete)
     return SearchResult(
         mode=options.mode, options=options, rotors=results, complete=complete, weights=w,
         requirements=reqs, pareto_objectives=pobj, top_by=top_by if top else None,
@@ -1091,12 +1091,13 @@ class _ParquetSink:
     def __init__(self, path):
         import pyarrow as pa
 
-        from copterlab.io import check_writable
+        from copterlab.io import _clean_stale, _tmp_prefix, check_writable
 
         self.path = check_writable(path)
         self.failed = False
+        _clean_stale(self.path)
         try:
-            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp",
+            fd, tmp = tempfile.mkstemp(prefix=_tmp_prefix(self.path), suffix=".tmp",
                                        dir=self.path.parent)
         except OSError as e:
             raise CopterlabError(f"cannot write {self.path}: {e.strerror or e}") from None
@@ -1128,10 +1129,16 @@ class _ParquetSink:
         except OSError as e:
             self._fail(e)
 
-    def close(self) -> None:
+    def close(self, complete: bool = True) -> None:
+        """Finish the file: renamed to the target, or, when the search was interrupted
+        (``complete=False``), to ``NAME.partial.parquet`` beside it (the last complete file
+        is kept)."""
         import pyarrow.parquet as pq
 
         from copterlab.io import _new_file_mode
+
+        if not complete:
+            self.path = self.path.with_name(f"{self.path.stem}.partial{self.path.suffix}")
 
         if self.failed:  # the error was raised by write(); nothing left to finish
             return
