@@ -34,7 +34,7 @@ def test_mission_beyond_range_reports_the_reason(tmp_path):
     out = tmp_path / "m.json"
     r = CliRunner().invoke(app, ["mission", "--build", BUILD, "--payload-kg", "1",
                                  "--distance-m", "2500", "--json", str(out)])
-    assert r.exit_code == 0, r.output
+    assert r.exit_code == 1, r.output  # ran, but did not complete (README: exit codes)
     d = json.loads(out.read_text())
     assert d["completed"] is False
     assert d["reason"].startswith("battery reached minimum charge at")
