@@ -232,6 +232,16 @@ class TelemetryRates:
                                      f"got {v!r}")
 
 
+PEER_TIMEOUT_S = 10.0
+"""``udpin``: a peer silent this long (the link's clock) stops receiving telemetry (a ground
+station sends HEARTBEAT at 1 Hz)."""
+
+MAX_PEERS = 8
+"""``udpin``: most peers telemetry is sent to. A new sender is admitted only by a valid
+MAVLink message and only while there is room, so a flood of datagrams from many ports can
+neither grow the list nor push out the ground station already there."""
+
+
 @dataclass
 class LinkStats:
     """Counters of a :class:`MavlinkLink` (monotonic, never reset)."""
@@ -256,6 +266,12 @@ class LinkStats:
     param_sets_rejected: int = 0
     param_unknown: int = 0
     sent: int = 0
+    peers_joined: int = 0
+    """``udpin``: senders admitted to the peer list (their first valid MAVLink message)."""
+    peers_refused: int = 0
+    """``udpin``: valid messages from a new sender while the list was full of live peers."""
+    peers_aged_out: int = 0
+    """``udpin``: peers dropped after :data:`PEER_TIMEOUT_S` of silence."""
 
 
 class CommandTarget(Protocol):
@@ -342,6 +358,14 @@ class MavlinkLink:
         self._rates_hz = dict(self._default_rates)
         self._last_snapshot = TelemetrySnapshot()
         self._parser = None
+        self._listening = bool(getattr(self._conn, "udp_server", False))
+        self._peers: dict[tuple, float] = {}
+        """``udpin``: address → last time a valid message came from it (the caller's clock);
+        replaces pymavlink's own list, which admits every sender for good."""
+        if self._listening:
+            self._conn.timeout = 0  # pymavlink must not age or prune: the link does
+            self._conn.clients = set()
+            self._conn.clients_last_alive = {}
 
     # --- lifecycle ----------------------------------------------------------------------
     @property
@@ -371,17 +395,28 @@ class MavlinkLink:
             Number of valid messages handled.
         """
         self._now_s = float(now_s)
+        if self._listening:
+            self._age_peers()
         handled = 0
         for _ in range(self.max_datagrams_per_poll):
+            sender = None
             try:
-                data = self._conn.recv()
+                if self._listening:  # read the socket ourselves: no automatic admission
+                    data, sender = self._conn.port.recvfrom(65535)
+                else:
+                    data = self._conn.recv()
+            except (BlockingIOError, InterruptedError):
+                break
             except OSError:
                 self.stats.socket_errors += 1
                 break
             if isinstance(data, str):  # mavutil returns "" when nothing is pending
                 break
             self.stats.datagrams += 1
-            for msg in self._parse_datagram(bytes(data)):
+            messages = self._parse_datagram(bytes(data))
+            if sender is not None and messages:
+                self._heard(sender)
+            for msg in messages:
                 handled += 1
                 try:
                     self._handle(msg)
@@ -393,6 +428,32 @@ class MavlinkLink:
             for i in batch:
                 self._send_param(self.params.name_at(i))
         return handled
+
+    @property
+    def peers(self) -> tuple:
+        """``udpin``: addresses telemetry currently goes to (empty for ``udpout``)."""
+        return tuple(self._peers)
+
+    def _heard(self, address: tuple) -> None:
+        """A valid message came from ``address``: refresh it, or admit it if there is room
+        once the silent peers are aged out."""
+        if address not in self._peers:
+            self._age_peers()
+            if len(self._peers) >= MAX_PEERS:
+                self.stats.peers_refused += 1
+                return
+            self.stats.peers_joined += 1
+        self._peers[address] = self._now_s
+        self._conn.clients = set(self._peers)
+
+    def _age_peers(self) -> None:
+        limit = self._now_s - PEER_TIMEOUT_S
+        silent = [a for a, t in self._peers.items() if t < limit]
+        for a in silent:
+            del self._peers[a]
+        if silent:
+            self.stats.peers_aged_out += len(silent)
+            self._conn.clients = set(self._peers)
 
     def _parse_datagram(self, data: bytes) -> list:
         if not data:
