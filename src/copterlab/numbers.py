@@ -26,7 +26,8 @@ import re
 from copterlab.errors import CopterlabError
 
 __all__ = ["MAX_ID", "MAX_SEED", "NumberError", "as_count", "as_real", "check_id",
-           "check_seed", "is_integer", "is_real", "parse_int", "parse_real", "random_generator"]
+           "check_range", "check_seed", "is_integer", "is_real", "parse_int", "parse_real",
+           "random_generator"]
 
 MAX_ID = 2**53
 """Largest catalog id (every integer up to 2^53 is exact in float64)."""
@@ -171,3 +172,15 @@ def random_generator(seed, what: str = "seed"):
     if isinstance(seed, np.random.Generator):
         return seed
     return np.random.default_rng(check_seed(seed, what))
+
+
+def check_range(value, what: str, low: float, high: float, unit: str = "") -> float:
+    """``value`` as a finite float inside its plausible range [low, high], else a
+    :class:`NumberError` naming the range (``"--voltage 1e+308 V is outside the plausible
+    range 0.1 to 10000 V"``)."""
+    v = as_real(value, what)
+    if not low <= v <= high:
+        u = f" {unit}" if unit else ""
+        raise NumberError(f"{what} {v:g}{u} is outside the plausible range {low:g} to "
+                          f"{high:g}{u}")
+    return v

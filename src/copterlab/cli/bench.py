@@ -11,10 +11,11 @@ from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 
 def _floats(text: str, what: str) -> list[float]:
     from copterlab.errors import CopterlabError
+    from copterlab.numbers import NumberError, parse_real
 
     try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
+        values = [parse_real(v) for v in text.split(",") if v.strip()]
+    except NumberError:
         raise CopterlabError(f"--{what}: {text!r} is not a comma-separated list of numbers"
                              ) from None
     if not values:

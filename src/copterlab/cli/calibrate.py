@@ -77,6 +77,21 @@ def calibrate(
         if not MIN_BLADES <= blades <= MAX_BLADES:
             raise CopterlabError(f"--blades {blades}: a propeller has {MIN_BLADES} to "
                                  f"{MAX_BLADES} blades (the catalog's rule)")
+        # the catalog-row options, checked even without --out (never silently unused)
+        from copterlab.catalog.schema import SCHEMAS
+        from copterlab.numbers import check_range
+
+        for option, value, table, column in (
+                ("--esc-resistance", esc_resistance, "escs", "resistance_ohm"),
+                ("--motor-mass-kg", motor_mass_kg, "motors", "mass_kg"),
+                ("--motor-cost-usd", motor_cost_usd, "motors", "cost_usd"),
+                ("--propeller-mass-kg", propeller_mass_kg, "propellers", "mass_kg"),
+                ("--propeller-cost-usd", propeller_cost_usd, "propellers", "cost_usd"),
+                ("--esc-mass-kg", esc_mass_kg, "escs", "mass_kg"),
+                ("--esc-cost-usd", esc_cost_usd, "escs", "cost_usd")):
+            if value is not None:
+                col = SCHEMAS[table].column(column)
+                check_range(value, option, *col.plausible, col.unit)
         if out is not None:
             check_writable(out, folder=True)
         if plot is not None and not no_plot:

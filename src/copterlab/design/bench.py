@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from copterlab.catalog.schema import SCHEMAS
 from copterlab.errors import CopterlabError
 from copterlab.measured.operating import (
     SEA_LEVEL_AIR_DENSITY,
@@ -28,6 +29,7 @@ from copterlab.measured.operating import (
     operating_at_speed,
     operating_at_voltage_fraction,
 )
+from copterlab.numbers import check_range
 from copterlab.physics.constants import GRAVITY
 from copterlab.units import GRAM, RPM
 
@@ -122,12 +124,23 @@ class BenchTable:
         return write_json(path, self.to_dict())
 
 
+MAX_SPEED_RAD_S = 1e6 * RPM
+"""Fastest rotor speed a bench is asked for (the catalog's plausible N_max, 10⁶ rpm)."""
+
+
 def _check(supply_voltage_v, air_density_kg_m3, esc_resistance_ohm):
-    for label, v, ok in (("supply voltage", supply_voltage_v, supply_voltage_v > 0),
-                         ("air density", air_density_kg_m3, air_density_kg_m3 > 0),
-                         ("ESC resistance", esc_resistance_ohm, esc_resistance_ohm >= 0)):
+    """The bench's inputs inside their plausible ranges (those of the catalog columns where
+    there is one: battery voltage, ESC resistance; air density 0.01-10 kg/m³)."""
+    voltage = SCHEMAS["batteries"].column("voltage_v").plausible
+    resistance = SCHEMAS["escs"].column("resistance_ohm").plausible
+    for label, v, ok, (low, high), unit in (
+            ("supply voltage", supply_voltage_v, supply_voltage_v > 0, voltage, "V"),
+            ("air density", air_density_kg_m3, air_density_kg_m3 > 0, (0.01, 10.0), "kg/m³"),
+            ("ESC resistance", esc_resistance_ohm, esc_resistance_ohm >= 0, resistance,
+             "ohm")):
         if not (np.isfinite(v) and ok):
             raise CopterlabError(f"bench: {label} {v!r} is out of range")
+        check_range(v, f"bench: {label}", low, high, unit)
 
 
 def bench(motor: MotorConstants, propeller, supply_voltage_v: float,
@@ -178,6 +191,9 @@ def bench_at_speeds(motor: MotorConstants, propeller, supply_voltage_v: float, s
     w = np.atleast_1d(np.asarray(speed_rad_s, dtype=float))
     if w.size == 0 or not np.all(np.isfinite(w)) or w.min() < 0:
         raise CopterlabError("bench: speeds must be finite and >= 0")
+    if w.max() > MAX_SPEED_RAD_S:
+        raise CopterlabError(f"bench: speed {w.max() / RPM:g} rpm is outside the plausible "
+                             f"range 0 to {MAX_SPEED_RAD_S / RPM:g} rpm")
     points = operating_at_speed(w, propeller, motor, supply_voltage_v, air_density_kg_m3,
                                 esc_resistance_ohm)
     tmap = throttle_map if throttle_map is not None else ThrottleMap.linear()

@@ -12,6 +12,7 @@ import numbers
 from dataclasses import dataclass, field, fields
 
 from copterlab.errors import CopterlabError
+from copterlab.numbers import check_range
 from copterlab.physics.atmosphere import air_density, air_pressure, check_atmosphere
 from copterlab.physics.constants import (
     GRAVITY,
@@ -171,6 +172,9 @@ class DesignOptions:
             if not _is_number(value):
                 raise CopterlabError(f"design option {name} must be a finite number, "
                                      f"got {value!r}")
+        # plausible ranges (docs/design-model.md): eq 3.1 is a troposphere model
+        check_range(self.altitude_m, "design option altitude_m", -500.0, 11_000.0, "m")
+        check_range(self.temperature_c, "design option temperature_c", -90.0, 60.0, "°C")
         try:
             check_atmosphere(self.altitude_m, self.temperature_c)
         except ValueError as e:
@@ -186,6 +190,7 @@ class DesignOptions:
             raise CopterlabError(
                 f"design option other_current_a (I_other) must be a finite number >= 0 A, "
                 f"got {current!r}")
+        check_range(current, "design option other_current_a (I_other)", 0.0, 1e3, "A")
         _positive_finite("gravity_m_s2", self.gravity_m_s2)
         _positive_finite("pitch_step_rad", self.pitch_step_rad)
         if self.pitch_step_rad < MIN_PITCH_STEP_RAD:

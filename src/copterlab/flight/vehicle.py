@@ -44,6 +44,13 @@ THESIS_MAX_TILT_RAD = 1.4299
 """θ_max of Table 25 [rad] (a propulsion figure, not a control limit)."""
 
 
+_PLAUSIBLE_MAX = {"mass_kg": 1e3, "arm_length_m": 10.0, "motor_time_constant_s": 10.0,
+                  "gravity_m_s2": 100.0}
+"""Upper ends of a vehicle's plausible ranges (SI): 1 t, 10 m arms, a 10 s motor lag (real
+ones are 0.02-0.2 s), 100 m/s² gravity. Beyond them a flight is refused, not integrated
+into NaN or a run that never ends."""
+
+
 @dataclass(frozen=True)
 class RotorCoefficientTable:
     """Rotor thrust and torque coefficients tabulated against the rotor speed (SI).
@@ -204,6 +211,9 @@ class Vehicle:
             v = getattr(self, field)
             if not (is_real(v) and math.isfinite(v) and v > 0):
                 raise bad(field, f"must be a finite number > 0, got {v!r}")
+            if field in _PLAUSIBLE_MAX and v > _PLAUSIBLE_MAX[field]:
+                raise bad(field, f"{v:g} is beyond the plausible range (at most "
+                                 f"{_PLAUSIBLE_MAX[field]:g})")
             object.__setattr__(self, field, float(v))  # numpy scalars: a plain float
         J = tuple(float(j) for j in self.inertia_kg_m2)
         if len(J) != 3 or not all(math.isfinite(j) and j > 0 for j in J):

@@ -199,11 +199,26 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
     """
     from scipy.optimize import least_squares
 
+    from copterlab.catalog.schema import SCHEMAS
+    from copterlab.numbers import check_range
+
     file = sweep.source
-    for label, value in (("diameter", diameter_m), ("pitch", pitch_m),
-                         ("air density", air_density_kg_m3)):
+    props = SCHEMAS["propellers"]
+    for label, value, (low, high), unit in (
+            ("diameter", diameter_m, props.column("diameter_m").plausible, "m"),
+            ("pitch", pitch_m, props.column("pitch_m").plausible, "m"),
+            ("air density", air_density_kg_m3, (0.01, 10.0), "kg/m³")):
         if not (np.isfinite(value) and value > 0):
             raise MeasuredDataError(f"calibration of {file}: {label} must be > 0, got {value}")
+        check_range(value, f"calibration of {file}: {label}", low, high, unit)
+    # ESC commands [µs]: servo pulses are about 1,000-2,000 µs; 0 to 100,000 is plausible
+    check_range(command_min_us, "command_min_us", 0.0, 1e5, "µs")
+    check_range(command_max_us, "command_max_us", 0.0, 1e5, "µs")
+    if not command_min_us < command_max_us:
+        raise MeasuredDataError(f"command_min_us {command_min_us:g} µs must be below "
+                                f"command_max_us {command_max_us:g} µs")
+    if full_throttle_command_us is not None:
+        check_range(full_throttle_command_us, "full_throttle_command_us", 0.0, 1e5, "µs")
     if supply_voltage_v is None:
         if sweep.voltage_v is None:
             raise MeasuredDataError(f"{file}: the sweep has no voltage column; give the supply "
@@ -211,6 +226,8 @@ def calibrate(sweep: ThrustStandSweep, diameter_m: float, pitch_m: float,
         supply_voltage_v = float(np.mean(sweep.voltage_v))
     if not (np.isfinite(supply_voltage_v) and supply_voltage_v > 0):
         raise MeasuredDataError(f"supply voltage must be > 0, got {supply_voltage_v}")
+    check_range(supply_voltage_v, "supply voltage", *SCHEMAS["batteries"].column(
+        "voltage_v").plausible, "V")
     run = sweep.running
     if run.sum() < MIN_RUNNING_POINTS:
         raise MeasuredDataError(f"{file}: {int(run.sum())} points with the rotor turning; a "
