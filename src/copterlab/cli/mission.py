@@ -136,6 +136,8 @@ def mission(
                    f"{sag.terminal_voltage_v:.2f} V): payload "
                    f"{sag.payload_kg(bv.rotors, bv.mass_kg, options.gravity_m_s2):.3f} kg")
         wind = (0.0, 0.0, 0.0)
+        if wind_from_deg is not None and not math.isfinite(wind_from_deg):
+            raise CopterlabError(f"--wind-from-deg must be finite, got {wind_from_deg}")
         if wind_m_s:
             frm = bearing_deg if wind_from_deg is None else wind_from_deg
             a = math.radians(frm)

@@ -980,10 +980,20 @@ class MonteCarloRanges:
             if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi):
                 raise CopterlabError(f"MonteCarloRanges.{name} must be 0 ≤ low ≤ high, got "
                                      f"{(lo, hi)!r}")
+            top = _RANGE_MAX[name]
+            if hi > top:
+                raise CopterlabError(f"MonteCarloRanges.{name}: {hi:g} is beyond the "
+                                     f"plausible range (at most {top:g})")
         if (self.motor_time_constant_s[0] <= 0 or self.inertia_scale[0] <= 0
                 or self.mass_scale[0] <= 0):
             raise CopterlabError("MonteCarloRanges: motor_time_constant_s, mass_scale and "
                                  "inertia_scale must be > 0")
+
+
+_RANGE_MAX = {"payload_kg": 1e3, "mass_scale": 100.0, "inertia_scale": 100.0,
+              "motor_time_constant_s": 10.0, "gain_scale": 100.0}
+"""Upper ends of the Monte-Carlo ranges (the vehicle's plausible ranges: 1 t, a 10 s motor
+lag; factors up to 100)."""
 
 
 def _max(a):

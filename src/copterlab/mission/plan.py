@@ -130,6 +130,8 @@ class MissionSpec:
         if self.cruise_speed_m_s is not None and not (
                 math.isfinite(self.cruise_speed_m_s) and self.cruise_speed_m_s > 0):
             raise bad("cruise_speed_m_s", "must be > 0 (or None for the range-optimal speed)")
+        if self.cruise_speed_m_s is not None and self.cruise_speed_m_s > 100.0:
+            raise bad("cruise_speed_m_s", "is beyond the plausible range (at most 100)")
         w = tuple(float(x) for x in self.wind_e)
         if len(w) != 3 or not all(math.isfinite(x) for x in w):
             raise bad("wind_e", "must be three finite numbers [m/s]")

@@ -205,6 +205,10 @@ def check_altitude(sitl: Sitl, altitude_m) -> None:
                              f"got {altitude_m!r}")
 
 
+MAX_SITL_DURATION_S = 86_400.0
+"""Longest SITL run [s of simulated time] (a day; scenarios take about a minute)."""
+
+
 def run_scenario(sitl: Sitl, name: str, *, duration_s: float | None = None,
                  altitude_m: float | None = None, max_duration_s: float = 600.0,
                  hover_s: float = 10.0, progress=None) -> SitlResult:
@@ -233,6 +237,9 @@ def run_scenario(sitl: Sitl, name: str, *, duration_s: float | None = None,
         raise CopterlabError("the idle scenario needs a duration")
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
         raise CopterlabError(f"duration must be > 0 s, got {duration_s!r}")
+    if duration_s is not None and duration_s > MAX_SITL_DURATION_S:
+        raise CopterlabError(f"duration {duration_s:g} s is beyond the plausible range (at "
+                             f"most {MAX_SITL_DURATION_S:g} s, a day)")
     if mission is not None:
         sitl.fc.load_mission(mission)
     pilot = Pilot(sitl, altitude_m) if name != "idle" else None

@@ -107,6 +107,9 @@ def _truth(t, rest_s, euler, deuler, vibration_mps2, rotor_hz, temperature_c, na
     return SyntheticTruth(t, euler, omega, f, temp, float(rest_s), name)
 
 
+MAX_VIBRATION_MPS2 = 1e3
+"""Strongest plausible airframe vibration [m/s²] (100 g; the MPU-6050 saturates at 16 g)."""
+
 BYTES_PER_SAMPLE = 512
 """Peak memory of a sensor-chain run per simulation sample [B]: measured 266 B with both
 estimators (tracemalloc, 25-45 s at 1 kHz), with margin for the tables and plots."""
@@ -121,6 +124,9 @@ def _time_grid(duration_s, rest_s, rate_hz, vibration_mps2) -> np.ndarray:
         if (low is None and not v > 0.0) or (low is not None and v < low):
             raise CopterlabError(f"{name} must be {'> 0' if low is None else '>= 0'}, "
                                  f"got {v:g}")
+    if vibration_mps2 > MAX_VIBRATION_MPS2:
+        raise CopterlabError(f"vibration_mps2 {vibration_mps2:g} m/s² is beyond the plausible "
+                             f"range (at most {MAX_VIBRATION_MPS2:g} m/s², 100 g)")
     samples = (float(rest_s) + float(duration_s)) * float(rate_hz)
     check_memory(samples, BYTES_PER_SAMPLE, f"a sensor run of {float(duration_s):g} s at "
                  f"{float(rate_hz):g} Hz ({samples:,.0f} samples)", "sample")
