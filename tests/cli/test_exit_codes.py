@@ -76,3 +76,17 @@ def test_mission_that_does_not_complete_exits_1(tmp_path):
     assert r.exit_code == 1, r.output
     assert "NOT completed" in r.output
     assert out.is_file()  # the result is still written
+
+
+def test_runtime_warnings_do_not_reach_stderr(tmp_path):
+    code = ("import sys, numpy as np\n"
+            "from copterlab.cli import app, main\n"
+            "@app.command('warn')\n"
+            "def _warn():\n"
+            "    print(float(np.log(np.zeros(1))[0]))\n"
+            "sys.argv = ['copterlab', 'warn']\n"
+            "main()\n")
+    r = subprocess.run([sys.executable, "-c", code], env=_env(), cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == "-inf\n" and r.stderr == ""

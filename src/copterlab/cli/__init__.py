@@ -108,7 +108,16 @@ def main() -> None:
     start-up budget of ``copterlab design`` (ARCHITECTURE.md). ``atexit`` handlers still
     run and the standard streams are flushed first; an exception other than the exit
     itself takes the normal path (its traceback, then the usual teardown).
+
+    Stray numpy ``RuntimeWarning`` lines (overflow, invalid value) never reach the user's
+    stderr unless Python's ``-W`` asks for them: results are checked for NaN and infinity
+    where they are made, and the tests (catalog fuzz, hostile arguments) run with such
+    warnings turned into errors, so a warning is a defect found there, not a message.
     """
+    if not sys.warnoptions:  # no -W given: numpy's RuntimeWarnings stay off stderr
+        import warnings
+
+        warnings.simplefilter("ignore", RuntimeWarning)
     try:
         app(prog_name="copterlab")
         code = 0

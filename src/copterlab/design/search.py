@@ -547,6 +547,10 @@ def _parse_list(items, cls):
     return tuple(out)
 
 
+MAX_TOP = 1_000_000
+"""Most sets ``top`` may keep per rotor count (each row is held in memory and printed)."""
+
+
 def search(
     catalog,
     rotors: Iterable[int] = (3, 4, 6),
@@ -632,8 +636,8 @@ def search(
         pobj = parse_pareto(pareto) if pareto.strip() else ()
     else:
         pobj = _parse_list(pareto, ParetoObjective)
-    if top < 0:
-        raise CopterlabError(f"top must be >= 0, got {top}")
+    if not 0 <= top <= MAX_TOP:
+        raise CopterlabError(f"top must be from 0 to {MAX_TOP:,}, got {top}")
     if top and top_by not in OBJECTIVES and top_by != CRITERION:
         raise CopterlabError(f"unknown objective {top_by!r} for top; known: "
                              f"{', '.join(OBJECTIVES + (CRITERION,))}")

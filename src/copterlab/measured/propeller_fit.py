@@ -277,9 +277,10 @@ def cross_validated_errors(data, folds: int = 5, exclude_doubtful: bool = True,
                            label: str = "refit (cross-validated)") -> PropellerErrors:
     """Out-of-fold errors of the refit: propeller id p is in fold (p − 1) mod ``folds``,
     and is predicted by constants fitted on the other folds."""
-    if folds < 2:
-        raise MeasuredDataError("cross-validation needs at least 2 folds")
     ids = data.propellers.index.to_numpy()
+    if not 2 <= folds <= max(2, len(ids)):
+        raise MeasuredDataError(f"cross-validation needs 2 to {max(2, len(ids))} folds (the "
+                                f"number of propellers), got {folds}")
     point_ids = data.points["propeller"].to_numpy()
     ct = np.empty(len(point_ids))
     cm = np.empty(len(point_ids))
