@@ -60,6 +60,7 @@ CASES = [
     ("mission", ["--cruise-speed-m-s", "1e308"], "beyond the plausible range"),
     ("mission", ["--wind-from-deg", "nan"], "--wind-from-deg must be finite"),
     ("mission", ["--payload-kg", "-1"], ""),
+    ("mission", ["--max-radius", "--tolerance-m", "1e-300"], "tolerance_m must be at least"),
     ("montecarlo", ["--vehicles", "99999999999999999999"], "would need about"),
     ("montecarlo", ["--vehicles", "1000000000000"], "would need about"),
     ("montecarlo", ["--vehicles", "10", "--seed", "-1"], "seed -1 is out of range"),

@@ -187,6 +187,11 @@ class RadiusResult:
         return out
 
 
+MIN_TOLERANCE_M = 0.1
+"""Finest radius tolerance [m]: a 10 km bracket then takes 17 missions; 1e-300 would take
+about 1,000."""
+
+
 def max_radius(build, payload_kg: float, spec=None, *, tolerance_m: float = 10.0,
                lower_m: float = 50.0, upper_m: float | None = None, progress=None,
                **simulate_kwargs) -> RadiusResult:
@@ -219,6 +224,9 @@ def max_radius(build, payload_kg: float, spec=None, *, tolerance_m: float = 10.0
 
     if not (math.isfinite(tolerance_m) and tolerance_m > 0):
         raise CopterlabError(f"tolerance_m must be > 0, got {tolerance_m!r}")
+    if tolerance_m < MIN_TOLERANCE_M:  # each halving is a mission simulation
+        raise CopterlabError(f"tolerance_m must be at least {MIN_TOLERANCE_M:g} m (each "
+                             f"halving of the bracket flies a mission), got {tolerance_m!r}")
     spec = MissionSpec() if spec is None else spec
     if spec.waypoints_e is not None:
         raise CopterlabError("the radius search flies straight out and back: give a bearing, "
