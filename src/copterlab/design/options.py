@@ -172,15 +172,15 @@ class DesignOptions:
             if not _is_number(value):
                 raise CopterlabError(f"design option {name} must be a finite number, "
                                      f"got {value!r}")
-        # plausible ranges (docs/design-model.md): eq 3.1 is a troposphere model
-        check_range(self.altitude_m, "design option altitude_m", -500.0, 11_000.0, "m")
-        check_range(self.temperature_c, "design option temperature_c", -90.0, 60.0, "°C")
         try:
             check_atmosphere(self.altitude_m, self.temperature_c)
         except ValueError as e:
             raise CopterlabError(
                 f"design options altitude_m={self.altitude_m} m, temperature_c="
                 f"{self.temperature_c} °C: {e}") from None
+        # plausible ranges (docs/design-model.md): eq 3.1 is a troposphere model
+        check_range(self.altitude_m, "design option altitude_m", -500.0, 11_000.0, "m")
+        check_range(self.temperature_c, "design option temperature_c", -90.0, 60.0, "°C")
         bmcf = self.min_charge_fraction
         if not (_is_number(bmcf) and 0.0 <= bmcf < 1.0):
             raise CopterlabError(
