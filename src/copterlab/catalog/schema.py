@@ -7,6 +7,8 @@ The rules and the reasons behind them are documented in ``docs/catalog.md``.
 from dataclasses import dataclass
 from typing import Literal
 
+from copterlab.numbers import MAX_ID  # noqa: F401 - the largest id, 2^53 (one place)
+
 Kind = Literal["id", "float", "int", "text"]
 Rule = Literal["positive", "non-negative", "id", "blades", "none"]
 
@@ -18,9 +20,6 @@ MAX_BLADES = 12
 """Most blades a propeller may have: a plausibility bound (small-UAV propellers have 2-6
 blades; 12 leaves room for ducted fans) that also keeps the count far inside int64."""
 
-MAX_ID = 2**53
-"""Largest component id: above it a float64 no longer holds every integer exactly (and
-int64 overflows soon after), so such an id cannot be stored faithfully."""
 
 
 @dataclass(frozen=True)
