@@ -37,3 +37,10 @@ def test_mission_spec_takes_numpy_scalars():
 def test_mission_spec_refuses_finite_but_huge(kwargs, message):
     with pytest.raises(CopterlabError, match=message):
         MissionSpec(**kwargs)
+
+
+def test_parameter_index_takes_numpy_integers():
+    from copterlab.onboard.params import default_parameter_store
+
+    store = default_parameter_store()
+    assert store.name_at(np.int64(0)) == store.name_at(0)

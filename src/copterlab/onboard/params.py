@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 from copterlab.errors import CopterlabError
+from copterlab.numbers import is_integer
 
 __all__ = [
     "FailsafeAction",
@@ -276,9 +277,9 @@ class ParameterStore:
     def name_at(self, index: int) -> str:
         """Name of the parameter at ``index``; raises :class:`ParameterError` if out of
         range."""
-        if not isinstance(index, int) or not 0 <= index < len(self._specs):
+        if not is_integer(index) or not 0 <= index < len(self._specs):
             raise ParameterError(f"#{index}", f"index outside 0..{len(self._specs) - 1}")
-        return self._specs[index].name
+        return self._specs[int(index)].name
 
     def get(self, name: str) -> float | int:
         """Current value of ``name`` [unit of its spec]."""
