@@ -956,6 +956,9 @@ def component_rows(catalog, kind: str, ids) -> dict[str, np.ndarray]:
     """
     table_name = _TABLES[kind]
     table = getattr(catalog, table_name)
+    if isinstance(ids, numbers.Integral) and not isinstance(ids, bool) and ids > MAX_ID:
+        raise CopterlabError(f"{kind} id {ids} is out of range (ids are 1 to 2^53 = "
+                             f"{MAX_ID})")  # before int64 could wrap it
     values = integer_array(ids, f"{kind} id must be an integer")
     flat = values.ravel()
     bad = flat[flat > MAX_ID]
@@ -1293,6 +1296,9 @@ def _scalar_id(kind: str, value) -> int:
     message = f"{kind} must be an integer"
     if not isinstance(value, numbers.Real):
         raise CopterlabError(f"{message}, got {value!r}")
+    if kind.endswith(" id") and isinstance(value, numbers.Integral) and value > MAX_ID:
+        raise CopterlabError(f"{kind} {value} is out of range (ids are 1 to 2^53 = "
+                             f"{MAX_ID})")  # before int64 could wrap it
     values = integer_array(value, message)
     if values.ndim != 0:
         raise CopterlabError(f"{message}, got {value!r}")
