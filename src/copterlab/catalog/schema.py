@@ -7,6 +7,8 @@ The rules and the reasons behind them are documented in ``docs/catalog.md``.
 from dataclasses import dataclass
 from typing import Literal
 
+from copterlab.numbers import MAX_ID  # noqa: F401 - the largest id, 2^53 (one place)
+
 Kind = Literal["id", "float", "int", "text"]
 Rule = Literal["positive", "non-negative", "id", "blades", "none"]
 
@@ -18,9 +20,6 @@ MAX_BLADES = 12
 """Most blades a propeller may have: a plausibility bound (small-UAV propellers have 2-6
 blades; 12 leaves room for ducted fans) that also keeps the count far inside int64."""
 
-MAX_ID = 2**53
-"""Largest component id: above it a float64 no longer holds every integer exactly (and
-int64 overflows soon after), so such an id cannot be stored faithfully."""
 
 
 @dataclass(frozen=True)
@@ -47,6 +46,10 @@ class Column:
         Whether a cell may be empty: an empty cell of such an optional limit column
         (``min_cells``, ``max_voltage_v`` ...) means "not given", i.e. no constraint; it
         is NaN in the table. A column that is absent is not added to the table.
+    plausible : (float, float) or None
+        Physically plausible range, both ends included, in the column's unit: a value
+        outside is refused (a finite 1.7e308 would turn into inf in the model). Wide bounds
+        around any real small-UAV part (docs/catalog.md, "Plausible ranges"), not warnings.
     """
 
     name: str
@@ -56,6 +59,7 @@ class Column:
     description: str
     required: bool = True
     empty_ok: bool = False
+    plausible: tuple[float, float] | None = None
 
     @property
     def rule_text(self) -> str:
@@ -104,19 +108,23 @@ def _id() -> Column:
 
 
 def _mass() -> Column:
-    return Column("mass_kg", "float", "positive", "kg", "mass of one unit")
+    return Column("mass_kg", "float", "positive", "kg", "mass of one unit",
+                  plausible=(1e-6, 1e3))
 
 
 def _cost() -> Column:
-    return Column("cost_usd", "float", "positive", "USD", "price of one unit")
+    return Column("cost_usd", "float", "positive", "USD", "price of one unit",
+                  plausible=(1e-3, 1e7))
 
 
 def _text(name: str, description: str) -> Column:
     return Column(name, "text", "none", "", description, required=False)
 
 
-def _limit(name: str, kind: Kind, unit: str, description: str) -> Column:
-    return Column(name, kind, "positive", unit, description, required=False, empty_ok=True)
+def _limit(name: str, kind: Kind, unit: str, description: str,
+           plausible: tuple[float, float]) -> Column:
+    return Column(name, kind, "positive", unit, description, required=False, empty_ok=True,
+                  plausible=plausible)
 
 
 _NAME = _text("name", "product name (optional)")
@@ -125,8 +133,9 @@ _NOTE = _text("note", "free remark, e.g. why a value is doubtful (optional)")
 PROPELLERS = TableSchema("propellers", (
     _id(),
     Column("diameter_m", "float", "positive", "m", "tip-to-tip diameter D (eq 3.5)",
-           required=False),
-    Column("pitch_m", "float", "positive", "m", "geometric pitch H (eq 3.3)", required=False),
+           required=False, plausible=(1e-3, 10.0)),
+    Column("pitch_m", "float", "positive", "m", "geometric pitch H (eq 3.3)", required=False,
+           plausible=(1e-4, 10.0)),
     Column("blades", "int", "blades", "", "number of blades B (eqs 3.3-3.5)", required=False),
     _mass(),
     _cost(),
@@ -138,41 +147,49 @@ PROPELLERS = TableSchema("propellers", (
 
 MOTORS = TableSchema("motors", (
     _id(),
-    Column("kv_rpm_per_v", "float", "positive", "rpm/V", "speed constant K_V0 (eq 3.12)"),
-    Column("max_current_a", "float", "positive", "A", "maximum continuous current I_mMAX"),
-    Column("no_load_current_a", "float", "non-negative", "A", "no-load current I_m0 (eq 3.12)"),
+    Column("kv_rpm_per_v", "float", "positive", "rpm/V", "speed constant K_V0 (eq 3.12)",
+           plausible=(1.0, 1e5)),
+    Column("max_current_a", "float", "positive", "A", "maximum continuous current I_mMAX",
+           plausible=(1e-3, 1e4)),
+    Column("no_load_current_a", "float", "non-negative", "A", "no-load current I_m0 (eq 3.12)",
+           plausible=(0.0, 1e3)),
     Column("no_load_voltage_v", "float", "positive", "V",
-           "voltage at which I_m0 was measured, U_m0 (eq 3.12)"),
-    Column("resistance_ohm", "float", "non-negative", "ohm", "winding resistance R_m"),
+           "voltage at which I_m0 was measured, U_m0 (eq 3.12)", plausible=(1e-2, 1e4)),
+    Column("resistance_ohm", "float", "non-negative", "ohm", "winding resistance R_m",
+           plausible=(0.0, 1e3)),
     _mass(),
     _cost(),
-    Column("max_speed_rpm", "float", "positive", "rpm", "maximum allowed speed N_max"),
+    Column("max_speed_rpm", "float", "positive", "rpm", "maximum allowed speed N_max",
+           plausible=(1.0, 1e6)),
     _limit("min_cells", "int", "", "fewest battery cells in series the motor is rated for "
-           "(optional; empty: no limit)"),
+           "(optional; empty: no limit)", (1, 1000)),
     _limit("max_cells", "int", "", "most battery cells in series the motor is rated for "
-           "(optional; empty: no limit)"),
+           "(optional; empty: no limit)", (1, 1000)),
     _limit("min_propeller_diameter_m", "float", "m", "smallest recommended propeller "
-           "diameter (optional; empty: no limit)"),
+           "diameter (optional; empty: no limit)", (1e-3, 10.0)),
     _limit("max_propeller_diameter_m", "float", "m", "largest recommended propeller "
-           "diameter (optional; empty: no limit)"),
+           "diameter (optional; empty: no limit)", (1e-3, 10.0)),
     _NAME,
     _NOTE,
 ))
 
 ESCS = TableSchema("escs", (
     _id(),
-    Column("max_current_a", "float", "positive", "A", "maximum continuous current I_eMAX"),
-    Column("resistance_ohm", "float", "non-negative", "ohm", "internal resistance R_e (eq 3.13)"),
+    Column("max_current_a", "float", "positive", "A", "maximum continuous current I_eMAX",
+           plausible=(1e-3, 1e4)),
+    Column("resistance_ohm", "float", "non-negative", "ohm", "internal resistance R_e (eq 3.13)",
+           plausible=(0.0, 1e3)),
     _mass(),
     _cost(),
     _limit("max_voltage_v", "float", "V", "highest battery voltage the ESC is rated for, "
-           "compared with the battery's nominal voltage_v (optional; empty: no limit)"),
+           "compared with the battery's nominal voltage_v (optional; empty: no limit)",
+           (1e-2, 1e4)),
     _NAME,
     _NOTE,
     Column("switching_loss_coeff", "float", "non-negative", "-",
            "switching loss k_sw: P_sw = k_sw*U_b*I_m, I_e = (sigma + k_sw)*I_m (optional; "
            "absent: 0, the thesis's lossless switching; thesis mode ignores it)",
-           required=False, empty_ok=True),
+           required=False, empty_ok=True, plausible=(0.0, 1.0)),
 ))
 
 ESC_SWITCHING_DEFAULT = 0.0
@@ -180,15 +197,19 @@ ESC_SWITCHING_DEFAULT = 0.0
 
 BATTERIES = TableSchema("batteries", (
     _id(),
-    Column("capacity_mah", "float", "positive", "mAh", "capacity C_b (eq 3.18)"),
-    Column("resistance_ohm", "float", "non-negative", "ohm", "internal resistance R_b (eq 3.17)"),
-    Column("voltage_v", "float", "positive", "V", "nominal voltage U_b (eq 3.15)"),
+    Column("capacity_mah", "float", "positive", "mAh", "capacity C_b (eq 3.18)",
+           plausible=(1.0, 1e8)),
+    Column("resistance_ohm", "float", "non-negative", "ohm", "internal resistance R_b (eq 3.17)",
+           plausible=(0.0, 1e3)),
+    Column("voltage_v", "float", "positive", "V", "nominal voltage U_b (eq 3.15)",
+           plausible=(1e-2, 1e4)),
     Column("max_discharge_c", "float", "positive", "1/h",
-           "maximum discharge rate K_b in C: I_bmax = C_b*K_b/1000 [A]"),
+           "maximum discharge rate K_b in C: I_bmax = C_b*K_b/1000 [A]",
+           plausible=(1e-2, 1e4)),
     _mass(),
     _cost(),
     _limit("cells", "int", "", "number of cells in series, e.g. 4 for a 4S pack (optional; "
-           "empty: not given, no compatibility check)"),
+           "empty: not given, no compatibility check)", (1, 1000)),
     _NAME,
     _NOTE,
 ))

@@ -28,6 +28,7 @@ from copterlab.catalog.schema import (
     Column,
     TableSchema,
 )
+from copterlab.numbers import NumberError, parse_int, parse_real
 
 _DIMENSIONS = ("diameter_m", "pitch_m", "blades")
 
@@ -66,24 +67,26 @@ def _empty(cell) -> str:
 def parse_number(cell) -> tuple[float | None, str | None]:
     """Parse a numeric cell: ``(value, None)`` or ``(None, what is wrong)``.
 
-    Accepts ints, floats and number text (no ``_`` separators); refuses empty cells,
+    Accepts ints, floats and number text of the one grammar of :mod:`copterlab.numbers`
+    (ASCII decimal; no ``_`` separators, no non-ASCII digits); refuses empty cells,
     booleans, non-finite values and decimal commas (with a hint)."""
     if is_empty(cell):
         return None, _empty(cell)
     if isinstance(cell, bool):
         return None, f"value {show(cell)} is not a number"
     if isinstance(cell, numbers.Real):
-        value = float(cell)
-    elif isinstance(cell, str):
-        text = cell.strip()
-        if "_" in text:
-            return None, f"value {show(cell)} is not a number"
         try:
-            value = float(text)
-        except ValueError:
-            if text.count(",") == 1 and text.replace(",", "", 1).lstrip("+-").isdigit():
-                return None, f"value {show(cell)} is not a number (decimal comma? use a point)"
-            return None, f"value {show(cell)} is not a number"
+            value = float(cell)
+        except OverflowError:  # an int beyond float range
+            return None, f"value {show(cell)} is not finite"
+    elif isinstance(cell, str):
+        try:
+            value = parse_real(cell)
+        except NumberError as e:
+            if "out of range" in str(e) or "not finite" in str(e):
+                return None, f"value {show(cell)} is not finite"
+            hint = " (decimal comma? use a point)" if "decimal comma" in str(e) else ""
+            return None, f"value {show(cell)} is not a number{hint}"
     else:
         return None, f"value {show(cell)} ({type(cell).__name__}) is not a number"
     if not math.isfinite(value):
@@ -100,6 +103,11 @@ def _check_rule(column: Column, value: float, cell) -> str | None:
         return f"value {show(cell)} must be >= 0"
     if column.rule == "blades" and not MIN_BLADES <= value <= MAX_BLADES:
         return f"value {show(cell)} must be a whole number from {MIN_BLADES} to {MAX_BLADES}"
+    if column.plausible is not None:
+        low, high = column.plausible
+        if not low <= value <= high:
+            return (f"value {show(cell)} is outside the plausible range {low:g} to {high:g}"
+                    f"{' ' + column.unit if column.unit else ''}")
     if column.rule == "id" and value < 1:
         return f"id {show(cell)} must be a positive integer"
     if column.rule == "id" and value > MAX_ID:
@@ -145,8 +153,10 @@ def validate_table(raw: RawTable, schema: TableSchema | None = None,
     """
     schema = schema if schema is not None else SCHEMAS[raw.name]
     problems: list[CatalogProblem] = list(raw.problems)
-    position = {name: j for j, name in enumerate(raw.header) if name and name not in
-                raw.header[:j]}
+    position: dict[str, int] = {}
+    for j, name in enumerate(raw.header):
+        if name:
+            position.setdefault(name, j)  # the first of a repeated name (linear)
 
     def problem(row_id, line, column, message):
         problems.append(CatalogProblem(raw.file, row_id, line, column, message, raw.line_kind))
@@ -233,8 +243,9 @@ def _clean_column(cells: list, column: Column) -> np.ndarray | None:
     types = set(map(type, cells))
     try:
         if types <= {str}:
-            if "_" in "".join(cells):
-                return None  # float() accepts "1_000"; the cell-by-cell check does not
+            joined = "".join(cells)
+            if "_" in joined or not joined.isascii():
+                return None  # float() accepts "1_000" and "٣"; the one grammar does not
             values = np.array([float(c) for c in cells], dtype=np.float64)
         elif types <= {float, int}:
             values = np.array(cells, dtype=np.float64)
@@ -246,6 +257,8 @@ def _clean_column(cells: list, column: Column) -> np.ndarray | None:
         return None
     if column.kind in ("int", "id") and not (values == np.round(values)).all():
         return None
+    if column.kind in ("int", "id") and (np.abs(values) >= 2.0**53).any():
+        return None  # near 2^53 float() may round: each cell is parsed exactly instead
     ok = {
         "positive": lambda v: v > 0,
         "non-negative": lambda v: v >= 0,
@@ -253,6 +266,8 @@ def _clean_column(cells: list, column: Column) -> np.ndarray | None:
         "id": lambda v: (v >= 1) & (v <= MAX_ID),
         "none": lambda v: np.ones(v.shape, dtype=bool),
     }[column.rule](values)
+    if column.plausible is not None:
+        ok &= (values >= column.plausible[0]) & (values <= column.plausible[1])
     return values if ok.all() else None
 
 
@@ -279,11 +294,28 @@ def _row_id(cells, position, schema, line, problem) -> int | None:
     if error is not None:
         problem(None, line, "id", error.replace("value", "id", 1))
         return None
+    exact = _exact_integer(cell)
+    if exact is not None and exact > MAX_ID:  # 2^53 + 1 must not round to 2^53
+        problem(None, line, "id", f"id {show(cell)} is too large (ids must be at most "
+                                  f"2^53 = {MAX_ID})")
+        return None
     error = _check_rule(schema.column("id"), value, cell)
     if error is not None:
         problem(None, line, "id", error.replace("value", "id", 1))
         return None
     return int(value)
+
+
+def _exact_integer(cell) -> int | None:
+    """The exact integer of a whole-number cell (text of digits, or an int), else None."""
+    if isinstance(cell, numbers.Integral) and not isinstance(cell, bool):
+        return int(cell)
+    if isinstance(cell, str):
+        try:
+            return parse_int(cell)
+        except NumberError:
+            return None
+    return None
 
 
 def _propeller_dimensions(record, has_designation, row_id, line, problem) -> None:
@@ -390,8 +422,7 @@ def _frame(records: list[dict], schema: TableSchema, header: list[str]) -> pd.Da
             if column.kind == "int" and np.isfinite(values).all():
                 values = values.astype(np.int64)  # else a missing column: keep NaN, float
             data[column.name] = pd.Series(values, index=index)
-    extras = [h for j, h in enumerate(header) if h and h not in schema.names
-              and h not in header[:j]]
+    extras = [h for h in dict.fromkeys(header) if h and h not in schema.names]
     for name in extras:
         data[name] = pd.Series([r[name] for r in records], index=index)
     return pd.DataFrame(data, index=index)

@@ -145,6 +145,8 @@ def mission(
                    f"{sag.terminal_voltage_v:.2f} V): payload "
                    f"{sag.payload_kg(bv.rotors, bv.mass_kg, options.gravity_m_s2):.3f} kg")
         wind = (0.0, 0.0, 0.0)
+        if wind_from_deg is not None and not math.isfinite(wind_from_deg):
+            raise CopterlabError(f"--wind-from-deg must be finite, got {wind_from_deg}")
         if wind_m_s:
             frm = bearing_deg if wind_from_deg is None else wind_from_deg
             a = math.radians(frm)
@@ -223,6 +225,8 @@ def mission(
                 typer.echo(f"  wrote {p}")
         if json_path is not None:
             write_json(json_path, d)
+        if not r.completed:
+            raise typer.Exit(1)  # ran, but did not complete (README: exit codes)
     except CopterlabError as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(2) from None

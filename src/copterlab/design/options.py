@@ -12,6 +12,7 @@ import numbers
 from dataclasses import dataclass, field, fields
 
 from copterlab.errors import CopterlabError
+from copterlab.numbers import check_range
 from copterlab.physics.atmosphere import air_density, air_pressure, check_atmosphere
 from copterlab.physics.constants import (
     GRAVITY,
@@ -199,6 +200,9 @@ class DesignOptions:
             raise CopterlabError(
                 f"design options altitude_m={self.altitude_m} m, temperature_c="
                 f"{self.temperature_c} °C: {e}") from None
+        # plausible ranges (docs/design-model.md): eq 3.1 is a troposphere model
+        check_range(self.altitude_m, "design option altitude_m", -500.0, 11_000.0, "m")
+        check_range(self.temperature_c, "design option temperature_c", -90.0, 60.0, "°C")
         bmcf = self.min_charge_fraction
         if not (_is_number(bmcf) and 0.0 <= bmcf < 1.0):
             raise CopterlabError(
@@ -208,6 +212,7 @@ class DesignOptions:
             raise CopterlabError(
                 f"design option other_current_a (I_other) must be a finite number >= 0 A, "
                 f"got {current!r}")
+        check_range(current, "design option other_current_a (I_other)", 0.0, 1e3, "A")
         _positive_finite("gravity_m_s2", self.gravity_m_s2)
         _positive_finite("pitch_step_rad", self.pitch_step_rad)
         if self.pitch_step_rad < MIN_PITCH_STEP_RAD:

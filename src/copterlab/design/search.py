@@ -26,9 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
-from copterlab.design.evaluate import CHECK_NAMES, METRIC_NAMES, esc_switching_column
+from copterlab.design.evaluate import CHECK_NAMES, MAX_ROTORS, METRIC_NAMES, esc_switching_column
 from copterlab.design.options import DesignOptions
 from copterlab.errors import CatalogError, CopterlabError
+from copterlab.numbers import NumberError, as_real, is_real, parse_real
 from copterlab.units import RPM
 
 METRIC_UNITS = {
@@ -125,7 +126,7 @@ class Requirement:
         if self.op not in _OPS:
             raise CopterlabError(f"requirement operator must be one of >=, <=, >, <; "
                                  f"got {self.op!r}")
-        if not (isinstance(self.value, (int, float)) and math.isfinite(self.value)):
+        if not (is_real(self.value) and math.isfinite(self.value)):
             raise CopterlabError(f"requirement limit must be a finite number, got {self.value!r}")
 
     @classmethod
@@ -136,10 +137,9 @@ class Requirement:
             raise CopterlabError(f"cannot parse requirement {text!r}; expected e.g. "
                                  f"'payload_kg>=1' or 'cost_usd<=250'")
         try:
-            value = float(m.group(3))
-        except ValueError:
-            raise CopterlabError(f"requirement {text!r}: limit {m.group(3)!r} is not a "
-                                 f"number") from None
+            value = parse_real(m.group(3), "limit")
+        except NumberError as e:
+            raise CopterlabError(f"requirement {text!r}: {e}") from None
         return cls(m.group(1), m.group(2), value)
 
     def __str__(self) -> str:
@@ -183,9 +183,9 @@ def parse_pareto(text: str | Sequence[str]) -> tuple[ParetoObjective, ...]:
 def parse_weights(text: str | Sequence[float]) -> tuple[float, ...]:
     """Parse and check the six weights of P (``"4,1,1,4,1,2"``)."""
     try:
-        values = ([float(t) for t in text.split(",")] if isinstance(text, str)
-                  else [float(t) for t in text])
-    except ValueError:
+        values = ([parse_real(t, "weight") for t in text.split(",")] if isinstance(text, str)
+                  else [as_real(t, "weight") for t in text])
+    except NumberError:
         raise CopterlabError(f"weights must be six numbers, e.g. 4,1,1,4,1,2; got {text!r}") \
             from None
     if len(values) != 6:
@@ -613,6 +613,10 @@ def _parse_list(items, cls):
     return tuple(out)
 
 
+MAX_TOP = 1_000_000
+"""Most sets ``top`` may keep per rotor count (each row is held in memory and printed)."""
+
+
 def search(
     catalog,
     rotors: Iterable[int] = (3, 4, 6),
@@ -683,8 +687,9 @@ def search(
     options = options if options is not None else DesignOptions()
     rotor_list = []
     for n in rotors:
-        if isinstance(n, bool) or int(n) != n or int(n) < 3:
-            raise CopterlabError(f"rotor count must be an integer >= 3, got {n!r}")
+        if not (is_real(n) and int(n) == n and 3 <= int(n) <= MAX_ROTORS):
+            raise CopterlabError(f"rotor count must be an integer from 3 to {MAX_ROTORS}, "
+                                 f"got {n!r}")
         if int(n) not in rotor_list:
             rotor_list.append(int(n))
     if not rotor_list:
@@ -697,8 +702,8 @@ def search(
         pobj = parse_pareto(pareto) if pareto.strip() else ()
     else:
         pobj = _parse_list(pareto, ParetoObjective)
-    if top < 0:
-        raise CopterlabError(f"top must be >= 0, got {top}")
+    if not 0 <= top <= MAX_TOP:
+        raise CopterlabError(f"top must be from 0 to {MAX_TOP:,}, got {top}")
     if top and top_by not in OBJECTIVES and top_by != CRITERION:
         raise CopterlabError(f"unknown objective {top_by!r} for top; known: "
                              f"{', '.join(OBJECTIVES + (CRITERION,))}")
@@ -825,7 +830,7 @@ def search(
     finally:
         _return_buffer(rows, row_index)
         if writer is not None:
-            writer.close()
+            writer.close(complete)
     return SearchResult(
         mode=options.mode, options=options, rotors=results, complete=complete, weights=w,
         requested_weights=requested_w,
@@ -1250,12 +1255,13 @@ class _ParquetSink:
     def __init__(self, path):
         import pyarrow as pa
 
-        from copterlab.io import check_writable
+        from copterlab.io import _clean_stale, _tmp_prefix, check_writable
 
         self.path = check_writable(path)
         self.failed = False
+        _clean_stale(self.path)
         try:
-            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp",
+            fd, tmp = tempfile.mkstemp(prefix=_tmp_prefix(self.path), suffix=".tmp",
                                        dir=self.path.parent)
         except OSError as e:
             raise CopterlabError(f"cannot write {self.path}: {e.strerror or e}") from None
@@ -1287,10 +1293,16 @@ class _ParquetSink:
         except OSError as e:
             self._fail(e)
 
-    def close(self) -> None:
+    def close(self, complete: bool = True) -> None:
+        """Finish the file: renamed to the target, or, when the search was interrupted
+        (``complete=False``), to ``NAME.partial.parquet`` beside it (the last complete file
+        is kept)."""
         import pyarrow.parquet as pq
 
         from copterlab.io import _new_file_mode
+
+        if not complete:
+            self.path = self.path.with_name(f"{self.path.stem}.partial{self.path.suffix}")
 
         if self.failed:  # the error was raised by write(); nothing left to finish
             return

@@ -286,11 +286,27 @@ def calibrate(sweep, diameter_m: float, pitch_m: float,
     sweeps = [sweep] if isinstance(sweep, ThrustStandSweep) else list(sweep)
     if not sweeps:
         raise MeasuredDataError("calibration needs at least one sweep")
+    from copterlab.catalog.schema import SCHEMAS
+    from copterlab.numbers import check_range
+
     file = "; ".join(s.source for s in sweeps)
-    for label, value in (("diameter", diameter_m), ("pitch", pitch_m),
-                         ("air density", air_density_kg_m3)):
+    props = SCHEMAS["propellers"]
+    for label, value, (low, high), unit in (
+            ("diameter", diameter_m, props.column("diameter_m").plausible, "m"),
+            ("pitch", pitch_m, props.column("pitch_m").plausible, "m"),
+            ("air density", air_density_kg_m3, (0.01, 10.0), "kg/m³")):
         if not (np.isfinite(value) and value > 0):
             raise MeasuredDataError(f"calibration of {file}: {label} must be > 0, got {value}")
+        check_range(value, f"calibration of {file}: {label}", low, high, unit)
+    # ESC commands [µs]: servo pulses are about 1,000-2,000 µs; 0 to 100,000 is plausible
+    check_range(command_min_us, "command_min_us", 0.0, 1e5, "µs")
+    check_range(command_max_us, "command_max_us", 0.0, 1e5, "µs")
+    if not command_min_us < command_max_us:
+        raise MeasuredDataError(f"command_min_us {command_min_us:g} µs must be below "
+                                f"command_max_us {command_max_us:g} µs")
+    if full_throttle_command_us is not None:
+        check_range(full_throttle_command_us, "full_throttle_command_us", 0.0, 1e5, "µs")
+    volt_range = SCHEMAS["batteries"].column("voltage_v").plausible
     if kv_rpm_per_v is not None and not (np.isfinite(kv_rpm_per_v) and kv_rpm_per_v > 0):
         raise MeasuredDataError(f"--kv must be > 0, got {kv_rpm_per_v}")
     if esc_switching_coeff is not None and not (np.isfinite(esc_switching_coeff)
@@ -313,6 +329,7 @@ def calibrate(sweep, diameter_m: float, pitch_m: float,
         elif not (np.isfinite(u_given) and u_given > 0):
             raise MeasuredDataError(f"supply voltage must be > 0, got {u_given}")
         else:
+            check_range(u_given, "supply voltage", *volt_range, "V")
             volts = np.full(len(s), float(u_given))
         reason = np.full(len(s), "", dtype=object)
         checks = [("thrust <= 0", s.thrust_n <= 0), ("current <= 0", s.current_a <= 0)]
