@@ -178,3 +178,18 @@ def test_evaluate_and_design_cli_carry_the_band(tmp_path):
     assert pick["metrics_band"] == {k: list(v) for k, v in band.items()}
     assert doc["robust"]["propeller_coefficient_factors"] == list(pessimistic_factors("fitted"))
     assert "robust: searched and ranked at the pessimistic corner" in " ".join(r.output.split())
+
+
+def test_a_set_of_unknown_price_has_no_cost_band_and_valid_json():
+    # a part without a price (market catalogs): the cost is NaN in every sample, so it gets
+    # no band (not a NaN band that JSON cannot hold); the other metrics keep theirs
+    from copterlab.catalog import catalog_from_tables
+
+    props = THESIS.propellers.copy()
+    props.loc[BUILDS[0][3], "cost_usd"] = np.nan
+    unpriced = catalog_from_tables({"propellers": props, "motors": THESIS.motors,
+                                    "escs": THESIS.escs, "batteries": THESIS.batteries},
+                                   allow_unknown_cost=True)
+    band = build_band(unpriced, *BUILDS[0]).band()
+    assert "cost_usd" not in band and "payload_kg" in band
+    json.dumps(band, allow_nan=False)

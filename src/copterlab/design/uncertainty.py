@@ -122,10 +122,13 @@ class BuildBand:
     probabilities: tuple = BAND_PROBABILITIES
 
     def band(self) -> dict[str, tuple[float, float]]:
-        """``{metric: (low, high)}``, the percentiles of each metric over the samples."""
+        """``{metric: (low, high)}``, the percentiles of each metric over the samples.
+
+        A metric that is not a number in some sample (the cost of a set with a part of
+        unknown price, NaN) has no band and is left out."""
         q = [100.0 * p for p in self.probabilities]
         return {name: tuple(float(v) for v in np.percentile(values, q))
-                for name, values in self.samples.items()}
+                for name, values in self.samples.items() if np.isfinite(values).all()}
 
     @property
     def feasible_fraction(self) -> float:
