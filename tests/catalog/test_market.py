@@ -219,8 +219,12 @@ def test_cli_catalog_market_and_design_names(tmp_path):
     text = " ".join(result.stdout.split())
     assert "parts of the sets above" in text and "Turnigy Graphene" in text
     assert "T-Motor" in text and "APC" in text
-    assert "have an unknown cost (a part without a price): the per-cost objectives, P" in text
-    r = json.loads(report.read_text())["rotors"]["4"]
+    assert "have an unknown cost (a part without a price): the per-cost objectives" in text
+    assert "no set has a known price, so P ranks by its other five terms" in text
+    document = json.loads(report.read_text())
+    assert document["cost_term_dropped"] is True and document["weights"][1] == 0
+    r = document["rotors"]["4"]
+    assert r["best"]["best_criterion"] is not None
     assert r["unknown_cost_sets"] == r["admissible_sets"] > 0
     assert r["best"]["max_payload"]["metrics"]["cost_usd"] is None
     assert r["best"]["min_cost"] is None
