@@ -6,6 +6,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.design.builds import BUILD_HELP
 from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 
 
@@ -24,9 +25,22 @@ def _floats(text: str, what: str) -> list[float]:
 
 @app.command()
 def bench(
-    motor: Annotated[int, typer.Option("--motor", help="Motor id.")],
-    propeller: Annotated[int, typer.Option("--propeller", help="Propeller id.")],
-    voltage: Annotated[float, typer.Option("--voltage", help="Supply voltage U_b in V.")],
+    motor: Annotated[int | None, typer.Option("--motor", help="Motor id.")] = None,
+    propeller: Annotated[int | None, typer.Option("--propeller", help="Propeller id.")] = None,
+    voltage: Annotated[float | None, typer.Option(
+        "--voltage", help="Supply voltage U_b in V (default with --build/--design: the "
+        "battery's nominal voltage).")] = None,
+    build: Annotated[str | None, typer.Option(
+        "--build", help=BUILD_HELP + " Its motor, propeller and ESC go on the stand, its "
+        "battery gives the default --voltage.")] = None,
+    design_path: Annotated[Path | None, typer.Option(
+        "--design", help="Bench the build that this 'copterlab design --json' file chose.")]
+        = None,
+    by: Annotated[str | None, typer.Option(
+        "--by", help="With --design: the objective whose pick to take (default "
+                     "best_criterion).")] = None,
+    rotors: Annotated[int | None, typer.Option(
+        "--rotors", help="With --design: the rotor count whose pick to take.")] = None,
     esc: Annotated[int | None, typer.Option(
         "--esc", help="ESC id (its resistance and calibrated throttle map); default: an ideal "
         "ESC with σ = throttle.")] = None,
@@ -50,6 +64,7 @@ def bench(
     """Predict a thrust-stand table: speed, thrust, current, power and efficiency per
     throttle for one motor, propeller and ESC on a supply voltage."""
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
     from rich.text import Text
 
@@ -64,7 +79,33 @@ def bench(
 
         if json_path is not None:
             check_writable(json_path)
+        from copterlab.design.builds import resolve_build
+
+        picked = resolve_build(build, design_path, by, rotors)
+        if picked is not None:
+            ids, note = picked
+            clash = [f"--{k}" for k, v in (("motor", motor), ("propeller", propeller),
+                                           ("esc", esc)) if v is not None]
+            if clash:
+                raise CopterlabError(f"{', '.join(clash)} and --build/--design name the "
+                                     f"same components: give one of them")
+            motor, propeller, esc = ids["motor"], ids["propeller"], ids["esc"]
+        missing = [f"--{k}" for k, v in (("motor", motor), ("propeller", propeller),
+                                         ("voltage", voltage)) if v is None]
+        if picked is None and missing:
+            raise CopterlabError(f"bench needs {', '.join(missing)} (or --build/--design)")
         cat = load_catalog(catalog)
+        from_battery = voltage is None
+        if from_battery:
+            if ids["battery"] not in cat.batteries.index:
+                raise CopterlabError(f"--build: no battery with id {ids['battery']} in the "
+                                     f"catalog")
+            voltage = float(cat.batteries.loc[ids["battery"], "voltage_v"])
+        if picked is not None:
+            console.print(f"build {ids['battery']},{ids['esc']},{ids['motor']},"
+                          f"{ids['propeller']} (b,e,m,p; {escape(note)})"
+                          + (f": battery {ids['battery']} gives {voltage:g} V"
+                             if from_battery else ""), highlight=False)
         speed_values = None if speeds is None else [s * RPM for s in _floats(speeds, "speeds")]
         result = bench_catalog(cat, motor, propeller, voltage, esc_id=esc,
                                throttle=_floats(throttle, "throttle"),

@@ -6,6 +6,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.design.builds import BUILD_HELP
 
 PAYLOAD_PNG = "endurance_vs_payload.png"
 BATTERIES_PNG = "endurance_vs_batteries.png"
@@ -106,11 +107,24 @@ def _metric_table(perf):
 
 @app.command()
 def evaluate(
-    rotors: Annotated[int, typer.Option("--rotors", help="Number of rotors n (≥ 3).")] = 4,
-    battery: Annotated[int, typer.Option("--battery", help="Battery id (1-based).")] = 32,
-    esc: Annotated[int, typer.Option("--esc", help="ESC id.")] = 1,
-    motor: Annotated[int, typer.Option("--motor", help="Motor id.")] = 37,
-    propeller: Annotated[int, typer.Option("--propeller", help="Propeller id.")] = 20,
+    rotors: Annotated[int | None, typer.Option(
+        "--rotors", help="Number of rotors n (≥ 3) (default 4).")] = None,
+    battery: Annotated[int | None, typer.Option(
+        "--battery", help="Battery id (1-based) (default 32).")] = None,
+    esc: Annotated[int | None, typer.Option("--esc", help="ESC id (default 1).")] = None,
+    motor: Annotated[int | None, typer.Option("--motor", help="Motor id (default 37).")]
+        = None,
+    propeller: Annotated[int | None, typer.Option(
+        "--propeller", help="Propeller id (default 20).")] = None,
+    build: Annotated[str | None, typer.Option(
+        "--build", help=BUILD_HELP + " Instead of --battery, --esc, --motor, --propeller.")]
+        = None,
+    design_path: Annotated[Path | None, typer.Option(
+        "--design", help="Evaluate the build that this 'copterlab design --json' file "
+                         "chose.")] = None,
+    by: Annotated[str | None, typer.Option(
+        "--by", help="With --design: the objective whose pick to take (default "
+                     "best_criterion).")] = None,
     catalog: Annotated[Path | None, typer.Option(
         "--catalog", help="Catalog folder (default: the thesis catalog).")] = None,
     mode: Annotated[str, typer.Option(
@@ -143,6 +157,7 @@ def evaluate(
     from rich.markup import escape
 
     from copterlab.catalog import load_catalog
+    from copterlab.design.builds import resolve_build
     from copterlab.design.evaluate import evaluate_build
     from copterlab.design.options import DesignOptions, propeller_model_options
     from copterlab.errors import CopterlabError
@@ -158,9 +173,24 @@ def evaluate(
                                 temperature_c=temperature_c, min_charge_fraction=bmcf,
                                 other_current_a=other_current_a,
                                 **propeller_model_options(propeller_model, fallback))
+        picked = resolve_build(build, design_path, by, rotors)
+        given = {"battery": battery, "esc": esc, "motor": motor, "propeller": propeller}
+        if picked is None:
+            ids = {"rotors": 4 if rotors is None else rotors,
+                   **{k: (d if v is None else v)
+                      for (k, v), d in zip(given.items(), (32, 1, 37, 20), strict=True)}}
+        else:
+            ids, note = picked
+            clash = [f"--{k}" for k, v in given.items() if v is not None]
+            if clash:
+                raise CopterlabError(f"{', '.join(clash)} and --build/--design name the "
+                                     f"same components: give one of them")
         cat = load_catalog(catalog)
-        perf = evaluate_build(cat, battery=battery, esc=esc, motor=motor, propeller=propeller,
-                              rotors=rotors, options=options)
+        perf = evaluate_build(cat, battery=ids["battery"], esc=ids["esc"], motor=ids["motor"],
+                              propeller=ids["propeller"], rotors=ids["rotors"],
+                              options=options)
+        if picked is not None and design_path is not None:
+            console.print(f"build: {escape(note)}", highlight=False)
         console.print(_component_table(cat, perf))
         console.print(_metric_table(perf))
         console.print(f"options: mode {options.mode}, mass model {options.mass_model}, "

@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.design.builds import BUILD_HELP
 
 
 class Scenario(StrEnum):
@@ -48,12 +49,26 @@ def fly(
         "--payload-kg", help="Payload the controller is not told about, kg.")] = 0.0,
     motor_time_constant_s: Annotated[float | None, typer.Option(
         "--motor-time-constant-s", help="Plant motor lag T_m, s (default 0.09).")] = None,
+    build: Annotated[str | None, typer.Option(
+        "--build", help=BUILD_HELP + " Default: the thesis vehicle (Table 25).")] = None,
+    design_path: Annotated[Path | None, typer.Option(
+        "--design", help="Fly the build that this 'copterlab design --json' file chose.")]
+        = None,
+    by: Annotated[str | None, typer.Option(
+        "--by", help="With --design: the objective whose pick to fly (default "
+                     "best_criterion).")] = None,
+    rotors: Annotated[int | None, typer.Option(
+        "--rotors", help="Rotor count of --build / --design (default 4).")] = None,
+    catalog_path: Annotated[Path | None, typer.Option(
+        "--catalog", help="Catalog of --build / --design (default: the thesis catalog).")]
+        = None,
     plots: Annotated[Path | None, typer.Option(
         "--plots", help="Write position/attitude/trajectory PNGs into this folder.")] = None,
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Write the summary as JSON to this file.")] = None,
 ) -> None:
-    """Fly the thesis vehicle (Table 25) along a scenario and report the tracking errors."""
+    """Fly the thesis vehicle (Table 25), or a catalog build, along a scenario and report
+    the tracking errors."""
     from copterlab.errors import CopterlabError
 
     try:
@@ -67,7 +82,14 @@ def fly(
             check_writable(plots, folder=True)
         if json_path is not None:
             check_writable(json_path)
-        vehicle = thesis_vehicle()
+        from copterlab.cli._build import flight_vehicle
+
+        picked = flight_vehicle(build, design_path, by, rotors, catalog_path)
+        if picked is None:
+            vehicle = thesis_vehicle()
+        else:
+            vehicle, line = picked
+            typer.echo(line)
         plant = None
         if motor_time_constant_s is not None:
             plant = vehicle.replace(motor_time_constant_s=motor_time_constant_s)

@@ -8,6 +8,7 @@ import typer
 
 from copterlab.cli import app
 from copterlab.cli.evaluate import FALLBACK_HELP, PROPELLER_MODEL_HELP
+from copterlab.design.builds import BUILD_HELP
 
 
 class DesignMode(StrEnum):
@@ -42,15 +43,24 @@ def _best_build(catalog, rotors: int, options) -> tuple[dict, str]:
         raise CopterlabError(f"the search found no feasible set with {rotors} rotors")
     ids = {"rotors": rotors, "battery": best.battery, "esc": best.esc, "motor": best.motor,
            "propeller": best.propeller}
-    return ids, f"best by the criterion P (P = {best.criterion:.4f}) of the catalog search"
+    return ids, (f"best by the criterion P (P = {best.criterion:.4f}) of a new search of the "
+                 f"catalog for n = {rotors} with the default weights and no requirements; "
+                 f"to fly what 'copterlab design' chose, give --design FILE.json")
 
 
 @app.command()
 def mission(
-    build: Annotated[str, typer.Option(
-        help='The build: "rotors=4,battery=32,esc=1,motor=37,propeller=20", or "best" for '
-             "the search's pick by the criterion P.")] = "best",
-    rotors: Annotated[int, typer.Option(help="Rotor count for --build best.")] = 4,
+    build: Annotated[str | None, typer.Option(
+        help=BUILD_HELP[:-1] + ', or "best" (the default) for the pick by the criterion P '
+             "of a new search with default settings.")] = None,
+    design_path: Annotated[Path | None, typer.Option(
+        "--design", help="Fly the build that this 'copterlab design --json' file chose.")]
+        = None,
+    by: Annotated[str | None, typer.Option(
+        "--by", help="With --design: the objective whose pick to fly (default "
+                     "best_criterion, i.e. best by P; e.g. max_distance, min_cost).")] = None,
+    rotors: Annotated[int | None, typer.Option(
+        help="Rotor count (default 4; with --design: 4 if the file has it).")] = None,
     catalog_path: Annotated[Path | None, typer.Option(
         "--catalog", help="Catalog folder or workbook (default: the thesis catalog).")] = None,
     payload_kg: Annotated[float, typer.Option("--payload-kg", help="Payload delivered (kg).")]
@@ -95,9 +105,10 @@ def mission(
         import math
 
         from copterlab.catalog import load_catalog
+        from copterlab.design.builds import resolve_build
         from copterlab.io import check_writable, write_json
         from copterlab.mission.plan import MissionSpec
-        from copterlab.mission.vehicle_from_build import parse_build, vehicle_from_build
+        from copterlab.mission.vehicle_from_build import vehicle_from_build
 
         if plots is not None:
             check_writable(plots, folder=True)
@@ -110,10 +121,13 @@ def mission(
         options = DesignOptions(mode=design_mode.value,
                                 **propeller_model_options(propeller_model.value, fallback))
         catalog = load_catalog(catalog_path)
-        if build.strip().lower() == "best":
-            ids, note = _best_build(catalog, rotors, options)
+        if design_path is None and (build is None or build.strip().lower() == "best"):
+            if by is not None:
+                raise CopterlabError("--by picks an objective of a --design file: give "
+                                     "--design")
+            ids, note = _best_build(catalog, 4 if rotors is None else rotors, options)
         else:
-            ids, note = parse_build(build), "as given"
+            ids, note = resolve_build(build, design_path, by, rotors)
         bv = vehicle_from_build(catalog, ids["battery"], ids["esc"], ids["motor"],
                                 ids["propeller"], ids["rotors"], options)
         v = bv.vehicle

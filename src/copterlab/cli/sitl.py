@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.design.builds import BUILD_HELP
 
 
 class SitlScenario(StrEnum):
@@ -36,6 +37,19 @@ def sitl(
         "--altitude-m", help="Take-off altitude above home, m (default TKOFF_ALT, 10).")] =
         None,
     seed: Annotated[int, typer.Option(help="Seed of the IMU chip and the sensor noise.")] = 0,
+    build: Annotated[str | None, typer.Option(
+        "--build", help=BUILD_HELP + " Default: the thesis vehicle (Table 25).")] = None,
+    design_path: Annotated[Path | None, typer.Option(
+        "--design", help="Fly the build that this 'copterlab design --json' file chose.")]
+        = None,
+    by: Annotated[str | None, typer.Option(
+        "--by", help="With --design: the objective whose pick to fly (default "
+                     "best_criterion).")] = None,
+    rotors: Annotated[int | None, typer.Option(
+        "--rotors", help="Rotor count of --build / --design (default 4).")] = None,
+    catalog_path: Annotated[Path | None, typer.Option(
+        "--catalog", help="Catalog of --build / --design (default: the thesis catalog).")]
+        = None,
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Write the summary as JSON to this file.")] = None,
 ) -> None:
@@ -55,7 +69,14 @@ def sitl(
         if mavlink is None and scenario is SitlScenario.idle and duration is None:
             raise CopterlabError("--scenario idle waits for a ground station: give --mavlink "
                                  "and --duration")
-        sim = Sitl(seed=seed, mavlink_url=mavlink, realtime=mavlink is not None)
+        from copterlab.cli._build import flight_vehicle
+
+        picked = flight_vehicle(build, design_path, by, rotors, catalog_path)
+        vehicle = None
+        if picked is not None:
+            vehicle, line = picked
+            typer.echo(line)
+        sim = Sitl(vehicle, seed=seed, mavlink_url=mavlink, realtime=mavlink is not None)
         try:
             with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(),
                           TextColumn("{task.completed:.1f} s simulated"),
@@ -81,6 +102,7 @@ def sitl(
             typer.echo(f"  {ev['time_s']:8.3f} s  {ev['event']}")
         if json_path is not None:
             write_json(json_path, d)
+            typer.echo(f"wrote {json_path}")
     except CopterlabError as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(2) from None

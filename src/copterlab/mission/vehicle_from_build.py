@@ -341,27 +341,11 @@ def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: i
 
 
 def parse_build(text: str) -> dict:
-    """Parse ``"rotors=4,battery=32,esc=1,motor=37,propeller=20"`` into a dict of ints.
+    """Parse ``--build`` (``"rotors=4,battery=32,esc=1,motor=37,propeller=20"`` or
+    ``"32,1,37,20"``) into a dict of ints: :func:`copterlab.design.builds.parse_build`.
 
     ``rotors`` may be omitted (4). Raises :class:`CopterlabError` naming the bad part.
     """
-    keys = ("rotors", "battery", "esc", "motor", "propeller")
-    out = {"rotors": 4}
-    for part in str(text).split(","):
-        part = part.strip()
-        if not part:
-            continue
-        if "=" not in part:
-            raise CopterlabError(f"--build: expected key=value, got {part!r} (keys: "
-                                 f"{', '.join(keys)})")
-        k, v = (s.strip() for s in part.split("=", 1))
-        if k not in keys:
-            raise CopterlabError(f"--build: unknown key {k!r} (keys: {', '.join(keys)})")
-        try:
-            out[k] = int(v)
-        except ValueError:
-            raise CopterlabError(f"--build: {k} must be an integer id, got {v!r}") from None
-    missing = [k for k in keys if k not in out]
-    if missing:
-        raise CopterlabError(f"--build: missing {', '.join(missing)}")
-    return out
+    from copterlab.design.builds import parse_build as parse
+
+    return parse(text)
