@@ -32,8 +32,34 @@ def test_fly_refuses_an_unwritable_output(blocker, option, name):
     _refused(result, target, blocker)
 
 
-@pytest.mark.parametrize("option, name", [("--json", "x.json"), ("--plot", "h.png")])
+@pytest.mark.parametrize("option, name", [("--json", "x.json"), ("--plots", "plots"),
+                                          ("--plot", "h.png")])
 def test_montecarlo_refuses_an_unwritable_output(blocker, option, name):
     target = blocker / name
     result = CliRunner().invoke(app, ["montecarlo", "--vehicles", "2", option, str(target)])
     _refused(result, target, blocker)
+
+
+def test_montecarlo_plots_folder_and_rounded_figures(tmp_path):
+    # issue 11 items 4 and 7: --plots DIR as elsewhere (--plot FILE a deprecated alias),
+    # "wrote …json", p50/p95 rounded (not "p50 0.01903393521852742 m"), exits as a list
+    plots, out = tmp_path / "plots", tmp_path / "mc.json"
+    r = CliRunner().invoke(app, ["montecarlo", "--vehicles", "4", "--plots", str(plots),
+                                 "--json", str(out)])
+    assert r.exit_code == 0, r.output
+    assert (plots / "montecarlo_errors.png").read_bytes()[:4] == b"\x89PNG"
+    assert f"wrote {out}" in r.output
+    import json
+    import re
+
+    h = json.loads(out.read_text())["max_horizontal_error_m"]
+    line = next(s for s in r.stdout.splitlines() if "p50" in s)
+    p50 = re.search(r"p50 (\S+) m", line).group(1)
+    assert len(p50.replace("0.", "").lstrip("0")) <= 4 and float(p50) == \
+        float(f"{h['p50']:.4g}")
+    assert "exits: completed 4" in r.stdout and "{" not in r.stdout
+    r = CliRunner().invoke(app, ["montecarlo", "--vehicles", "2", "--plot",
+                                 str(tmp_path / "h.png")])
+    assert r.exit_code == 0, r.output
+    assert "deprecated: use --plots DIR" in r.stderr
+    assert (tmp_path / "h.png").is_file()

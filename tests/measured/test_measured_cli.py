@@ -117,3 +117,36 @@ def test_calibrate_cli_bad_file(tmp_path):
     nosize.write_text("1500 0.04 2.9 5500 2.8\n")
     r = runner.invoke(app, ["calibrate", str(nosize), "--voltage", "11.1", "--no-plot"])
     assert r.exit_code == 2 and "--diameter-in" in r.output
+
+
+def test_calibrate_without_stopped_lines_prints_no_empty_clause(shared_data_dir, tmp_path):
+    # issue 11 item 4: not "excluded (motor stopped): lines none"
+    lines = (shared_data_dir / "measured" / EXAMPLE).read_text().splitlines()
+    sweep = tmp_path / EXAMPLE
+    sweep.write_text("\n".join(lines[1:-1]) + "\n")  # without the two stopped-rotor lines
+    r = runner.invoke(app, ["calibrate", str(sweep), "--voltage", "11.1"])
+    assert r.exit_code == 0, r.output
+    text = " ".join(r.output.split())
+    assert "36 rows" in text and "36 with the rotor turning" in text
+    assert "excluded" not in text and "none" not in text
+
+
+def test_validate_without_doubtful_propellers_prints_no_empty_clause(shared_data_dir,
+                                                                     tmp_path):
+    # issue 11 item 4: not "0 with doubtful geometry ()"
+    source = shared_data_dir / "measured" / "uiuc_static_propellers.csv"
+    lines = source.read_text(encoding="utf-8").splitlines()
+    header = lines[0].split(",")
+    name = header.index("PropName")
+    keep = {c.split(",")[name] for c in lines[1:]}
+    keep = sorted(k for k in keep if k.startswith("apcsf"))[:12]  # plausible geometry
+    rows = [line for line in lines[1:] if line.split(",")[name] in keep]
+    uiuc = tmp_path / "uiuc_subset.csv"
+    uiuc.write_text("\n".join([lines[0], *rows]) + "\n", encoding="utf-8")
+    r = runner.invoke(app, ["validate", "propellers", "--uiuc", str(uiuc), "--no-plot",
+                            "--folds", "2"])
+    assert r.exit_code == 0, r.output
+    text = " ".join(r.output.split())
+    first = r.output.strip().splitlines()[0]
+    assert first.endswith(" points"), first
+    assert "with doubtful geometry" not in text and "()" not in text

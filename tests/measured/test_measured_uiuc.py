@@ -258,3 +258,25 @@ def test_speed_for_thrust_on_a_steep_table():
     np.testing.assert_allclose(prop.thrust(m.thrust_coeff_at(w), rho, w, 0.254), t, rtol=1e-12)
     # below the table C_T is clamped at 0.2: the closed form of eq 3.5
     assert w[0] == pytest.approx(prop.speed_for_thrust(t[0], 0.2, rho, 0.254), rel=1e-14)
+
+
+def test_uiuc_header_with_units_as_the_docs_write_it(tmp_path):
+    # issue 11 item 8: docs/measured-data.md gives the header as "PropName, B, D [in],
+    # P [in], N [rpm], CT, CP"; both spellings read the same table
+    plain = read_uiuc(_write(tmp_path, [HEADER] + ROWS))
+    documented = HEADER.replace(",D,P,", ",D [in],P [in],").replace(",N,", ",N [rpm],") \
+        .replace(",CT,CP,", ",CT [-],CP,")
+    assert documented != HEADER
+    (tmp_path / "units").mkdir()
+    with_units = read_uiuc(_write(tmp_path / "units", [documented] + ROWS))
+    assert with_units.points.equals(plain.points)
+    assert with_units.propellers.equals(plain.propellers)
+
+
+@pytest.mark.parametrize("cell, message", [("D [mm]", r"column 'D \[mm\]' is in \[mm\], but "
+                                                      r"D is read in \[in\]"),
+                                           ("D [cm]", r"column .* but D is read in")])
+def test_uiuc_header_with_another_unit_is_refused(tmp_path, cell, message):
+    path = _write(tmp_path, [HEADER.replace(",D,", f",{cell},")] + ROWS)
+    with pytest.raises(MeasuredDataError, match=r"props\.csv, line 1: " + message):
+        read_uiuc(path)

@@ -95,9 +95,10 @@ def calibrate(
                   full_throttle_command, name)
         m = cal.motor
         console.print(f"{file}: {len(sweep)} rows ({sweep.format}), "
-                      f"{int(sweep.running.sum())} with the rotor turning; excluded (motor "
-                      f"stopped): lines {', '.join(map(str, cal.excluded_lines)) or 'none'}",
-                      highlight=False)
+                      f"{int(sweep.running.sum())} with the rotor turning"
+                      + (f"; excluded (motor stopped): lines "
+                         f"{', '.join(map(str, cal.excluded_lines))}"
+                         if cal.excluded_lines else ""), highlight=False)
         t = Table(title=f"fit at {cal.supply_voltage_v:g} V, ρ = {air_density:g} kg/m³, "
                         f"{d / INCH:g}×{h / INCH:g} in", title_justify="left")
         t.add_column("quantity")

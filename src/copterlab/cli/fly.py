@@ -9,6 +9,8 @@ import typer
 from copterlab.cli import app
 from copterlab.design.builds import BUILD_HELP
 
+MONTECARLO_PNG = "montecarlo_errors.png"
+
 
 class Scenario(StrEnum):
     thesis_square = "thesis-square"
@@ -135,8 +137,12 @@ def montecarlo(
     gain_spread: Annotated[float, typer.Option(
         help="Each gain's factor drawn from 1 ± this.")] = 0.1,
     threads: Annotated[int | None, typer.Option(help="numba threads (default: all).")] = None,
+    plots: Annotated[Path | None, typer.Option(
+        "--plots", help=f"Write the error histograms ({MONTECARLO_PNG}) into this folder.")]
+        = None,
     plot: Annotated[Path | None, typer.Option(
-        "--plot", help="Write the error histograms to this PNG.")] = None,
+        "--plot", hidden=True, help="Deprecated: the histogram PNG file; use --plots DIR.")]
+        = None,
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Write the summary as JSON to this file.")] = None,
 ) -> None:
@@ -145,14 +151,21 @@ def montecarlo(
 
     try:
         import numba
-        from rich.progress import Progress
+        from rich.progress import MofNCompleteColumn, Progress
 
         from copterlab.flight.batch import MonteCarloRanges, monte_carlo
+        from copterlab.fmt import num
         from copterlab.io import check_writable, write_json
 
+        if plot is not None and plots is not None:
+            raise CopterlabError("--plot is the old name of --plots: give one of them")
+        if plots is not None:
+            check_writable(plots, folder=True)
         for path in (plot, json_path):
             if path is not None:
                 check_writable(path)
+        if plot is not None:
+            typer.echo("--plot FILE is deprecated: use --plots DIR", err=True)
         if threads is not None:
             numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
         ranges = MonteCarloRanges(
@@ -160,21 +173,31 @@ def montecarlo(
             inertia_scale=(1.0 - inertia_spread, 1.0 + inertia_spread),
             motor_time_constant_s=(motor_lag_min_s, motor_lag_max_s),
             gain_scale=(1.0 - gain_spread, 1.0 + gain_spread))
-        with Progress(transient=True) as progress:
-            task = progress.add_task("simulating", total=vehicles)
-            result = monte_carlo(
-                vehicles, ranges, seed, trajectory=_trajectory(scenario),
-                controller=controller.value, chunk=max(1, min(500, vehicles // 20 or 1)),
-                progress=lambda done, total: progress.update(task, completed=done))
+        try:
+            with Progress(*Progress.get_default_columns(), MofNCompleteColumn(),
+                          transient=True) as progress:
+                task = progress.add_task("simulating vehicles", total=vehicles)
+                result = monte_carlo(
+                    vehicles, ranges, seed, trajectory=_trajectory(scenario),
+                    controller=controller.value, chunk=max(1, min(500, vehicles // 20 or 1)),
+                    progress=lambda done, total: progress.update(task, completed=done))
+        except KeyboardInterrupt:
+            typer.echo("interrupted: no results (the Monte-Carlo summarises complete runs "
+                       "only)", err=True)
+            raise typer.Exit(130) from None
         d = result.to_dict()
         h = d["max_horizontal_error_m"]
         typer.echo(f"{d['vehicles']} vehicles, failure rate {100 * d['failure_rate']:.2f} %; "
-                   f"max horizontal error p50 {h['p50']} m, p95 {h['p95']} m")
-        typer.echo(f"  exits: {d['exit_status_counts']}")
+                   f"max horizontal error p50 {num(h['p50'])} m, p95 {num(h['p95'])} m")
+        typer.echo("  exits: " + ", ".join(f"{name} {count:,}" for name, count
+                                           in d["exit_status_counts"].items()))
+        if plots is not None:
+            typer.echo(f"  wrote {result.plot(plots / MONTECARLO_PNG)}")
         if plot is not None:
             typer.echo(f"  wrote {result.plot(plot)}")
         if json_path is not None:
             write_json(json_path, d)
+            typer.echo(f"  wrote {json_path}")
     except CopterlabError as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(2) from None

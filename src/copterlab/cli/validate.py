@@ -57,10 +57,11 @@ def propellers(
         with console.status("fitting and cross-validating the propeller constants"):
             report = validate_propellers(data, folds=folds)
         props = data.propellers
-        console.print(f"{uiuc}: {len(props)} propellers, {len(data.points)} points; "
-                      f"{int(props['doubtful'].sum())} with doubtful geometry "
-                      f"({', '.join(props.loc[props['doubtful'], 'key'])}) are kept in the "
-                      f"statistics but left out of the fit", highlight=False)
+        doubtful = list(props.loc[props["doubtful"], "key"])
+        console.print(f"{uiuc}: {len(props)} propellers, {len(data.points)} points"
+                      + (f"; {len(doubtful)} with doubtful geometry ({', '.join(doubtful)}) "
+                         f"are kept in the statistics but left out of the fit"
+                         if doubtful else ""), highlight=False)
         summary = Table(title="|model/measured − 1| in % over propellers (over points); "
                               "bias: median signed error", title_justify="left")
         for name in ("model", "C_T\nmedian", "C_T\np90", "C_T\nbias", "C_M\nmedian",

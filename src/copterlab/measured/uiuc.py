@@ -20,6 +20,9 @@ J        no       advance ratio; must be 0 (static tests only)
 BladeName, Family, eta  no  kept as text / ignored
 ======== ======== =====================================================
 
+A header cell may carry its unit in brackets, ``D [in], P [in], N [rpm]`` (``[-]`` for
+B, J, CT, CP, eta), as docs/measured-data.md writes it; another unit is an error.
+
 Rows are grouped into propellers by (volume, PropName) in order of first appearance.
 Within a propeller the speed must increase from row to row, with two exceptions found in
 the published data: a decrease of less than 1 % is a repeated set-point, and a drop to
@@ -32,6 +35,7 @@ or a geometry that changes within a propeller.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -129,6 +133,29 @@ def _number(cell: str, file: str, line: int, column: str) -> float:
     return value
 
 
+UNITS = {"D": "in", "P": "in", "N": "rpm", "B": "-", "J": "-", "CT": "-", "CP": "-",
+         "eta": "-"}
+"""The unit a header may give in brackets (``D [in]``, ``N [rpm]``; ``[-]`` for ratios)."""
+
+_UNIT = re.compile(r"^(?P<name>[^\[\]]*?)\s*\[(?P<unit>[^\[\]]*)\]$")
+
+
+def _column_name(header: str, file: str, line: int) -> str:
+    """``"D [in]"`` → ``"D"``: a header cell without its unit, which must be the one the
+    reader wants (:data:`UNITS`); other names pass unchanged."""
+    m = _UNIT.match(header)
+    if m is None:
+        return header
+    name, unit = m["name"].strip(), m["unit"].strip()
+    want = next((u for c, u in UNITS.items() if c.lower() == name.lower()), None)
+    if want is None:
+        return header
+    if unit.lower() not in ({want} if want != "-" else {"-", ""}):
+        raise MeasuredDataError(f"{file}, line {line}: column {header!r} is in [{unit}], but "
+                                f"{name} is read in [{want}]")
+    return name
+
+
 def read_uiuc(path) -> UiucData:
     """Read a UIUC-shaped static propeller table (see the module docstring).
 
@@ -161,7 +188,7 @@ def read_uiuc(path) -> UiucData:
         raise MeasuredDataError(f"{file}: the file is empty")
     header_line, header = records[0]
     names = [h.strip() for h in header]
-    lower = {n.lower(): i for i, n in enumerate(names)}
+    lower = {_column_name(n, file, header_line).lower(): i for i, n in enumerate(names)}
     missing = [c for c in REQUIRED if c.lower() not in lower]
     if missing:
         raise MeasuredDataError(

@@ -106,10 +106,42 @@ class StaticRadius:
                 "empty_pitch_rad": self.empty.pitch_rad}
 
 
+def check_payload(build, payload_kg: float) -> None:
+    """Refuse a payload the build cannot lift, in the user's terms.
+
+    The limit is the design payload n·T_max/g − m (full thrust at the nominal battery
+    voltage, :attr:`copterlab.design.evaluate.BuildPerformance.payload_kg`): above it the
+    design model has no cruise at all (θ_max = 0, no speed, no range). The message also
+    gives the smaller payload that still hovers with the battery's sag at full throttle
+    (:func:`copterlab.mission.energy.sagged_full_throttle`), which the mission's battery
+    model flies with.
+
+    Raises
+    ------
+    CopterlabError
+        ``"this build cannot carry 10 kg; it can carry at most 4.798 kg (...)"``.
+    """
+    from copterlab.fmt import num
+
+    if not (math.isfinite(payload_kg) and payload_kg >= 0):
+        raise CopterlabError(f"the payload must be a finite number of kg >= 0, got "
+                             f"{num(payload_kg)}")
+    capacity = float(build.design.payload_kg)
+    if payload_kg <= capacity:
+        return
+    from copterlab.mission.energy import EnergyParameters, sagged_full_throttle
+
+    sag = sagged_full_throttle(EnergyParameters.from_build(build), build.rotors)
+    sagged = sag.payload_kg(build.rotors, build.mass_kg, build.options.gravity_m_s2)
+    raise CopterlabError(
+        f"this build cannot carry {num(payload_kg)} kg; it can carry at most "
+        f"{num(capacity)} kg (full thrust at the battery's nominal voltage), "
+        f"{num(sagged)} kg with the battery's sag at full throttle")
+
+
 def static_radius(build, payload_kg: float) -> StaticRadius:
     """Static delivery radius of a build with a payload (module docstring)."""
-    if not (math.isfinite(payload_kg) and payload_kg >= 0):
-        raise CopterlabError(f"payload_kg must be >= 0, got {payload_kg!r}")
+    check_payload(build, payload_kg)
     loaded = static_leg(build, build.mass_kg + payload_kg)
     empty = static_leg(build, build.mass_kg)
     zl, ze = loaded.max_distance_m, empty.max_distance_m
@@ -298,6 +330,7 @@ def range_by_flight(build, payload_kg: float = 0.0, altitude_m: float = 30.0,
     from copterlab.mission.simulate import MissionStatus, simulate_mission
     from copterlab.units import MAH
 
+    check_payload(build, payload_kg)
     leg = static_leg(build, build.mass_kg + payload_kg)
     if leg.max_distance_m <= 0:
         raise CopterlabError("the design model gives no range at this mass")

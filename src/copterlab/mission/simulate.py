@@ -369,8 +369,13 @@ def cruise_speed_for_leg(build, mass_kg: float, direction_e, wind_e, wanted_m_s:
 
 
 def mission_plan_for_build(build, spec: MissionSpec) -> MissionPlan:
-    """Plan ``spec`` for a build: cruise speeds from the design model when not given."""
-    from copterlab.mission.radius import static_leg
+    """Plan ``spec`` for a build: cruise speeds from the design model when not given.
+
+    A payload above what the build can lift is refused first
+    (:func:`copterlab.mission.radius.check_payload`)."""
+    from copterlab.mission.radius import check_payload, static_leg
+
+    check_payload(build, spec.payload_kg)
 
     path = spec.horizontal_path_e
     first = path[1] - path[0]
