@@ -148,3 +148,15 @@ def test_written_files_have_the_usual_mode(small_dir, tmp_path):
     assert {p.suffix for p in files} == {".json", ".csv", ".png", ".parquet"}
     for p in files:  # 0o666 & ~umask, as open() would make them (mkstemp makes 0600)
         assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~umask, p.name
+
+
+def test_set_tables_have_no_unnamed_index_column(small_dir, tmp_path):
+    # issue 11 item 7: pareto_n*.csv (and top_n*.csv) start with the set, not a row number
+    out_dir = tmp_path / "out"
+    code, out = _run("--catalog", small_dir, "--rotors", "4", "--top", "2", "--out", out_dir)
+    assert code == 0, out
+    for name in ("pareto_n4.csv", "top_n4.csv"):
+        header = (out_dir / name).read_text().splitlines()[0].split(",")
+        assert header[:5] == ["rotors", "battery", "esc", "motor", "propeller"], name
+    assert (out_dir / "best_n4.csv").read_text().startswith("objective,")
+    assert (out_dir / "counts.csv").read_text().startswith("rotors,")

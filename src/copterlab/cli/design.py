@@ -13,6 +13,9 @@ import typer
 from copterlab.cli import app
 from copterlab.cli.evaluate import FALLBACK_HELP, PROPELLER_MODEL_HELP, propeller_model_summary
 
+PARETO_ROWS = 40
+"""Most rows of a printed Pareto table; a longer front is shown evenly spaced."""
+
 _OBJECTIVE_LABELS = {
     "max_hover_endurance": "max hover endurance",
     "min_cost": "min cost",
@@ -31,7 +34,14 @@ _OBJECTIVE_LABELS = {
 }
 
 
-def _rotor_table(r, mode: str):
+_METRIC_HEADERS = ("t_hover\n\\[min]", "η\n\\[%]", "T_max\n\\[N]", "payload\n\\[kg]",
+                   "θ_max\n\\[°]", "V_max\n\\[m/s]", "Z_max\n\\[m]", "mass\n\\[kg]",
+                   "cost\n\\[USD]", "P")
+
+
+def _rotor_table(r, mode: str, part: slice = slice(None), continued: bool = False):
+    """The best set per objective; ``part``: which metric columns (the compact layout
+    prints the table in two parts that each fit the terminal)."""
     from rich.table import Table
 
     title = (f"n = {r.rotors} rotors ({mode} mode): {r.total_sets:,} sets, "
@@ -40,13 +50,15 @@ def _rotor_table(r, mode: str):
         title += f", {r.admissible_sets:,} meet the requirements"
     if r.evaluated_sets != r.total_sets:
         title += f" [interrupted after {r.evaluated_sets:,} sets]"
+    if continued:
+        title = f"n = {r.rotors} rotors, continued"
     table = Table(title=title, title_justify="left", padding=(0, 1))
     table.add_column("objective", no_wrap=True)
     table.add_column("set (b,e,m,p)", no_wrap=True)
-    theta_header = "θ_max\n\\[°]" + ("*" if mode == "thesis" else "")
-    for name in ("t_hover\n\\[min]", "η\n\\[%]", "T_max\n\\[N]", "payload\n\\[kg]",
-                 theta_header, "V_max\n\\[m/s]", "Z_max\n\\[m]", "mass\n\\[kg]",
-                 "cost\n\\[USD]", "P"):
+    headers = list(_METRIC_HEADERS)
+    if mode == "thesis":
+        headers[4] += "*"
+    for name in headers[part]:
         table.add_column(name, justify="right", no_wrap=True)
     import math
 
@@ -57,17 +69,39 @@ def _rotor_table(r, mode: str):
     for name, s in r.best.items():
         label = _OBJECTIVE_LABELS.get(name, name)
         if s is None:
-            table.add_row(label, *["-"] * 11)
+            table.add_row(label, "-", *["-"] * len(headers[part]))
             continue
         m = s.metrics
-        table.add_row(
-            label, f"{s.battery},{s.esc},{s.motor},{s.propeller}",
+        cells = [
             f"{m['hover_endurance_min']:.2f}", f"{100 * m['efficiency']:.2f}",
             f"{m['max_thrust_per_rotor_n']:.2f}", f"{m['payload_kg']:.3f}",
             f"{math.degrees(pitch(m['max_pitch_rad'])):.2f}", f"{m['max_speed_m_s']:.2f}",
             f"{m['max_distance_m']:.1f}", f"{m['mass_kg']:.4f}", f"{m['cost_usd']:.2f}",
-            "" if s.criterion is None else f"{s.criterion:.3f}")
+            "" if s.criterion is None else f"{s.criterion:.3f}"]
+        table.add_row(label, f"{s.battery},{s.esc},{s.motor},{s.propeller}", *cells[part])
     return table
+
+
+def _print_rotor_table(console, r, mode: str) -> None:
+    """One table when it fits the console's width, else the compact layout: the metric
+    columns split over as many tables as it takes (each with the objective and the set)
+    so that no cell is cut."""
+    from rich.measure import Measurement
+
+    wide = console.options.update(width=10_000, max_width=10_000)
+
+    def fits(table) -> bool:
+        return Measurement.get(console, wide, table).maximum <= console.width
+
+    total = len(_METRIC_HEADERS)
+    start = 0
+    while start < total:
+        stop = total
+        while stop > start + 1 and not fits(_rotor_table(r, mode, slice(start, stop),
+                                                         continued=start > 0)):
+            stop -= 1
+        console.print(_rotor_table(r, mode, slice(start, stop), continued=start > 0))
+        start = stop
 
 
 def _rejections(r) -> str:
@@ -79,8 +113,8 @@ def _sets_table(title, sets):
     from rich.table import Table
 
     table = Table(title=title, title_justify="left", padding=(0, 1))
-    for name in ("#", "set (b,e,m,p)", "t_hover [min]", "payload [kg]", "Z_max [m]",
-                 "mass [kg]", "cost [USD]", "P"):
+    for name in ("#", "set (b,e,m,p)", "t_hover\n[min]", "payload\n[kg]", "Z_max\n[m]",
+                 "mass\n[kg]", "cost\n[USD]", "P"):
         table.add_column(name.replace("[", "\\["), justify="right", no_wrap=True)
     for q, s in enumerate(sets, 1):
         m = s.metrics
@@ -181,9 +215,7 @@ def design(
 
     from copterlab.errors import CopterlabError
 
-    console = Console()
-    if not console.is_terminal:
-        console = Console(width=max(console.width, 150))
+    console = Console()  # the terminal's width ($COLUMNS; 80 when it cannot be told)
     progress = _Progress()
     try:
         from copterlab.catalog import load_catalog
@@ -229,21 +261,23 @@ def design(
             console.print("requirements: " + ", ".join(str(q) for q in result.requirements),
                           highlight=False)
         for r in result.rotors.values():
-            console.print(_rotor_table(r, options.mode))
+            _print_rotor_table(console, r, options.mode)
             if options.thesis_mode:
                 console.print("* θ_max rounded to 0.01 rad, then in degrees, as the thesis "
                               "tables show it (--json has the exact angle)", highlight=False)
             console.print(_rejections(r), highlight=False)
             if r.pareto:
                 axes = ", ".join(str(o) for o in result.pareto_objectives)
-                if len(r.pareto) <= 25:
-                    first = result.pareto_objectives[0].metric
-                    console.print(_sets_table(
-                        f"Pareto front ({axes}): {len(r.pareto)} sets, by {first}",
-                        sorted(r.pareto, key=lambda s, _m=first: s.metrics[_m])))
-                else:
-                    console.print(f"Pareto front ({axes}): {len(r.pareto)} sets (listed in "
-                                  f"--json and --out)", highlight=False)
+                first = result.pareto_objectives[0].metric
+                front = sorted(r.pareto, key=lambda s, _m=first: s.metrics[_m])
+                shown = front if len(front) <= PARETO_ROWS else [
+                    front[round(k * (len(front) - 1) / (PARETO_ROWS - 1))]
+                    for k in range(PARETO_ROWS)]
+                more = ("" if len(shown) == len(front) else
+                        f" ({len(shown)} shown, evenly spaced; all in --json and --out)")
+                console.print(_sets_table(
+                    f"Pareto front ({axes}) of n = {r.rotors}: {len(front)} sets, by "
+                    f"{first}{more}", shown))
             if r.top:
                 console.print(_sets_table(f"top {len(r.top)} by {by}", r.top))
         total = sum(r.evaluated_sets for r in result.rotors.values())

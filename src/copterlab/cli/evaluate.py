@@ -14,7 +14,7 @@ BATTERIES_PNG = "endurance_vs_batteries.png"
 PROPELLER_MODEL_HELP = (
     "formula: the thesis propeller formula (Table 2); refit: its constants refitted to the "
     "UIUC static tests; measured: the catalog's measured C_T(ω), C_M(ω) tables "
-    "(measured_propellers.csv; an error for a propeller without one); auto: measured where "
+    "(in measured_propellers.csv; an error for a propeller without one); auto: measured where "
     "a table exists, else the --fallback.")
 FALLBACK_HELP = "Model of --propeller-model auto for propellers without a table: formula " \
     "(default) or refit."

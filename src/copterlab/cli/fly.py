@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.cli._help import choices
 from copterlab.design.builds import BUILD_HELP
 
 MONTECARLO_PNG = "montecarlo_errors.png"
@@ -28,6 +29,9 @@ class ControllerName(StrEnum):
     default = "default"
 
 
+SCENARIO_HELP = "Reference trajectory: " + ", ".join(s.value for s in Scenario) + "."
+
+
 def _trajectory(scenario: "Scenario"):
     from copterlab.flight import trajectory as tr
 
@@ -40,12 +44,14 @@ def _trajectory(scenario: "Scenario"):
 
 @app.command()
 def fly(
-    scenario: Annotated[Scenario, typer.Option(help="Reference trajectory.")] =
+    scenario: Annotated[Scenario, typer.Option(help=SCENARIO_HELP, metavar="<name>")] =
         Scenario.thesis_square,
     mode: Annotated[Mode, typer.Option(
+        metavar=choices(Mode),
         help="thesis: appendix G's program with all its quirks; full: nonlinear model.")] =
         Mode.full,
-    controller: Annotated[ControllerName, typer.Option(help="Flight controller.")] =
+    controller: Annotated[ControllerName, typer.Option(
+        help="Flight controller.", metavar=choices(ControllerName))] =
         ControllerName.default,
     payload_kg: Annotated[float, typer.Option(
         "--payload-kg", help="Payload the controller is not told about, kg.")] = 0.0,
@@ -65,7 +71,8 @@ def fly(
         "--catalog", help="Catalog of --build / --design (default: the thesis catalog).")]
         = None,
     plots: Annotated[Path | None, typer.Option(
-        "--plots", help="Write position/attitude/trajectory PNGs into this folder.")] = None,
+        "--plots", help="Write the position, attitude and trajectory PNGs into this "
+                         "folder.")] = None,
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Write the summary as JSON to this file.")] = None,
 ) -> None:
@@ -124,9 +131,10 @@ def fly(
 def montecarlo(
     vehicles: Annotated[int, typer.Option("--vehicles", help="Number of vehicles N.")] = 1000,
     seed: Annotated[int, typer.Option(help="Random seed.")] = 0,
-    scenario: Annotated[Scenario, typer.Option(help="Reference trajectory.")] =
+    scenario: Annotated[Scenario, typer.Option(help=SCENARIO_HELP, metavar="<name>")] =
         Scenario.smooth_square,
-    controller: Annotated[ControllerName, typer.Option(help="Flight controller.")] =
+    controller: Annotated[ControllerName, typer.Option(
+        help="Flight controller.", metavar=choices(ControllerName))] =
         ControllerName.default,
     payload_max_kg: Annotated[float, typer.Option(
         "--payload-max-kg", help="Payload drawn uniformly from 0 to this, kg.")] = 1.0,

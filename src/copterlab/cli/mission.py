@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.cli._help import choices
 from copterlab.cli.evaluate import FALLBACK_HELP, PROPELLER_MODEL_HELP
 from copterlab.design.builds import BUILD_HELP
 
@@ -87,11 +88,12 @@ def mission(
                               "with the payload kept on board) and compare.")] = False,
     tolerance_m: Annotated[float, typer.Option("--tolerance-m",
                                                help="Radius search tolerance (m).")] = 10.0,
-    design_mode: Annotated[DesignMode, typer.Option("--design-mode",
+    design_mode: Annotated[DesignMode, typer.Option("--design-mode", metavar=choices(DesignMode),
                                                     help="Design-model mode.")] =
         DesignMode.default,
     propeller_model: Annotated[PropellerModel, typer.Option(
-        "--propeller-model", help=PROPELLER_MODEL_HELP)] = PropellerModel.formula,
+        "--propeller-model", metavar=choices(PropellerModel),
+        help=PROPELLER_MODEL_HELP)] = PropellerModel.formula,
     fallback: Annotated[str | None, typer.Option("--fallback", help=FALLBACK_HELP)] = None,
     plots: Annotated[Path | None, typer.Option(
         "--plots", help="Write the path and time-series PNGs into this folder.")] = None,

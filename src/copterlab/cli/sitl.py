@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.cli._help import choices
 from copterlab.design.builds import BUILD_HELP
 
 
@@ -24,6 +25,7 @@ def _fmt(value, unit: str, digits: int = 3) -> str:
 @app.command()
 def sitl(
     scenario: Annotated[SitlScenario, typer.Option(
+        metavar=choices(SitlScenario),
         help="hover: take off, hold 10 s, land; square: the Table 27 square with smooth "
              "legs; idle: wait for a ground station (needs --duration).")] =
         SitlScenario.hover,

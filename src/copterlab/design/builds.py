@@ -26,8 +26,9 @@ COMPONENT_KEYS = BUILD_KEYS[1:]
 
 DEFAULT_ROTORS = 4
 
-BUILD_HELP = ('The build: "32,1,37,20" (battery,ESC,motor,propeller as design\'s tables '
-              'print it, with --rotors) or "rotors=4,battery=32,esc=1,motor=37,propeller=20".')
+BUILD_HELP = ("The build: its battery, ESC, motor and propeller ids as design's tables "
+              "print them (e.g. 32,1,37,20, with --rotors), or key=value pairs (e.g. "
+              "'rotors=4, battery=32, esc=1, motor=37, propeller=20').")
 
 _ID = re.compile(r"^[0-9]+$", re.ASCII)
 

@@ -167,8 +167,10 @@ def plot_endurance_vs_payload(catalog, result: SearchResult, out_dir) -> Path | 
     return path
 
 
-def _write_csv(df, path: Path) -> Path:
-    return write_file(path, lambda tmp: df.to_csv(tmp))
+def _write_csv(df, path: Path, index: bool = True) -> Path:
+    """``index``: write the frame's index as the first column (a named one: ``objective``,
+    ``rotors``); False for tables whose index is only the row number."""
+    return write_file(path, lambda tmp: df.to_csv(tmp, index=index))
 
 
 def _sets_frame(sets):
@@ -195,9 +197,10 @@ def write_tables(result: SearchResult, out_dir) -> list[Path]:
     for n, r in result.rotors.items():
         paths.append(_write_csv(r.best_table(), out / f"best_n{n}.csv"))
         if r.pareto:
-            paths.append(_write_csv(_sets_frame(r.pareto), out / f"pareto_n{n}.csv"))
+            paths.append(_write_csv(_sets_frame(r.pareto), out / f"pareto_n{n}.csv",
+                                    index=False))
         if r.top:
-            paths.append(_write_csv(_sets_frame(r.top), out / f"top_n{n}.csv"))
+            paths.append(_write_csv(_sets_frame(r.top), out / f"top_n{n}.csv", index=False))
         counts.append({"rotors": n, "total_sets": r.total_sets,
                        "evaluated_sets": r.evaluated_sets, "feasible_sets": r.feasible_sets,
                        "admissible_sets": r.admissible_sets, **r.rejected_by_check})
