@@ -215,11 +215,15 @@ def evaluate(
             console.print(f"wrote {escape(str(json_path))}")
         if plots is not None:
             from copterlab.design.curves import endurance_vs_batteries, endurance_vs_payload
+            from copterlab.report.design_plots import battery_curve_end
 
             payload_png = endurance_vs_payload(cat, perf).plot(plots / PAYLOAD_PNG)
-            batteries_png = endurance_vs_batteries(
-                cat, perf, max_batteries=max_batteries).plot(plots / BATTERIES_PNG)
+            curve = endurance_vs_batteries(cat, perf, max_batteries=max_batteries)
+            batteries_png = curve.plot(plots / BATTERIES_PNG)
             console.print(f"wrote {escape(str(payload_png))} and {escape(str(batteries_png))}")
+            if len(curve.batteries):
+                console.print(f"  batteries in parallel: the curve "
+                              f"{battery_curve_end(curve)}", highlight=False)
     except CopterlabError as e:
         typer.echo(str(e), err=True)
         raise typer.Exit(2) from None

@@ -118,7 +118,9 @@ def fly(
                        f"{result.negative_speed_squared_clamps} rotor updates")
         if plots is not None:
             for p in result.plot(plots, prefix=f"{scenario.value}_{mode.value}_"
-                                                f"{controller.value}"):
+                                                f"{controller.value}",
+                                 scenario=scenario.value if picked is None else
+                                 f"{scenario.value}, build {line.split(' ')[1]}"):
                 typer.echo(f"  wrote {p}")
         if json_path is not None:
             write_json(json_path, d)

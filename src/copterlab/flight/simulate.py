@@ -849,11 +849,12 @@ class FlightResult:
             cols[f"rotor{i + 1}_{self.rotor_unit}"] = self.rotor_speed[:, i]
         return pd.DataFrame(cols)
 
-    def plot(self, directory, prefix: str = "flight"):
-        """Write the figures 27-31 analogues as PNGs into ``directory``; returns the paths."""
+    def plot(self, directory, prefix: str = "flight", scenario: str | None = None):
+        """Write the figures 27-31 analogues as PNGs into ``directory``; returns the paths.
+        ``scenario`` names the flight in the titles."""
         from copterlab.report.flight_plots import plot_flight
 
-        return plot_flight(self, directory, prefix=prefix)
+        return plot_flight(self, directory, prefix=prefix, scenario=scenario)
 
 
 _DETAIL = {EXIT_NONFINITE: "the state became non-finite",

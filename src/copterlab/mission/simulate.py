@@ -451,6 +451,9 @@ class MissionResult:
     steps : int
     min_charge_fraction : float
         BMCF of the battery [-].
+    open_circuit_voltage_v : float or None
+        U_b of the battery model [V]: constant (no state-of-charge curve, as in the
+        thesis), so U_t = U_b − R_b·I_b follows the current, not the charge.
     """
 
     time_s: np.ndarray
@@ -492,6 +495,7 @@ class MissionResult:
     sim_time_s: float = 0.0
     steps: int = 0
     min_charge_fraction: float = 0.2
+    open_circuit_voltage_v: float | None = None
 
     @property
     def completed(self) -> bool:
@@ -757,4 +761,5 @@ def _wrap(build, plan, energy, rec, summary, status, steps, wall, tol) -> Missio
         reserve_hover_time_s=max(0.0, usable - q) / hover_i,
         exit_position_e=exit_pos, distance_from_home_m=home_dist, phase=phase,
         saturation_events=int(summary[S_SAT]), plan=plan, build_label=build.label,
-        sim_time_s=wall, steps=steps, min_charge_fraction=energy.min_charge_fraction)
+        sim_time_s=wall, steps=steps, min_charge_fraction=energy.min_charge_fraction,
+        open_circuit_voltage_v=float(energy.battery_voltage_v))

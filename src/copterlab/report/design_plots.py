@@ -51,6 +51,15 @@ def plot_endurance_vs_payload(curve, path) -> Path:
     return _save(fig, path)
 
 
+def battery_curve_end(curve) -> str:
+    """Why a :class:`BatteryCurve` ends where it does, in one line."""
+    k = int(curve.batteries[-1]) if len(curve.batteries) else 0
+    if curve.stop_reason == "cannot_hover":
+        return (f"ends at {k}: with {k + 1} batteries the build cannot hover at full "
+                f"throttle (thrust ≤ weight)")
+    return f"ends at {k}: the largest number asked for (--max-batteries); not a limit"
+
+
 def plot_endurance_vs_batteries(curve, path) -> Path:
     """Hover endurance [min] against batteries in parallel of a :class:`BatteryCurve`."""
     fig, ax = _figure()
@@ -65,6 +74,8 @@ def plot_endurance_vs_batteries(curve, path) -> Path:
 
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.legend(loc="best", fontsize=8)
+        ax.text(0.02, 0.02, battery_curve_end(curve), transform=ax.transAxes, fontsize=8,
+                ha="left", va="bottom", color="0.3")
     else:
         _empty_note(ax, "the build cannot hover with one battery")
     ax.set_xlabel("batteries carried in parallel [-]")

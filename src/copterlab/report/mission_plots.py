@@ -12,10 +12,35 @@ def _save(fig, path) -> Path:
     return save_figure(fig, path, dpi=110)
 
 
-def _phase_lines(ax, result):
+def _phase_lines(ax, result, label: bool = False):
+    """Thin vertical lines at the phase starts; ``label``: the phase names above the axis,
+    centred on each phase."""
+    from matplotlib.transforms import blended_transform_factory
+
+    end = result.flight_time_s
     for p in result.plan.phases[1:]:
-        if p.start_s <= result.flight_time_s:
+        if p.start_s <= end:
             ax.axvline(p.start_s, color="0.8", lw=0.8, zorder=0)
+    if not label:
+        return
+    above = blended_transform_factory(ax.transData, ax.transAxes)
+    for q, p in enumerate(result.plan.phases):
+        if p.start_s > end:
+            continue
+        mid = 0.5 * (p.start_s + min(p.end_s, end))
+        ax.text(mid, 1.02 + 0.07 * (q % 2), p.name.replace("_", " "), transform=above,
+                ha="center", va="bottom", fontsize=7, color="0.3", clip_on=False)
+
+
+def _legend_outside(ax, *axes):
+    """One legend for ``ax`` (and its twins) to the right of the axes, off the curves."""
+    handles, labels = [], []
+    for a in (ax, *axes):
+        h, lab = a.get_legend_handles_labels()
+        handles += h
+        labels += lab
+    ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.12 if axes else 1.01, 1.0),
+              fontsize=8, borderaxespad=0.0)
 
 
 def plot_mission(result, directory, prefix: str = "mission") -> list[Path]:
@@ -70,32 +95,35 @@ def plot_mission(result, directory, prefix: str = "mission") -> list[Path]:
     plt.close(fig)
 
     t = result.time_s
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(11, 9.5), sharex=True, layout="constrained")
     ax = axes[0]
     ax.plot(t, result.reference_position_e[:, 2], "--", color="0.5", label="reference")
     ax.plot(t, result.position_e[:, 2], label="altitude")
-    ax.set_ylabel("altitude z [m]")
-    ax.legend(loc="best", fontsize=8)
+    ax.set_ylabel("altitude z (up) [m]")
+    _legend_outside(ax)
     ax = axes[1]
-    ax.plot(t, result.terminal_voltage_v, label="terminal voltage")
+    ax.plot(t, result.terminal_voltage_v, label="terminal U_t = U_b − R_b·I_b")
+    if result.open_circuit_voltage_v is not None:
+        ax.axhline(result.open_circuit_voltage_v, color="tab:blue", ls=":", lw=1.0,
+                   label=f"open-circuit U_b = {result.open_circuit_voltage_v:g} V\n"
+                         f"(constant: no charge curve)")
     ax.set_ylabel("battery voltage [V]")
     ax2 = ax.twinx()
-    ax2.plot(t, result.battery_current_a, color="tab:orange", lw=0.8, label="current")
+    ax2.plot(t, result.battery_current_a, color="tab:orange", lw=0.8,
+             label="current I_b")
     ax2.set_ylabel("battery current [A]")
-    ax.legend(loc="upper left", fontsize=8)
-    ax2.legend(loc="upper right", fontsize=8)
+    _legend_outside(ax, ax2)
     ax = axes[2]
     ax.plot(t, 100.0 * result.state_of_charge, label="state of charge")
     bmcf = result.min_charge_fraction
     ax.axhline(100.0 * bmcf, color="r", ls=":", label="minimum charge (BMCF)")
     ax.set_ylabel("state of charge [%]")
     ax.set_xlabel("time [s]")
-    ax.legend(loc="best", fontsize=8)
-    for ax in axes:
-        _phase_lines(ax, result)
+    _legend_outside(ax)
+    for q, ax in enumerate(axes):
+        _phase_lines(ax, result, label=q == 0)
         ax.grid(True, alpha=0.3)
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
     paths.append(_save(fig, directory / f"{prefix}_timeseries.png"))
     plt.close(fig)
     return paths

@@ -101,25 +101,31 @@ def plot_pareto(result: SearchResult, out_dir) -> Path | None:
     ox, oy = result.pareto_objectives[:2]
     fig, ax = plt.subplots(figsize=(8, 6))
     colors = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+    sx, sy = _SCALE.get(ox.metric, 1.0), _SCALE.get(oy.metric, 1.0)
+    background = False
+    for r in result.rotors.values():  # the admissible sets: one light grey background
+        if r.sample is not None and len(r.sample):
+            ax.scatter(r.sample[ox.metric] * sx, r.sample[oy.metric] * sy, s=1, alpha=0.15,
+                       color="0.75", rasterized=True, zorder=1,
+                       label=None if background else "admissible sets (sample)")
+            background = True
     for q, (n, r) in enumerate(result.rotors.items()):
         color = colors[q % len(colors)]
-        sx, sy = _SCALE.get(ox.metric, 1.0), _SCALE.get(oy.metric, 1.0)
-        if r.sample is not None and len(r.sample):
-            ax.scatter(r.sample[ox.metric] * sx, r.sample[oy.metric] * sy, s=1, alpha=0.08,
-                       color=color, rasterized=True)
         if r.pareto:
             pts = sorted((s.metrics[ox.metric] * sx, s.metrics[oy.metric] * sy)
                          for s in r.pareto)
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, color=color,
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=4, lw=2, color=color,
+                    markeredgecolor="black", markeredgewidth=0.5, zorder=3,
                     label=f"n = {n}: {len(r.pareto)} non-dominated sets")
-    ax.set_xlabel(f"{_label(ox.metric)} ({ox.sense})")
-    ax.set_ylabel(f"{_label(oy.metric)} ({oy.sense})")
+    sense = {"max": "maximised", "min": "minimised"}
+    ax.set_xlabel(f"{_label(ox.metric)}, {sense.get(ox.sense, ox.sense)}")
+    ax.set_ylabel(f"{_label(oy.metric)}, {sense.get(oy.sense, oy.sense)}")
     extra = (f"; also {', '.join(str(o) for o in result.pareto_objectives[2:])}"
              if len(result.pareto_objectives) > 2 else "")
     reqs = ", ".join(str(q) for q in result.requirements)
     ax.set_title(f"Pareto front{extra}" + (f"\nrequirements: {reqs}" if reqs else ""))
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="best", fontsize=8, markerscale=2, framealpha=0.9)
     fig.tight_layout()
     path = _save(fig, Path(out_dir) / "pareto_front.png")
     plt.close(fig)
