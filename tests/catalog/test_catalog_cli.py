@@ -79,3 +79,24 @@ def test_notes_option_lists_flagged_components():
     result = runner.invoke(app, ["catalog", "--notes"])
     assert result.exit_code == 0
     assert "motors id=3: doubtful: cost printed 1 USD" in result.stdout
+
+
+def test_implausible_propellers_are_warned_about(thesis_copy, tmp_path):
+    # issue 11 item 7: not "no problems" alone for the thesis's 13.5 mm propeller with a
+    # 126.7 mm pitch (id 7, as printed) and the 40.64 mm × 91.44 mm one (id 5, H/D 2.25);
+    # warnings, not errors: exit code 0
+    result = runner.invoke(app, ["catalog"])
+    assert result.exit_code == 0, result.output
+    out = " ".join(result.stdout.split())
+    assert "3 plausibility warnings" in out
+    assert ("propellers, row id=7, column pitch_m: pitch/diameter 9.39 (126.7 mm / 13.5 mm) "
+            "is outside the plausible 0.2-2") in out
+    assert "row id=7, column diameter_m: diameter 13.5 mm is outside the plausible" in out
+    assert "row id=5, column pitch_m: pitch/diameter 2.25" in out
+    # a plausible value instead: no warning for that row; the JSON lists the rest
+    thesis_copy.set("propellers", 7, "diameter_m", "0.135")
+    report = tmp_path / "r.json"
+    result = runner.invoke(app, ["catalog", str(thesis_copy.path), "--json", str(report)])
+    assert result.exit_code == 0, result.output
+    warnings = json.loads(report.read_text())["warnings"]
+    assert [(w["row_id"], w["column"]) for w in warnings] == [(5, "pitch_m")]

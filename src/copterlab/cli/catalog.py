@@ -40,6 +40,12 @@ def catalog(
             typer.echo(f"  {p}")
     else:
         typer.echo(f"\nno problems in {inspection.source}")
+    warnings = _warnings(inspection)
+    if warnings:
+        typer.echo(f"{len(warnings)} plausibility warning{'s' if len(warnings) != 1 else ''} "
+                   f"(not errors; the values are used as given):")
+        for w in warnings:
+            typer.echo(f"  {w}")
     if json_path is not None:
         try:
             _write_json(json_path, inspection)
@@ -131,6 +137,12 @@ def _cell(value) -> str:
     return str(value)
 
 
+def _warnings(inspection) -> list:
+    from copterlab.catalog.plausibility import plausibility_warnings
+
+    return plausibility_warnings({name: t.frame for name, t in inspection.tables.items()})
+
+
 def _write_json(path: Path, inspection) -> None:
     from copterlab.io import write_json
 
@@ -142,4 +154,5 @@ def _write_json(path: Path, inspection) -> None:
         "measured_propellers": sorted(int(pid) for pid in inspection.measured_propellers),
         "problem_count": len(inspection.problems),
         "problems": [p.to_dict() for p in inspection.problems],
+        "warnings": [w.to_dict() for w in _warnings(inspection)],
     })

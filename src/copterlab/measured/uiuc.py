@@ -39,6 +39,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from copterlab.catalog.plausibility import PLAUSIBLE_PITCH_RATIO
 from copterlab.catalog.readers import csv_records
 from copterlab.measured import MeasuredDataError
 from copterlab.measured.measured_propeller import (
@@ -59,10 +60,9 @@ REPEAT_TOLERANCE = 0.01
 RESTART_FRACTION = 0.5
 """A speed below this fraction of the previous row's speed starts a new run [-]."""
 
-PLAUSIBLE_PITCH_RATIO = (0.2, 2.0)
-"""Pitch/diameter ratios outside this range are flagged ``doubtful`` (in the UIUC file:
-four ``ancf`` propellers whose D or P column lost a decimal point, e.g. ``ancf 12.0x65.0``
-with D = 1.2 in)."""
+# Pitch/diameter ratios outside PLAUSIBLE_PITCH_RATIO (the catalog's plausibility range)
+# are flagged ``doubtful`` (in the UIUC file: four ``ancf`` propellers whose D or P column
+# lost a decimal point, e.g. ``ancf 12.0x65.0`` with D = 1.2 in).
 
 _NUMERIC = ("B", "D", "P", "N", "CT", "CP", "J", "eta")
 
