@@ -52,3 +52,44 @@ def configure() -> None:
     numba = sys.modules.get("numba")
     if numba is not None:  # numba imported before copterlab: tell its config too
         numba.config.CACHE_DIR = str(folder)
+
+
+KERNELS = {
+    "design": (("design", "_kernels.search_blocks"),),
+    "fly": (("flight", "simulate.run_kernel"),),
+    "montecarlo": (("flight", "batch._tiled_kernel"), ("flight", "batch._batch_kernel")),
+    "mission": (("mission", "simulate.mission_kernel"),),
+    "sitl": (("sitl", "plant._plant_step"),),
+}
+"""Per command, the (subpackage, ``module.function``) of the kernels whose compilation
+takes the time of a first run."""
+
+FIRST_RUN_S = {"design": 10, "fly": 25, "montecarlo": 45, "mission": 15, "sitl": 25}
+"""Rough first-run compile times per command [s] (issue 11: montecarlo 45 s, fly 26 s,
+sitl 23 s, mission 12 s on a 2-core machine), for the notice only."""
+
+
+def cold_kernels(command: str) -> bool:
+    """True when a kernel of ``command`` has no entry in the numba cache yet, so that the
+    command will compile first (cheap: a directory listing of the cache folder, no numba
+    import). False for an unknown command or when the cache folder is not copterlab's."""
+    folder = os.environ.get("NUMBA_CACHE_DIR")
+    kernels = KERNELS.get(command)
+    if not folder or not kernels:
+        return False
+    root = Path(folder)
+    try:
+        for package, name in kernels:
+            if not any(any(sub.glob(f"{name}-*.nbi"))
+                       for sub in root.glob(f"{package}_*") if sub.is_dir()):
+                return True
+    except OSError:
+        return False
+    return False
+
+
+def compile_notice(command: str) -> str | None:
+    """``"compiling kernels (once, ~25 s)"`` when :func:`cold_kernels`, else None."""
+    if not cold_kernels(command):
+        return None
+    return f"compiling kernels (once, ~{FIRST_RUN_S.get(command, 20)} s)"

@@ -103,6 +103,9 @@ def fly(
         if motor_time_constant_s is not None:
             plant = vehicle.replace(motor_time_constant_s=motor_time_constant_s)
             plant = plant.with_payload(payload_kg)
+        from copterlab.cli._help import compile_notice
+
+        compile_notice("fly")
         result = simulate(vehicle, _trajectory(scenario), controller=controller.value,
                           mode=mode.value, payload_kg=payload_kg, plant_vehicle=plant)
         d = result.to_dict()
@@ -183,6 +186,9 @@ def montecarlo(
             inertia_scale=(1.0 - inertia_spread, 1.0 + inertia_spread),
             motor_time_constant_s=(motor_lag_min_s, motor_lag_max_s),
             gain_scale=(1.0 - gain_spread, 1.0 + gain_spread))
+        from copterlab.cli._help import compile_notice
+
+        compile_notice("montecarlo")
         try:
             with Progress(*Progress.get_default_columns(), MofNCompleteColumn(),
                           transient=True) as progress:

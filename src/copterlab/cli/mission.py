@@ -151,6 +151,11 @@ def mission(
         typer.echo(f"  with battery sag at full throttle ({sag.battery_current_a:.0f} A, "
                    f"{sag.terminal_voltage_v:.2f} V): payload "
                    f"{sag.payload_kg(bv.rotors, bv.mass_kg, options.gravity_m_s2):.3f} kg")
+        from copterlab.cli._help import compile_notice
+        from copterlab.mission.radius import check_payload
+
+        check_payload(bv, payload_kg)  # before the notice: a refusal is one line
+        compile_notice("mission")
         wind = (0.0, 0.0, 0.0)
         if wind_m_s:
             frm = bearing_deg if wind_from_deg is None else wind_from_deg

@@ -78,6 +78,9 @@ def sitl(
         if picked is not None:
             vehicle, line = picked
             typer.echo(line)
+        from copterlab.cli._help import compile_notice
+
+        compile_notice("sitl")
         sim = Sitl(vehicle, seed=seed, mavlink_url=mavlink, realtime=mavlink is not None)
         try:
             with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(),
