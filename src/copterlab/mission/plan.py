@@ -292,7 +292,9 @@ def plan_mission(spec: MissionSpec, cruise_speed_out_m_s: float,
     v_out = float(cruise_speed_out_m_s)
     v_back = v_out if cruise_speed_back_m_s is None else float(cruise_speed_back_m_s)
     if not (v_out > 0 and v_back > 0 and math.isfinite(v_out) and math.isfinite(v_back)):
-        raise CopterlabError(f"cruise speeds must be > 0, got {v_out!r}, {v_back!r}")
+        from copterlab.fmt import num
+
+        raise CopterlabError(f"cruise speeds must be > 0 m/s, got {num(v_out)}, {num(v_back)}")
     h = float(spec.cruise_altitude_m)
     path = spec.horizontal_path_e
     b = _Builder((0.0, 0.0, 0.0))
