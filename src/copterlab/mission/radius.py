@@ -124,7 +124,7 @@ def check_payload(build, payload_kg: float) -> None:
     from copterlab.fmt import num
 
     if not (math.isfinite(payload_kg) and payload_kg >= 0):
-        raise CopterlabError(f"the payload must be a finite number of kg >= 0, got "
+        raise CopterlabError(f"payload_kg must be a finite number >= 0, got "
                              f"{num(payload_kg)}")
     capacity = float(build.design.payload_kg)
     if payload_kg <= capacity:
