@@ -63,3 +63,18 @@ def test_montecarlo_plots_folder_and_rounded_figures(tmp_path):
     assert r.exit_code == 0, r.output
     assert "deprecated: use --plots DIR" in r.stderr
     assert (tmp_path / "h.png").is_file()
+
+
+def test_montecarlo_interrupt_is_one_line_and_exit_130(monkeypatch):
+    # issue 11 item 5: the progress bar is interruptible (Ctrl-C between chunks)
+    import copterlab.flight.batch as batch
+
+    def interrupted(vehicles, ranges, seed, progress=None, **kwargs):
+        progress(1, vehicles)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(batch, "monte_carlo", interrupted)
+    r = CliRunner().invoke(app, ["montecarlo", "--vehicles", "3"])
+    assert r.exit_code == 130, r.output
+    assert r.stderr.splitlines() == ["interrupted: no results (the Monte-Carlo summarises "
+                                     "complete runs only)"]
