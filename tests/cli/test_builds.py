@@ -28,10 +28,11 @@ def test_table_notation_and_key_value_agree():
     ("32,6,3,propeller=19", "expected key=value, got '32'"),
     ("battery=32,esc=6,motor=3,propeller=19,propeller=20", "propeller is given twice"),
     ("battery=32,battery=32,esc=6,motor=3,propeller=19", "battery is given twice"),
-    ("32,6,3.5,19", "the motor id must be an integer, got '3.5'"),
-    ("32,6,-3,19", "must be an integer, got '-3'"),
-    ("32,6,\u0663,19", "must be an integer"),   # Arabic-Indic three
-    ("32,6,1_0,19", "must be an integer"),
+    # the number grammar (any wording): the part is named, nothing is read as a number
+    ("32,6,3.5,19", "--build: the motor id .*3.5"),
+    ("32,6,-3,19", "--build: the motor id .*-3"),
+    ("32,6,\u0663,19", "--build: the motor id"),   # Arabic-Indic three
+    ("32,6,1_0,19", "--build: the motor id .*1_0"),
     ("32,,3,19", "empty part"),
     ("", "empty part"),
 ])
@@ -89,7 +90,7 @@ def test_build_from_design_file_without_n4_needs_rotors(tmp_path):
 @pytest.mark.parametrize("text, message", [
     ("{", "not JSON"), ("[1, 2]", "not a 'copterlab design --json' file"),
     ('{"rotors": {"4": {"best": {"best_criterion": {"set": {"rotors": 4, "battery": 1.5, '
-     '"esc": 1, "motor": 1, "propeller": 1}}}}}}', "battery must be an integer"),
+     '"esc": 1, "motor": 1, "propeller": 1}}}}}}', "battery .*1.5"),
 ])
 def test_foreign_design_files_are_refused(tmp_path, text, message):
     path = tmp_path / "d.json"

@@ -37,7 +37,9 @@ def parse_id(text: str, what: str) -> int:
     """An id or a rotor count as written on the command line: ASCII digits only.
 
     The one place where a build's numbers are read (``--build`` and the design JSON), so
-    that the project's number grammar can replace it in one place.
+    that the project's number grammar can replace it in one place: with
+    ``copterlab.numbers`` (issue 11 item 13) the body becomes
+    ``return check_id(text, what)`` (whole numbers 1 to 2^53).
 
     Raises
     ------
