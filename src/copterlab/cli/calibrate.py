@@ -135,8 +135,9 @@ def calibrate(
                           f"{'with' if sweep.has_torque else 'no'} torque, "
                           f"{'per-point' if sweep.voltage_v is not None else 'given'} "
                           f"voltage", highlight=False)
-        console.print(f"excluded rows: lines "
-                      f"{', '.join(map(str, cal.excluded_lines)) or 'none'}", highlight=False)
+        if cal.excluded_lines:
+            console.print(f"excluded rows: lines {', '.join(map(str, cal.excluded_lines))}",
+                          highlight=False)
         for note in cal.notes:
             style = "yellow" if note.startswith("warning") else None
             console.print(note, style=style, highlight=False, markup=False)

@@ -6,6 +6,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.design.builds import BUILD_HELP
 
 PAYLOAD_PNG = "endurance_vs_payload.png"
 BATTERIES_PNG = "endurance_vs_batteries.png"
@@ -167,11 +168,24 @@ def band_note(result, samples: int) -> str:
 
 @app.command()
 def evaluate(
-    rotors: Annotated[int, typer.Option("--rotors", help="Number of rotors n (≥ 3).")] = 4,
-    battery: Annotated[int, typer.Option("--battery", help="Battery id (1-based).")] = 32,
-    esc: Annotated[int, typer.Option("--esc", help="ESC id.")] = 1,
-    motor: Annotated[int, typer.Option("--motor", help="Motor id.")] = 37,
-    propeller: Annotated[int, typer.Option("--propeller", help="Propeller id.")] = 20,
+    rotors: Annotated[int | None, typer.Option(
+        "--rotors", help="Number of rotors n (≥ 3) (default 4).")] = None,
+    battery: Annotated[int | None, typer.Option(
+        "--battery", help="Battery id (1-based) (default 32).")] = None,
+    esc: Annotated[int | None, typer.Option("--esc", help="ESC id (default 1).")] = None,
+    motor: Annotated[int | None, typer.Option("--motor", help="Motor id (default 37).")]
+        = None,
+    propeller: Annotated[int | None, typer.Option(
+        "--propeller", help="Propeller id (default 20).")] = None,
+    build: Annotated[str | None, typer.Option(
+        "--build", help=BUILD_HELP + " Instead of --battery, --esc, --motor, --propeller.")]
+        = None,
+    design_path: Annotated[Path | None, typer.Option(
+        "--design", help="Evaluate the build that this 'copterlab design --json' file "
+                         "chose.")] = None,
+    by: Annotated[str | None, typer.Option(
+        "--by", help="With --design: the objective whose pick to take (default "
+                     "best_criterion).")] = None,
     catalog: Annotated[Path | None, typer.Option(
         "--catalog", help="Catalog folder (default: the thesis catalog).")] = None,
     mode: Annotated[str, typer.Option(
@@ -210,6 +224,7 @@ def evaluate(
     from rich.markup import escape
 
     from copterlab.catalog import load_catalog
+    from copterlab.design.builds import resolve_build
     from copterlab.design.evaluate import evaluate_build
     from copterlab.design.options import DesignOptions, propeller_model_options
     from copterlab.errors import CopterlabError
@@ -227,16 +242,31 @@ def evaluate(
                                 **propeller_model_options(propeller_model, fallback))
         propeller_model = default_propeller_model(propeller_model, options.mode)
         fallback = default_fallback(propeller_model, fallback, options.mode)
+        picked = resolve_build(build, design_path, by, rotors)
+        given = {"battery": battery, "esc": esc, "motor": motor, "propeller": propeller}
+        if picked is None:
+            ids = {"rotors": 4 if rotors is None else rotors,
+                   **{k: (d if v is None else v)
+                      for (k, v), d in zip(given.items(), (32, 1, 37, 20), strict=True)}}
+        else:
+            ids, note = picked
+            clash = [f"--{k}" for k, v in given.items() if v is not None]
+            if clash:
+                raise CopterlabError(f"{', '.join(clash)} and --build/--design name the "
+                                     f"same components: give one of them")
         cat = load_catalog(catalog)
-        perf = evaluate_build(cat, battery=battery, esc=esc, motor=motor, propeller=propeller,
-                              rotors=rotors, options=options)
+        perf = evaluate_build(cat, battery=ids["battery"], esc=ids["esc"], motor=ids["motor"],
+                              propeller=ids["propeller"], rotors=ids["rotors"],
+                              options=options)
+        if picked is not None and design_path is not None:
+            console.print(f"build: {escape(note)}", highlight=False)
         bands = None
         with_band = band if band is not None else not options.thesis_mode
         if with_band:
             from copterlab.design.uncertainty import build_band
 
-            bands = build_band(cat, battery, esc, motor, propeller, rotors, options,
-                               samples=samples)
+            bands = build_band(cat, ids["battery"], ids["esc"], ids["motor"], ids["propeller"],
+                               ids["rotors"], options, samples=samples)
         console.print(_component_table(cat, perf))
         console.print(_metric_table(perf, None if bands is None else bands.band()))
         if bands is not None:
@@ -269,11 +299,15 @@ def evaluate(
             console.print(f"wrote {escape(str(json_path))}")
         if plots is not None:
             from copterlab.design.curves import endurance_vs_batteries, endurance_vs_payload
+            from copterlab.report.design_plots import battery_curve_end
 
             payload_png = endurance_vs_payload(cat, perf).plot(plots / PAYLOAD_PNG)
-            batteries_png = endurance_vs_batteries(
-                cat, perf, max_batteries=max_batteries).plot(plots / BATTERIES_PNG)
+            curve = endurance_vs_batteries(cat, perf, max_batteries=max_batteries)
+            batteries_png = curve.plot(plots / BATTERIES_PNG)
             console.print(f"wrote {escape(str(payload_png))} and {escape(str(batteries_png))}")
+            if len(curve.batteries):
+                console.print(f"  batteries in parallel: the curve "
+                              f"{battery_curve_end(curve)}", highlight=False)
     except CopterlabError as e:
         typer.echo(str(e), err=True)
         raise typer.Exit(2) from None

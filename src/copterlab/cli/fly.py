@@ -7,6 +7,10 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.cli._help import choices
+from copterlab.design.builds import BUILD_HELP
+
+MONTECARLO_PNG = "montecarlo_errors.png"
 
 
 class Scenario(StrEnum):
@@ -25,6 +29,9 @@ class ControllerName(StrEnum):
     default = "default"
 
 
+SCENARIO_HELP = "Reference trajectory: " + ", ".join(s.value for s in Scenario) + "."
+
+
 def _trajectory(scenario: "Scenario"):
     from copterlab.flight import trajectory as tr
 
@@ -37,23 +44,40 @@ def _trajectory(scenario: "Scenario"):
 
 @app.command()
 def fly(
-    scenario: Annotated[Scenario, typer.Option(help="Reference trajectory.")] =
+    scenario: Annotated[Scenario, typer.Option(help=SCENARIO_HELP, metavar="<name>")] =
         Scenario.thesis_square,
     mode: Annotated[Mode, typer.Option(
+        metavar=choices(Mode),
         help="thesis: appendix G's program with all its quirks; full: nonlinear model.")] =
         Mode.full,
-    controller: Annotated[ControllerName, typer.Option(help="Flight controller.")] =
+    controller: Annotated[ControllerName, typer.Option(
+        help="Flight controller.", metavar=choices(ControllerName))] =
         ControllerName.default,
     payload_kg: Annotated[float, typer.Option(
         "--payload-kg", help="Payload the controller is not told about, kg.")] = 0.0,
     motor_time_constant_s: Annotated[float | None, typer.Option(
         "--motor-time-constant-s", help="Plant motor lag T_m, s (default 0.09).")] = None,
+    build: Annotated[str | None, typer.Option(
+        "--build", help=BUILD_HELP + " Default: the thesis vehicle (Table 25).")] = None,
+    design_path: Annotated[Path | None, typer.Option(
+        "--design", help="Fly the build that this 'copterlab design --json' file chose.")]
+        = None,
+    by: Annotated[str | None, typer.Option(
+        "--by", help="With --design: the objective whose pick to fly (default "
+                     "best_criterion).")] = None,
+    rotors: Annotated[int | None, typer.Option(
+        "--rotors", help="Rotor count of --build / --design (default 4).")] = None,
+    catalog_path: Annotated[Path | None, typer.Option(
+        "--catalog", help="Catalog of --build / --design (default: the thesis catalog).")]
+        = None,
     plots: Annotated[Path | None, typer.Option(
-        "--plots", help="Write position/attitude/trajectory PNGs into this folder.")] = None,
+        "--plots", help="Write the position, attitude and trajectory PNGs into this "
+                         "folder.")] = None,
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Write the summary as JSON to this file.")] = None,
 ) -> None:
-    """Fly the thesis vehicle (Table 25) along a scenario and report the tracking errors."""
+    """Fly the thesis vehicle (Table 25), or a catalog build, along a scenario and report
+    the tracking errors."""
     from copterlab.errors import CopterlabError
 
     try:
@@ -67,11 +91,21 @@ def fly(
             check_writable(plots, folder=True)
         if json_path is not None:
             check_writable(json_path)
-        vehicle = thesis_vehicle()
+        from copterlab.cli._build import flight_vehicle
+
+        picked = flight_vehicle(build, design_path, by, rotors, catalog_path)
+        if picked is None:
+            vehicle = thesis_vehicle()
+        else:
+            vehicle, line = picked
+            typer.echo(line)
         plant = None
         if motor_time_constant_s is not None:
             plant = vehicle.replace(motor_time_constant_s=motor_time_constant_s)
             plant = plant.with_payload(payload_kg)
+        from copterlab.cli._help import compile_notice
+
+        compile_notice("fly")
         result = simulate(vehicle, _trajectory(scenario), controller=controller.value,
                           mode=mode.value, payload_kg=payload_kg, plant_vehicle=plant)
         d = result.to_dict()
@@ -87,7 +121,9 @@ def fly(
                        f"{result.negative_speed_squared_clamps} rotor updates")
         if plots is not None:
             for p in result.plot(plots, prefix=f"{scenario.value}_{mode.value}_"
-                                                f"{controller.value}"):
+                                                f"{controller.value}",
+                                 scenario=scenario.value if picked is None else
+                                 f"{scenario.value}, build {line.split(' ')[1]}"):
                 typer.echo(f"  wrote {p}")
         if json_path is not None:
             write_json(json_path, d)
@@ -100,9 +136,10 @@ def fly(
 def montecarlo(
     vehicles: Annotated[int, typer.Option("--vehicles", help="Number of vehicles N.")] = 1000,
     seed: Annotated[int, typer.Option(help="Random seed.")] = 0,
-    scenario: Annotated[Scenario, typer.Option(help="Reference trajectory.")] =
+    scenario: Annotated[Scenario, typer.Option(help=SCENARIO_HELP, metavar="<name>")] =
         Scenario.smooth_square,
-    controller: Annotated[ControllerName, typer.Option(help="Flight controller.")] =
+    controller: Annotated[ControllerName, typer.Option(
+        help="Flight controller.", metavar=choices(ControllerName))] =
         ControllerName.default,
     payload_max_kg: Annotated[float, typer.Option(
         "--payload-max-kg", help="Payload drawn uniformly from 0 to this, kg.")] = 1.0,
@@ -113,8 +150,12 @@ def montecarlo(
     gain_spread: Annotated[float, typer.Option(
         help="Each gain's factor drawn from 1 ± this.")] = 0.1,
     threads: Annotated[int | None, typer.Option(help="numba threads (default: all).")] = None,
+    plots: Annotated[Path | None, typer.Option(
+        "--plots", help=f"Write the error histograms ({MONTECARLO_PNG}) into this folder.")]
+        = None,
     plot: Annotated[Path | None, typer.Option(
-        "--plot", help="Write the error histograms to this PNG.")] = None,
+        "--plot", hidden=True, help="Deprecated: the histogram PNG file; use --plots DIR.")]
+        = None,
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Write the summary as JSON to this file.")] = None,
 ) -> None:
@@ -123,14 +164,21 @@ def montecarlo(
 
     try:
         import numba
-        from rich.progress import Progress
+        from rich.progress import MofNCompleteColumn, Progress
 
         from copterlab.flight.batch import MonteCarloRanges, monte_carlo
+        from copterlab.fmt import num
         from copterlab.io import check_writable, write_json
 
+        if plot is not None and plots is not None:
+            raise CopterlabError("--plot is the old name of --plots: give one of them")
+        if plots is not None:
+            check_writable(plots, folder=True)
         for path in (plot, json_path):
             if path is not None:
                 check_writable(path)
+        if plot is not None:
+            typer.echo("--plot FILE is deprecated: use --plots DIR", err=True)
         if threads is not None:
             numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
         ranges = MonteCarloRanges(
@@ -138,21 +186,34 @@ def montecarlo(
             inertia_scale=(1.0 - inertia_spread, 1.0 + inertia_spread),
             motor_time_constant_s=(motor_lag_min_s, motor_lag_max_s),
             gain_scale=(1.0 - gain_spread, 1.0 + gain_spread))
-        with Progress(transient=True) as progress:
-            task = progress.add_task("simulating", total=vehicles)
-            result = monte_carlo(
-                vehicles, ranges, seed, trajectory=_trajectory(scenario),
-                controller=controller.value, chunk=max(1, min(500, vehicles // 20 or 1)),
-                progress=lambda done, total: progress.update(task, completed=done))
+        from copterlab.cli._help import compile_notice
+
+        compile_notice("montecarlo")
+        try:
+            with Progress(*Progress.get_default_columns(), MofNCompleteColumn(),
+                          transient=True) as progress:
+                task = progress.add_task("simulating vehicles", total=vehicles)
+                result = monte_carlo(
+                    vehicles, ranges, seed, trajectory=_trajectory(scenario),
+                    controller=controller.value, chunk=max(1, min(500, vehicles // 20 or 1)),
+                    progress=lambda done, total: progress.update(task, completed=done))
+        except KeyboardInterrupt:
+            typer.echo("interrupted: no results (the Monte-Carlo summarises complete runs "
+                       "only)", err=True)
+            raise typer.Exit(130) from None
         d = result.to_dict()
         h = d["max_horizontal_error_m"]
         typer.echo(f"{d['vehicles']} vehicles, failure rate {100 * d['failure_rate']:.2f} %; "
-                   f"max horizontal error p50 {h['p50']} m, p95 {h['p95']} m")
-        typer.echo(f"  exits: {d['exit_status_counts']}")
+                   f"max horizontal error p50 {num(h['p50'])} m, p95 {num(h['p95'])} m")
+        typer.echo("  exits: " + ", ".join(f"{name} {count:,}" for name, count
+                                           in d["exit_status_counts"].items()))
+        if plots is not None:
+            typer.echo(f"  wrote {result.plot(plots / MONTECARLO_PNG)}")
         if plot is not None:
             typer.echo(f"  wrote {result.plot(plot)}")
         if json_path is not None:
             write_json(json_path, d)
+            typer.echo(f"  wrote {json_path}")
     except CopterlabError as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(2) from None

@@ -20,6 +20,9 @@ J        no       advance ratio; must be 0 (static tests only)
 BladeName, Family, eta  no  kept as text / ignored
 ======== ======== =====================================================
 
+A header cell may carry its unit in brackets, ``D [in], P [in], N [rpm]`` (``[-]`` for
+B, J, CT, CP, eta), as docs/measured-data.md writes it; another unit is an error.
+
 Rows are grouped into propellers by (volume, PropName) in order of first appearance.
 Within a propeller the speed must increase from row to row, with two exceptions found in
 the published data: a decrease of less than 1 % is a repeated set-point, and a drop to
@@ -32,9 +35,11 @@ or a geometry that changes within a propeller.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from copterlab.catalog.plausibility import PLAUSIBLE_PITCH_RATIO
 from copterlab.catalog.readers import csv_records
 from copterlab.measured import MeasuredDataError
 from copterlab.measured.measured_propeller import (
@@ -55,10 +60,9 @@ REPEAT_TOLERANCE = 0.01
 RESTART_FRACTION = 0.5
 """A speed below this fraction of the previous row's speed starts a new run [-]."""
 
-PLAUSIBLE_PITCH_RATIO = (0.2, 2.0)
-"""Pitch/diameter ratios outside this range are flagged ``doubtful`` (in the UIUC file:
-four ``ancf`` propellers whose D or P column lost a decimal point, e.g. ``ancf 12.0x65.0``
-with D = 1.2 in)."""
+# Pitch/diameter ratios outside PLAUSIBLE_PITCH_RATIO (the catalog's plausibility range)
+# are flagged ``doubtful`` (in the UIUC file: four ``ancf`` propellers whose D or P column
+# lost a decimal point, e.g. ``ancf 12.0x65.0`` with D = 1.2 in).
 
 _NUMERIC = ("B", "D", "P", "N", "CT", "CP", "J", "eta")
 
@@ -129,6 +133,29 @@ def _number(cell: str, file: str, line: int, column: str) -> float:
     return value
 
 
+UNITS = {"D": "in", "P": "in", "N": "rpm", "B": "-", "J": "-", "CT": "-", "CP": "-",
+         "eta": "-"}
+"""The unit a header may give in brackets (``D [in]``, ``N [rpm]``; ``[-]`` for ratios)."""
+
+_UNIT = re.compile(r"^(?P<name>[^\[\]]*?)\s*\[(?P<unit>[^\[\]]*)\]$")
+
+
+def _column_name(header: str, file: str, line: int) -> str:
+    """``"D [in]"`` → ``"D"``: a header cell without its unit, which must be the one the
+    reader wants (:data:`UNITS`); other names pass unchanged."""
+    m = _UNIT.match(header)
+    if m is None:
+        return header
+    name, unit = m["name"].strip(), m["unit"].strip()
+    want = next((u for c, u in UNITS.items() if c.lower() == name.lower()), None)
+    if want is None:
+        return header
+    if unit.lower() not in ({want} if want != "-" else {"-", ""}):
+        raise MeasuredDataError(f"{file}, line {line}: column {header!r} is in [{unit}], but "
+                                f"{name} is read in [{want}]")
+    return name
+
+
 def read_uiuc(path) -> UiucData:
     """Read a UIUC-shaped static propeller table (see the module docstring).
 
@@ -161,7 +188,7 @@ def read_uiuc(path) -> UiucData:
         raise MeasuredDataError(f"{file}: the file is empty")
     header_line, header = records[0]
     names = [h.strip() for h in header]
-    lower = {n.lower(): i for i, n in enumerate(names)}
+    lower = {_column_name(n, file, header_line).lower(): i for i, n in enumerate(names)}
     missing = [c for c in REQUIRED if c.lower() not in lower]
     if missing:
         raise MeasuredDataError(
