@@ -134,10 +134,12 @@ def test_search_equals_evaluate_on_market_sets(mode):
                     assert np.isnan(row[name]) and np.isnan(metrics[name][q])
                 else:
                     assert row[name] == pytest.approx(metrics[name][q], rel=REL, abs=1e-12)
-        for name in PER_COST + (CRITERION,):
+        for name in PER_COST:
             assert r.best[name] is None, name
         for name in set(OBJECTIVES) - set(PER_COST):
             assert r.best[name] is not None
+        # no set has a price: P ranks by its five other terms (cost weight 0)
+        assert r.best[CRITERION] is not None
 
 
 def _priced(unknown_props):

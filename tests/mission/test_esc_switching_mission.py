@@ -27,7 +27,9 @@ def lossy_catalog(catalog):
 
 
 def test_loop_current_is_the_design_current_with_switching(best_quad, lossy_catalog):
-    lossy = vehicle_from_build(lossy_catalog, 32, 1, 37, 20, 4)
+    # the same design options as best_quad (default mode, the thesis propeller formula)
+    lossy = vehicle_from_build(lossy_catalog, 32, 1, 37, 20, 4,
+                               DesignOptions(propeller_coefficients="formula"))
     assert lossy.esc_switching_coeff == K_SW
     e = dataclasses.replace(EnergyParameters.from_build(lossy), esc_at_terminal_voltage=False)
     assert e.esc_switching_coeff == K_SW

@@ -319,14 +319,20 @@ def refit(data, propeller_ids=None, exclude_doubtful: bool = True,
     return RefitResult(constants_of(sol.x), int(len(chosen)), int(len(pts)), rms)
 
 
+def _check_folds(data, folds: int) -> None:
+    """The k of a by-propeller cross-validation: 2 to the number of propellers."""
+    count = len(data.propellers)
+    if not 2 <= folds <= max(2, count):
+        raise MeasuredDataError(f"cross-validation needs 2 to {max(2, count)} folds (the "
+                                f"number of propellers), got {folds}")
+
+
 def cross_validated_errors(data, folds: int = 5, exclude_doubtful: bool = True,
                            label: str = "refit (cross-validated)") -> PropellerErrors:
     """Out-of-fold errors of the refit: propeller id p is in fold (p − 1) mod ``folds``,
     and is predicted by constants fitted on the other folds."""
     ids = data.propellers.index.to_numpy()
-    if not 2 <= folds <= max(2, len(ids)):
-        raise MeasuredDataError(f"cross-validation needs 2 to {max(2, len(ids))} folds (the "
-                                f"number of propellers), got {folds}")
+    _check_folds(data, folds)
     point_ids = data.points["propeller"].to_numpy()
     ct = np.empty(len(point_ids))
     cm = np.empty(len(point_ids))
@@ -431,6 +437,7 @@ def validate_propellers(data, folds: int = 5) -> ValidationReport:
     """Compare every constant propeller model with measured static coefficients: the
     formula, the refit (in sample, k-fold and leave-one-out cross-validated, shipped) and
     the fitted static model (in sample, leave-one-out, shipped)."""
+    _check_folds(data, folds)  # before the fits: a bad --folds is the user's first error
     fit = refit(data)
     static = fit_static_model(data)
     return ValidationReport(
