@@ -111,14 +111,16 @@ def test_design_then_mission_flies_the_same_build(tmp_path):
     # the steps: design --require "cost_usd<=100" picked 32,6,3,19 by P for n = 4;
     # mission --design flies that build, not the default search's 32,1,37,20
     d = tmp_path / "d.json"
+    # the example used the thesis propeller formula (the default model then)
     r = CliRunner().invoke(app, ["design", "--rotors", "3,4", "--require", "cost_usd<=100",
-                                 "--json", str(d)])
+                                 "--propeller-model", "formula", "--json", str(d)])
     assert r.exit_code == 0, r.output
     chosen = json.loads(d.read_text())["rotors"]["4"]["best"]["best_criterion"]["set"]
     assert chosen == IDS
     m = tmp_path / "m.json"
     r = CliRunner().invoke(app, ["mission", "--design", str(d), "--distance-m", "100",
-                                 "--payload-kg", "0.5", "--json", str(m)])
+                                 "--payload-kg", "0.5", "--propeller-model", "formula",
+                                 "--json", str(m)])
     assert r.exit_code == 0, r.output
     assert json.loads(m.read_text())["build"] == ("rotors=4,battery=32,esc=6,motor=3,"
                                                   "propeller=19")

@@ -124,7 +124,9 @@ def test_mission_refuses_an_unwritable_output_before_flying(tmp_path, option, na
 def test_mission_too_heavy_a_payload_is_said_in_kg(extra):
     # issue 11 item 4: not "cruise speeds must be > 0, got 0.0, 6.477211041897502"; the
     # build 32,1,37,20 lifts 4.798 kg at full thrust (design model), 3.738 kg with sag
-    r = CliRunner().invoke(app, ["mission", "--build", BUILD, "--payload-kg", "10", *extra])
+    # (with the thesis propeller formula, whose 4.798 kg is the thesis's published payload)
+    r = CliRunner().invoke(app, ["mission", "--build", BUILD, "--payload-kg", "10",
+                                 "--propeller-model", "formula", *extra])
     assert r.exit_code == 2, r.output
     assert r.stderr.splitlines() == [
         "this build cannot carry 10 kg; it can carry at most 4.798 kg (full thrust at the "

@@ -95,7 +95,11 @@ def test_endurance_vs_batteries_says_why_it_stops(tmp_path, figures):
     from copterlab.design.evaluate import evaluate_build
 
     cat = load_catalog()
-    perf = evaluate_build(cat, battery=32, esc=1, motor=37, propeller=20, rotors=4)
+    from copterlab.design.options import DesignOptions
+
+    # the thesis propeller formula (the reference count of 14 batteries is the formula's)
+    perf = evaluate_build(cat, battery=32, esc=1, motor=37, propeller=20, rotors=4,
+                          options=DesignOptions(propeller_coefficients="formula"))
     curve = endurance_vs_batteries(cat, perf, max_batteries=50)
     assert curve.stop_reason == "cannot_hover" and curve.batteries[-1] == 14
     curve.plot(tmp_path / "b.png")

@@ -88,10 +88,10 @@ def _rotor_table(r, mode: str, part: slice = slice(None), continued: bool = Fals
     return table
 
 
-def _print_rotor_table(console, r, mode: str) -> None:
-    """One table when it fits the console's width, else the compact layout: the metric
-    columns split over as many tables as it takes (each with the objective and the set)
-    so that no cell is cut."""
+def _print_split(console, make, columns: int) -> None:
+    """Print ``make(part, continued)`` as one table when it fits the console's width, else
+    the compact layout: the metric columns split over as many tables as it takes (each with
+    the objective and the set) so that no cell is cut."""
     from rich.measure import Measurement
 
     wide = console.options.update(width=10_000, max_width=10_000)
@@ -99,15 +99,19 @@ def _print_rotor_table(console, r, mode: str) -> None:
     def fits(table) -> bool:
         return Measurement.get(console, wide, table).maximum <= console.width
 
-    total = len(_METRIC_HEADERS)
     start = 0
-    while start < total:
-        stop = total
-        while stop > start + 1 and not fits(_rotor_table(r, mode, slice(start, stop),
-                                                         continued=start > 0)):
+    while start < columns:
+        stop = columns
+        while stop > start + 1 and not fits(make(slice(start, stop), start > 0)):
             stop -= 1
-        console.print(_rotor_table(r, mode, slice(start, stop), continued=start > 0))
+        console.print(make(slice(start, stop), start > 0))
         start = stop
+
+
+def _print_rotor_table(console, r, mode: str) -> None:
+    """The best-set table of a rotor count, split to fit the terminal (:func:`_print_split`)."""
+    _print_split(console, lambda part, continued: _rotor_table(r, mode, part, continued),
+                 len(_METRIC_HEADERS))
 
 
 def _cost(value: float) -> str:
@@ -182,19 +186,23 @@ def _pick_bands(catalog, result, options) -> dict:
         keys, build_bands(catalog, keys, options), strict=True)}
 
 
-def _band_table(r, cache):
-    """Bands (p10–p90) of each pick of a rotor count: the table and ``{objective: band}``."""
+def _band_table(r, cache, part: slice = slice(None), continued: bool = False):
+    """Bands (p10–p90) of each pick of a rotor count (``part``: which metric columns, as in
+    :func:`_rotor_table`): the table and ``{objective: band}``."""
     from rich.table import Table
 
     from copterlab.design.uncertainty import DEFAULT_SAMPLES
 
-    table = Table(title=f"n = {r.rotors}: uncertainty bands of the picks, p10–p90 of "
-                        f"{DEFAULT_SAMPLES} perturbed evaluations (propeller model error, "
-                        f"K_V ±5 %, R_m ±10 %, capacity ±5 %)", title_justify="left",
-                  padding=(0, 1))
+    title = (f"n = {r.rotors}: uncertainty bands of the picks, p10–p90 of "
+             f"{DEFAULT_SAMPLES} perturbed evaluations (propeller model error, "
+             f"K_V ±5 %, R_m ±10 %, capacity ±5 %)")
+    if continued:
+        title = f"n = {r.rotors}: uncertainty bands, continued"
+    table = Table(title=title, title_justify="left", padding=(0, 1))
     table.add_column("objective", no_wrap=True)
     table.add_column("set (b,e,m,p)", no_wrap=True)
-    for head, *_ in _BAND_COLUMNS:
+    columns = _BAND_COLUMNS[part]
+    for head, *_ in columns:
         table.add_column(head, justify="right", no_wrap=True)
     picked = {}
     for name, s in r.best.items():
@@ -203,9 +211,23 @@ def _band_table(r, cache):
         key = (s.battery, s.esc, s.motor, s.propeller, r.rotors)
         picked[name] = cache[key]
         table.add_row(_OBJECTIVE_LABELS.get(name, name), ",".join(map(str, key[:4])),
-                      *[f"{format(k * cache[key][m][0], f)}–{format(k * cache[key][m][1], f)}"
-                        for _, m, f, k in _BAND_COLUMNS])
+                      *[_band_text(cache[key], m, f, k) for _, m, f, k in columns])
     return table, picked
+
+
+def _band_text(band: dict, metric: str, fmt: str, scale: float) -> str:
+    """``low–high`` of a metric's band, formatted like its value; "-" without a band."""
+    if metric not in band:
+        return "-"
+    low, high = band[metric]
+    return f"{format(scale * low, fmt)}–{format(scale * high, fmt)}"
+
+
+def _print_band_table(console, r, cache) -> dict:
+    """The band table of a rotor count, split to fit the terminal; ``{objective: band}``."""
+    _print_split(console, lambda part, continued: _band_table(r, cache, part, continued)[0],
+                 len(_BAND_COLUMNS))
+    return _band_table(r, cache)[1]
 
 
 def _rejections(r) -> str:
@@ -404,9 +426,7 @@ def design(
         for r in result.rotors.values():
             _print_rotor_table(console, r, options.mode)
             if with_band:
-                table, picked = _band_table(r, cache)
-                bands[r.rotors] = picked
-                console.print(table)
+                bands[r.rotors] = _print_band_table(console, r, cache)
             if options.thesis_mode:
                 console.print("* θ_max rounded to 0.01 rad, then in degrees, as the thesis "
                               "tables show it (--json has the exact angle)", highlight=False)

@@ -15,7 +15,7 @@ PROPELLER_MODEL_HELP = (
     "formula: the thesis propeller formula (Table 2); refit: its constants refitted to the "
     "UIUC static tests; fitted: the empirical static model C_T, C_M(B, H/D, D) fitted to "
     "the UIUC static tests; measured: the catalog's measured C_T(ω), C_M(ω) tables "
-    "(measured_propellers.csv; an error for a propeller without one); auto: measured where "
+    "(an error for a propeller without one); auto: measured where "
     "a table exists, else the --fallback. Default: auto in default mode, formula in "
     "thesis mode.")
 FALLBACK_HELP = "Model of --propeller-model auto for propellers without a table: fitted " \
