@@ -32,7 +32,13 @@ import numpy as np
 
 from copterlab.measured import MeasuredDataError
 from copterlab.physics import propeller as prop
-from copterlab.physics.constants import FittedPropellerConstants, PropellerConstants
+from copterlab.physics.constants import (
+    MIN_SERIES_PROPELLERS,
+    UIUC_FAMILY_SERIES,
+    FittedPropellerConstants,
+    PropellerConstants,
+    PropellerSeriesOffsets,
+)
 
 FITTED = ("downwash_correction", "zero_lift_angle_rad", "zero_lift_drag", "oswald_efficiency")
 """Constants the refit adjusts (fields of :class:`PropellerConstants`)."""
@@ -543,8 +549,10 @@ def fit_static_model(data, propeller_ids=None, exclude_doubtful: bool = True
                            rms["thrust"], rms["torque"])
 
 
-def fitted_points(data, constants: FittedPropellerConstants | None = None):
-    """The fitted model's C_T and C_M at every UIUC test point (constant per propeller).
+def fitted_points(data, constants: FittedPropellerConstants | None = None,
+                  offsets: PropellerSeriesOffsets | None = None):
+    """The fitted model's C_T and C_M at every UIUC test point (constant per propeller),
+    pooled, or with the series offsets ``offsets`` (series from :func:`uiuc_series`).
 
     Returns
     -------
@@ -555,18 +563,123 @@ def fitted_points(data, constants: FittedPropellerConstants | None = None):
     d = pts["diameter_m"].to_numpy()
     h = pts["pitch_m"].to_numpy()
     b = pts["blades"].to_numpy(float)
-    return (np.asarray(prop.fitted_thrust_coefficient(d, h, b, c), float),
-            np.asarray(prop.fitted_torque_coefficient(d, h, b, c), float))
+    series = None
+    if offsets is not None:
+        series = uiuc_series(data).reindex(pts["propeller"]).to_numpy(object)
+    return (np.asarray(prop.fitted_thrust_coefficient(d, h, b, c, series, offsets), float),
+            np.asarray(prop.fitted_torque_coefficient(d, h, b, c, series, offsets), float))
 
 
 def fitted_errors(data, constants: FittedPropellerConstants | None = None,
-                  label: str = "fitted") -> PropellerErrors:
-    """Errors of the fitted model with given constants (default: the shipped fit)."""
-    ct, cm = fitted_points(data, constants)
+                  label: str = "fitted",
+                  offsets: PropellerSeriesOffsets | None = None) -> PropellerErrors:
+    """Errors of the fitted model with given constants (default: the shipped fit), pooled
+    or with series offsets."""
+    ct, cm = fitted_points(data, constants, offsets)
     return errors(data, ct, cm, label)
 
 
-CROSS_VALIDATED_MODELS = ("formula", "refit", "fitted")
+# --- propeller series offsets (issue 10, item 1) -----------------------------------------
+
+
+SERIES_SHRINKAGE = 0.0
+"""k of the offsets' shrinkage toward 0: offset = sum of the n residuals / (n + k)."""
+
+
+def uiuc_series(data):
+    """Series of every UIUC propeller from its ``family`` code (:data:`UIUC_FAMILY_SERIES`;
+    "" for a family the table does not name).
+
+    Returns
+    -------
+    Series of str, indexed by propeller id
+    """
+    return data.propellers["family"].map(lambda f: UIUC_FAMILY_SERIES.get(f, "")).astype(str)
+
+
+def fit_series_offsets(data, constants: FittedPropellerConstants | None = None,
+                       propeller_ids=None, exclude_doubtful: bool = True,
+                       minimum: int = MIN_SERIES_PROPELLERS,
+                       shrinkage: float = SERIES_SHRINKAGE) -> PropellerSeriesOffsets:
+    """Per-series log offsets of the fitted static model, fitted after the pooled model.
+
+    The pooled coefficients ``constants`` are held fixed (fitted first, by
+    :func:`fit_static_model` on the same propellers); the offset of a series is the mean of
+    the residuals ln(measured/pooled) of C_T (and of C_M) over its propellers, unshrunk. A
+    series with fewer than ``minimum`` propellers, and propellers without a series, get no
+    offset (the pooled model).
+
+    Parameters
+    ----------
+    data : UiucData
+    constants : FittedPropellerConstants, optional
+        The pooled model (default: :func:`fit_static_model` on the same propellers).
+    propeller_ids : iterable of int, optional
+        Propellers to fit on (default: all).
+    exclude_doubtful : bool
+        Leave out propellers flagged doubtful (default True).
+    minimum : int
+        Fewest propellers a series needs for an offset.
+
+    Returns
+    -------
+    PropellerSeriesOffsets
+        Series in alphabetical order.
+    """
+    if constants is None:
+        constants = fit_static_model(data, propeller_ids, exclude_doubtful).constants
+    props = data.propellers
+    keep = np.ones(len(props), bool) if propeller_ids is None else props.index.isin(
+        list(propeller_ids))
+    if exclude_doubtful:
+        keep &= ~props["doubtful"].to_numpy()
+    chosen = props.index[keep]
+    pts = data.points[data.points["propeller"].isin(chosen)]
+    mean = pts.groupby("propeller")[["thrust_coeff", "torque_coeff"]].mean()
+    sel = props.loc[chosen].join(mean)
+    d = sel["diameter_m"].to_numpy(float)
+    h = sel["pitch_m"].to_numpy(float)
+    b = sel["blades"].to_numpy(float)
+    rt = np.log(sel["thrust_coeff"].to_numpy(float)
+                / prop.fitted_thrust_coefficient(d, h, b, constants))
+    rm = np.log(sel["torque_coeff"].to_numpy(float)
+                / prop.fitted_torque_coefficient(d, h, b, constants))
+    series = uiuc_series(data).loc[chosen].to_numpy(str)
+    names, t, m, n = [], [], [], []
+    for s in sorted(set(series) - {""}):
+        mask = series == s
+        if mask.sum() < minimum:
+            continue
+        names.append(str(s))
+        t.append(float(rt[mask].sum() / (mask.sum() + shrinkage)))
+        m.append(float(rm[mask].sum() / (mask.sum() + shrinkage)))
+        n.append(int(mask.sum()))
+    return PropellerSeriesOffsets(tuple(names), tuple(t), tuple(m), tuple(n))
+
+
+def series_known(data, offsets: PropellerSeriesOffsets | None = None) -> np.ndarray:
+    """Ids of the UIUC propellers whose series has an offset in ``offsets`` (default: the
+    shipped :data:`UIUC_SERIES_OFFSETS`)."""
+    o = offsets if offsets is not None else UIUC_SERIES_OFFSETS
+    s = uiuc_series(data)
+    return s.index[s.isin(o.series)].to_numpy()
+
+
+def restrict(errs: PropellerErrors, ids, label: str) -> PropellerErrors:
+    """The errors of the propellers ``ids`` only."""
+    props = errs.propellers[errs.propellers.index.isin(list(ids))]
+    pts = errs.points[errs.points["propeller"].isin(props.index)]
+    return PropellerErrors(label, pts, props)
+
+
+UIUC_SERIES_OFFSETS = PropellerSeriesOffsets()
+"""The series offsets fitted by :func:`fit_series_offsets` (after the pooled fit) to the
+plausible UIUC propellers: the defaults of :class:`PropellerSeriesOffsets`, used by
+``physics.propeller.fitted_thrust_coefficient`` for a propeller with a ``series``.
+``tests/measured/test_series_offsets.py`` checks that refitting the file gives them."""
+
+
+CROSS_VALIDATED_MODELS = ("formula", "refit", "fitted", "fitted-series")
 """Constant propeller models that :func:`leave_one_out_errors` validates."""
 
 
@@ -583,7 +696,11 @@ def leave_one_out_errors(data, model: str, exclude_doubtful: bool = True,
     Parameters
     ----------
     data : UiucData
-    model : {"formula", "refit", "fitted"}
+    model : {"formula", "refit", "fitted", "fitted-series"}
+        ``fitted-series``: the fitted model with series offsets, the pooled model and the
+        offsets both fitted without the held-out propeller (:func:`fit_series_offsets`), so
+        its own data never enter its series' offset; a series left with fewer than
+        :data:`MIN_SERIES_PROPELLERS` other propellers is predicted pooled.
     exclude_doubtful : bool
         Leave doubtful propellers out of every fit (default True).
     label : str, optional
@@ -608,11 +725,17 @@ def leave_one_out_errors(data, model: str, exclude_doubtful: bool = True,
             c = refit(data, propeller_ids=train, exclude_doubtful=exclude_doubtful,
                       start=full).constants
             return formula_points(data, c)
-    else:
+    elif model == "fitted":
         def predict(train):
             c = fit_static_model(data, propeller_ids=train,
                                  exclude_doubtful=exclude_doubtful).constants
             return fitted_points(data, c)
+    else:
+        def predict(train):
+            c = fit_static_model(data, propeller_ids=train,
+                                 exclude_doubtful=exclude_doubtful).constants
+            o = fit_series_offsets(data, c, train, exclude_doubtful)
+            return fitted_points(data, c, o)
 
     outside = np.isin(point_ids, np.setdiff1d(ids, fitted_on))
     if outside.any():

@@ -2,6 +2,8 @@
 
 from dataclasses import dataclass
 
+import numpy as np
+
 GRAVITY = 9.81
 """Gravitational acceleration used by the thesis [m/s²]."""
 
@@ -95,6 +97,134 @@ class FittedPropellerConstants:
     pitch_ratio_max: float = 1.2857143
     diameter_min_m: float = 0.057
     diameter_max_m: float = 0.4826
+
+
+PROPELLER_SERIES: dict[str, str] = {
+    "aeronaut-cam-folding": "Aeronaut CAM Carbon folding (UIUC ancf)",
+    "aeronaut-cam": "Aeronaut CAM, fixed blades (UIUC ance)",
+    "apc-sport": "APC Sport, the glow-engine line; APC names without suffix (UIUC apcsp)",
+    "apc-e": "APC Thin Electric, suffix E (UIUC apce)",
+    "apc-sf": "APC Slow Flyer, suffix SF (UIUC apcsf)",
+    "apc-cf": "APC carbon-fibre (composite) propellers, suffix C (UIUC apccf)",
+    "apc-ff": "APC free-flight propellers (UIUC apcff)",
+    "apc-29ff": "APC free-flight propellers, UIUC code apc29ff",
+    "gws-dd": "GWS Direct Drive (UIUC gwsdd)",
+    "gws-sf": "GWS Slow Flyer (UIUC gwssf)",
+    "graupner-sn": "Graupner Super Nylon (UIUC grsn)",
+    "graupner-cam": "Graupner CAM Prop (UIUC grcp)",
+    "graupner-cam-slim": "Graupner CAM Slim Prop (UIUC grcsp)",
+    "ma": "Master Airscrew, UIUC code ma",
+    "ma-gf": "Master Airscrew G/F, glass-filled nylon (UIUC magf)",
+    "ma-e": "Master Airscrew Electric (UIUC mae)",
+    "ma-s": "Master Airscrew, UIUC code mas",
+    "kyosho": "Kyosho (UIUC kyosho)",
+    "kavan-fk": "Kavan FK folding (UIUC kavfk)",
+    "zinger": "Zinger (UIUC zin)",
+    "uiuc-da4002": "UIUC research propellers with the DA4002 airfoil (UIUC da4002)",
+    "uiuc-da4022": "UIUC research propellers with the DA4022 airfoil (UIUC da4022)",
+    "uiuc-da4052": "UIUC research propellers with the DA4052 airfoil (UIUC da4052)",
+    "uiuc-nr640": "UIUC research propellers with the NR640 airfoil (UIUC nr640)",
+    "uiuc-pl": "UIUC code pl (maker not given in the file)",
+    "uiuc-mi": "UIUC code mi (maker not given in the file)",
+    "uiuc-mit": "UIUC code mit (maker not given in the file)",
+    "uiuc-ef": "UIUC code ef (maker not given in the file)",
+    "uiuc-kpf": "UIUC code kpf (maker not given in the file)",
+    "uiuc-rusp": "UIUC code rusp (maker not given in the file)",
+    "uiuc-union": "UIUC code union (maker not given in the file)",
+    "uiuc-vp": "UIUC code vp (maker not given in the file)",
+}
+"""The vocabulary of a propeller's ``series`` (catalog column, docs/catalog.md): series
+name -> readable description. Names whose maker or line the UIUC file does not state are
+``uiuc-<code>``. Any other text in the column is accepted and treated as unknown (the pooled
+model)."""
+
+UIUC_FAMILY_SERIES: dict[str, str] = {
+    "ancf": "aeronaut-cam-folding", "ance": "aeronaut-cam", "apcsp": "apc-sport",
+    "apce": "apc-e", "apcsf": "apc-sf", "apccf": "apc-cf", "apcff": "apc-ff",
+    "apc29ff": "apc-29ff", "gwsdd": "gws-dd", "gwssf": "gws-sf", "grsn": "graupner-sn",
+    "grcp": "graupner-cam", "grcsp": "graupner-cam-slim", "ma": "ma", "magf": "ma-gf",
+    "mae": "ma-e", "mas": "ma-s", "kyosho": "kyosho", "kavfk": "kavan-fk", "zin": "zinger",
+    "da4002": "uiuc-da4002", "da4022": "uiuc-da4022", "da4052": "uiuc-da4052",
+    "nr640": "uiuc-nr640", "pl": "uiuc-pl", "mi": "uiuc-mi", "mit": "uiuc-mit",
+    "ef": "uiuc-ef", "kpf": "uiuc-kpf", "rusp": "uiuc-rusp", "union": "uiuc-union",
+    "vp": "uiuc-vp",
+}
+"""UIUC ``Family`` code -> propeller series (:data:`PROPELLER_SERIES`), the mapping the
+series offsets are fitted with. A family not in it has no series (pooled)."""
+
+MIN_SERIES_PROPELLERS = 2
+"""Fewest propellers of a series in the fitted data for it to get an offset; a series with
+fewer (one) gets none and is predicted by the pooled model. 2 is the smallest count that
+leave-one-out can test (one propeller predicted from the other's offset)."""
+
+
+@dataclass(frozen=True)
+class PropellerSeriesOffsets:
+    """Per-series log offsets of the fitted static model (docs/measured-data.md).
+
+    A propeller of series s has ln C_T = pooled + ``thrust_log_offset[s]`` and likewise
+    C_M; a series not listed (too few fitted propellers, unknown, empty) has offset 0, the
+    pooled model. The defaults are the fit to the UIUC static set,
+    :data:`copterlab.measured.propeller_fit.UIUC_SERIES_OFFSETS`.
+
+    Attributes
+    ----------
+    series : tuple of str
+        Series with an offset.
+    thrust_log_offset, torque_log_offset : tuple of float
+        Mean of ln(measured/pooled model) of C_T and C_M over the series' propellers [-].
+    propellers : tuple of int
+        Propellers of each series the offset was fitted on.
+    """
+
+    series: tuple[str, ...] = (
+        "aeronaut-cam", "aeronaut-cam-folding", "apc-29ff", "apc-cf", "apc-e", "apc-ff", "apc-sf",
+        "apc-sport", "graupner-cam", "graupner-cam-slim", "graupner-sn", "gws-dd", "gws-sf",
+        "kavan-fk", "kyosho", "ma", "ma-e", "ma-gf", "ma-s", "uiuc-da4002", "uiuc-da4022",
+        "uiuc-da4052", "uiuc-mi", "uiuc-mit", "uiuc-nr640", "uiuc-pl", "zinger",
+    )
+    thrust_log_offset: tuple[float, ...] = (
+        -0.058491138, -0.013718038, -0.02288989, -0.082522136, -0.049421954, -0.01540757,
+        0.26073364, -0.058591837, -0.15322013, 0.080801649, 0.11589777, 0.021830204, 0.25066852,
+        -0.0030376307, -0.023172873, -0.087283885, 0.084888517, -0.045464752, -0.11786198,
+        0.09572799, 0.27498164, -0.069701716, -0.19450572, 0.25786319, -0.27953035, 0.26584785,
+        -0.25303451,
+    )
+    torque_log_offset: tuple[float, ...] = (
+        -0.1388232, -0.085286662, 0.063660265, -0.050991906, -0.0072096329, 0.067570925,
+        0.27202537, 0.033863429, -0.13415813, 0.12418072, 0.052768258, -0.10249019, 0.22349052,
+        -0.0057776621, 0.003201716, -0.17288429, 0.2042309, -0.091116793, -0.069645354, 0.23168633,
+        0.27436937, -0.047542495, -0.40694842, 0.16497176, -0.25505163, 0.31108281, -0.059393422,
+    )
+    propellers: tuple[int, ...] = (
+        2, 36, 2, 3, 17, 2, 11, 32, 7, 4, 10, 14, 8, 4, 5, 9, 3, 10, 8, 8, 6, 11, 3, 2, 8, 3, 2,
+    )
+
+    def log_offsets(self, series):
+        """Offsets (ln C_T, ln C_M) of one series or an array of them (0 for unknown).
+
+        Parameters
+        ----------
+        series : str, None or array-like of them
+            Series names; None, NaN and "" mean none.
+
+        Returns
+        -------
+        thrust, torque : float or ndarray
+        """
+        index = {s: i for i, s in enumerate(self.series)}
+        t = np.array((0.0,) + tuple(self.thrust_log_offset))
+        m = np.array((0.0,) + tuple(self.torque_log_offset))
+        arr = np.asarray(series, dtype=object)
+        k = np.array([index.get(v, -1) + 1 if isinstance(v, str) else 0
+                      for v in arr.ravel()], dtype=np.int64).reshape(arr.shape)
+        return t[k][()], m[k][()]
+
+    def as_dict(self) -> dict:
+        """{series: {"thrust_log_offset", "torque_log_offset", "propellers"}}."""
+        return {s: {"thrust_log_offset": t, "torque_log_offset": m, "propellers": n}
+                for s, t, m, n in zip(self.series, self.thrust_log_offset,
+                                      self.torque_log_offset, self.propellers, strict=True)}
 
 
 @dataclass(frozen=True)

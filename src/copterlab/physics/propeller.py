@@ -7,10 +7,15 @@ the UIUC convention). Speeds enter and leave these functions in rad/s.
 
 import numpy as np
 
-from copterlab.physics.constants import FittedPropellerConstants, PropellerConstants
+from copterlab.physics.constants import (
+    FittedPropellerConstants,
+    PropellerConstants,
+    PropellerSeriesOffsets,
+)
 
 _THESIS = PropellerConstants()
 _FITTED = FittedPropellerConstants()
+_SERIES = PropellerSeriesOffsets()  # the shipped UIUC series offsets
 TWO_PI = 2.0 * np.pi
 
 
@@ -92,12 +97,15 @@ def _fitted_log_coefficient(diameter_m, pitch_m, blades, c: FittedPropellerConst
 
 
 def fitted_thrust_coefficient(diameter_m, pitch_m, blades,
-                              constants: FittedPropellerConstants = _FITTED):
+                              constants: FittedPropellerConstants = _FITTED, series=None,
+                              offsets: PropellerSeriesOffsets | None = None):
     """Static thrust coefficient C_T of the empirical model fitted to measured data.
 
-    ln C_T = c0 + c1·x + c2·x² + c3·ln(B/B_ref) + c4·ln(D/D_ref),  x = ln(H/D)
+    ln C_T = c0 + c1·x + c2·x² + c3·ln(B/B_ref) + c4·ln(D/D_ref) + o_T(s),  x = ln(H/D)
 
-    with H/D and D clamped to the range of the fitted propellers (never extrapolated).
+    with o_T(s) the log offset of the propeller's series s (0 without a series or for one
+    the offsets do not list: the pooled model), and H/D and D clamped to the range of the
+    fitted propellers (never extrapolated).
     Speed-independent, like :func:`thrust_coefficient`; the fit and its cross-validated
     error are in :mod:`copterlab.measured.propeller_fit` (docs/measured-data.md).
 
@@ -109,31 +117,41 @@ def fitted_thrust_coefficient(diameter_m, pitch_m, blades,
         Number of blades B [-].
     constants : FittedPropellerConstants
         Fitted constants (default: the UIUC static fit).
+    series : str, None or array of them, optional
+        Propeller series (``PROPELLER_SERIES``); None or "" : none (pooled model).
+    offsets : PropellerSeriesOffsets, optional
+        Per-series offsets (default: the UIUC fit shipped in ``physics.constants``).
 
     Returns
     -------
     float or array
         C_T [-], with T = C_T·ρ·n²·D⁴, n in rev/s.
     """
-    return np.exp(_fitted_log_coefficient(diameter_m, pitch_m, blades, constants,
-                                          "thrust"))[()]
+    log = _fitted_log_coefficient(diameter_m, pitch_m, blades, constants, "thrust")
+    if series is not None:
+        log = log + (offsets if offsets is not None else _SERIES).log_offsets(series)[0]
+    return np.exp(log)[()]
 
 
 def fitted_torque_coefficient(diameter_m, pitch_m, blades,
-                              constants: FittedPropellerConstants = _FITTED):
+                              constants: FittedPropellerConstants = _FITTED, series=None,
+                              offsets: PropellerSeriesOffsets | None = None):
     """Static torque coefficient C_M of the empirical model fitted to measured data.
 
-    ln C_M = c0 + c1·x + c2·x² + c3·ln(B/B_ref) + c4·ln(D/D_ref),  x = ln(H/D)
+    ln C_M = c0 + c1·x + c2·x² + c3·ln(B/B_ref) + c4·ln(D/D_ref) + o_M(s),  x = ln(H/D)
 
-    (the ``torque_*`` constants; H/D and D clamped as in :func:`fitted_thrust_coefficient`).
+    (the ``torque_*`` constants and series offsets; H/D and D clamped, ``series`` and
+    ``offsets`` as in :func:`fitted_thrust_coefficient`).
 
     Returns
     -------
     float or array
         C_M [-], with M = C_M·ρ·n²·D⁵, n in rev/s (C_M = C_P/2π).
     """
-    return np.exp(_fitted_log_coefficient(diameter_m, pitch_m, blades, constants,
-                                          "torque"))[()]
+    log = _fitted_log_coefficient(diameter_m, pitch_m, blades, constants, "torque")
+    if series is not None:
+        log = log + (offsets if offsets is not None else _SERIES).log_offsets(series)[1]
+    return np.exp(log)[()]
 
 
 def thrust(thrust_coeff, air_density_kg_m3, speed_rad_s, diameter_m):
