@@ -81,19 +81,27 @@ def propellers(
                 f"{100 * r.torque_bias:+.1f}")
         console.print(summary)
         loo = report.leave_one_out
-        t = Table(title="leave-one-propeller-out error in % (every propeller predicted by "
-                        "the model fitted without it); the default mode uses fitted",
+        known = loo["fitted-series, series known"].summary()
+        t = Table(title=f"leave-one-propeller-out error in % (every propeller predicted by "
+                        f"the model fitted without it): all {len(props)} propellers "
+                        f"(and the {int((~props['doubtful']).sum())} with plausible geometry); "
+                        f"'series known': the {known['propellers']} whose series has an "
+                        f"offset. The default mode uses fitted-series for a propeller with "
+                        f"a known series, the pooled fitted for one without",
                   title_justify="left")
         for name in ("model", "C_T\nmedian", "C_T\np90", "C_M\nmedian", "C_M\np90"):
-            t.add_column(Text(name), justify="left" if name == "model" else "right")
+            t.add_column(Text(name), justify="left" if name == "model" else "right",
+                         no_wrap=True)
         for model, errs in loo.items():
-            s = errs.summary()
-            t.add_row(model, f"{100 * s['thrust']['median']:.1f}",
-                      f"{100 * s['thrust']['p90']:.1f}", f"{100 * s['torque']['median']:.1f}",
-                      f"{100 * s['torque']['p90']:.1f}")
+            for s, label in ((errs.summary(), model),
+                             (errs.summary(doubtful=False), "  plausible geometry")):
+                t.add_row(label, *(f"{100 * s[q][k]:.1f}" for q in ("thrust", "torque")
+                                   for k in ("median", "p90")))
         console.print(t)
         for kind, column in (("pitch/diameter H/D", "H/D"), ("blade count", "B")):
-            for errs in loo.values():
+            for model, errs in loo.items():
+                if "series known" in model:
+                    continue
                 frame = (errs.by_pitch_ratio() if column == "H/D" else errs.by_blades())
                 t = Table(title=f"{errs.label}, by {kind}, errors in %", title_justify="left")
                 for name in (column, "props", "C_T\nmedian", "C_T\np90", "C_T\nbias",
@@ -116,6 +124,13 @@ def propellers(
             f"fitted static model on {f.propellers} propellers: RMS of ln(model/measured) "
             f"{f.rms_log_thrust:.3f} (C_T), {f.rms_log_torque:.3f} (C_M) (propeller model "
             f"'fitted', the default mode's fallback where a catalog has no measured table)",
+            highlight=False)
+        o = report.series_offsets
+        console.print(
+            f"series offsets (after the pooled fit, series with >= 2 propellers): "
+            f"{len(o.series)} series, {sum(o.propellers)} propellers; ln C_T offsets "
+            f"{min(o.thrust_log_offset):+.3f} to {max(o.thrust_log_offset):+.3f}, ln C_M "
+            f"{min(o.torque_log_offset):+.3f} to {max(o.torque_log_offset):+.3f}",
             highlight=False)
         if plot is not None and not no_plot:
             from copterlab.report.measured_plots import plot_propeller_validation

@@ -372,7 +372,12 @@ class ValidationReport:
         :data:`UIUC_FITTED_CONSTANTS` (the ``fitted`` model option) on this data.
     leave_one_out : dict of str to PropellerErrors
         Leave-one-propeller-out errors of every constant model (``formula``, ``refit``,
-        ``fitted``; :func:`leave_one_out_errors`): the cross-validated error of each.
+        ``fitted`` = the pooled model, ``fitted-series`` = with series offsets;
+        :func:`leave_one_out_errors`): the cross-validated error of each; and
+        ``fitted-series, series known`` / ``fitted, series known``: the two restricted to
+        the propellers whose series has an offset.
+    series_offsets : PropellerSeriesOffsets or None
+        The series offsets fitted to this file (after the pooled ``fitted``).
     """
 
     source: str
@@ -385,6 +390,7 @@ class ValidationReport:
     fitted_in_sample: PropellerErrors | None = None
     fitted_shipped: PropellerErrors | None = None
     leave_one_out: dict = field(default_factory=dict)
+    series_offsets: PropellerSeriesOffsets | None = None
 
     def all_errors(self) -> list[PropellerErrors]:
         """Every error set of the report, in table order."""
@@ -424,6 +430,8 @@ class ValidationReport:
             out["static_fit_constants"] = {f.name: getattr(self.fitted.constants, f.name)
                                            for f in fields(self.fitted.constants)}
             out["static_fit_propellers"] = self.fitted.propellers
+        if self.series_offsets is not None:
+            out["series_offsets"] = self.series_offsets.as_dict()
         out["leave_one_out"] = {
             model: {"summary": e.summary(), "summary_plausible": e.summary(doubtful=False),
                     "by_pitch_ratio": e.by_pitch_ratio().to_dict(orient="records"),
@@ -438,6 +446,11 @@ def validate_propellers(data, folds: int = 5) -> ValidationReport:
     the fitted static model (in sample, leave-one-out, shipped)."""
     fit = refit(data)
     static = fit_static_model(data)
+    loo = {model: leave_one_out_errors(data, model) for model in CROSS_VALIDATED_MODELS}
+    known = series_known(data, fit_series_offsets(data, static.constants))
+    for model in ("fitted-series", "fitted"):
+        loo[f"{model}, series known"] = restrict(
+            loo[model], known, f"{model} (leave-one-out), series known")
     return ValidationReport(
         data.source,
         formula_errors(data, PropellerConstants(), "formula (thesis Table 2)"),
@@ -448,7 +461,8 @@ def validate_propellers(data, folds: int = 5) -> ValidationReport:
         static,
         fitted_errors(data, static.constants, "fitted (in sample)"),
         fitted_errors(data, UIUC_FITTED_CONSTANTS, "fitted (shipped constants)"),
-        {model: leave_one_out_errors(data, model) for model in CROSS_VALIDATED_MODELS},
+        loo,
+        fit_series_offsets(data, static.constants),
     )
 
 
