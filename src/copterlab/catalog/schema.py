@@ -134,6 +134,9 @@ PROPELLERS = TableSchema("propellers", (
                          "diameter_m, pitch_m and blades (optional)"),
     _NAME,
     _NOTE,
+    _text("series", "propeller series (product line), e.g. apc-e, apc-sf, apc-sport: the "
+                    "fitted model's per-series offset (physics.constants.PROPELLER_SERIES; "
+                    "empty or unknown: the pooled model) (optional)"),
 ))
 
 MOTORS = TableSchema("motors", (

@@ -40,7 +40,11 @@ import numpy as np
 from copterlab.measured import MeasuredDataError
 from copterlab.physics import propeller as prop
 from copterlab.physics.coefficient_table import speed_for_thrust_table, table_coefficient
-from copterlab.physics.constants import FittedPropellerConstants, PropellerConstants
+from copterlab.physics.constants import (
+    FittedPropellerConstants,
+    PropellerConstants,
+    PropellerSeriesOffsets,
+)
 from copterlab.units import INCH, RPM
 
 PropellerModelName = Literal["formula", "refit", "fitted", "measured", "auto"]
@@ -238,16 +242,27 @@ def formula_propeller(diameter_m: float, pitch_m: float, blades: int,
                              source)
 
 
+def has_series_offset(series) -> bool:
+    """Whether a propeller ``series`` (catalog column; None, NaN or "" for none) has an
+    offset in the shipped fitted model (``physics.constants.PropellerSeriesOffsets``)."""
+    return isinstance(series, str) and series in PropellerSeriesOffsets().series
+
+
 def fitted_propeller(diameter_m: float, pitch_m: float, blades: int,
-                     constants: FittedPropellerConstants | None = None, name: str = ""
-                     ) -> ConstantPropeller:
+                     constants: FittedPropellerConstants | None = None, name: str = "",
+                     series=None) -> ConstantPropeller:
     """The fitted static model (``physics.propeller.fitted_thrust_coefficient``) as a
-    :class:`ConstantPropeller` (source ``"fitted"``)."""
+    :class:`ConstantPropeller`: source ``"fitted-series"`` with the offset of a ``series``
+    that has one, else ``"fitted"`` (the pooled model; also for an unknown or empty
+    series)."""
     c = constants if constants is not None else FittedPropellerConstants()
-    return ConstantPropeller(name, float(diameter_m), float(pitch_m), int(blades),
-                             float(prop.fitted_thrust_coefficient(diameter_m, pitch_m, blades, c)),
-                             float(prop.fitted_torque_coefficient(diameter_m, pitch_m, blades, c)),
-                             "fitted")
+    known = has_series_offset(series)
+    s = series if known else None
+    return ConstantPropeller(
+        name, float(diameter_m), float(pitch_m), int(blades),
+        float(prop.fitted_thrust_coefficient(diameter_m, pitch_m, blades, c, s)),
+        float(prop.fitted_torque_coefficient(diameter_m, pitch_m, blades, c, s)),
+        "fitted-series" if known else "fitted")
 
 
 def _refit_constants() -> PropellerConstants:
@@ -260,7 +275,8 @@ def propeller_model(diameter_m: float, pitch_m: float, blades: int,
                     model: PropellerModelName = "formula",
                     measured: MeasuredPropeller | None = None,
                     fallback: FallbackName = "formula",
-                    constants: PropellerConstants | None = None, name: str = ""):
+                    constants: PropellerConstants | None = None, name: str = "",
+                    series=None):
     """The propeller model of one propeller.
 
     Parameters
@@ -277,6 +293,11 @@ def propeller_model(diameter_m: float, pitch_m: float, blades: int,
         Model used by ``"auto"`` when there is no measured table.
     constants : PropellerConstants or None
         Constants of ``"formula"`` (default: thesis Table 2). Ignored by the others.
+    name : str
+        Label of the propeller in messages.
+    series : str or None
+        The propeller's ``series`` (catalog column): used by ``"fitted"`` (its series
+        offset, :func:`fitted_propeller`), ignored by the others.
 
     Returns
     -------
@@ -299,8 +320,16 @@ def propeller_model(diameter_m: float, pitch_m: float, blades: int,
     if model == "refit":
         return formula_propeller(diameter_m, pitch_m, blades, _refit_constants(), name, "refit")
     if model == "fitted":
-        return fitted_propeller(diameter_m, pitch_m, blades, None, name)
+        return fitted_propeller(diameter_m, pitch_m, blades, None, name, series)
     return formula_propeller(diameter_m, pitch_m, blades, constants, name, "formula")
+
+
+def table_series(propellers) -> list:
+    """The ``series`` of every row of a catalog propeller table (None where the column is
+    absent or the cell empty)."""
+    if "series" not in propellers.columns:
+        return [None] * len(propellers)
+    return [v.strip() or None if isinstance(v, str) else None for v in propellers["series"]]
 
 
 @dataclass(frozen=True, eq=False)
@@ -314,7 +343,8 @@ class CatalogCoefficients:
     thrust_coeff, torque_coeff : ndarray, shape (n,) or broadcast with ``speed_rad_s``
         C_T and C_M [-].
     source : ndarray of str, shape (n,)
-        ``"formula"``, ``"refit"``, ``"fitted"`` or ``"measured"`` per propeller.
+        ``"formula"``, ``"refit"``, ``"fitted"``, ``"fitted-series"`` or ``"measured"`` per
+        propeller.
     """
 
     ids: np.ndarray
@@ -356,9 +386,10 @@ def catalog_coefficients(propellers, model: PropellerModelName = "auto",
     d = propellers["diameter_m"].to_numpy(float)
     h = propellers["pitch_m"].to_numpy(float)
     b = propellers["blades"].to_numpy()
+    series = table_series(propellers)
     for j in range(n):
         m = propeller_model(d[j], h[j], int(b[j]), model, measured.get(int(ids[j])), fallback,
-                            constants, name=f"propeller id {ids[j]}")
+                            constants, name=f"propeller id {ids[j]}", series=series[j])
         source[j] = "measured" if not m.is_constant else m.source
         if speed is None:
             t, q = ((m.mean_thrust_coeff, m.mean_torque_coeff) if not m.is_constant
@@ -536,8 +567,10 @@ def pack_coefficients(propellers, model: PropellerModelName = "auto",
                 f"propeller ids {', '.join(map(str, missing))} have no measured coefficients "
                 f"({len(missing)} of {ids.size}; add them to {MEASURED_FILE} of the catalog "
                 f"folder or use another propeller model)")
+    series = table_series(propellers)
     models = [propeller_model(d[j], h[j], int(b[j]), model, measured.get(int(ids[j])),
-                              fallback, constants, name=f"propeller id {ids[j]}")
+                              fallback, constants, name=f"propeller id {ids[j]}",
+                              series=series[j])
               for j in range(ids.size)]
     count = np.array([1 if m.is_constant else m.speed_rad_s.size for m in models], np.int64)
     k = int(count.max()) if count.size else 1
@@ -567,7 +600,9 @@ def design_coefficients(catalog, options, propeller_ids=None) -> PackedCoefficie
     The one place that turns ``DesignOptions.propeller_coefficients`` into coefficients
     (evaluation, the search, the mission vehicle): ``"formula"`` gives every propeller the
     constants of eqs 3.3-3.4 with ``options.propeller_constants``; ``"fitted"`` those of the
-    fitted static model (:func:`fitted_propeller`); ``"measured"`` the catalog's measured
+    fitted static model (:func:`fitted_propeller`, with the offset of the propeller's
+    ``series`` where the table has the column and the series has one: source
+    ``"fitted-series"``); ``"measured"`` the catalog's measured
     table (error for a propeller without one); ``"auto"`` the measured table where the
     catalog has one, else ``options.propeller_fallback`` (the formula or the fitted model).
     The formula's rows have source ``"refit"`` when ``options.propeller_constants`` are the
