@@ -157,7 +157,7 @@ def band_note(result, samples: int) -> str:
 
     t = CatalogTolerances()
     model = (f"the {result.source} model's leave-one-propeller-out C_T, C_M error"
-             if result.source in ("formula", "refit", "fitted")
+             if result.source in ("formula", "refit", "fitted", "fitted-series")
              else f"no propeller error ({result.source} coefficients)")
     return (f"band p10–p90 of {samples} perturbed evaluations: {model}, K_V ±"
             f"{100 * t.kv_fraction:g} %, R_m ±{100 * t.motor_resistance_fraction:g} %, "

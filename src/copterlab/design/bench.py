@@ -241,7 +241,7 @@ def setup_from_catalog(catalog, motor_id: int, propeller_id: int, esc_id: int | 
     """
     from copterlab.measured.catalog_rows import read_throttle_maps
     from copterlab.measured.measured_propeller import propeller_model as make_model
-    from copterlab.measured.measured_propeller import read_catalog_measured
+    from copterlab.measured.measured_propeller import read_catalog_measured, table_series
 
     folder = directory if directory is not None else catalog.source
     for kind, table, rid in (("motor", catalog.motors, motor_id),
@@ -255,7 +255,8 @@ def setup_from_catalog(catalog, motor_id: int, propeller_id: int, esc_id: int | 
     measured = read_catalog_measured(folder, catalog.propellers)
     model = make_model(float(prow["diameter_m"]), float(prow["pitch_m"]), int(prow["blades"]),
                        propeller_model, measured.get(int(propeller_id)), fallback,
-                       name=_label(prow, "propeller", propeller_id))
+                       name=_label(prow, "propeller", propeller_id),
+                       series=table_series(catalog.propellers.loc[[propeller_id]])[0])
     if not model.is_constant:
         model = type(model)(_label(prow, "propeller", propeller_id), model.diameter_m,
                             model.pitch_m, model.blades, model.speed_rad_s, model.thrust_coeff,

@@ -9,12 +9,14 @@ percentile over them is its band.
 
 What is perturbed, per sample (docs/design-model.md, "Uncertainty bands"):
 
-- the propeller coefficients of a model (``formula``, ``refit``, ``fitted``): C_T and C_M
-  are multiplied by exp(r_T), exp(r_M), with (r_T, r_M) bivariate normal with the mean,
-  standard deviations and correlation of that model's leave-one-propeller-out log-ratios
-  ln(measured/model) on the UIUC static tests
-  (:data:`copterlab.measured.propeller_fit.UIUC_LOPO_ERRORS`); a measured table is taken
-  as exact (no model error);
+- the propeller coefficients of a model (``formula``, ``refit``, ``fitted``,
+  ``fitted-series``): C_T and C_M are multiplied by exp(r_T), exp(r_M), with (r_T, r_M)
+  bivariate normal with the mean, standard deviations and correlation of that model's
+  leave-one-propeller-out log-ratios ln(measured/model) on the UIUC static tests
+  (:data:`copterlab.measured.propeller_fit.UIUC_LOPO_ERRORS`); the fitted model's row of a
+  propeller whose series has an offset (source ``fitted-series``) takes the residuals of
+  the model with series offsets, one without (``fitted``) the pooled model's; a measured
+  table is taken as exact (no model error);
 - catalog tolerances (:class:`CatalogTolerances`, assumed, uniform within ± the
   tolerance): motor K_V ±5 %, motor winding resistance R_m ±10 %, battery capacity ±5 %
   (the battery's maximum current C·K_b follows the capacity).

@@ -806,8 +806,12 @@ UIUC_LOPO_ERRORS: dict[str, CoefficientError] = {
     "formula": CoefficientError(-0.47687, -0.48054, 0.22123, 0.24579, 0.69182),
     "refit": CoefficientError(0.0015121, 0.0011799, 0.18073, 0.24578, 0.66965),
     "fitted": CoefficientError(-0.00051726, -0.00020456, 0.16589, 0.18293, 0.80073),
+    "fitted-series": CoefficientError(-0.0013802, 0.00078089, 0.11325, 0.11671, 0.67375),
 }
 """Leave-one-propeller-out error distribution of each constant model on the 235 plausible
 UIUC propellers (:func:`coefficient_error` of :func:`leave_one_out_errors`), shipped for
 the uncertainty bands of ``copterlab evaluate`` and ``design``; a test recomputes them
-from the file."""
+from the file. The key is the coefficient source of a catalog row: ``fitted`` (the pooled
+model, for a propeller without a known series) has the pooled model's residuals;
+``fitted-series`` (a propeller whose series has an offset) those of the model with series
+offsets, over the 230 plausible propellers whose series has one (:func:`series_known`)."""
