@@ -53,7 +53,7 @@ LIFE_NOMINAL_CELL_V = 3.3
 
 COLUMNS = {
     "propellers": ["id", "diameter_m", "pitch_m", "blades", "mass_kg", "cost_usd", "name",
-                   "source", "source_key", "note"],
+                   "series", "source", "source_key", "note"],
     "motors": ["id", "kv_rpm_per_v", "max_current_a", "no_load_current_a",
                "no_load_voltage_v", "resistance_ohm", "mass_kg", "cost_usd", "max_speed_rpm",
                "min_cells", "max_cells", "min_propeller_diameter_m",
@@ -286,6 +286,23 @@ def _swri_esc(key: str, e: dict) -> Part | Exclusion:
     return Part("escs", key, SWRI, values, notes)
 
 
+APC_SUFFIX_SERIES = {"": "apc-sport", "E": "apc-e", "SF": "apc-sf", "C": "apc-cf"}
+"""APC name suffix -> propeller series (copterlab.physics.constants.PROPELLER_SERIES): only
+the suffixes whose line the UIUC static set measured (apcsp, apce, apcsf, apccf). APC's own
+naming: no suffix = Sport, E = thin electric, SF = slow flyer, C = carbon/composite; MR
+(multirotor), W/WE (wide), N/NN, EC, SFR and R-RH match no UIUC family and get no series
+(the pooled model); so do the pusher twins EP/SFP/MRP, which are excluded anyway."""
+
+
+def apc_series(model: str) -> str:
+    """Series of an APC propeller from its model text ("10x4.5MR" -> "" , "10x7E" ->
+    "apc-e"); "" when the suffix maps to none."""
+    m = re.fullmatch(r"\d+(?:\.\d+)?x\d+(?:\.\d+)?([A-Z][A-Z0-9-]*)?", model)
+    if m is None:
+        return ""
+    return APC_SUFFIX_SERIES.get(m.group(1) or "", "")
+
+
 def _swri_propeller(key: str, e: dict) -> Part:
     model = key.removeprefix("apc_propellers_")
     text = model.replace("_", ".")
@@ -296,6 +313,7 @@ def _swri_propeller(key: str, e: dict) -> Part:
         "mass_kg": number(e.get("Weight"), "Weight"),
         "cost_usd": None,
         "name": f"APC {text}",
+        "series": apc_series(text),
         "_performance_file": str(e.get("Performance_File", "")),
     }
     return Part("propellers", key, SWRI, values, ["cost unknown (no price in the source)"])
