@@ -154,8 +154,9 @@ series offsets are fitted with. A family not in it has no series (pooled)."""
 
 MIN_SERIES_PROPELLERS = 2
 """Fewest propellers of a series in the fitted data for it to get an offset; a series with
-fewer (one) gets none and is predicted by the pooled model. 2 is the smallest count that
-leave-one-out can test (one propeller predicted from the other's offset)."""
+fewer (one) gets none and is predicted by the pooled model. The same rule holds inside
+leave-one-out: a held-out propeller gets an offset only when 2 others of its series remain.
+Of the minimums tried (2, 3, 4) 2 gave the lowest LOPO error (docs/measured-data.md)."""
 
 
 @dataclass(frozen=True)
