@@ -26,7 +26,8 @@ def _save(fig, path) -> Path:
 
 def plot_propeller_validation(report, path) -> Path:
     """Four panels: model against measured C_T and C_M per propeller (formula,
-    cross-validated refit and, when the report has it, the leave-one-out fitted model),
+    cross-validated refit and, when the report has them, the leave-one-out fitted model
+    without and with series offsets),
     and the relative errors against pitch/diameter ratio.
 
     Parameters
@@ -36,8 +37,9 @@ def plot_propeller_validation(report, path) -> Path:
     """
     fig, ax = _figure(2, 2)
     models = ((report.formula, "tab:red"), (report.refit_cross_validated, "tab:blue"))
-    if "fitted" in getattr(report, "leave_one_out", {}):
-        models += ((report.leave_one_out["fitted"], "tab:green"),)
+    for key, colour in (("fitted", "tab:green"), ("fitted-series", "tab:purple")):
+        if key in getattr(report, "leave_one_out", {}):
+            models += ((report.leave_one_out[key], colour),)
     for j, (name, symbol) in enumerate((("thrust", "C_T"), ("torque", "C_M"))):
         a = ax[0, j]
         top = 0.0
