@@ -225,3 +225,17 @@ def test_market_apc_propellers_carry_their_series():
     packed = design_coefficients(market, DesignOptions(), list(p.index[e][:3]))
     assert set(packed.source) == {"fitted-series"}
     assert pd.Series(p["series"].dropna()).isin(PropellerSeriesOffsets().series).all()
+
+
+def test_bench_uses_the_series(tmp_path):
+    from copterlab.design.bench import setup_from_catalog
+
+    market = load_catalog("market")
+    p = market.propellers
+    sf = int(p.index[p["series"] == "apc-sf"][0])
+    motor = int(market.motors.index[0])
+    setup = setup_from_catalog(market, motor, sf, directory=tmp_path)
+    packed = design_coefficients(market, DesignOptions(), [sf])
+    assert setup.propeller.source == "fitted-series"
+    assert setup.propeller.thrust_coeff == pytest.approx(packed.thrust_coeff[0, 0], rel=1e-12)
+    assert setup.propeller.torque_coeff == pytest.approx(packed.torque_coeff[0, 0], rel=1e-12)
