@@ -242,10 +242,13 @@ def formula_propeller(diameter_m: float, pitch_m: float, blades: int,
                              source)
 
 
+_SHIPPED_SERIES = frozenset(PropellerSeriesOffsets().series)
+
+
 def has_series_offset(series) -> bool:
     """Whether a propeller ``series`` (catalog column; None, NaN or "" for none) has an
     offset in the shipped fitted model (``physics.constants.PropellerSeriesOffsets``)."""
-    return isinstance(series, str) and series in PropellerSeriesOffsets().series
+    return isinstance(series, str) and series in _SHIPPED_SERIES
 
 
 def fitted_propeller(diameter_m: float, pitch_m: float, blades: int,

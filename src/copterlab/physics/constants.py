@@ -213,13 +213,25 @@ class PropellerSeriesOffsets:
         -------
         thrust, torque : float or ndarray
         """
-        index = {s: i for i, s in enumerate(self.series)}
+        index = self._index
+        if series is None or isinstance(series, str):  # one propeller: no arrays
+            k = index.get(series, -1) if isinstance(series, str) else -1
+            return ((float(self.thrust_log_offset[k]), float(self.torque_log_offset[k]))
+                    if k >= 0 else (0.0, 0.0))
         t = np.array((0.0,) + tuple(self.thrust_log_offset))
         m = np.array((0.0,) + tuple(self.torque_log_offset))
         arr = np.asarray(series, dtype=object)
         k = np.array([index.get(v, -1) + 1 if isinstance(v, str) else 0
                       for v in arr.ravel()], dtype=np.int64).reshape(arr.shape)
         return t[k][()], m[k][()]
+
+    def __post_init__(self):
+        n = len(self.series)
+        if not (len(self.thrust_log_offset) == len(self.torque_log_offset)
+                == len(self.propellers) == n) or len(set(self.series)) != n:
+            raise ValueError("series offsets: series (unique), thrust_log_offset, "
+                             "torque_log_offset and propellers must have one entry each")
+        object.__setattr__(self, "_index", {s: i for i, s in enumerate(self.series)})
 
     def as_dict(self) -> dict:
         """{series: {"thrust_log_offset", "torque_log_offset", "propellers"}}."""
