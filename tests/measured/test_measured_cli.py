@@ -74,6 +74,28 @@ def test_validate_cli_with_env_var(shared_data_dir, tmp_path, monkeypatch):
     formula, cv = doc["models"][0], doc["models"][2]
     assert cv["thrust"]["median"] < formula["thrust"]["median"] / 3
     assert cv["torque"]["median"] < formula["torque"]["median"] / 3
+    # the fitted model with and without series offsets, both printed and in the JSON
+    assert "fitted-series" in r.output and "fitted, series known" in r.output
+    loo = doc["leave_one_out"]
+    assert {"fitted", "fitted-series", "fitted-series, series known"} <= set(loo)
+    assert loo["fitted-series"]["summary"]["propellers"] == len(chosen)
+    assert doc["series_offsets"] and all(v["propellers"] >= 2
+                                         for v in doc["series_offsets"].values())
+    # a file without Family codes: no series, fitted-series is the pooled model
+    header = lines[0].split(",")
+    fam = header.index("Family")
+    bare = tmp_path / "no_family.csv"
+    bare.write_text("\n".join(",".join(c for i, c in enumerate(line.split(",")) if i != fam)
+                              for line in [lines[0], *rows]) + "\n", encoding="utf-8")
+    out2 = tmp_path / "bare.json"
+    r = runner.invoke(app, ["validate", "propellers", "--uiuc", str(bare), "--no-plot",
+                            "--json", str(out2), "--folds", "3"])
+    assert r.exit_code == 0, r.output
+    assert "series offsets: none" in " ".join(r.output.split())
+    loo = json.loads(out2.read_text())["leave_one_out"]
+    assert "fitted-series, series known" not in loo
+    assert loo["fitted-series"]["summary"] == {**loo["fitted"]["summary"],
+                                               "label": "fitted-series (leave-one-out)"}
 
 
 def test_calibrate_then_bench(shared_data_dir, tmp_path):

@@ -81,11 +81,12 @@ def propellers(
                 f"{100 * r.torque_bias:+.1f}")
         console.print(summary)
         loo = report.leave_one_out
-        known = loo["fitted-series, series known"].summary()
+        known = (loo["fitted-series, series known"].summary()["propellers"]
+                 if "fitted-series, series known" in loo else 0)
         t = Table(title=f"leave-one-propeller-out error in % (every propeller predicted by "
                         f"the model fitted without it): all {len(props)} propellers "
                         f"(and the {int((~props['doubtful']).sum())} with plausible geometry); "
-                        f"'series known': the {known['propellers']} whose series has an "
+                        f"'series known': the {known} whose series has an "
                         f"offset. The default mode uses fitted-series for a propeller with "
                         f"a known series, the pooled fitted for one without",
                   title_justify="left")
@@ -126,12 +127,16 @@ def propellers(
             f"'fitted', the default mode's fallback where a catalog has no measured table)",
             highlight=False)
         o = report.series_offsets
-        console.print(
-            f"series offsets (after the pooled fit, series with >= 2 propellers): "
-            f"{len(o.series)} series, {sum(o.propellers)} propellers; ln C_T offsets "
-            f"{min(o.thrust_log_offset):+.3f} to {max(o.thrust_log_offset):+.3f}, ln C_M "
-            f"{min(o.torque_log_offset):+.3f} to {max(o.torque_log_offset):+.3f}",
-            highlight=False)
+        if o.series:
+            console.print(
+                f"series offsets (after the pooled fit, series with >= 2 propellers): "
+                f"{len(o.series)} series, {sum(o.propellers)} propellers; ln C_T offsets "
+                f"{min(o.thrust_log_offset):+.3f} to {max(o.thrust_log_offset):+.3f}, ln C_M "
+                f"{min(o.torque_log_offset):+.3f} to {max(o.torque_log_offset):+.3f}",
+                highlight=False)
+        else:
+            console.print("series offsets: none (no UIUC Family with >= 2 propellers in the "
+                          "file; fitted-series is the pooled model)", highlight=False)
         if plot is not None and not no_plot:
             from copterlab.report.measured_plots import plot_propeller_validation
 

@@ -448,9 +448,10 @@ def validate_propellers(data, folds: int = 5) -> ValidationReport:
     static = fit_static_model(data)
     loo = {model: leave_one_out_errors(data, model) for model in CROSS_VALIDATED_MODELS}
     known = series_known(data, fit_series_offsets(data, static.constants))
-    for model in ("fitted-series", "fitted"):
-        loo[f"{model}, series known"] = restrict(
-            loo[model], known, f"{model} (leave-one-out), series known")
+    if len(known):  # a file without Family codes has no series
+        for model in ("fitted-series", "fitted"):
+            loo[f"{model}, series known"] = restrict(
+                loo[model], known, f"{model} (leave-one-out), series known")
     return ValidationReport(
         data.source,
         formula_errors(data, PropellerConstants(), "formula (thesis Table 2)"),
