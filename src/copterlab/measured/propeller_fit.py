@@ -443,11 +443,13 @@ class ValidationReport:
 def validate_propellers(data, folds: int = 5) -> ValidationReport:
     """Compare every constant propeller model with measured static coefficients: the
     formula, the refit (in sample, k-fold and leave-one-out cross-validated, shipped) and
-    the fitted static model (in sample, leave-one-out, shipped)."""
+    the fitted static model (in sample, leave-one-out, shipped; leave-one-out also with
+    series offsets, overall and for the propellers whose series has one)."""
     fit = refit(data)
     static = fit_static_model(data)
     loo = {model: leave_one_out_errors(data, model) for model in CROSS_VALIDATED_MODELS}
-    known = series_known(data, fit_series_offsets(data, static.constants))
+    offsets = fit_series_offsets(data, static.constants)
+    known = series_known(data, offsets)
     if len(known):  # a file without Family codes has no series
         for model in ("fitted-series", "fitted"):
             loo[f"{model}, series known"] = restrict(
@@ -463,7 +465,7 @@ def validate_propellers(data, folds: int = 5) -> ValidationReport:
         fitted_errors(data, static.constants, "fitted (in sample)"),
         fitted_errors(data, UIUC_FITTED_CONSTANTS, "fitted (shipped constants)"),
         loo,
-        fit_series_offsets(data, static.constants),
+        offsets,
     )
 
 
@@ -619,8 +621,9 @@ def fit_series_offsets(data, constants: FittedPropellerConstants | None = None,
     """Per-series log offsets of the fitted static model, fitted after the pooled model.
 
     The pooled coefficients ``constants`` are held fixed (fitted first, by
-    :func:`fit_static_model` on the same propellers); the offset of a series is the mean of
-    the residuals ln(measured/pooled) of C_T (and of C_M) over its propellers, unshrunk. A
+    :func:`fit_static_model` on the same propellers); the offset of a series is the sum of
+    the residuals ln(measured/pooled) of C_T (and of C_M) over its n propellers divided by
+    n + ``shrinkage`` (default 0: their mean, unshrunk; docs/measured-data.md). A
     series with fewer than ``minimum`` propellers, and propellers without a series, get no
     offset (the pooled model).
 
@@ -635,6 +638,8 @@ def fit_series_offsets(data, constants: FittedPropellerConstants | None = None,
         Leave out propellers flagged doubtful (default True).
     minimum : int
         Fewest propellers a series needs for an offset.
+    shrinkage : float
+        k of the shrinkage toward 0 (:data:`SERIES_SHRINKAGE`).
 
     Returns
     -------
