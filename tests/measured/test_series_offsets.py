@@ -239,3 +239,26 @@ def test_bench_uses_the_series(tmp_path):
     assert setup.propeller.source == "fitted-series"
     assert setup.propeller.thrust_coeff == pytest.approx(packed.thrust_coeff[0, 0], rel=1e-12)
     assert setup.propeller.torque_coeff == pytest.approx(packed.torque_coeff[0, 0], rel=1e-12)
+
+
+def test_held_out_uiuc_propellers_of_known_series_fall_in_their_band(shared_data_dir):
+    # the band of a propeller with a known series uses the with-series LOPO distribution
+    from copterlab.design.uncertainty import pessimistic_factors
+
+    data = read_uiuc(shared_data_dir / "measured" / "uiuc_static_propellers.csv")
+    e = restrict(leave_one_out_errors(data, "fitted-series"), series_known(data), "k")
+    e = e.propellers[~e.propellers["doubtful"]]
+    err = UIUC_LOPO_ERRORS["fitted-series"]
+    low, high = err.quantile_factors(0.1), err.quantile_factors(0.9)
+    for i, name in enumerate(("thrust", "torque")):
+        ratio = e[f"{name}_coeff"] / e[f"model_{name}_coeff"]
+        inside = ((ratio >= low[i]) & (ratio <= high[i])).mean()
+        assert 0.72 < inside < 0.88, name  # a p10-p90 band holds ≈ 80 %
+    # and a market propeller of a known series gets the narrower band
+    market = load_catalog("market")
+    p = market.propellers
+    e_id = int(p.index[p["series"] == "apc-e"][0])
+    packed = design_coefficients(market, DesignOptions(), [e_id])
+    assert packed.source[0] == "fitted-series"
+    assert pessimistic_factors("fitted-series")[0] > pessimistic_factors("fitted")[0]
+    assert pessimistic_factors("fitted-series")[1] < pessimistic_factors("fitted")[1]

@@ -443,8 +443,7 @@ class ValidationReport:
 def validate_propellers(data, folds: int = 5) -> ValidationReport:
     """Compare every constant propeller model with measured static coefficients: the
     formula, the refit (in sample, k-fold and leave-one-out cross-validated, shipped) and
-    the fitted static model (in sample, leave-one-out, shipped; leave-one-out also with
-    series offsets, overall and for the propellers whose series has one)."""
+    the fitted static model (in sample, leave-one-out, shipped)."""
     fit = refit(data)
     static = fit_static_model(data)
     loo = {model: leave_one_out_errors(data, model) for model in CROSS_VALIDATED_MODELS}
