@@ -48,3 +48,14 @@ def test_usage_error_status(tmp_path):
     r = _run("no-such-command", cwd=tmp_path)
     assert r.returncode == 2
     assert "No such command" in r.stderr
+
+
+def test_command_line_imports_no_heavy_library_before_a_command_runs():
+    # issue 11 item 5: --help must start fast, so building the command tree imports none of
+    # numpy, pandas, numba, matplotlib or scipy (each command imports what it needs)
+    code = ("import sys; from copterlab.cli import app; "
+            "print(','.join(m for m in ('numpy', 'pandas', 'numba', 'matplotlib', 'scipy') "
+            "if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=60, check=True)
+    assert r.stdout.strip() == ""

@@ -2,8 +2,6 @@
 
 from dataclasses import dataclass
 
-import numpy as np
-
 GRAVITY = 9.81
 """Gravitational acceleration used by the thesis [m/s²]."""
 
@@ -218,6 +216,8 @@ class PropellerSeriesOffsets:
             k = index.get(series, -1) if isinstance(series, str) else -1
             return ((float(self.thrust_log_offset[k]), float(self.torque_log_offset[k]))
                     if k >= 0 else (0.0, 0.0))
+        import numpy as np  # here, not at import: the CLI's --help reads these constants
+
         t = np.array((0.0,) + tuple(self.thrust_log_offset))
         m = np.array((0.0,) + tuple(self.torque_log_offset))
         arr = np.asarray(series, dtype=object)
