@@ -6,7 +6,8 @@ compiled kernels (the search, the simulator, the mission) inline them with
 functions to their compiled versions, so no formula is re-typed in a kernel.
 ``table_coefficient``, ``first_speed_root``, ``speed_for_thrust_table`` and
 ``full_throttle_speed_table`` here are the compiled functions of
-:mod:`copterlab.physics.coefficient_table`.
+:mod:`copterlab.physics.coefficient_table`; ``open_circuit_voltage`` is the compiled
+:func:`copterlab.physics.battery.open_circuit_voltage` (the LiPo charge curve).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import types
 
 import numba
 
+from copterlab.physics import battery as _battery
 from copterlab.physics import coefficient_table as _table
 
 
@@ -40,3 +42,7 @@ speed_for_thrust_table = inline(_table.speed_for_thrust_table,
                                 first_speed_root=first_speed_root)
 full_throttle_speed_table = inline(_table.full_throttle_speed_table,
                                    first_speed_root=first_speed_root)
+
+lipo_rest_cell_voltage = inline(_battery.lipo_rest_cell_voltage)
+open_circuit_voltage = inline(_battery.open_circuit_voltage,
+                              lipo_rest_cell_voltage=lipo_rest_cell_voltage)

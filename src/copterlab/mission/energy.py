@@ -9,7 +9,8 @@ not re-typed). At each plant step, from the rotor speeds ω_i of the flight stat
 3. ESC: U_e0,i = U_m,i + I_m,i·R_e (eq 3.13), σ_i = U_e0,i/U_t (eq 3.14) with U_t the
    battery's terminal voltage, I_e,i = (σ_i + k_sw)·I_m,i (eq 3.15 plus the ESC's
    switching loss k_sw·U_t·I_m,i, ``physics.esc``; k_sw = 0 in thesis mode);
-4. battery: I_b = Σ I_e,i + I_other (eq 3.16), U_t = U_b − I_b·R_b (eq 3.17). Steps 3-4
+4. battery: I_b = Σ I_e,i + I_other (eq 3.16), U_t = U_b − I_b·R_b (eq 3.17), with U_b
+   the open-circuit voltage at the present charge (below). Steps 3-4
    are implicit in U_t; the fixed point U_t ← U_b − R_b·I_b(U_t) contracts at the rate
    R_b·I_b/U_t (≈ 1 % here), so one pass per step from the previous step's U_t suffices
    (:data:`STEP_ITERATIONS`);
@@ -23,8 +24,13 @@ no table (or a one-point table) the code path is the constant one above.
 
 The design model (docs/design-model.md) uses σ = U_e0/U_b with the open-circuit U_b; in the
 loop the ESC sees the sagging U_t, so the battery current is larger by U_b/U_t (0.9 % for
-the thesis's best quadrotor in hover). U_b itself is constant (no state-of-charge curve),
-as in the thesis.
+the thesis's best quadrotor in hover).
+
+Open-circuit voltage: by default (``EnergyParameters.voltage_curve``) U_b falls with the
+charge, U_b = U_oc(SoC) of :func:`copterlab.physics.battery.open_circuit_voltage`
+(a typical LiPo rest curve, 4.2 V per cell full, scaled so that its mean over the usable
+charge is the catalog's nominal U_b) with SoC = 1 − Q/C_b and Q the charge drawn so far.
+``voltage_curve=False`` (and thesis design mode) keeps U_b constant, as in the thesis.
 """
 
 from __future__ import annotations
@@ -34,7 +40,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from copterlab.jit import full_throttle_speed_table, table_coefficient
+from copterlab.errors import CopterlabError
+from copterlab.jit import full_throttle_speed_table, open_circuit_voltage, table_coefficient
 from copterlab.physics import battery as _battery
 from copterlab.physics import coefficient_table as _table
 from copterlab.physics import drag as _drag
@@ -67,8 +74,8 @@ nb_drag_coefficient = _jit(_drag.drag_coefficient)
 # k speeds [rad/s], k values of C_T, k values of C_M.
 (E_RHO, E_D, E_CT, E_CM, E_KE, E_KT, E_IM0, E_RM, E_RE, E_UB, E_RB, E_CAP_C, E_BMCF,
  E_IOTHER, E_WMAX_MOTOR, E_V_CUTOFF, E_ESC_AT_TERMINAL, E_TORQUE_REV, E_TABLE_COUNT,
- E_TORQUE_REV_UNIT, E_KSW) = range(21)
-N_ENERGY_PARAMS = 21
+ E_TORQUE_REV_UNIT, E_KSW, E_CURVE, E_CELLS, E_STRETCH) = range(24)
+N_ENERGY_PARAMS = 24
 """Length of the energy vector without a propeller table."""
 E_TABLE_START = N_ENERGY_PARAMS
 
@@ -99,7 +106,8 @@ class EnergyParameters:
     esc_resistance_ohm : float
         R_e [Ω].
     battery_voltage_v, battery_resistance_ohm : float
-        Open-circuit U_b [V] and internal R_b [Ω].
+        Nominal open-circuit U_b [V] (the charge-mean of the curve, or the constant) and
+        internal R_b [Ω].
     capacity_mah : float
         C_b [mAh].
     min_charge_fraction : float
@@ -119,6 +127,10 @@ class EnergyParameters:
         values and the loop uses the table. None: constant coefficients.
     esc_switching_coeff : float
         ESC switching loss k_sw [-]: I_e = (σ + k_sw)·I_m (0: the thesis's lossless ESC).
+    voltage_curve : bool
+        True (default): the open-circuit voltage falls with the charge, U_oc(SoC) of
+        :func:`copterlab.physics.battery.open_circuit_voltage` with the pack's
+        :attr:`curve_constants`. False: constant U_b (the thesis's battery).
     """
 
     air_density_kg_m3: float
@@ -140,12 +152,19 @@ class EnergyParameters:
     esc_at_terminal_voltage: bool = True
     coefficient_table: tuple | None = None
     esc_switching_coeff: float = 0.0
+    voltage_curve: bool = True
 
     @classmethod
     def from_build(cls, build, voltage_cutoff_v: float = 0.0,
-                   esc_at_terminal_voltage: bool = True) -> EnergyParameters:
-        """From a :class:`~copterlab.mission.vehicle_from_build.BuildVehicle`."""
+                   esc_at_terminal_voltage: bool = True,
+                   voltage_curve: bool | None = None) -> EnergyParameters:
+        """From a :class:`~copterlab.mission.vehicle_from_build.BuildVehicle`.
+
+        ``voltage_curve`` None: the charge curve, except in thesis design mode (constant
+        U_b, as the thesis)."""
         o = build.options
+        if voltage_curve is None:
+            voltage_curve = getattr(o, "mode", "default") != "thesis"
         return cls(
             air_density_kg_m3=build.air_density_kg_m3, diameter_m=build.diameter_m,
             thrust_coeff=build.thrust_coeff, torque_coeff=build.torque_coeff,
@@ -162,7 +181,35 @@ class EnergyParameters:
             voltage_cutoff_v=float(voltage_cutoff_v),
             esc_at_terminal_voltage=bool(esc_at_terminal_voltage),
             coefficient_table=build.coefficient_table,
-            esc_switching_coeff=float(getattr(build, "esc_switching_coeff", 0.0)))
+            esc_switching_coeff=float(getattr(build, "esc_switching_coeff", 0.0)),
+            voltage_curve=bool(voltage_curve))
+
+    @property
+    def curve_constants(self) -> tuple[int, float]:
+        """Series cells round(U_b/3.7) and stretch k of the charge curve
+        (:func:`copterlab.physics.battery.lipo_curve_stretch`) [-]; an error when the
+        nominal voltage has no falling LiPo curve (U_b/cells ≥ 4.2 V, or U_oc ≤ 0 in the
+        usable window)."""
+        cells = _battery.lipo_series_cells(self.battery_voltage_v)
+        k = _battery.lipo_curve_stretch(self.battery_voltage_v, self.min_charge_fraction)
+        low = float(_battery.open_circuit_voltage(self.min_charge_fraction, cells, k))
+        if not (k > 0.0 and low > 0.0):
+            raise CopterlabError(
+                f"battery voltage {self.battery_voltage_v:g} V: no LiPo charge curve of "
+                f"{cells} cells (4.2 V full) has this mean over the usable charge; use the "
+                f"constant-voltage battery (voltage_curve=False)")
+        return cells, float(k)
+
+    def open_circuit_voltage_at(self, charge_used_c):
+        """Open-circuit voltage after drawing ``charge_used_c`` [C]: U_oc(1 − Q/C_b) with
+        the curve, else the constant U_b [V] (float or array like the input)."""
+        q = np.asarray(charge_used_c, dtype=np.float64)
+        if not self.voltage_curve:
+            u = np.full(q.shape, float(self.battery_voltage_v))
+        else:
+            cells, k = self.curve_constants
+            u = _battery.open_circuit_voltage(1.0 - q / self.capacity_c, cells, k)
+        return float(u) if np.ndim(u) == 0 else u
 
     @property
     def table_count(self) -> int:
@@ -219,6 +266,9 @@ class EnergyParameters:
         e[E_WMAX_MOTOR] = self.motor_max_speed_rad_s
         e[E_V_CUTOFF] = self.voltage_cutoff_v
         e[E_ESC_AT_TERMINAL] = 1.0 if self.esc_at_terminal_voltage else 0.0
+        if self.voltage_curve:
+            e[E_CURVE] = 1.0
+            e[E_CELLS], e[E_STRETCH] = self.curve_constants
         # torque at 1 rev/s, C_M·ρ·D⁵ (eq 3.5): the loop calls the same torque function with
         # ρ = D = 1 and this coefficient, which keeps the D⁵ power out of the hot loop
         e[E_TORQUE_REV] = float(_propeller.torque(self.torque_coeff, self.air_density_kg_m3,
@@ -235,7 +285,16 @@ class EnergyParameters:
 
 
 @numba.njit(cache=True)
-def powertrain_state(speeds, n, e, u_guess, chain, iterations):
+def open_voltage(charge_c, e):
+    """Open-circuit voltage after drawing ``charge_c`` [C]: U_oc(1 − Q/C_b) with the
+    charge curve (``E_CURVE``), else the constant U_b [V]."""
+    if e[E_CURVE] != 0.0:
+        return open_circuit_voltage(1.0 - charge_c / e[E_CAP_C], e[E_CELLS], e[E_STRETCH])
+    return e[E_UB]
+
+
+@numba.njit(cache=True)
+def powertrain_state(speeds, n, e, u_open, u_guess, chain, iterations):
     """Battery current and terminal voltage for the rotor speeds (module docstring).
 
     Parameters
@@ -246,6 +305,8 @@ def powertrain_state(speeds, n, e, u_guess, chain, iterations):
         Number of rotors.
     e : ndarray (N_ENERGY_PARAMS,)
         Energy parameters.
+    u_open : float
+        Open-circuit voltage U_b at the present charge (:func:`open_voltage`) [V].
     u_guess : float
         Starting terminal voltage of the fixed point (the previous step's) [V].
     chain : ndarray (2, ≥ n)
@@ -277,21 +338,21 @@ def powertrain_state(speeds, n, e, u_guess, chain, iterations):
         chain[1, i] = ue
         if ue > ue_max:
             ue_max = ue
-    u = u_guess if u_guess > 0.0 else e[E_UB]
+    u = u_guess if u_guess > 0.0 else u_open
     ib = 0.0
     at_terminal = e[E_ESC_AT_TERMINAL] != 0.0
     for _ in range(iterations):
-        u_esc = u if at_terminal else e[E_UB]
+        u_esc = u if at_terminal else u_open
         ie_sum = 0.0
         for i in range(n):  # I_e,i = (σ_i + k_sw)·I_m,i, σ_i = U_e0,i/U (eqs 3.14-3.15)
             ie_sum += nb_esc_input_current_with_switching(nb_throttle(chain[1, i], u_esc),
                                                           chain[0, i], e[E_KSW])
         ib = nb_battery_current(ie_sum, 1.0, e[E_IOTHER])
-        u_new = nb_terminal_voltage(e[E_UB], ib, e[E_RB])
-        if u_new <= 1e-3 * e[E_UB]:  # voltage collapse: the battery cannot feed this power
+        u_new = nb_terminal_voltage(u_open, ib, e[E_RB])
+        if u_new <= 1e-3 * u_open:  # voltage collapse: the battery cannot feed this power
             return ib, u_new, shaft, ue_max / max(u_esc, 1e-9)
         u = u_new
-    u_esc = u if at_terminal else e[E_UB]
+    u_esc = u if at_terminal else u_open
     return ib, u, shaft, ue_max / u_esc
 
 
@@ -312,19 +373,22 @@ def available_speed(terminal_voltage_v, e):
     return min(w, e[E_WMAX_MOTOR])
 
 
-def battery_state(params: EnergyParameters, speeds_rad_s) -> dict:
-    """numpy front end of :func:`powertrain_state` for one set of rotor speeds.
+def battery_state(params: EnergyParameters, speeds_rad_s, charge_used_c: float = 0.0) -> dict:
+    """numpy front end of :func:`powertrain_state` for one set of rotor speeds, after
+    drawing ``charge_used_c`` [C] (default 0: a full battery).
 
-    Returns ``{"battery_current_a", "terminal_voltage_v", "shaft_power_w", "max_throttle",
-    "available_speed_rad_s"}``.
+    Returns ``{"battery_current_a", "terminal_voltage_v", "open_circuit_voltage_v",
+    "shaft_power_w", "max_throttle", "available_speed_rad_s"}``.
     """
     w = np.ascontiguousarray(speeds_rad_s, dtype=np.float64)
     e = params.vector()
-    u = params.battery_voltage_v
+    u_open = float(open_voltage(float(charge_used_c), e))
     chain = np.empty((2, w.shape[0]))
-    ib, u, shaft, smax = powertrain_state(w, w.shape[0], e, u, chain, START_ITERATIONS)
+    ib, u, shaft, smax = powertrain_state(w, w.shape[0], e, u_open, u_open, chain,
+                                          START_ITERATIONS)
     return {"battery_current_a": float(ib), "terminal_voltage_v": float(u),
-            "shaft_power_w": float(shaft), "max_throttle": float(smax),
+            "open_circuit_voltage_v": u_open, "shaft_power_w": float(shaft),
+            "max_throttle": float(smax),
             "available_speed_rad_s": float(available_speed(u, e))}
 
 
@@ -361,10 +425,9 @@ def sagged_full_throttle(params: EnergyParameters, rotors: int) -> SaggedFullThr
     speed of :func:`copterlab.physics.powertrain.full_throttle_speed` at U_t (with C_M(ω),
     C_T(ω) of a propeller table where there is one); it contracts
     because dI_b/dU_t·R_b < 1 for any practical battery (60 passes, converged to 1e-12 V
-    or an error).
+    or an error). U_b is the nominal voltage (the charge curve's mean), a design-level
+    figure like the design payload it is compared with.
     """
-    from copterlab.errors import CopterlabError
-
     e = params.vector()
     u = params.battery_voltage_v
     ib = w = 0.0

@@ -15,7 +15,11 @@ Each plant step (1 kHz) of :func:`mission_kernel`:
 3. the payload release (plant mass step at the planned time; the controller is not told and
    its hover-thrust estimator absorbs it);
 4. the energy chain (:mod:`copterlab.mission.energy`): battery current, terminal voltage,
-   charge (trapezoidal), energy at the terminals, the available rotor speed;
+   charge (trapezoidal), energy at the terminals, the available rotor speed. The
+   open-circuit voltage of the step is U_oc at the charge drawn before it (for the ESC
+   throttle and the current); once the charge is updated, U_t = U_oc(SoC) − R_b·I_b (eq
+   3.17) is taken at the new charge, so every recorded (I_b, U_t, Q) satisfies eq 3.17
+   with the charge curve exactly (constant U_b: the two are the same);
 5. the verdict checks: minimum charge, voltage cut-off or collapse, ground, tilt, tracking
    loss, non-finite state.
 
@@ -38,6 +42,8 @@ from copterlab.mission import flight_adapter as F
 from copterlab.mission.energy import (
     E_BMCF,
     E_CAP_C,
+    E_CURVE,
+    E_RB,
     E_UB,
     E_V_CUTOFF,
     START_ITERATIONS,
@@ -45,6 +51,8 @@ from copterlab.mission.energy import (
     EnergyParameters,
     available_speed,
     nb_drag_coefficient,
+    nb_terminal_voltage,
+    open_voltage,
     powertrain_state,
 )
 from copterlab.mission.plan import MissionPlan, MissionSpec, plan_mission
@@ -189,7 +197,9 @@ def mission_kernel(s, pp, Mp, cp, Mc, inv, ref, dt, n_steps, pos_every, att_ever
     speeds = np.empty(n)
     for i in range(n):
         speeds[i] = s[F.N_BODY + i]
-    ib, ut, shaft, smax = powertrain_state(speeds, n, e, e[E_UB], chain, START_ITERATIONS)
+    u_open = open_voltage(0.0, e)
+    ib, ut, shaft, smax = powertrain_state(speeds, n, e, u_open, u_open, chain,
+                                           START_ITERATIONS)
     w_av = available_speed(ut, e)
     q = 0.0
     energy = 0.0
@@ -245,9 +255,12 @@ def mission_kernel(s, pp, Mp, cp, Mc, inv, ref, dt, n_steps, pos_every, att_ever
         # energy
         for i in range(n):
             speeds[i] = s[F.N_BODY + i]
-        ib_new, ut_new, shaft, smax = powertrain_state(speeds, n, e, ut, chain,
+        u_open = open_voltage(q, e)
+        ib_new, ut_new, shaft, smax = powertrain_state(speeds, n, e, u_open, ut, chain,
                                                         STEP_ITERATIONS)
         q += 0.5 * (ib + ib_new) * dt
+        if e[E_CURVE] != 0.0:  # eq 3.17 at the charge after the step
+            ut_new = nb_terminal_voltage(open_voltage(q, e), ib_new, e[E_RB])
         energy += 0.5 * (ib * ut + ib_new * ut_new) * dt
         ib = ib_new
         ut = ut_new
@@ -452,8 +465,12 @@ class MissionResult:
     min_charge_fraction : float
         BMCF of the battery [-].
     open_circuit_voltage_v : float or None
-        U_b of the battery model [V]: constant (no state-of-charge curve, as in the
-        thesis), so U_t = U_b − R_b·I_b follows the current, not the charge.
+        Nominal U_b of the battery [V] (the charge curve's mean over the usable charge).
+    open_circuit_series_v : ndarray (T,) or None
+        Open-circuit voltage U_oc(SoC) at each sample [V] (U_b throughout with the
+        constant model); U_t = U_oc − R_b·I_b.
+    voltage_curve : bool
+        Whether U_oc fell with the charge (False: the thesis's constant U_b).
     """
 
     time_s: np.ndarray
@@ -496,6 +513,8 @@ class MissionResult:
     steps: int = 0
     min_charge_fraction: float = 0.2
     open_circuit_voltage_v: float | None = None
+    open_circuit_series_v: np.ndarray | None = None
+    voltage_curve: bool = False
 
     @property
     def completed(self) -> bool:
@@ -555,6 +574,7 @@ class MissionResult:
             cols[f"v{a}_m_s"] = self.velocity_e[:, i]
         cols.update(battery_current_a=self.battery_current_a,
                     terminal_voltage_v=self.terminal_voltage_v,
+                    open_circuit_voltage_v=self.open_circuit_series_v,
                     charge_used_mah=self.charge_used_mah, energy_wh=self.energy_wh,
                     state_of_charge=self.state_of_charge, tilt_rad=self.tilt_rad,
                     available_speed_rad_s=self.available_speed_rad_s, mass_kg=self.mass_kg,
@@ -762,4 +782,7 @@ def _wrap(build, plan, energy, rec, summary, status, steps, wall, tol) -> Missio
         exit_position_e=exit_pos, distance_from_home_m=home_dist, phase=phase,
         saturation_events=int(summary[S_SAT]), plan=plan, build_label=build.label,
         sim_time_s=wall, steps=steps, min_charge_fraction=energy.min_charge_fraction,
-        open_circuit_voltage_v=float(energy.battery_voltage_v))
+        open_circuit_voltage_v=float(energy.battery_voltage_v),
+        open_circuit_series_v=np.asarray(energy.open_circuit_voltage_at(rec[:, R_Q]),
+                                         dtype=np.float64).reshape(-1),
+        voltage_curve=bool(energy.voltage_curve))
