@@ -29,7 +29,9 @@ def lossy_catalog(catalog):
 def test_loop_current_is_the_design_current_with_switching(best_quad, lossy_catalog):
     lossy = vehicle_from_build(lossy_catalog, 32, 1, 37, 20, 4)
     assert lossy.esc_switching_coeff == K_SW
-    e = dataclasses.replace(EnergyParameters.from_build(lossy), esc_at_terminal_voltage=False)
+    # the design's battery: σ = U_e0/U_b and constant U_b (no charge curve)
+    e = dataclasses.replace(EnergyParameters.from_build(lossy), esc_at_terminal_voltage=False,
+                            voltage_curve=False)
     assert e.esc_switching_coeff == K_SW
     w = lossy.design.hover_speed_rpm * RPM
     assert w == pytest.approx(best_quad.design.hover_speed_rpm * RPM, rel=1e-15)

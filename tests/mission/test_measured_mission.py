@@ -139,7 +139,8 @@ def test_energy_chain_uses_the_measured_torque(measured_quad, propeller_table):
     # battery current at given rotor speeds = Σ σ·I_m of eqs 3.12-3.15 with C_M(ω_i) from the
     # table (operating_at_speed) + I_other (eq 3.16), with the design's σ = U_e0/U_b (rel 1e-12)
     b = measured_quad
-    e = dataclasses.replace(EnergyParameters.from_build(b), esc_at_terminal_voltage=False)
+    e = dataclasses.replace(EnergyParameters.from_build(b), esc_at_terminal_voltage=False,
+                            voltage_curve=False)  # the design's constant U_b
     w = np.array([500.0, 900.0, 1300.0, 1700.0])
     state = battery_state(e, w)
     ops = operating_at_speed(w, propeller_table, _motor(b), b.battery_voltage_v,
@@ -164,7 +165,8 @@ def test_hover_drain_is_the_measured_hover_current(measured_quad, propeller_tabl
     # root of n·T(ω) = m·g on C_T(ω) and I_e from C_M(ω_h) (operating_at_speed): rel 1e-3,
     # the start transient (as the formula build's test_hover_drain_without_sag)
     b = measured_quad
-    e = dataclasses.replace(EnergyParameters.from_build(b), esc_at_terminal_voltage=False)
+    e = dataclasses.replace(EnergyParameters.from_build(b), esc_at_terminal_voltage=False,
+                            voltage_curve=False)  # the design's constant U_b
     r = simulate_mission(b, plan=hover_plan(60.0), energy=e)
     assert r.completed
     rho = b.air_density_kg_m3

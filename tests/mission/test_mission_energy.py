@@ -17,27 +17,37 @@ def energy(best_quad):
 def test_without_sag_the_chain_is_the_design_hover_chain(best_quad, energy):
     # σ = U_e0/U_b (the design model's ESC): the battery current at the hover speed is the
     # design's hover current I_b = 8.2514 A, identical equations, rel 1e-12
-    e = dataclasses.replace(energy, esc_at_terminal_voltage=False)
+    # and the design's constant U_b (no charge curve)
+    e = dataclasses.replace(energy, esc_at_terminal_voltage=False, voltage_curve=False)
     w = best_quad.design.hover_speed_rpm * RPM
     st = battery_state(e, [w] * 4)
     assert st["battery_current_a"] == pytest.approx(best_quad.hover_current_a, rel=1e-12)
+    assert st["open_circuit_voltage_v"] == best_quad.battery_voltage_v
     assert best_quad.hover_current_a == pytest.approx(8.2514, abs=1e-4)
 
 
-def test_with_sag_the_esc_power_is_conserved(best_quad, energy):
-    # power balance: U_t·(I_b − I_other) = Σ U_e0·I_m = U_b·(I_b,design − I_other), and
-    # U_t = U_b − I_b·R_b (eq 3.17); rel 1e-9 (fixed point converged)
+@pytest.mark.parametrize("curve, charge_fraction", [(False, 0.0), (True, 0.0), (True, 0.5)])
+def test_with_sag_the_esc_power_is_conserved(best_quad, energy, curve, charge_fraction):
+    # power balance: U_t·(I_b − I_other) = Σ U_e0·I_m = U_b·(I_b,design − I_other) with the
+    # nominal U_b of the design, and U_t = U_oc − I_b·R_b (eq 3.17) with the open-circuit
+    # voltage at the charge drawn (U_b constant; on the curve 4 × 4.2 V full); rel 1e-9
+    e = dataclasses.replace(energy, voltage_curve=curve)
+    q = charge_fraction * e.usable_charge_c
     w = best_quad.design.hover_speed_rpm * RPM
-    st = battery_state(energy, [w] * 4)
+    st = battery_state(e, [w] * 4, charge_used_c=q)
     i_other = energy.other_current_a
     u_b = energy.battery_voltage_v
+    u_oc = st["open_circuit_voltage_v"]
+    assert u_oc == (e.open_circuit_voltage_at(q) if curve else u_b)
+    if curve and q == 0.0:
+        assert u_oc == pytest.approx(4 * 4.2, rel=1e-15)
     lhs = st["terminal_voltage_v"] * (st["battery_current_a"] - i_other)
     rhs = u_b * (best_quad.hover_current_a - i_other)
     assert lhs == pytest.approx(rhs, rel=1e-9)
     assert st["terminal_voltage_v"] == pytest.approx(
-        u_b - st["battery_current_a"] * energy.battery_resistance_ohm, rel=1e-12)
-    # sag raises the current by about R_b·I_b/U_b ≈ 0.9 %
-    assert 1.0 < st["battery_current_a"] / best_quad.hover_current_a < 1.02
+        u_oc - st["battery_current_a"] * energy.battery_resistance_ohm, rel=1e-12)
+    if not curve:  # sag raises the current by about R_b·I_b/U_b ≈ 0.9 %
+        assert 1.0 < st["battery_current_a"] / best_quad.hover_current_a < 1.02
 
 
 def test_shaft_power_is_torque_times_speed(best_quad, energy):
@@ -51,11 +61,19 @@ def test_shaft_power_is_torque_times_speed(best_quad, energy):
 def test_available_speed_falls_with_the_voltage(best_quad, energy):
     # at rest (I_b = I_other + no-load currents) the available speed is the full-throttle
     # speed at a voltage just below U_b; a larger load sags the voltage and lowers it
-    low = battery_state(energy, [100.0] * 4)
-    high = battery_state(energy, [1500.0] * 4)
+    # (with the constant U_b); on the charge curve the available speed falls with the charge
+    const = dataclasses.replace(energy, voltage_curve=False)
+    low = battery_state(const, [100.0] * 4)
+    high = battery_state(const, [1500.0] * 4)
     assert high["terminal_voltage_v"] < low["terminal_voltage_v"] < energy.battery_voltage_v
     assert high["available_speed_rad_s"] < low["available_speed_rad_s"]
     assert low["available_speed_rad_s"] < best_quad.full_throttle_speed_rad_s
+    full = battery_state(energy, [800.0] * 4)
+    empty = battery_state(energy, [800.0] * 4, charge_used_c=energy.usable_charge_c)
+    assert empty["open_circuit_voltage_v"] < energy.battery_voltage_v < full[
+        "open_circuit_voltage_v"]
+    assert empty["terminal_voltage_v"] < full["terminal_voltage_v"]
+    assert empty["available_speed_rad_s"] < full["available_speed_rad_s"]
 
 
 def test_stopped_rotors_draw_the_no_load_chain(energy):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from copterlab.errors import CopterlabError
+from copterlab.mission.energy import EnergyParameters
 from copterlab.mission.plan import MissionSpec, plan_mission
 from copterlab.mission.radius import steady_tilt
 from copterlab.mission.simulate import MissionStatus, simulate_mission
@@ -180,8 +181,10 @@ def test_bad_mission_spec(field, value, message):
 
 def test_payload_above_the_sagged_lift_cannot_take_off(best_quad):
     # 4.5 kg is below the design's 4.80 kg maximum payload but above the 3.74 kg that full
-    # throttle lifts once the battery sags (energy.sagged_full_throttle): no take-off
-    r = simulate_mission(best_quad, MissionSpec(distance_m=200.0, payload_kg=4.5))
+    # throttle lifts once the battery sags (energy.sagged_full_throttle, at the nominal U_b):
+    # no take-off with the constant U_b (a full pack on the charge curve, 16.8 V, lifts it)
+    e = EnergyParameters.from_build(best_quad, voltage_curve=False)
+    r = simulate_mission(best_quad, MissionSpec(distance_m=200.0, payload_kg=4.5), energy=e)
     assert r.status is MissionStatus.CRASHED_GROUND
     assert r.phase == "takeoff"
     assert "voltage sag" in r.reason

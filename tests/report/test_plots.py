@@ -82,11 +82,15 @@ def test_mission_timeseries_labels_phases_and_keeps_the_legends_off(tmp_path, fi
         if a["legend_box"] is not None:  # legends sit right of the plotting area
             assert a["legend_box"].x0 >= a["box"].x1 - 1e-6, a["ylabel"]
     volt = next(a for a in ts["axes"] if a["ylabel"] == "battery voltage [V]")
-    assert any("U_t = U_b − R_b·I_b" in s for s in volt["legend"])
-    assert any("constant" in s for s in volt["legend"])
+    assert any("U_t = U_oc − R_b·I_b" in s for s in volt["legend"])
+    assert any("U_oc(SoC)" in s and "charge curve" in s for s in volt["legend"])
+    assert not any("constant" in s for s in volt["legend"])
     assert r.open_circuit_voltage_v == pytest.approx(14.8)
-    # the terminal voltage is the open-circuit one less the sag: below U_b throughout
-    assert np.all(r.terminal_voltage_v < r.open_circuit_voltage_v)
+    # both fall with the charge; the terminal voltage is the open-circuit one less the sag
+    assert r.open_circuit_series_v[-1] < r.open_circuit_series_v[0] == pytest.approx(16.8)
+    assert np.all(np.diff(r.open_circuit_series_v) <= 0.0)
+    assert r.terminal_voltage_v[-1] < r.terminal_voltage_v[0]
+    assert np.all(r.terminal_voltage_v < r.open_circuit_series_v)
 
 
 def test_endurance_vs_batteries_says_why_it_stops(tmp_path, figures):

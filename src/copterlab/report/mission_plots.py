@@ -48,8 +48,9 @@ def plot_mission(result, directory, prefix: str = "mission") -> list[Path]:
 
     Files (in ``directory``): ``{prefix}_path.png`` (ground track, east/north, with home,
     destination and where the flight ended) and ``{prefix}_timeseries.png`` (altitude
-    against its reference, battery terminal voltage and current, state of charge with the
-    minimum-charge line, against time; thin vertical lines mark the phases).
+    against its reference; the battery's open-circuit voltage U_oc(SoC), terminal voltage and
+    the nominal U_b, with the current; state of charge with the minimum-charge line; against
+    time; thin vertical lines mark the phases).
 
     Returns
     -------
@@ -102,11 +103,15 @@ def plot_mission(result, directory, prefix: str = "mission") -> list[Path]:
     ax.set_ylabel("altitude z (up) [m]")
     _legend_outside(ax)
     ax = axes[1]
-    ax.plot(t, result.terminal_voltage_v, label="terminal U_t = U_b − R_b·I_b")
+    if result.open_circuit_series_v is not None:
+        ax.plot(t, result.open_circuit_series_v, color="tab:green", ls="--", lw=1.0,
+                label=("open-circuit U_oc(SoC)\n(LiPo charge curve)" if result.voltage_curve
+                       else "open-circuit U_oc = U_b\n(constant, thesis battery)"))
+    ax.plot(t, result.terminal_voltage_v, color="tab:blue",
+            label="terminal U_t = U_oc − R_b·I_b")
     if result.open_circuit_voltage_v is not None:
-        ax.axhline(result.open_circuit_voltage_v, color="tab:blue", ls=":", lw=1.0,
-                   label=f"open-circuit U_b = {result.open_circuit_voltage_v:g} V\n"
-                         f"(constant: no charge curve)")
+        ax.axhline(result.open_circuit_voltage_v, color="0.5", ls=":", lw=1.0,
+                   label=f"nominal U_b = {result.open_circuit_voltage_v:g} V")
     ax.set_ylabel("battery voltage [V]")
     ax2 = ax.twinx()
     ax2.plot(t, result.battery_current_a, color="tab:orange", lw=0.8,
