@@ -255,12 +255,12 @@ def mission_kernel(s, pp, Mp, cp, Mc, inv, ref, dt, n_steps, pos_every, att_ever
         # energy
         for i in range(n):
             speeds[i] = s[F.N_BODY + i]
-        u_open = open_voltage(q, e)
         ib_new, ut_new, shaft, smax = powertrain_state(speeds, n, e, u_open, ut, chain,
                                                         STEP_ITERATIONS)
         q += 0.5 * (ib + ib_new) * dt
-        if e[E_CURVE] != 0.0:  # eq 3.17 at the charge after the step
-            ut_new = nb_terminal_voltage(open_voltage(q, e), ib_new, e[E_RB])
+        if e[E_CURVE] != 0.0:  # eq 3.17 at the charge after the step (and the next step's)
+            u_open = open_voltage(q, e)
+            ut_new = nb_terminal_voltage(u_open, ib_new, e[E_RB])
         energy += 0.5 * (ib * ut + ib_new * ut_new) * dt
         ib = ib_new
         ut = ut_new
