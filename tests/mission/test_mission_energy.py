@@ -105,3 +105,38 @@ def test_sagged_full_throttle(best_quad, energy):
     # with R_b = 16 mΩ at ≈ 107 A the voltage sags ≈ 1.7 V and the payload drops to ≈ 3.74 kg
     assert s.payload_kg(4, best_quad.mass_kg, g) == pytest.approx(3.74, abs=0.01)
     assert s.speed_rad_s < best_quad.full_throttle_speed_rad_s
+
+
+def test_curve_is_the_default_except_in_thesis_mode(catalog, best_quad, energy):
+    from copterlab.design.options import DesignOptions
+    from copterlab.mission.vehicle_from_build import vehicle_from_build
+
+    assert energy.voltage_curve and energy.curve_constants[0] == 4
+    thesis = vehicle_from_build(catalog, 32, 1, 37, 20, 4, DesignOptions(mode="thesis"))
+    e = EnergyParameters.from_build(thesis)
+    assert not e.voltage_curve
+    assert e.open_circuit_voltage_at(1000.0) == thesis.battery_voltage_v
+    assert EnergyParameters.from_build(thesis, voltage_curve=True).voltage_curve
+
+
+def test_a_nominal_voltage_without_a_falling_curve_is_refused(energy):
+    from copterlab.errors import CopterlabError
+
+    # 8.5 V: 2 cells of 4.25 V nominal, above the 4.2 V of a full cell
+    bad = dataclasses.replace(energy, battery_voltage_v=8.5)
+    with pytest.raises(CopterlabError, match=r"battery voltage 8.5 V: no LiPo charge curve"):
+        bad.vector()
+    assert dataclasses.replace(bad, voltage_curve=False).vector()[0] > 0.0
+
+
+def test_a_pack_without_a_curve_flies_the_constant_voltage(best_quad):
+    # a 1S pack listed at 4.35 V (thesis catalog): no 4.2 V-full curve has that mean, so
+    # from_build keeps U_b constant (and says so in voltage_curve); asked for, it is refused
+    from copterlab.errors import CopterlabError
+    from copterlab.mission.energy import has_lipo_curve
+
+    assert not has_lipo_curve(4.35, 0.2) and has_lipo_curve(3.8, 0.2)
+    hv = dataclasses.replace(best_quad, battery_voltage_v=4.35)
+    assert not EnergyParameters.from_build(hv).voltage_curve
+    with pytest.raises(CopterlabError, match="no LiPo charge curve"):
+        EnergyParameters.from_build(hv, voltage_curve=True).vector()

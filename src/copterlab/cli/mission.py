@@ -156,10 +156,22 @@ def mission(
                    f"{bv.design.payload_kg:.3f} kg, Z_max {bv.design.max_distance_m:,.0f} m")
         from copterlab.mission.energy import EnergyParameters, sagged_full_throttle
 
-        sag = sagged_full_throttle(EnergyParameters.from_build(bv), bv.rotors)
+        energy = EnergyParameters.from_build(bv)
+        sag = sagged_full_throttle(energy, bv.rotors)
         typer.echo(f"  with battery sag at full throttle ({sag.battery_current_a:.0f} A, "
                    f"{sag.terminal_voltage_v:.2f} V): payload "
                    f"{sag.payload_kg(bv.rotors, bv.mass_kg, options.gravity_m_s2):.3f} kg")
+        if energy.voltage_curve:
+            cells, _ = energy.curve_constants
+            u_full = energy.open_circuit_voltage_at(0.0)
+            u_low = energy.open_circuit_voltage_at(energy.usable_charge_c)
+            typer.echo(f"  battery: LiPo charge curve, {cells} cells, U_oc {u_full:.2f} V full "
+                       f"to {u_low:.2f} V at the minimum charge (mean {bv.battery_voltage_v:g} V)")
+        else:
+            why = ("thesis mode" if options.mode == "thesis" else
+                   "no LiPo charge curve has this nominal voltage per cell")
+            typer.echo(f"  battery: constant open-circuit voltage {bv.battery_voltage_v:g} V "
+                       f"({why})")
         from copterlab.cli._help import compile_notice
         from copterlab.mission.radius import check_payload
 

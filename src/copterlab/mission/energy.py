@@ -161,10 +161,13 @@ class EnergyParameters:
         """From a :class:`~copterlab.mission.vehicle_from_build.BuildVehicle`.
 
         ``voltage_curve`` None: the charge curve, except in thesis design mode (constant
-        U_b, as the thesis)."""
+        U_b, as the thesis) and for a pack whose nominal voltage no falling LiPo curve has
+        (:func:`has_lipo_curve`, e.g. a 1S pack listed at 4.35 V: constant U_b, which the
+        result's ``voltage_curve`` and the plot say)."""
         o = build.options
         if voltage_curve is None:
-            voltage_curve = getattr(o, "mode", "default") != "thesis"
+            voltage_curve = (getattr(o, "mode", "default") != "thesis"
+                             and has_lipo_curve(build.battery_voltage_v, o.min_charge_fraction))
         return cls(
             air_density_kg_m3=build.air_density_kg_m3, diameter_m=build.diameter_m,
             thrust_coeff=build.thrust_coeff, torque_coeff=build.torque_coeff,
@@ -190,9 +193,7 @@ class EnergyParameters:
         (:func:`copterlab.physics.battery.lipo_curve_stretch`) [-]; an error when the
         nominal voltage has no falling LiPo curve (U_b/cells ≥ 4.2 V, or U_oc ≤ 0 in the
         usable window)."""
-        cells = _battery.lipo_series_cells(self.battery_voltage_v)
-        k = _battery.lipo_curve_stretch(self.battery_voltage_v, self.min_charge_fraction)
-        low = float(_battery.open_circuit_voltage(self.min_charge_fraction, cells, k))
+        cells, k, low = _curve_constants(self.battery_voltage_v, self.min_charge_fraction)
         if not (k > 0.0 and low > 0.0):
             raise CopterlabError(
                 f"battery voltage {self.battery_voltage_v:g} V: no LiPo charge curve of "
@@ -282,6 +283,20 @@ class EnergyParameters:
             e[E_TABLE_COUNT] = k
             e[a:a + k], e[a + k:a + 2 * k], e[a + 2 * k:a + 3 * k] = speeds, ct, cm
         return e
+
+
+def _curve_constants(battery_voltage_v, min_charge_fraction):
+    """Cells, stretch k and U_oc at BMCF of the charge curve (physics.battery)."""
+    cells = _battery.lipo_series_cells(battery_voltage_v)
+    k = float(_battery.lipo_curve_stretch(battery_voltage_v, min_charge_fraction))
+    return cells, k, float(_battery.open_circuit_voltage(min_charge_fraction, cells, k))
+
+
+def has_lipo_curve(battery_voltage_v: float, min_charge_fraction: float) -> bool:
+    """Whether a falling LiPo curve (4.2 V per cell full) has the charge-mean U_b over the
+    usable window: k > 0 (U_b/cells < 4.2 V) and U_oc > 0 at BMCF."""
+    _, k, low = _curve_constants(battery_voltage_v, min_charge_fraction)
+    return k > 0.0 and low > 0.0
 
 
 @numba.njit(cache=True)
