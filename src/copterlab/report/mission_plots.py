@@ -109,7 +109,8 @@ def plot_mission(result, directory, prefix: str = "mission") -> list[Path]:
                        else "open-circuit U_oc = U_b\n(constant, thesis battery)"))
     ax.plot(t, result.terminal_voltage_v, color="tab:blue",
             label="terminal U_t = U_oc − R_b·I_b")
-    if result.open_circuit_voltage_v is not None:
+    if result.open_circuit_voltage_v is not None and (result.voltage_curve
+                                                      or result.open_circuit_series_v is None):
         ax.axhline(result.open_circuit_voltage_v, color="0.5", ls=":", lw=1.0,
                    label=f"nominal U_b = {result.open_circuit_voltage_v:g} V")
     ax.set_ylabel("battery voltage [V]")
