@@ -4,6 +4,23 @@ The notation itself is parsed in one place, :mod:`copterlab.design.builds`.
 """
 
 from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from copterlab.design.builds import BUILD_HELP
+
+# The options of fly and sitl that name the vehicle to fly (one definition for both).
+FlightBuildOption = Annotated[str | None, typer.Option(
+    "--build", help=BUILD_HELP + " Default: the thesis vehicle (Table 25).")]
+FlightDesignOption = Annotated[Path | None, typer.Option(
+    "--design", help="Fly the build that this 'copterlab design --json' file chose.")]
+FlightByOption = Annotated[str | None, typer.Option(
+    "--by", help="With --design: the objective whose pick to fly (default best_criterion).")]
+FlightRotorsOption = Annotated[int | None, typer.Option(
+    "--rotors", help="Rotor count of --build / --design (default 4).")]
+FlightCatalogOption = Annotated[Path | None, typer.Option(
+    "--catalog", help="Catalog of --build / --design (default: the thesis catalog).")]
 
 
 def flight_vehicle(build: str | None, design: Path | None, by: str | None,

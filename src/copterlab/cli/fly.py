@@ -7,8 +7,14 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.cli._build import (
+    FlightBuildOption,
+    FlightByOption,
+    FlightCatalogOption,
+    FlightDesignOption,
+    FlightRotorsOption,
+)
 from copterlab.cli._help import choices
-from copterlab.design.builds import BUILD_HELP
 
 MONTECARLO_PNG = "montecarlo_errors.png"
 
@@ -57,19 +63,11 @@ def fly(
         "--payload-kg", help="Payload the controller is not told about, kg.")] = 0.0,
     motor_time_constant_s: Annotated[float | None, typer.Option(
         "--motor-time-constant-s", help="Plant motor lag T_m, s (default 0.09).")] = None,
-    build: Annotated[str | None, typer.Option(
-        "--build", help=BUILD_HELP + " Default: the thesis vehicle (Table 25).")] = None,
-    design_path: Annotated[Path | None, typer.Option(
-        "--design", help="Fly the build that this 'copterlab design --json' file chose.")]
-        = None,
-    by: Annotated[str | None, typer.Option(
-        "--by", help="With --design: the objective whose pick to fly (default "
-                     "best_criterion).")] = None,
-    rotors: Annotated[int | None, typer.Option(
-        "--rotors", help="Rotor count of --build / --design (default 4).")] = None,
-    catalog_path: Annotated[Path | None, typer.Option(
-        "--catalog", help="Catalog of --build / --design (default: the thesis catalog).")]
-        = None,
+    build: FlightBuildOption = None,
+    design_path: FlightDesignOption = None,
+    by: FlightByOption = None,
+    rotors: FlightRotorsOption = None,
+    catalog_path: FlightCatalogOption = None,
     plots: Annotated[Path | None, typer.Option(
         "--plots", help="Write the position, attitude and trajectory PNGs into this "
                          "folder.")] = None,

@@ -7,8 +7,14 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.cli._build import (
+    FlightBuildOption,
+    FlightByOption,
+    FlightCatalogOption,
+    FlightDesignOption,
+    FlightRotorsOption,
+)
 from copterlab.cli._help import choices
-from copterlab.design.builds import BUILD_HELP
 
 
 class SitlScenario(StrEnum):
@@ -39,19 +45,11 @@ def sitl(
         "--altitude-m", help="Take-off altitude above home, m (default TKOFF_ALT, 10).")] =
         None,
     seed: Annotated[int, typer.Option(help="Seed of the IMU chip and the sensor noise.")] = 0,
-    build: Annotated[str | None, typer.Option(
-        "--build", help=BUILD_HELP + " Default: the thesis vehicle (Table 25).")] = None,
-    design_path: Annotated[Path | None, typer.Option(
-        "--design", help="Fly the build that this 'copterlab design --json' file chose.")]
-        = None,
-    by: Annotated[str | None, typer.Option(
-        "--by", help="With --design: the objective whose pick to fly (default "
-                     "best_criterion).")] = None,
-    rotors: Annotated[int | None, typer.Option(
-        "--rotors", help="Rotor count of --build / --design (default 4).")] = None,
-    catalog_path: Annotated[Path | None, typer.Option(
-        "--catalog", help="Catalog of --build / --design (default: the thesis catalog).")]
-        = None,
+    build: FlightBuildOption = None,
+    design_path: FlightDesignOption = None,
+    by: FlightByOption = None,
+    rotors: FlightRotorsOption = None,
+    catalog_path: FlightCatalogOption = None,
     json_path: Annotated[Path | None, typer.Option(
         "--json", help="Write the summary as JSON to this file.")] = None,
 ) -> None:
