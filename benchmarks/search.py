@@ -37,7 +37,7 @@ import pandas as pd
 
 from copterlab.catalog import Catalog, load_catalog
 from copterlab.design.options import DesignOptions
-from copterlab.design.search import search
+from copterlab.design.search import CRITERION_BUFFER_ROWS, search
 
 
 def synthetic_catalog(total_sets: float, rotor_counts: int, seed: int = 0) -> Catalog:
@@ -105,7 +105,8 @@ def main(argv=None) -> int:
             "catalog": catalog.source, "sets": sets, "seconds": wall,
             "sets_per_second": sets / wall, "thread_cpu_seconds": cpu,
             "feasible_sets": {str(n): r.feasible_sets for n, r in result.rotors.items()},
-            "second_pass_for_P": any(r.feasible_sets > 1 << 20 for r in result.rotors.values()),
+            "second_pass_for_P": any(r.feasible_sets > CRITERION_BUFFER_ROWS
+                                     for r in result.rotors.values()),
             "peak_rss_mb": _peak_rss_mb(), "peak_rss_mb_before_search": rss_before,
             "load_average_1min": os.getloadavg()[0],
         }

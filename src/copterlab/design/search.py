@@ -91,8 +91,12 @@ DEFAULT_PARETO = ("payload_kg:max", "cost_usd:min")
 """Pareto objectives when none are given: the spec's design question, payload against cost."""
 
 DEFAULT_CHUNK_SETS = 1 << 21
-CRITERION_BUFFER_ROWS = 1 << 20
-"""Feasible rows kept for P in one pass; beyond it P takes a second pass (bounded memory)."""
+CRITERION_BUFFER_ROWS = 1 << 22
+"""Feasible rows kept for P in one pass; beyond it P takes a second pass (bounded memory).
+
+2²² rows of 16 metrics and an index, 544 MB at most, touched only as far as used: the
+market catalog's admissible sets of one rotor count (up to 2.8 M) fit, so its P needs no
+second pass (docs/search.md, "The decision criterion P")."""
 
 _OPS = {">=": 0, "<=": 1, ">": 2, "<": 3}
 
