@@ -167,14 +167,7 @@ class PropellerErrors:
             sel = props[(props["pitch_ratio"] >= lo) & (props["pitch_ratio"] < hi)]
             if len(sel) == 0:
                 continue
-            row = {"bin": f"{lo:g}-{hi:g}" if np.isfinite(hi) else f">={lo:g}",
-                   "propellers": int(len(sel))}
-            for name in ("thrust", "torque"):
-                e = sel[f"{name}_error"].to_numpy()
-                row[f"{name}_median"] = float(np.median(np.abs(e)))
-                row[f"{name}_p90"] = float(np.percentile(np.abs(e), 90))
-                row[f"{name}_bias"] = float(np.median(e))
-            rows.append(row)
+            rows.append(_bin_row(f"{lo:g}-{hi:g}" if np.isfinite(hi) else f">={lo:g}", sel))
         return pd.DataFrame(rows)
 
     def by_blades(self, bins=BLADE_BINS):
@@ -198,14 +191,20 @@ class PropellerErrors:
             sel = props[mask]
             if len(sel) == 0:
                 continue
-            row = {"bin": f"{lo}+" if last else f"{lo}", "propellers": int(len(sel))}
-            for name in ("thrust", "torque"):
-                e = sel[f"{name}_error"].to_numpy()
-                row[f"{name}_median"] = float(np.median(np.abs(e)))
-                row[f"{name}_p90"] = float(np.percentile(np.abs(e), 90))
-                row[f"{name}_bias"] = float(np.median(e))
-            rows.append(row)
+            rows.append(_bin_row(f"{lo}+" if last else f"{lo}", sel))
         return pd.DataFrame(rows)
+
+
+def _bin_row(label: str, propellers) -> dict:
+    """One bin of an error breakdown: its label, propeller count, and per coefficient the
+    median and 90th percentile of |model/measured − 1| and the median signed error."""
+    row = {"bin": label, "propellers": int(len(propellers))}
+    for name in ("thrust", "torque"):
+        e = propellers[f"{name}_error"].to_numpy()
+        row[f"{name}_median"] = float(np.median(np.abs(e)))
+        row[f"{name}_p90"] = float(np.percentile(np.abs(e), 90))
+        row[f"{name}_bias"] = float(np.median(e))
+    return row
 
 
 def errors(data, thrust_coeff, torque_coeff, label: str) -> PropellerErrors:
