@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.cli._stand import CommandMaxOption, CommandMinOption, StandAirDensityOption
 from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 
 
@@ -34,13 +35,9 @@ def calibrate(
     pitch_in: Annotated[float | None, typer.Option(
         "--pitch-in", help="Propeller pitch in inches (default: from the file name).")] = None,
     blades: Annotated[int, typer.Option("--blades", help="Propeller blades.")] = 2,
-    air_density: Annotated[float, typer.Option(
-        "--air-density", help="Air density during the test in kg/m³.")
-    ] = SEA_LEVEL_AIR_DENSITY,
-    command_min: Annotated[float, typer.Option(
-        "--command-min", help="ESC command in µs at throttle 0.")] = 1000.0,
-    command_max: Annotated[float, typer.Option(
-        "--command-max", help="ESC command in µs at throttle 1.")] = 2000.0,
+    air_density: StandAirDensityOption = SEA_LEVEL_AIR_DENSITY,
+    command_min: CommandMinOption = 1000.0,
+    command_max: CommandMaxOption = 2000.0,
     full_throttle_command: Annotated[float | None, typer.Option(
         "--full-throttle-command", help="Commands at or above this (µs) pass the full supply "
         "voltage; default: the highest command of the sweep.")] = None,

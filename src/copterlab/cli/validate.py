@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from copterlab.cli import app
+from copterlab.cli._stand import CommandMaxOption, CommandMinOption, StandAirDensityOption
 from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 
 validate_app = typer.Typer(help="Compare copterlab's models with measured data.",
@@ -168,13 +169,9 @@ def bench_sweep(
         "the fitted static model), fitted, formula, refit or measured.")] = "auto",
     format: Annotated[str | None, typer.Option(
         "--format", help="rcbenchmark or csv; default: detected.")] = None,
-    air_density: Annotated[float, typer.Option(
-        "--air-density", help="Air density during the test in kg/m³.")
-    ] = SEA_LEVEL_AIR_DENSITY,
-    command_min: Annotated[float, typer.Option(
-        "--command-min", help="ESC command in µs at throttle 0.")] = 1000.0,
-    command_max: Annotated[float, typer.Option(
-        "--command-max", help="ESC command in µs at throttle 1.")] = 2000.0,
+    air_density: StandAirDensityOption = SEA_LEVEL_AIR_DENSITY,
+    command_min: CommandMinOption = 1000.0,
+    command_max: CommandMaxOption = 2000.0,
     plot: Annotated[Path | None, typer.Option(
         "--plot", help="PNG of measured against predicted.")] = Path("bench_validation.png"),
     no_plot: Annotated[bool, typer.Option("--no-plot", help="Do not write the plot.")] = False,
