@@ -10,7 +10,12 @@ import pytest
 pytest.importorskip("manifold3d", reason="the generated frame needs the 'frame' extra")
 trimesh = pytest.importorskip("trimesh", reason="the generated frame needs the 'frame' extra")
 
-from copterlab.airframe.build import frame_build, frame_for_build  # noqa: E402
+from copterlab.airframe.build import (  # noqa: E402
+    FrameComponents,
+    RotorLoads,
+    frame_build,
+    frame_for_build,
+)
 from copterlab.airframe.geometry import FrameSpec, generate  # noqa: E402
 from copterlab.airframe.mass import frame_mass_kg  # noqa: E402
 from copterlab.airframe.materials import MATERIALS, PrintSettings  # noqa: E402
@@ -143,9 +148,9 @@ def test_summary_and_files(thesis_frame, written):
 
 
 def test_a_frame_larger_than_the_printer_is_split_into_pieces_that_fit():
-    fb = frame_build(0.508, 4, battery_mass_kg=2.0, motor_mass_kg=0.3,
-                     propeller_mass_kg=0.05, esc_mass_kg=0.05, max_thrust_n=60.0,
-                     hover_speed_rad_s=400.0, max_speed_rad_s=800.0)
+    fb = frame_build(0.508, 4, components=FrameComponents(
+        battery_mass_kg=2.0, motor_mass_kg=0.3, propeller_mass_kg=0.05, esc_mass_kg=0.05),
+        loads=RotorLoads(max_thrust_n=60.0, hover_speed_rad_s=400.0, max_speed_rad_s=800.0))
     printed = [p for p in fb.pieces if p.piece.printed]
     assert len(printed) > len(fb.geometry.parts)
     assert all(p.piece.fits for p in printed)

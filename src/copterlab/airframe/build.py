@@ -60,6 +60,61 @@ class PieceResult:
 
 
 @dataclass(frozen=True)
+class FrameComponents:
+    """The components the frame carries, for its assembly and checks.
+
+    Attributes
+    ----------
+    battery_mass_kg, motor_mass_kg, propeller_mass_kg, esc_mass_kg : float
+        The components' catalog masses [kg].
+    battery_scale, rotor_scale : float
+        Factors on the component masses in the vehicle assembly (the design's 1.25 factor
+        of the program mass model; battery 1 for eq 3.19) [-].
+    battery_m : tuple of 3 floats or None
+        Battery length, width, height where known [m]; else estimated
+        (:func:`copterlab.airframe.mass.estimate_sizes`).
+    motor_can_diameter_m : float or None
+        The motor's can diameter where known [m]; else estimated.
+    """
+
+    battery_mass_kg: float
+    motor_mass_kg: float
+    propeller_mass_kg: float
+    esc_mass_kg: float
+    battery_scale: float = 1.25
+    rotor_scale: float = 1.25
+    battery_m: tuple | None = None
+    motor_can_diameter_m: float | None = None
+
+
+@dataclass(frozen=True)
+class RotorLoads:
+    """What one rotor puts on its arm.
+
+    Attributes
+    ----------
+    max_thrust_n : float
+        Full-throttle thrust per rotor T_max [N] (the arm load is load_factor × T_max).
+    hover_speed_rad_s, max_speed_rad_s : float
+        The rotor's speed range for the resonance check [rad/s].
+    blades : int
+        Propeller blades (the blade-passage band of the resonance check) [-].
+    """
+
+    max_thrust_n: float
+    hover_speed_rad_s: float
+    max_speed_rad_s: float
+    blades: int = 2
+
+    def to_dict(self, load_factor: float) -> dict:
+        """The summary's ``loads``: these values and the arm load [N]."""
+        return {"max_thrust_per_rotor_n": float(self.max_thrust_n),
+                "arm_load_n": float(load_factor * self.max_thrust_n),
+                "hover_speed_rad_s": float(self.hover_speed_rad_s),
+                "max_speed_rad_s": float(self.max_speed_rad_s), "blades": int(self.blades)}
+
+
+@dataclass(frozen=True)
 class FrameBuild:
     """The frame of a build and everything computed from it.
 
@@ -69,9 +124,6 @@ class FrameBuild:
     pieces : tuple of PieceResult
     fasteners : dict
         Fastener name → count (all pieces).
-    frame_mass_kg : float
-        Printed pieces + bought tubes + fasteners [kg]; equal to
-        :func:`copterlab.airframe.mass.frame_mass_kg` of (D, n, spec).
     sizes : ComponentSizes
     frame : Assembly
         The frame alone (pieces from their meshes, fasteners as point masses) [kg, m].
@@ -80,10 +132,6 @@ class FrameBuild:
     vehicle : Assembly
         Frame and components at their positions, components × the design's mass factor.
     checks : tuple of Check
-    formula_mass_kg : float
-        m_af of eqs 3.7, 3.8, 3.9 for the same D and n [kg].
-    formula_arm_length_m : float
-        R of eq 3.6 [m].
     build : dict
         rotors, battery, esc, motor, propeller ids (empty without a build).
     loads : dict
@@ -93,16 +141,33 @@ class FrameBuild:
     geometry: FrameGeometry
     pieces: tuple
     fasteners: dict
-    frame_mass_kg: float
     sizes: ComponentSizes
     frame: Assembly
     frame_closed_form: Assembly
     vehicle: Assembly
     checks: tuple
-    formula_mass_kg: float
-    formula_arm_length_m: float
     build: dict = field(default_factory=dict)
     loads: dict = field(default_factory=dict)
+
+    @property
+    def frame_mass_kg(self) -> float:
+        """Printed pieces + bought tubes + fasteners [kg]; equal to
+        :func:`copterlab.airframe.mass.frame_mass_kg` of (D, n, spec)."""
+        return float(sum(p.mass_kg for p in self.pieces) + _fasteners_kg(self.fasteners))
+
+    @property
+    def formula_mass_kg(self) -> float:
+        """m_af of eqs 3.7, 3.8, 3.9 for the same D and n [kg]."""
+        from copterlab.physics.airframe import airframe_mass
+
+        return float(airframe_mass(self.geometry.diameter_m, self.geometry.rotors))
+
+    @property
+    def formula_arm_length_m(self) -> float:
+        """R of eq 3.6 for the same D and n [m]."""
+        from copterlab.physics.airframe import arm_length
+
+        return float(arm_length(self.geometry.diameter_m, self.geometry.rotors))
 
     @property
     def passed(self) -> bool:
@@ -170,6 +235,11 @@ class FrameBuild:
         }
 
 
+def _fasteners_kg(fasteners: dict) -> float:
+    """The fasteners' mass [kg] from name → count."""
+    return sum(count * fastener_mass_kg(name) for name, count in fasteners.items())
+
+
 def _piece_result(piece: Piece, spec: FrameSpec) -> PieceResult:
     pm = piece_mass(piece, spec.print_settings)
     ps = spec.print_settings
@@ -184,10 +254,7 @@ def _piece_result(piece: Piece, spec: FrameSpec) -> PieceResult:
 
 
 def frame_build(diameter_m: float, rotors: int, spec: FrameSpec | None = None, *,
-                battery_mass_kg: float, motor_mass_kg: float, propeller_mass_kg: float,
-                esc_mass_kg: float, max_thrust_n: float, hover_speed_rad_s: float,
-                max_speed_rad_s: float, blades: int = 2, battery_scale: float = 1.25,
-                rotor_scale: float = 1.25, battery_m=None, motor_can_diameter_m=None,
+                components: FrameComponents, loads: RotorLoads,
                 build: dict | None = None) -> FrameBuild:
     """Generate the frame and compute its masses, mass properties and checks.
 
@@ -195,30 +262,22 @@ def frame_build(diameter_m: float, rotors: int, spec: FrameSpec | None = None, *
     ----------
     diameter_m, rotors, spec
         As :func:`copterlab.airframe.geometry.generate`.
-    battery_mass_kg, motor_mass_kg, propeller_mass_kg, esc_mass_kg : float
-        The components' catalog masses [kg].
-    max_thrust_n : float
-        Full-throttle thrust per rotor T_max [N] (the arm load is load_factor × T_max).
-    hover_speed_rad_s, max_speed_rad_s : float
-        The rotor's speed range for the resonance check [rad/s].
-    blades : int
-    battery_scale, rotor_scale : float
-        Factors on the component masses in the vehicle assembly (the design's 1.25 factor
-        of the program mass model; battery 1 for eq 3.19).
-    battery_m, motor_can_diameter_m
-        Sizes where known; else estimated (:func:`copterlab.airframe.mass.estimate_sizes`).
+    components : FrameComponents
+        Masses and sizes of the components the frame carries.
+    loads : RotorLoads
+        Thrust and speed range of each rotor.
+    build : dict, optional
+        rotors, battery, esc, motor, propeller ids, recorded in the summary.
     """
-    from copterlab.physics.airframe import airframe_mass, arm_length
-
     spec = FrameSpec() if spec is None else spec
+    c = components
     g = generate(diameter_m, rotors, spec)
     pieces = tuple(_piece_result(p, spec) for p in printable_pieces(g))
     fasteners: dict[str, int] = {}
     for p in pieces:
         for name, count in p.piece.screws:
             fasteners[name] = fasteners.get(name, 0) + count
-    fastener_kg = sum(count * fastener_mass_kg(name) for name, count in fasteners.items())
-    frame_kg = sum(p.mass_kg for p in pieces) + fastener_kg
+    fastener_kg = _fasteners_kg(fasteners)
 
     # mass properties: pieces from their meshes; fasteners spread over the base (small)
     bodies: list[Body] = []
@@ -232,25 +291,17 @@ def frame_build(diameter_m: float, rotors: int, spec: FrameSpec | None = None, *
         closed.append(body_from_properties(part.name, props, mass))
     centre_z = g.body_outer_m[2] / 2.0
     screws = Body("fasteners", fastener_kg, np.array([0.0, 0.0, centre_z]), np.zeros((3, 3)))
-    frame = assemble([*bodies, screws])
-    frame_cf = assemble([*closed, screws])
-    sizes = estimate_sizes(battery_mass_kg, motor_mass_kg, battery_m, motor_can_diameter_m)
-    comps = component_bodies(g, sizes, battery_mass_kg, motor_mass_kg, propeller_mass_kg,
-                             esc_mass_kg, battery_scale, rotor_scale)
-    vehicle = assemble([*bodies, screws, *comps])
-    checks = structural_checks(g, sizes, pieces, motor_mass_kg, propeller_mass_kg,
-                               max_thrust_n, hover_speed_rad_s, max_speed_rad_s, blades)
+    sizes = estimate_sizes(c.battery_mass_kg, c.motor_mass_kg, c.battery_m,
+                           c.motor_can_diameter_m)
+    comps = component_bodies(g, sizes, c.battery_mass_kg, c.motor_mass_kg,
+                             c.propeller_mass_kg, c.esc_mass_kg, c.battery_scale,
+                             c.rotor_scale)
+    checks = structural_checks(g, sizes, pieces, c.motor_mass_kg + c.propeller_mass_kg, loads)
     return FrameBuild(
-        geometry=g, pieces=pieces, fasteners=fasteners, frame_mass_kg=float(frame_kg),
-        sizes=sizes, frame=frame, frame_closed_form=frame_cf, vehicle=vehicle,
-        checks=tuple(checks),
-        formula_mass_kg=float(airframe_mass(diameter_m, rotors)),
-        formula_arm_length_m=float(arm_length(diameter_m, rotors)),
-        build=dict(build or {}),
-        loads={"max_thrust_per_rotor_n": float(max_thrust_n),
-               "arm_load_n": float(spec.load_factor * max_thrust_n),
-               "hover_speed_rad_s": float(hover_speed_rad_s),
-               "max_speed_rad_s": float(max_speed_rad_s), "blades": int(blades)})
+        geometry=g, pieces=pieces, fasteners=fasteners, sizes=sizes,
+        frame=assemble([*bodies, screws]), frame_closed_form=assemble([*closed, screws]),
+        vehicle=assemble([*bodies, screws, *comps]), checks=tuple(checks),
+        build=dict(build or {}), loads=loads.to_dict(spec.load_factor))
 
 
 def arm_section(geometry: FrameGeometry) -> _checks.Section:
@@ -261,10 +312,11 @@ def arm_section(geometry: FrameGeometry) -> _checks.Section:
     return _checks.box_section(s["width_m"], s["height_m"], s["wall_m"])
 
 
-def structural_checks(g: FrameGeometry, sizes: ComponentSizes, pieces, motor_mass_kg: float,
-                      propeller_mass_kg: float, max_thrust_n: float, hover_speed_rad_s: float,
-                      max_speed_rad_s: float, blades: int) -> list:
-    """The checks of docs/airframe.md, "Checks"."""
+def structural_checks(g: FrameGeometry, sizes: ComponentSizes, pieces, tip_mass_kg: float,
+                      loads: RotorLoads) -> list:
+    """The checks of docs/airframe.md, "Checks"; ``tip_mass_kg`` is the motor's and the
+    propeller's mass at the arm's tip [kg]."""
+    max_thrust_n = loads.max_thrust_n
     spec = g.spec
     mat = material(g.arm_material)
     sec = arm_section(g)
@@ -282,9 +334,9 @@ def structural_checks(g: FrameGeometry, sizes: ComponentSizes, pieces, motor_mas
                              spec.deflection_limit_ratio * L * 1e3, "mm",
                              f"F L³/(3 E I), limit {spec.deflection_limit_ratio:.0%} of L"))
     f1 = _checks.first_frequency(L, mat.elastic_modulus_pa, mat.density_kg_m3, sec,
-                                 motor_mass_kg + propeller_mass_kg)
-    out.append(_checks.resonance(f1, hover_speed_rad_s, max_speed_rad_s, blades,
-                                 spec.resonance_band))
+                                 tip_mass_kg)
+    out.append(_checks.resonance(f1, loads.hover_speed_rad_s, loads.max_speed_rad_s,
+                                 loads.blades, spec.resonance_band))
     # propeller clearance: tips to tips, tips to the body's outline
     D = g.diameter_m
     n = g.rotors
@@ -347,17 +399,18 @@ def frame_for_build(catalog, battery: int, esc: int, motor: int, propeller: int,
 
     bat_dims = optional(catalog.batteries, battery, ("length_m", "width_m", "height_m"))
     can = optional(catalog.motors, motor, ("can_diameter_m",))
-    return frame_build(
-        float(prop["diameter_m"]), rotors, spec,
+    components = FrameComponents(
         battery_mass_kg=float(catalog.batteries.loc[int(battery), "mass_kg"]),
         motor_mass_kg=float(catalog.motors.loc[int(motor), "mass_kg"]),
         propeller_mass_kg=float(prop["mass_kg"]),
         esc_mass_kg=float(catalog.escs.loc[int(esc), "mass_kg"]),
-        max_thrust_n=perf.max_thrust_per_rotor_n,
-        hover_speed_rad_s=perf.hover_speed_rpm * RPM,
-        max_speed_rad_s=perf.full_throttle_speed_rpm * RPM,
-        blades=int(prop["blades"]),
         battery_scale=mf if options.battery_in_factor else 1.0, rotor_scale=mf,
-        battery_m=bat_dims, motor_can_diameter_m=can[0] if can else None,
+        battery_m=bat_dims, motor_can_diameter_m=can[0] if can else None)
+    loads = RotorLoads(max_thrust_n=perf.max_thrust_per_rotor_n,
+                       hover_speed_rad_s=perf.hover_speed_rpm * RPM,
+                       max_speed_rad_s=perf.full_throttle_speed_rpm * RPM,
+                       blades=int(prop["blades"]))
+    return frame_build(
+        float(prop["diameter_m"]), rotors, spec, components=components, loads=loads,
         build={"rotors": int(rotors), "battery": int(battery), "esc": int(esc),
                "motor": int(motor), "propeller": int(propeller)})

@@ -309,16 +309,69 @@ def generate(diameter_m: float, rotors: int, spec: FrameSpec | None = None) -> F
     raise CopterlabError(str(error))
 
 
-def _generate(diameter_m: float, rotors: int, spec: FrameSpec, grow: float) -> FrameGeometry:
+@dataclass(frozen=True)
+class _Body:
+    """The body's sizes [m]: walls t, pillar side p, the battery space bl × bw × bh, the
+    tray's inner li × wi and outer lo × wo, the tray's and the cover's heights."""
+
+    t: float
+    p: float
+    bl: float
+    bw: float
+    bh: float
+    li: float
+    wi: float
+    lo: float
+    wo: float
+    h_tray: float
+    h_cover: float
+
+    @property
+    def pillar_xy(self) -> tuple[float, float]:
+        """|x|, |y| of the corner pillars' centres [m]."""
+        return self.li / 2.0 - self.p / 2.0, self.wi / 2.0 - self.p / 2.0
+
+
+@dataclass(frozen=True)
+class _ArmSection:
+    """The arm's section [m]: kind, width b and height h (a tube: its diameter), the root
+    block's and the pad's width and height, the pad's side, the motor hole circle and the
+    pad's centre hole radius."""
+
+    kind: str
+    b: float
+    h: float
+    b_block: float
+    h_block: float
+    a_pad: float
+    d_holes: float
+    r_centre: float
+
+
+@dataclass(frozen=True)
+class _ArmPlace:
+    """Where the arms run [m]: R to the rotor axis, r_edge where the nearest arm leaves the
+    body, r_in the arms' inner end, hole_u the two root screws' distances."""
+
+    R: float
+    r_edge: float
+    r_in: float
+    hole_u: tuple[float, float]
+
+
+def _checked_size(diameter_m: float, rotors: int) -> tuple[float, int]:
     D = float(diameter_m)
     if not (math.isfinite(D) and 0.01 <= D <= 2.0):
         raise CopterlabError(f"propeller diameter must be in [0.01, 2] m, got {diameter_m!r}")
     if isinstance(rotors, bool) or int(rotors) != rotors or not 3 <= int(rotors) <= 12:
         raise CopterlabError(f"rotor count must be an integer in [3, 12], got {rotors!r}")
-    n = int(rotors)
+    return D, int(rotors)
+
+
+def _body(D: float, spec: FrameSpec, grow: float) -> _Body:
+    """The tray sized around the battery space (× ``grow``) and the cover."""
     t = spec.wall_m
     p = spec.pillar_m
-    eps = OVERCUT_M
     bl, bw, bh = (_sized(r, D, k) for r, k in zip(
         spec.battery_space_ratio, ("battery_length", "battery_width", "battery_height"),
         strict=True))
@@ -331,16 +384,11 @@ def _generate(diameter_m: float, rotors: int, spec: FrameSpec, grow: float) -> F
     if p + 2 * M3_PILOT_RADIUS_M > li / 4.0 or wi <= 2 * p:
         raise CopterlabError(f"the tray ({li * 1e3:.0f} × {wi * 1e3:.0f} mm) is too small "
                              f"for its screw pillars: give larger battery_space_ratio")
-    az = azimuths(n, spec.layout)
-    R = clearance_arm_length(D, n, spec.layout, spec.tip_clearance_ratio, lo / 2.0, wo / 2.0)
+    return _Body(t, p, bl, bw, bh, li, wi, lo, wo, h_tray, h_cover)
 
-    # ---- the 8 screw positions (4 corners, 2 on each long side)
-    px, py = li / 2.0 - p / 2.0, wi / 2.0 - p / 2.0
-    pillars = [(sx * px, sy * py) for sx in (-1, 1) for sy in (-1, 1)]
-    side_x = li / 4.0  # the side pillars move along the wall where they block the arms
-    pillars += [(sx * side_x, sy * py) for sx in (-1, 1) for sy in (-1, 1)]
 
-    # ---- arm section and root
+def _arm_section(D: float, spec: FrameSpec, t: float) -> _ArmSection:
+    """The arm's section, its pad and the motor's hole pattern."""
     kind = spec.arm_section
     b = _sized(spec.arm_width_ratio, D, "arm_width")
     h = _sized(spec.arm_height_ratio, D, "arm_height")
@@ -357,16 +405,41 @@ def _generate(diameter_m: float, rotors: int, spec: FrameSpec, grow: float) -> F
             or r_centre < 2e-3:
         raise CopterlabError(f"motor hole circle {d_holes * 1e3:.1f} mm does not fit the "
                              f"{a_pad * 1e3:.1f} mm pad with its centre hole")
+    return _ArmSection(kind, b, h, b_block, h_block, a_pad, d_holes, r_centre)
+
+
+def _pillars(body: _Body, fraction: float) -> list[tuple[float, float]]:
+    """The 8 screw pillars: 4 corners, and 2 on each long side at ±fraction·li (0: both
+    side pillars of a side at x = 0)."""
+    px, py = body.pillar_xy
+    corners = [(sx * px, sy * py) for sx in (-1, 1) for sy in (-1, 1)]
+    if fraction == 0.0:
+        return corners + [(0.0, sy * py) for sy in (-1, 1)] * 2
+    side_x = fraction * body.li
+    return corners + [(sx * side_x, sy * py) for sx in (-1, 1) for sy in (-1, 1)]
+
+
+def _place_arms(D: float, n: int, spec: FrameSpec, body: _Body, sec: _ArmSection,
+                az: np.ndarray) -> tuple[_ArmPlace, list]:
+    """The arms' length and root, and the pillars that leave room for the root screws.
+
+    Raises
+    ------
+    _NoRoom
+        The roots or their screws do not fit under the tray.
+    """
+    li, wi, lo, wo, p = body.li, body.wi, body.lo, body.wo, body.p
+    R = clearance_arm_length(D, n, spec.layout, spec.tip_clearance_ratio, lo / 2.0, wo / 2.0)
     edge = [_ray_exit(lo / 2.0, wo / 2.0, a) for a in az]
     r_edge = min(edge)
-    R = max(R, max(edge) + a_pad / 2.0 + 0.03)  # tiny propellers: room for arm and pad
+    R = max(R, max(edge) + sec.a_pad / 2.0 + 0.03)  # tiny propellers: room for arm and pad
     root_len = _sized(spec.root_length_ratio, D, "root_length")
     # arms must not touch each other near the centre: half-width / sin(half the spacing)
-    r_min = (b_block / 2.0 + 1e-3) / math.sin(math.pi / n)
+    r_min = (sec.b_block / 2.0 + 1e-3) / math.sin(math.pi / n)
     r_in = max(r_edge - root_len, r_min)
     if r_edge - r_in < 4.0 * M3_CLEARANCE_RADIUS_M + 4e-3:
         raise _NoRoom("the arms' roots do not fit under the body: raise "
-                             "battery_space_ratio or lower arm_width_ratio")
+                      "battery_space_ratio or lower arm_width_ratio")
     margin = M3_CLEARANCE_RADIUS_M + 1e-3
     u_out = min(_ray_exit(li / 2.0 - margin, wi / 2.0 - margin, a) for a in az)
 
@@ -384,12 +457,8 @@ def _generate(diameter_m: float, rotors: int, spec: FrameSpec, grow: float) -> F
     step = 0.25e-3
     u_lo0 = r_in + 2.5 * M3_CLEARANCE_RADIUS_M
     u_hi0 = u_out
-    corners = pillars[:4]
     for fraction in (0.25, 0.0, 0.33, 0.15, 0.4, 0.1):
-        side_x = fraction * li
-        pillars = corners + [(sx * side_x, sy * py) for sx in (-1, 1) for sy in (-1, 1)]
-        if fraction == 0.0:
-            pillars = corners + [(0.0, sy * py) for sy in (-1, 1)] * 2
+        pillars = _pillars(body, fraction)
         places = [u for u in np.arange(u_lo0, u_hi0 + step / 2, step) if clear(u, pillars)]
         if places and places[-1] - places[0] >= 3.0 * M3_CLEARANCE_RADIUS_M:
             break
@@ -397,17 +466,15 @@ def _generate(diameter_m: float, rotors: int, spec: FrameSpec, grow: float) -> F
         raise _NoRoom(
             f"the arms' root screws find no place under the tray (D = {D * 1e3:.0f} mm, "
             f"n = {n}): change root_length_ratio or battery_space_ratio")
-    u_lo, u_hi = places[0], places[-1]
-    hole_u = (u_lo, u_hi)
-    root_holes = [(u * math.cos(a), u * math.sin(a)) for a in az for u in hole_u]
+    return _ArmPlace(R, r_edge, r_in, (places[0], places[-1])), pillars
 
-    cover_screw = screw_length_mm(h_cover + t)
-    root_screw = screw_length_mm(t + h_block, engagement_m=3e-3)  # through, with a nut
-    motor_screw = screw_length_mm(h_block if kind == "box" else t, engagement_m=4e-3)
 
-    # ---- base: tray with floor slots (cooling, weight) and 8 pillars
+def _base(body: _Body, pillars, root_holes) -> Solid:
+    """The tray with floor slots (cooling, weight) and 8 pillars."""
+    t, p, li, wi, h_tray = body.t, body.p, body.li, body.wi, body.h_tray
+    eps = OVERCUT_M
     base = Solid()
-    base.add(box((lo, wo, h_tray), (0, 0, h_tray / 2)))
+    base.add(box((body.lo, body.wo, h_tray), (0, 0, h_tray / 2)))
     base.cut(box((li, wi, h_tray - t), (0, 0, t + (h_tray - t) / 2), overcut_m=(0, 0, eps),
                  open_end=(0, 0, 1)))
     for (x, y) in pillars:
@@ -420,25 +487,35 @@ def _generate(diameter_m: float, rotors: int, spec: FrameSpec, grow: float) -> F
         base.cut(cylinder(M3_CLEARANCE_RADIUS_M, t, (x, y, t / 2), overcut_m=eps))
     for sl in _floor_slots(li, wi, p, root_holes):
         base.cut(box((sl[2], sl[3], t), (sl[0], sl[1], t / 2), overcut_m=(0, 0, eps)))
+    return base
 
-    # ---- deck: the second level, with the 8 screw holes and 2 cable slots
-    z_deck = h_tray
+
+def _deck(body: _Body, pillars) -> Solid:
+    """The second level, with the 8 screw holes and 2 cable slots."""
+    t, li = body.t, body.li
+    eps = OVERCUT_M
+    z_deck = body.h_tray
     deck = Solid()
-    deck.add(box((lo, wo, t), (0, 0, z_deck + t / 2)))
+    deck.add(box((body.lo, body.wo, t), (0, 0, z_deck + t / 2)))
     for (x, y) in pillars:
         deck.cut(cylinder(M3_CLEARANCE_RADIUS_M, t, (x, y, z_deck + t / 2), overcut_m=eps))
-    slot_l, slot_w = 0.25 * li, 0.3 * bw
+    slot_l, slot_w = 0.25 * li, 0.3 * body.bw
     for sx in (-1, 1):
         deck.cut(box((slot_l, slot_w, t), (sx * li / 4.0, 0, z_deck + t / 2),
                      overcut_m=(0, 0, eps)))
+    return deck
 
-    # ---- cover: shell with pillars and 8 through holes
-    z_cover = z_deck + t
+
+def _cover(body: _Body, pillars) -> Solid:
+    """The shell with pillars, 8 through holes and 2 vents."""
+    t, p, li, bw, h_cover = body.t, body.p, body.li, body.bw, body.h_cover
+    eps = OVERCUT_M
+    z_cover = body.h_tray + t
     cover = Solid()
-    cover.add(box((lo, wo, h_cover), (0, 0, z_cover + h_cover / 2)))
+    cover.add(box((body.lo, body.wo, h_cover), (0, 0, z_cover + h_cover / 2)))
     inner_h = h_cover - t
-    cover.cut(box((li, wi, inner_h), (0, 0, z_cover + inner_h / 2), overcut_m=(0, 0, eps),
-                  open_end=(0, 0, -1)))
+    cover.cut(box((li, body.wi, inner_h), (0, 0, z_cover + inner_h / 2),
+                  overcut_m=(0, 0, eps), open_end=(0, 0, -1)))
     for (x, y) in pillars:
         cover.add(box((p, p, inner_h), (x, y, z_cover + inner_h / 2)))
     for (x, y) in pillars:
@@ -448,87 +525,116 @@ def _generate(diameter_m: float, rotors: int, spec: FrameSpec, grow: float) -> F
     for sy in (-1, 1):
         cover.cut(box((vent_l, vent_w, t), (0, sy * 0.3 * bw, z_cover + h_cover - t / 2),
                       overcut_m=(0, 0, eps)))
+    return cover
+
+
+def _socket_m(sec: _ArmSection, place: _ArmPlace) -> float:
+    """Length of a tube's socket in the root block and in the pad's sleeve (up to 12 mm)
+    [m]; 0 for a box arm."""
+    u_pad = place.R - sec.a_pad / 2.0
+    return min(12e-3, 0.25 * (u_pad - place.r_edge)) if sec.kind == "tube" else 0.0
+
+
+def _arm(a: float, spec: FrameSpec, body: _Body, sec: _ArmSection,
+         place: _ArmPlace) -> tuple[Solid, Solid | None]:
+    """One arm at azimuth ``a`` and, for a tube arm, its tube."""
+    t, eps = body.t, OVERCUT_M
+    b, h, b_block, h_block, a_pad = sec.b, sec.h, sec.b_block, sec.h_block, sec.a_pad
+    R, r_edge, r_in = place.R, place.r_edge, place.r_in
+    Rz = rotation_z(a)
+    u_hat = np.array([math.cos(a), math.sin(a), 0.0])
+
+    def at(u, z):
+        return tuple(u * u_hat + np.array([0.0, 0.0, z]))
+
+    arm = Solid()
+    u_pad = R - a_pad / 2.0
+    sock = _socket_m(sec, place)
+    u_root = r_edge + sock  # a tube's root block reaches beyond the body by its socket
+    arm.add(box((u_root - r_in, b_block, h_block), at((r_in + u_root) / 2, -h_block / 2),
+                Rz))
+    tube = None
+    if sec.kind == "box":
+        arm.add(box((u_pad - r_edge, b, h), at((r_edge + u_pad) / 2, -h / 2), Rz))
+        if min(u_pad - r_edge, b, h) - 2 * t > 1e-3:
+            arm.cut(box((u_pad - r_edge - 2 * t, b - 2 * t, h - 2 * t),
+                        at((r_edge + u_pad) / 2, -h / 2), Rz))
+    else:
+        # sockets: up to 12 mm of the tube sits in the root block, beyond the body's
+        # edge, and in the pad's sleeve
+        ry = Rz @ np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+        arm.cut(cylinder(h / 2, sock, at(r_edge + sock / 2, -h_block / 2), ry,
+                         overcut_m=eps, open_end=1))
+        arm.add(box((sock, b_block, h_block), at(u_pad - sock / 2, -h_block / 2), Rz))
+        arm.cut(cylinder(h / 2, sock, at(u_pad - sock / 2, -h_block / 2), ry,
+                         overcut_m=eps, open_end=-1))
+        tube_len = u_pad - r_edge
+        mid = at((r_edge + u_pad) / 2, -h_block / 2)
+        tube = Solid()
+        tube.add(cylinder(h / 2, tube_len, mid, ry))
+        tube.cut(cylinder(h / 2 - spec.tube_wall_m, tube_len, mid, ry, overcut_m=eps))
+    arm.add(box((a_pad, a_pad, h_block), at(R, -h_block / 2), Rz))
+    for k in range(4):
+        ang = a + math.pi / 4 + k * math.pi / 2
+        x = R * math.cos(a) + sec.d_holes / 2 * math.cos(ang)
+        y = R * math.sin(a) + sec.d_holes / 2 * math.sin(ang)
+        arm.cut(cylinder(M3_CLEARANCE_RADIUS_M, h_block, (x, y, -h_block / 2),
+                         overcut_m=eps))
+    arm.cut(cylinder(sec.r_centre, h_block, at(R, -h_block / 2), overcut_m=eps))
+    for u in place.hole_u:
+        arm.cut(cylinder(M3_CLEARANCE_RADIUS_M, h_block, at(u, -h_block / 2),
+                         overcut_m=eps))
+    return arm, tube
+
+
+def _generate(diameter_m: float, rotors: int, spec: FrameSpec, grow: float) -> FrameGeometry:
+    D, n = _checked_size(diameter_m, rotors)
+    body = _body(D, spec, grow)
+    az = azimuths(n, spec.layout)
+    sec = _arm_section(D, spec, body.t)
+    place, pillars = _place_arms(D, n, spec, body, sec, az)
+    root_holes = [(u * math.cos(a), u * math.sin(a)) for a in az for u in place.hole_u]
+    t, kind = body.t, sec.kind
+    cover_screw = screw_length_mm(body.h_cover + t)
+    root_screw = screw_length_mm(t + sec.h_block, engagement_m=3e-3)  # through, with a nut
+    motor_screw = screw_length_mm(sec.h_block if kind == "box" else t, engagement_m=4e-3)
 
     flip = (1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0)  # upside down (x-axis turn)
-    lift = h_cover + 2 * t + 0.05 * D
+    lift = body.h_cover + 2 * t + 0.05 * D
     parts = [
-        PartGeometry("base", "base", base, spec.material,
+        PartGeometry("base", "base", _base(body, pillars, root_holes), spec.material,
                      screws=(("M3 nut", n * 2),), explode_m=(0, 0, 0)),
-        PartGeometry("deck", "deck", deck, spec.material, explode_m=(0, 0, lift)),
-        PartGeometry("cover", "cover", cover, spec.material, print_rotation=flip,
-                     screws=((f"M3x{cover_screw} socket head", 8),),
+        PartGeometry("deck", "deck", _deck(body, pillars), spec.material,
+                     explode_m=(0, 0, lift)),
+        PartGeometry("cover", "cover", _cover(body, pillars), spec.material,
+                     print_rotation=flip, screws=((f"M3x{cover_screw} socket head", 8),),
                      explode_m=(0, 0, 2 * lift)),
     ]
-
-    # ---- arms
+    u_pad, sock = place.R - sec.a_pad / 2.0, _socket_m(sec, place)
+    if u_pad - (place.r_edge + sock) < 2 * sock + 2e-3:
+        raise CopterlabError(f"the motor pads touch the body (D = {D * 1e3:.0f} mm, "
+                             f"n = {n}): raise tip_clearance_ratio")
     for i, a in enumerate(az):
-        Rz = rotation_z(a)
-        u_hat = np.array([math.cos(a), math.sin(a), 0.0])
-
-        def at(u, z, u_hat=u_hat):
-            return tuple(u * u_hat + np.array([0.0, 0.0, z]))
-
-        arm = Solid()
-        u_pad = R - a_pad / 2.0
-        sock = min(12e-3, 0.25 * (u_pad - r_edge)) if kind == "tube" else 0.0
-        u_root = r_edge + sock  # a tube's root block reaches beyond the body by its socket
-        arm.add(box((u_root - r_in, b_block, h_block), at((r_in + u_root) / 2, -h_block / 2),
-                    Rz))
-        tube = None
-        if u_pad - u_root < 2 * sock + 2e-3:
-            raise CopterlabError(f"the motor pads touch the body (D = {D * 1e3:.0f} mm, "
-                                 f"n = {n}): raise tip_clearance_ratio")
-        if kind == "box":
-            arm.add(box((u_pad - r_edge, b, h), at((r_edge + u_pad) / 2, -h / 2), Rz))
-            if min(u_pad - r_edge, b, h) - 2 * t > 1e-3:
-                arm.cut(box((u_pad - r_edge - 2 * t, b - 2 * t, h - 2 * t),
-                            at((r_edge + u_pad) / 2, -h / 2), Rz))
-        else:
-            # sockets: up to 12 mm of the tube sits in the root block, beyond the body's
-            # edge, and in the pad's sleeve
-            ry = Rz @ np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
-            arm.cut(cylinder(h / 2, sock, at(r_edge + sock / 2, -h_block / 2), ry,
-                             overcut_m=eps, open_end=1))
-            arm.add(box((sock, b_block, h_block), at(u_pad - sock / 2, -h_block / 2), Rz))
-            arm.cut(cylinder(h / 2, sock, at(u_pad - sock / 2, -h_block / 2), ry,
-                             overcut_m=eps, open_end=-1))
-            tube_len = u_pad - r_edge
-            mid = at((r_edge + u_pad) / 2, -h_block / 2)
-            tube = Solid()
-            tube.add(cylinder(h / 2, tube_len, mid, ry))
-            tube.cut(cylinder(h / 2 - spec.tube_wall_m, tube_len, mid, ry, overcut_m=eps))
-        arm.add(box((a_pad, a_pad, h_block), at(R, -h_block / 2), Rz))
-        for k in range(4):
-            ang = a + math.pi / 4 + k * math.pi / 2
-            x = R * math.cos(a) + d_holes / 2 * math.cos(ang)
-            y = R * math.sin(a) + d_holes / 2 * math.sin(ang)
-            arm.cut(cylinder(M3_CLEARANCE_RADIUS_M, h_block, (x, y, -h_block / 2),
-                             overcut_m=eps))
-        arm.cut(cylinder(r_centre, h_block, at(R, -h_block / 2), overcut_m=eps))
-        for u in hole_u:
-            arm.cut(cylinder(M3_CLEARANCE_RADIUS_M, h_block, at(u, -h_block / 2),
-                             overcut_m=eps))
+        arm, tube = _arm(a, spec, body, sec, place)
         out = 0.06 * D
+        explode = (out * math.cos(a), out * math.sin(a), -0.05 * D)
         parts.append(PartGeometry(
             f"arm{i + 1}", "arm", arm, spec.material, print_rotation=flip,
             screws=((f"M3x{root_screw} socket head", 2), (f"M3x{motor_screw} socket head", 4)),
-            explode_m=(out * math.cos(a), out * math.sin(a), -0.05 * D)))
+            explode_m=explode))
         if tube is not None:
             parts.append(PartGeometry(f"arm{i + 1}-tube", "arm-tube", tube,
-                                      spec.tube_material,
-                                      explode_m=(out * math.cos(a), out * math.sin(a),
-                                                 -0.05 * D)))
+                                      spec.tube_material, explode_m=explode))
 
-    section = {"kind": kind, "width_m": b, "height_m": h,
+    section = {"kind": kind, "width_m": sec.b, "height_m": sec.h,
                "wall_m": spec.tube_wall_m if kind == "tube" else t}
     return FrameGeometry(
-        spec=spec, diameter_m=D, rotors=n, arm_length_m=R, azimuths_rad=az,
-        body_outer_m=(lo, wo, h_tray + t + h_cover), battery_space_m=(bl, bw, bh),
-        battery_floor_z_m=t, arm_root_m=r_in,
-        arm_free_length_m=R - r_edge - (min(12e-3, 0.25 * (R - a_pad / 2.0 - r_edge))
-                                        if kind == "tube" else 0.0),
+        spec=spec, diameter_m=D, rotors=n, arm_length_m=place.R, azimuths_rad=az,
+        body_outer_m=(body.lo, body.wo, body.h_tray + t + body.h_cover),
+        battery_space_m=(body.bl, body.bw, body.bh), battery_floor_z_m=t,
+        arm_root_m=place.r_in, arm_free_length_m=place.R - place.r_edge - _socket_m(sec, place),
         arm_section=section, arm_material=spec.tube_material if kind == "tube"
-        else spec.material, pad_side_m=a_pad, motor_hole_circle_m=d_holes,
+        else spec.material, pad_side_m=sec.a_pad, motor_hole_circle_m=sec.d_holes,
         parts=tuple(parts))
 
 
