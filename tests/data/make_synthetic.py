@@ -50,7 +50,7 @@ COMMANDS = np.r_[np.arange(1100, 2001, 50), np.arange(2000, 1099, -50)].astype(f
 def write_sweep(path: Path) -> None:
     """RCbenchmark text: command [µs], torque [N·m], thrust [N], speed [rpm], current [A]."""
     s = synthetic_sweep(MOTOR, PROPELLER, 11.1, COMMANDS, THROTTLE_MAP,
-                        command_min_us=1100.0)
+                        command_range_us=(1100.0, 2000.0))
     rpm = s.speed_rad_s * 60 / (2 * np.pi)
     rows = [f"{c:.0f} {m:.5g} {t:.5g} {r:.0f} {i:.5g}"
             for c, m, t, r, i in zip(s.command_us, s.torque_nm, s.thrust_n, rpm,

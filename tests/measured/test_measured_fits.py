@@ -15,7 +15,11 @@ from copterlab.catalog import load_catalog
 from copterlab.design.bench import bench, bench_at_speeds, bench_catalog
 from copterlab.errors import CopterlabError
 from copterlab.measured import MeasuredDataError
-from copterlab.measured.catalog_rows import read_throttle_maps, write_calibrated_catalog
+from copterlab.measured.catalog_rows import (
+    CatalogRowValues,
+    read_throttle_maps,
+    write_calibrated_catalog,
+)
 from copterlab.measured.measured_propeller import (
     ConstantPropeller,
     MeasuredPropeller,
@@ -174,8 +178,8 @@ def test_example_thrust_error_from_the_closed_form(shared_data_dir, example_cali
 
 def test_calibrated_catalog_rows_round_trip(example_calibration, tmp_path):
     cal = example_calibration
-    written = write_calibrated_catalog(cal, tmp_path / "c", esc_resistance_ohm=0.01,
-                                       motor_mass_kg=0.1, motor_cost_usd=50.0)
+    written = write_calibrated_catalog(cal, tmp_path / "c", values=CatalogRowValues(
+        esc_resistance_ohm=0.01, motor_mass_kg=0.1, motor_cost_usd=50.0))
     cat = load_catalog(tmp_path / "c")
     thesis = load_catalog()
     assert written.motor_id == int(thesis.motors.index.max()) + 1

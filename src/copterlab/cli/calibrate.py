@@ -248,11 +248,11 @@ def _residual_table(cal):
 
 def _write_catalog(console, o: CalibrateOptions, cal):
     """--out: the base catalog plus the calibrated rows."""
-    from copterlab.measured.catalog_rows import write_calibrated_catalog
+    from copterlab.measured.catalog_rows import CatalogRowValues, write_calibrated_catalog
 
-    written = write_calibrated_catalog(
-        cal, o.out, o.catalog, o.name, o.esc_resistance, o.motor_mass_kg, o.motor_cost_usd,
-        o.propeller_mass_kg, o.propeller_cost_usd, o.esc_mass_kg, o.esc_cost_usd)
+    written = write_calibrated_catalog(cal, o.out, o.catalog, o.name, CatalogRowValues(
+        o.esc_resistance, o.motor_mass_kg, o.motor_cost_usd, o.propeller_mass_kg,
+        o.propeller_cost_usd, o.esc_mass_kg, o.esc_cost_usd))
     console.print(f"wrote catalog {written.directory}: motor id {written.motor_id} "
                   f"({written.motor_name!r}), ESC id {written.esc_id} "
                   f"({written.esc_name!r}), propeller id {written.propeller_id} "

@@ -167,29 +167,12 @@ def _ceil(value: float, step: float) -> float:
     return math.ceil(value / step - 1e-9) * step
 
 
-def write_calibrated_catalog(calibration: Calibration, directory, base=None,
-                             name: str = "calibrated", esc_resistance_ohm: float = 0.0,
-                             motor_mass_kg: float | None = None,
-                             motor_cost_usd: float | None = None,
-                             propeller_mass_kg: float | None = None,
-                             propeller_cost_usd: float | None = None,
-                             esc_mass_kg: float | None = None,
-                             esc_cost_usd: float | None = None,
-                             motor_max_current_a: float | None = None,
-                             esc_max_current_a: float | None = None,
-                             max_speed_rpm: float | None = None) -> CalibratedCatalog:
-    """Write the base catalog plus the calibrated motor, ESC and propeller (module doc).
+@dataclass(frozen=True)
+class CatalogRowValues:
+    """What the calibrated rows need beyond the fit (a thrust stand does not measure it).
 
-    Parameters
+    Attributes
     ----------
-    calibration : Calibration
-    directory : path
-        Output catalog folder (created; existing tables in it are replaced).
-    base : path or None
-        Base catalog folder (None: the thesis catalog).
-    name : str
-        Stem of the new rows' names: ``"<name> motor"``, ``"<name> ESC"``,
-        ``"<name> propeller <D>x<P>"``.
     esc_resistance_ohm : float
         Part of the fitted series resistance that belongs to the ESC [Ω].
     motor_mass_kg, motor_cost_usd, propeller_mass_kg, propeller_cost_usd, esc_mass_kg,
@@ -202,67 +185,58 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
     max_speed_rpm : float or None
         N_max [rpm]; None: the highest measured speed rounded up to 100 rpm.
     """
+
+    esc_resistance_ohm: float = 0.0
+    motor_mass_kg: float | None = None
+    motor_cost_usd: float | None = None
+    propeller_mass_kg: float | None = None
+    propeller_cost_usd: float | None = None
+    esc_mass_kg: float | None = None
+    esc_cost_usd: float | None = None
+    motor_max_current_a: float | None = None
+    esc_max_current_a: float | None = None
+    max_speed_rpm: float | None = None
+
+
+def write_calibrated_catalog(calibration: Calibration, directory, base=None,
+                             name: str = "calibrated",
+                             values: CatalogRowValues | None = None) -> CalibratedCatalog:
+    """Write the base catalog plus the calibrated motor, ESC and propeller (module doc).
+
+    Parameters
+    ----------
+    calibration : Calibration
+    directory : path
+        Output catalog folder (created; existing tables in it are replaced).
+    base : path or None
+        Base catalog folder (None: the thesis catalog).
+    name : str
+        Stem of the new rows' names: ``"<name> motor"``, ``"<name> ESC"``,
+        ``"<name> propeller <D>x<P>"``.
+    values : CatalogRowValues, optional
+        The ESC's share of the resistance, masses, costs and limits (default: none given:
+        resistance 0, placeholders and limits from the sweep).
+    """
     from copterlab.catalog import catalog_from_tables, load_catalog, resolve_catalog
     from copterlab.errors import CatalogError
 
+    v = CatalogRowValues() if values is None else values
     m = calibration.motor
-    if not 0 <= esc_resistance_ohm <= m.resistance_ohm:
+    if not 0 <= v.esc_resistance_ohm <= m.resistance_ohm:
         raise MeasuredDataError(
-            f"ESC resistance {esc_resistance_ohm:g} Ω must lie within 0 and the fitted series "
-            f"resistance {m.resistance_ohm:.4g} Ω")
+            f"ESC resistance {v.esc_resistance_ohm:g} Ω must lie within 0 and the fitted "
+            f"series resistance {m.resistance_ohm:.4g} Ω")
     base_dir = resolve_catalog(base)  # "thesis", "market" or a folder
     cat = load_catalog(base)
     out = Path(directory)
     check_writable(out, folder=True)
 
-    run = calibration.points[calibration.used]
-    # I_m = M/K_T + I_m0 (eq 3.12) with the fitted I_m0 = α/K: I_m = (M + α)/K, M measured
-    # or (without a torque cell) from the fitted C_M
-    motor_current = mot.motor_current(run["torque_model_nm"].to_numpy(),
-                                      m.torque_constant_nm_a, m.no_load_current_a)
-    imax = motor_max_current_a if motor_max_current_a is not None else _ceil(
-        float(motor_current.max()), 0.1)
-    emax = esc_max_current_a if esc_max_current_a is not None else _ceil(1.2 * imax, 1.0)
-    nmax = max_speed_rpm if max_speed_rpm is not None else _ceil(
-        float(run["speed_rpm"].max()), 100.0)
-    placeholders = []
-
-    def value(given, label):
-        if given is None:
-            placeholders.append(label)
-            return PLACEHOLDER_MASS_KG if label.endswith("mass_kg") else PLACEHOLDER_COST_USD
-        return float(given)
-
-    u0 = calibration.supply_voltage_v
-    r_motor = m.resistance_ohm - esc_resistance_ohm
-    kv = (u0 - m.no_load_current_a * r_motor) / (m.back_emf_constant_v_s_rad * RPM * u0)
-    d, h = calibration.propeller.diameter_m, calibration.propeller.pitch_m
-    origin = (f"calibrated from {Path(calibration.source).name} at {u0:g} V")
     motor_id, esc_id, prop_id = (_next_id(cat.motors), _next_id(cat.escs),
                                  _next_id(cat.propellers))
-    motor_name = f"{name} motor"
-    esc_name = f"{name} ESC"
-    prop_name = f"{name} propeller {d / INCH:g}x{h / INCH:g}"
-
-    motor_row = {"kv_rpm_per_v": kv, "max_current_a": imax,
-                 "no_load_current_a": m.no_load_current_a, "no_load_voltage_v": u0,
-                 "resistance_ohm": r_motor,
-                 "mass_kg": value(motor_mass_kg, "motor mass_kg"),
-                 "cost_usd": value(motor_cost_usd, "motor cost_usd"),
-                 "max_speed_rpm": nmax, "name": motor_name}
-    esc_row = {"max_current_a": emax, "resistance_ohm": esc_resistance_ohm,
-               "mass_kg": value(esc_mass_kg, "esc mass_kg"),
-               "cost_usd": value(esc_cost_usd, "esc cost_usd"), "name": esc_name,
-               "switching_loss_coeff": calibration.esc_switching_coeff}
-    prop_row = {"diameter_m": d, "pitch_m": h, "blades": calibration.propeller.blades,
-                "mass_kg": value(propeller_mass_kg, "propeller mass_kg"),
-                "cost_usd": value(propeller_cost_usd, "propeller cost_usd"),
-                "name": prop_name}
-    for row, kind in ((motor_row, "motor"), (esc_row, "esc"), (prop_row, "propeller")):
-        mine = [p.split()[1] for p in placeholders if p.startswith(kind + " ")]
-        row["note"] = origin + (f"; {' and '.join(mine)} placeholder (not measured)"
-                                if mine else "")
-
+    d, h = calibration.propeller.diameter_m, calibration.propeller.pitch_m
+    names = (f"{name} motor", f"{name} ESC", f"{name} propeller {d / INCH:g}x{h / INCH:g}")
+    placeholders: list[str] = []
+    motor_row, esc_row, prop_row = _rows(calibration, v, names, placeholders)
     tables = {"motors": _append(cat.motors, motor_id, motor_row),
               "escs": _append(cat.escs, esc_id, esc_row),
               "propellers": _append(cat.propellers, prop_id, prop_row),
@@ -281,8 +255,63 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
         atomic_write_text(out / f"{table}.csv", frame.to_csv())
     if unknown_cost:  # a base such as the market catalog: keep its unknown prices loadable
         atomic_write_text(out / "catalog.toml", "allow_unknown_cost = true\n")
+    _write_side_files(calibration, out, base_dir, cat, names[2], esc_id)
+    return CalibratedCatalog(out, motor_id, prop_id, esc_id, names[0], names[2], names[1],
+                             tuple(placeholders))
 
-    # side files: carry over the base's, then add the calibrated ones
+
+def _rows(calibration: Calibration, v: CatalogRowValues, names: tuple,
+          placeholders: list) -> tuple[dict, dict, dict]:
+    """The motor, ESC and propeller rows (module doc); the columns filled with placeholders
+    are appended to ``placeholders``."""
+    m = calibration.motor
+    run = calibration.points[calibration.used]
+    # I_m = M/K_T + I_m0 (eq 3.12) with the fitted I_m0 = α/K: I_m = (M + α)/K, M measured
+    # or (without a torque cell) from the fitted C_M
+    motor_current = mot.motor_current(run["torque_model_nm"].to_numpy(),
+                                      m.torque_constant_nm_a, m.no_load_current_a)
+    imax = v.motor_max_current_a if v.motor_max_current_a is not None else _ceil(
+        float(motor_current.max()), 0.1)
+    emax = v.esc_max_current_a if v.esc_max_current_a is not None else _ceil(1.2 * imax, 1.0)
+    nmax = v.max_speed_rpm if v.max_speed_rpm is not None else _ceil(
+        float(run["speed_rpm"].max()), 100.0)
+
+    def value(given, label):
+        if given is None:
+            placeholders.append(label)
+            return PLACEHOLDER_MASS_KG if label.endswith("mass_kg") else PLACEHOLDER_COST_USD
+        return float(given)
+
+    u0 = calibration.supply_voltage_v
+    r_motor = m.resistance_ohm - v.esc_resistance_ohm
+    kv = (u0 - m.no_load_current_a * r_motor) / (m.back_emf_constant_v_s_rad * RPM * u0)
+    d, h = calibration.propeller.diameter_m, calibration.propeller.pitch_m
+    origin = (f"calibrated from {Path(calibration.source).name} at {u0:g} V")
+    motor_row = {"kv_rpm_per_v": kv, "max_current_a": imax,
+                 "no_load_current_a": m.no_load_current_a, "no_load_voltage_v": u0,
+                 "resistance_ohm": r_motor,
+                 "mass_kg": value(v.motor_mass_kg, "motor mass_kg"),
+                 "cost_usd": value(v.motor_cost_usd, "motor cost_usd"),
+                 "max_speed_rpm": nmax, "name": names[0]}
+    esc_row = {"max_current_a": emax, "resistance_ohm": v.esc_resistance_ohm,
+               "mass_kg": value(v.esc_mass_kg, "esc mass_kg"),
+               "cost_usd": value(v.esc_cost_usd, "esc cost_usd"), "name": names[1],
+               "switching_loss_coeff": calibration.esc_switching_coeff}
+    prop_row = {"diameter_m": d, "pitch_m": h, "blades": calibration.propeller.blades,
+                "mass_kg": value(v.propeller_mass_kg, "propeller mass_kg"),
+                "cost_usd": value(v.propeller_cost_usd, "propeller cost_usd"),
+                "name": names[2]}
+    for row, kind in ((motor_row, "motor"), (esc_row, "esc"), (prop_row, "propeller")):
+        mine = [p.split()[1] for p in placeholders if p.startswith(kind + " ")]
+        row["note"] = origin + (f"; {' and '.join(mine)} placeholder (not measured)"
+                                if mine else "")
+    return motor_row, esc_row, prop_row
+
+
+def _write_side_files(calibration: Calibration, out: Path, base_dir: Path, cat,
+                      prop_name: str, esc_id: int) -> None:
+    """The measured propeller tables and the throttle maps: the base's, then the
+    calibrated ones."""
     from copterlab.measured.uiuc import read_uiuc
 
     measured: list[MeasuredPropeller] = []
@@ -303,5 +332,3 @@ def write_calibrated_catalog(calibration: Calibration, directory, base=None,
                                                        tm.voltage_fraction.tolist(),
                                                        strict=True)]
     atomic_write_text(out / THROTTLE_MAP_FILE, "\n".join(lines) + "\n")
-    return CalibratedCatalog(out, motor_id, prop_id, esc_id, motor_name, prop_name, esc_name,
-                             tuple(placeholders))

@@ -281,15 +281,77 @@ def calibrate(sweep, diameter_m: float, pitch_m: float,
         (voltage too low), or a non-positive fitted constant. Unusable rows (rotor stopped,
         thrust, current or torque ≤ 0) are excluded with a note, not an error.
     """
-    from scipy.optimize import least_squares
-
     sweeps = [sweep] if isinstance(sweep, ThrustStandSweep) else list(sweep)
     if not sweeps:
         raise MeasuredDataError("calibration needs at least one sweep")
+    file = "; ".join(s.source for s in sweeps)
+    _check_inputs(file, diameter_m, pitch_m, air_density_kg_m3, command_min_us,
+                  command_max_us, full_throttle_command_us, kv_rpm_per_v, esc_switching_coeff)
+    pts = _usable_points(sweeps, _as_list(supply_voltage_v, len(sweeps), "supply voltages"),
+                         file)
+    notes = pts.notes
+    d = diameter_m
+    rho = air_density_kg_m3
+    w = pts.w
+
+    # 1. thrust: T = C_T·ρ·n²·D⁴ (eq 3.5), the unit-coefficient thrust is the regressor
+    thrust_unit = prop.thrust(1.0, rho, w, d)
+    torque_unit = prop.torque(1.0, rho, w, d)
+    ct_i = pts.thrust / thrust_unit
+    ct = _relative_lsq_scale(thrust_unit, pts.thrust)
+
+    # 2. power balance: U·I = M·ω + α·ω + β·(M + α)² + γ·U·(M + α)
+    balance = _PowerBalance(pts, torque_unit, esc_switching_coeff, kv_rpm_per_v, file)
+    # 3. scale: K from --kv, or from σ = 1 at full throttle
+    balance.find_full_throttle(sweeps, full_throttle_command_us)
+    fit, motor, k_sw = balance.fit(name)
+    torque = balance.torque
+    cm = (float(balance.cm_fit) if not pts.has_torque
+          else _relative_lsq_scale(torque_unit, torque))
+    cm_i = torque / torque_unit if pts.has_torque else np.full(w.shape, cm)
+    label = name or f"{d / INCH:g}x{pitch_m / INCH:g} ({file})"
+    constant = ConstantPropeller(label, float(d), float(pitch_m), int(blades), ct, cm,
+                                 "calibration")
+    table = MeasuredPropeller.from_samples(label, d, pitch_m, blades, w, ct_i, cm_i, file)
+
+    # 4. throttle map: I_m = M/K_T + I_m0 with I_m0 = α/K (eq 3.12); σ = (K_E·ω + R·I_m)/U
+    # (eqs 3.13, 3.14)
+    motor_current = mot.motor_current(torque, motor.torque_constant_nm_a,
+                                      motor.no_load_current_a)
+    sigma_i = esc_model.throttle(mot.motor_voltage(w, motor_current, balance.k,
+                                                   balance.resistance), pts.volts)
+    throttle_map = _throttle_map(sweeps, pts.c, sigma_i, command_min_us, command_max_us, file)
+
+    # residuals, each point at its own supply voltage
+    frame = pts.frame
+    cols = {"supply_voltage_v": pts.volts, "thrust_coeff": ct_i, "torque_coeff": cm_i,
+            "torque_model_nm": torque, "voltage_fraction": sigma_i,
+            "motor_current_a": motor_current,
+            **_model_errors(pts, constant, table, motor, throttle_map, rho, k_sw,
+                            command_to_throttle(pts.c, command_min_us, command_max_us)),
+            "power_balance_error": balance.residual(fit.x)}
+    keep = pts.keep
+    for key, values in cols.items():
+        full_col = np.zeros(len(frame))
+        full_col[keep] = values
+        frame[key] = full_col
+    frame.loc[~keep, "supply_voltage_v"] = pts.volts_row[~keep]
+    excluded = tuple(int(x) for x in np.concatenate([s.lines for s in sweeps])[~keep])
+    return Calibration(file, float(np.mean(pts.volts)), float(rho), motor, constant, table,
+                       throttle_map, float(command_min_us), float(command_max_us),
+                       balance.full_cmd, balance.alpha, balance.beta, frame, excluded,
+                       float(k_sw),
+                       "--kv" if kv_rpm_per_v is not None else "data (full throttle)",
+                       pts.has_torque, tuple(notes))
+
+
+def _check_inputs(file: str, diameter_m, pitch_m, air_density_kg_m3, command_min_us,
+                  command_max_us, full_throttle_command_us, kv_rpm_per_v,
+                  esc_switching_coeff) -> None:
+    """The scalar arguments of :func:`calibrate`, each within its plausible range."""
     from copterlab.catalog.schema import SCHEMAS
     from copterlab.numbers import check_range
 
-    file = "; ".join(s.source for s in sweeps)
     props = SCHEMAS["propellers"]
     for label, value, (low, high), unit in (
             ("diameter", diameter_m, props.column("diameter_m").plausible, "m"),
@@ -306,38 +368,77 @@ def calibrate(sweep, diameter_m: float, pitch_m: float,
                                 f"command_max_us {command_max_us:g} µs")
     if full_throttle_command_us is not None:
         check_range(full_throttle_command_us, "full_throttle_command_us", 0.0, 1e5, "µs")
-    volt_range = SCHEMAS["batteries"].column("voltage_v").plausible
     if kv_rpm_per_v is not None and not (np.isfinite(kv_rpm_per_v) and kv_rpm_per_v > 0):
         raise MeasuredDataError(f"--kv must be > 0, got {kv_rpm_per_v}")
     if esc_switching_coeff is not None and not (np.isfinite(esc_switching_coeff)
                                                 and esc_switching_coeff >= 0):
         raise MeasuredDataError(f"ESC switching coefficient must be >= 0, got "
                                 f"{esc_switching_coeff}")
-    given_volts = _as_list(supply_voltage_v, len(sweeps), "supply voltages")
+
+
+@dataclass
+class _Points:
+    """The sweeps' rows: ``frame`` (every row, with ``excluded``), ``keep`` (used rows),
+    ``volts_row`` (U of every row), and the used rows' command c, thrust, speed w, current,
+    measured torque (None without), sweep index, file line and U; ``notes`` so far."""
+
+    frame: object
+    keep: np.ndarray
+    volts_row: np.ndarray
+    has_torque: bool
+    c: np.ndarray
+    thrust: np.ndarray
+    w: np.ndarray
+    current: np.ndarray
+    torque_measured: np.ndarray | None
+    sweep_of: np.ndarray
+    lines: np.ndarray
+    volts: np.ndarray
+    notes: list
+    sources: list
+
+
+def _sweep_volts(s: ThrustStandSweep, u_given) -> np.ndarray:
+    """U per row: the sweep's voltage column, else the given supply voltage [V]."""
+    from copterlab.catalog.schema import SCHEMAS
+    from copterlab.numbers import check_range
+
+    if s.voltage_v is not None:
+        return np.asarray(s.voltage_v, float)
+    if u_given is None:
+        raise MeasuredDataError(f"{s.source}: the sweep has no voltage column; give the "
+                                f"supply voltage (--voltage)")
+    if not (np.isfinite(u_given) and u_given > 0):
+        raise MeasuredDataError(f"supply voltage must be > 0, got {u_given}")
+    check_range(u_given, "supply voltage", *SCHEMAS["batteries"].column("voltage_v").plausible,
+                "V")
+    return np.full(len(s), float(u_given))
+
+
+def _exclusions(s: ThrustStandSweep, has_torque: bool) -> np.ndarray:
+    """Per row the reason it is left out of the fit ("" if used)."""
+    reason = np.full(len(s), "", dtype=object)
+    checks = [("thrust <= 0", s.thrust_n <= 0), ("current <= 0", s.current_a <= 0)]
+    if has_torque:
+        checks.append(("torque <= 0", s.torque_nm <= 0))
+    for why, bad in reversed(checks):
+        reason[bad] = why
+    reason[~s.running] = "motor stopped"
+    return reason
+
+
+def _usable_points(sweeps: list, given_volts: list, file: str) -> _Points:
+    """The rows of every sweep, the unusable ones marked and noted."""
+    import pandas as pd
+
     has_torque = all(s.has_torque for s in sweeps)
     notes: list[str] = [f"{s.source}: {n}" for s in sweeps for n in s.notes]
     if not has_torque and any(s.has_torque for s in sweeps):
         notes.append("not every sweep has torque: torque ignored, C_M fitted from power")
-
     frames, volts_all, keep_all = [], [], []
     for k, (s, u_given) in enumerate(zip(sweeps, given_volts, strict=True)):
-        if s.voltage_v is not None:
-            volts = np.asarray(s.voltage_v, float)
-        elif u_given is None:
-            raise MeasuredDataError(f"{s.source}: the sweep has no voltage column; give the "
-                                    f"supply voltage (--voltage)")
-        elif not (np.isfinite(u_given) and u_given > 0):
-            raise MeasuredDataError(f"supply voltage must be > 0, got {u_given}")
-        else:
-            check_range(u_given, "supply voltage", *volt_range, "V")
-            volts = np.full(len(s), float(u_given))
-        reason = np.full(len(s), "", dtype=object)
-        checks = [("thrust <= 0", s.thrust_n <= 0), ("current <= 0", s.current_a <= 0)]
-        if has_torque:
-            checks.append(("torque <= 0", s.torque_nm <= 0))
-        for why, bad in reversed(checks):
-            reason[bad] = why
-        reason[~s.running] = "motor stopped"
+        volts = _sweep_volts(s, u_given)
+        reason = _exclusions(s, has_torque)
         frame = s.to_dataframe()
         if not has_torque and "torque_nm" in frame:
             frame = frame.drop(columns="torque_nm")
@@ -351,8 +452,6 @@ def calibrate(sweep, diameter_m: float, pitch_m: float,
         frames.append(frame)
         volts_all.append(volts)
         keep_all.append(reason == "")
-    import pandas as pd
-
     frame = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
     keep = np.concatenate(keep_all)
     volts_row = np.concatenate(volts_all)
@@ -361,152 +460,188 @@ def calibrate(sweep, diameter_m: float, pitch_m: float,
                                 f"thrust and current > 0); a calibration needs at least "
                                 f"{MIN_RUNNING_POINTS}")
     cat = np.concatenate
-    c = cat([s.command_us for s in sweeps])[keep]
-    thrust = cat([s.thrust_n for s in sweeps])[keep]
-    w = cat([s.speed_rad_s for s in sweeps])[keep]
-    current = cat([s.current_a for s in sweeps])[keep]
-    torque_measured = cat([s.torque_nm for s in sweeps])[keep] if has_torque else None
-    sweep_of = cat([np.full(len(s), k) for k, s in enumerate(sweeps)])[keep]
-    lines = cat([s.lines for s in sweeps])[keep]
-    volts = volts_row[keep]
-    d = diameter_m
-    rho = air_density_kg_m3
+    return _Points(
+        frame=frame, keep=keep, volts_row=volts_row, has_torque=has_torque,
+        c=cat([s.command_us for s in sweeps])[keep],
+        thrust=cat([s.thrust_n for s in sweeps])[keep],
+        w=cat([s.speed_rad_s for s in sweeps])[keep],
+        current=cat([s.current_a for s in sweeps])[keep],
+        torque_measured=cat([s.torque_nm for s in sweeps])[keep] if has_torque else None,
+        sweep_of=cat([np.full(len(s), k) for k, s in enumerate(sweeps)])[keep],
+        lines=cat([s.lines for s in sweeps])[keep], volts=volts_row[keep], notes=notes,
+        sources=[s.source for s in sweeps])
 
-    # 1. thrust: T = C_T·ρ·n²·D⁴ (eq 3.5), the unit-coefficient thrust is the regressor
-    thrust_unit = prop.thrust(1.0, rho, w, d)
-    torque_unit = prop.torque(1.0, rho, w, d)
-    ct_i = thrust / thrust_unit
-    ct = _relative_lsq_scale(thrust_unit, thrust)
 
-    # 2. power balance: U·I = M·ω + α·ω + β·(M + α)² + γ·U·(M + α)
-    p_in = volts * current
-    spread = float((volts.max() - volts.min()) / volts.mean())
-    fit_gamma = esc_switching_coeff is None and spread >= MIN_VOLTAGE_SPREAD
-    if esc_switching_coeff is None and not fit_gamma:
-        notes.append(f"supply voltage varies by {100 * spread:.1f} % (< "
-                     f"{100 * MIN_VOLTAGE_SPREAD:g} %): ESC switching loss not identifiable, "
-                     f"k_sw = 0 (give sweeps at two voltages or --esc-switching)")
-    if has_torque:
+class _PowerBalance:
+    """Steps 2 and 3 of the module doc: α, β (γ, C_M) by least squares of the relative
+    power-balance residuals, and the scale K (from --kv or the full-throttle points)."""
+
+    def __init__(self, pts: _Points, torque_unit, esc_switching_coeff, kv_rpm_per_v,
+                 file: str):
+        self.pts, self.torque_unit, self.kv, self.file = pts, torque_unit, kv_rpm_per_v, file
+        self.esc_switching_coeff = esc_switching_coeff
+        volts, w = pts.volts, pts.w
+        self.p_in = volts * pts.current
+        spread = float((volts.max() - volts.min()) / volts.mean())
+        self.spread = spread
+        self.fit_gamma = esc_switching_coeff is None and spread >= MIN_VOLTAGE_SPREAD
+        if esc_switching_coeff is None and not self.fit_gamma:
+            pts.notes.append(
+                f"supply voltage varies by {100 * spread:.1f} % (< "
+                f"{100 * MIN_VOLTAGE_SPREAD:g} %): ESC switching loss not identifiable, "
+                f"k_sw = 0 (give sweeps at two voltages or --esc-switching)")
+        self.start = (self._start_measured(w) if pts.has_torque
+                      else self._start_from_power(w))
+        self.full = np.zeros(pts.c.shape, bool)
+        self.full_cmd = float("nan")
+
+    def _start_measured(self, w) -> np.ndarray:
+        """The linear least-squares start with measured torque."""
+        pts, p_in, volts = self.pts, self.p_in, self.pts.volts
+        torque_measured = pts.torque_measured
         loss = p_in - torque_measured * w
         if np.any(loss <= 0):
             i = int(np.argmax(loss <= 0))
             raise MeasuredDataError(
-                f"{sweeps[int(sweep_of[i])].source}, line {int(lines[i])}: shaft power "
+                f"{pts.sources[int(pts.sweep_of[i])]}, line {int(pts.lines[i])}: shaft power "
                 f"{torque_measured[i] * w[i]:.3g} W is not below the electrical input U·I = "
                 f"{p_in[i]:.3g} W at U = {volts[i]:g} V; the supply voltage is too low (or a "
                 f"column is in the wrong unit)")
-        basis = [w, torque_measured**2] + ([volts * torque_measured] if fit_gamma else [])
+        basis = [w, torque_measured**2] + ([volts * torque_measured] if self.fit_gamma
+                                           else [])
         start, *_ = np.linalg.lstsq(np.column_stack(basis) / p_in[:, None], loss / p_in,
                                     rcond=None)
-        start = np.maximum(start, 1e-6)
-    else:
+        return np.maximum(start, 1e-6)
+
+    def _start_from_power(self, w) -> np.ndarray:
+        """The linear least-squares start without torque (C_M fitted with α, β, γ)."""
+        p_in, volts, torque_unit = self.p_in, self.pts.volts, self.torque_unit
         basis = [torque_unit * w, w, torque_unit**2] + ([volts * torque_unit]
-                                                         if fit_gamma else [])
+                                                         if self.fit_gamma else [])
         lin, *_ = np.linalg.lstsq(np.column_stack(basis) / p_in[:, None], np.ones_like(p_in),
                                   rcond=None)
         if not lin[0] > 0:
-            raise MeasuredDataError(f"{file}: the electrical power does not grow with speed "
-                                    f"as a propeller load does; cannot fit C_M without torque")
-        start = [lin[0], lin[1], lin[2] / lin[0] ** 2] + ([lin[3] / lin[0]] if fit_gamma
+            raise MeasuredDataError(f"{self.file}: the electrical power does not grow with "
+                                    f"speed as a propeller load does; cannot fit C_M without "
+                                    f"torque")
+        start = [lin[0], lin[1], lin[2] / lin[0] ** 2] + ([lin[3] / lin[0]] if self.fit_gamma
                                                            else [])
-        start = np.maximum(start, 1e-6 * np.array([lin[0]] + [1.0] * (len(start) - 1)))
+        return np.maximum(start, 1e-6 * np.array([lin[0]] + [1.0] * (len(start) - 1)))
 
-    def unpack(x, gamma_fixed):
+    def unpack(self, x, gamma_fixed):
+        """(C_M or None, α, β, γ, torque per point) of the fit's parameters ``x``."""
         x = list(x)
+        has_torque = self.pts.has_torque
         cm = x.pop(0) if not has_torque else None
         alpha, beta = x[0], x[1]
-        gamma = x[2] if fit_gamma else gamma_fixed
-        torque = torque_measured if has_torque else cm * torque_unit
+        gamma = x[2] if self.fit_gamma else gamma_fixed
+        torque = self.pts.torque_measured if has_torque else cm * self.torque_unit
         return cm, alpha, beta, gamma, torque
 
-    def solve(gamma_fixed):
+    def solve(self, gamma_fixed):
+        """The least-squares fit at a fixed γ (unless γ is fitted)."""
+        from scipy.optimize import least_squares
+
+        w, volts, p_in = self.pts.w, self.pts.volts, self.p_in
+
         def residual(x):
-            _, alpha, beta, gamma, torque = unpack(x, gamma_fixed)
+            _, alpha, beta, gamma, torque = self.unpack(x, gamma_fixed)
             model = (torque * w + alpha * w + beta * (torque + alpha) ** 2
                      + gamma * volts * (torque + alpha))
             return model / p_in - 1.0
 
-        fit = least_squares(residual, start, bounds=(0.0, np.inf), x_scale="jac",
+        fit = least_squares(residual, self.start, bounds=(0.0, np.inf), x_scale="jac",
                             xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=10000)
         return fit, residual
 
-    # 3. scale: K from --kv, or from σ = 1 at full throttle
-    full = np.zeros(c.shape, bool)
-    if kv_rpm_per_v is None:
+    def find_full_throttle(self, sweeps: list, full_throttle_command_us) -> None:
+        """The points taken as σ = 1 (without --kv), each sweep's noted."""
+        if self.kv is not None:
+            return
+        c, w, pts = self.pts.c, self.pts.w, self.pts
+        full = self.full
         for k, s in enumerate(sweeps):
-            mine = sweep_of == k
+            mine = pts.sweep_of == k
             if full_throttle_command_us is not None:
                 full_cmd_k = float(full_throttle_command_us)
             else:
                 full_cmd_k = float(c[mine].max())
                 saturated, gain = shows_full_throttle(c[mine], w[mine])
                 if not saturated:
-                    notes.append(
+                    pts.notes.append(
                         f"warning: {s.source}: the highest command {full_cmd_k:g} µs is "
                         f"taken as full throttle (σ = 1), but the speed still rises "
                         f"{100 * gain:.1f} % over the last command step, so the data do not "
                         f"show it; K_V, R and I_m0 scale with this assumption (give --kv or "
                         f"--full-throttle-command)")
                 else:
-                    notes.append(f"{s.source}: full throttle at {full_cmd_k:g} µs (speed "
-                                 f"saturates: {100 * gain:+.1f} % over the last step)")
+                    pts.notes.append(f"{s.source}: full throttle at {full_cmd_k:g} µs "
+                                     f"(speed saturates: {100 * gain:+.1f} % over the last "
+                                     f"step)")
             full |= mine & (c >= full_cmd_k)
         if not full.any():
-            raise MeasuredDataError(f"{file}: no usable point at or above the full-throttle "
-                                    f"command {full_throttle_command_us:g} µs")
-        full_cmd = float(c[full].min())
-    else:
-        full_cmd = float("nan")
+            raise MeasuredDataError(f"{self.file}: no usable point at or above the "
+                                    f"full-throttle command {full_throttle_command_us:g} µs")
+        self.full_cmd = float(c[full].min())
 
-    def scale(alpha, beta, torque):
-        if kv_rpm_per_v is not None:
-            return 1.0 / (kv_rpm_per_v * RPM)
+    def scale(self, alpha, beta, torque):
+        """K [V·s/rad]: 1/K_V, or U = K·ω + β·K·(M + α) at full throttle (mean)."""
+        if self.kv is not None:
+            return 1.0 / (self.kv * RPM)
+        full, volts, w = self.full, self.pts.volts, self.pts.w
         return float(np.mean(volts[full] / (w[full] + beta * (torque[full] + alpha))))
 
-    k_sw_fixed = 0.0 if esc_switching_coeff is None else float(esc_switching_coeff)
-    k = scale(0.0, 0.0, torque_measured if has_torque else start[0] * torque_unit)
-    for _ in range(50):  # γ = k_sw/K depends on K when k_sw is given: fixed point
-        fit, residual = solve(k_sw_fixed / k)
-        cm_fit, alpha, beta, gamma, torque = unpack(fit.x, k_sw_fixed / k)
-        k_new = scale(alpha, beta, torque)
-        converged = abs(k_new / k - 1.0) < 1e-13
-        k = k_new
-        if fit_gamma or k_sw_fixed == 0.0 or converged:
-            break
-    if not k > 0:
-        raise MeasuredDataError(f"{file}: the fit gives a non-positive motor constant")
-    alpha, beta, gamma = float(alpha), float(beta), float(gamma)
-    k_sw = gamma * k if fit_gamma else k_sw_fixed
-    if fit_gamma:
+    def fit(self, name: str):
+        """Fit, then (fit, MotorConstants, k_sw); sets alpha, beta, k, resistance,
+        cm_fit, torque and residual."""
+        pts = self.pts
+        k_sw_fixed = (0.0 if self.esc_switching_coeff is None
+                      else float(self.esc_switching_coeff))
+        k = self.scale(0.0, 0.0, pts.torque_measured if pts.has_torque
+                       else self.start[0] * self.torque_unit)
+        for _ in range(50):  # γ = k_sw/K depends on K when k_sw is given: fixed point
+            fit, residual = self.solve(k_sw_fixed / k)
+            cm_fit, alpha, beta, gamma, torque = self.unpack(fit.x, k_sw_fixed / k)
+            k_new = self.scale(alpha, beta, torque)
+            converged = abs(k_new / k - 1.0) < 1e-13
+            k = k_new
+            if self.fit_gamma or k_sw_fixed == 0.0 or converged:
+                break
+        if not k > 0:
+            raise MeasuredDataError(f"{self.file}: the fit gives a non-positive motor "
+                                    f"constant")
+        alpha, beta, gamma = float(alpha), float(beta), float(gamma)
+        k_sw = gamma * k if self.fit_gamma else k_sw_fixed
+        if self.fit_gamma:
+            self._note_switching(fit, k, k_sw)
+        resistance = beta * k * k
+        self.alpha, self.beta, self.k, self.resistance = alpha, beta, k, resistance
+        self.cm_fit, self.torque, self.residual = cm_fit, torque, residual
+        return fit, MotorConstants(k, alpha / k, resistance, name=name), k_sw
+
+    def _note_switching(self, fit, k, k_sw) -> None:
         jac = fit.jac
         try:
             cov = np.linalg.inv(jac.T @ jac) * float(np.mean(fit.fun**2))
             std = float(np.sqrt(max(cov[-1, -1], 0.0))) * k
-            notes.append(f"ESC switching coefficient k_sw = {k_sw:.4g} ± {std:.2g} (standard "
-                         f"error) fitted from a {100 * spread:.1f} % supply-voltage spread")
+            self.pts.notes.append(
+                f"ESC switching coefficient k_sw = {k_sw:.4g} ± {std:.2g} (standard error) "
+                f"fitted from a {100 * self.spread:.1f} % supply-voltage spread")
         except np.linalg.LinAlgError:
-            notes.append("ESC switching coefficient: singular fit (not identifiable)")
-    resistance = beta * k * k
-    motor = MotorConstants(k, alpha / k, resistance, name=name)
-    cm = float(cm_fit) if not has_torque else _relative_lsq_scale(torque_unit, torque)
-    cm_i = torque / torque_unit if has_torque else np.full(w.shape, cm)
-    label = name or f"{d / INCH:g}x{pitch_m / INCH:g} ({file})"
-    constant = ConstantPropeller(label, float(d), float(pitch_m), int(blades), ct, cm,
-                                 "calibration")
-    table = MeasuredPropeller.from_samples(label, d, pitch_m, blades, w, ct_i, cm_i, file)
+            self.pts.notes.append("ESC switching coefficient: singular fit (not identifiable)")
 
-    # 4. throttle map
+
+def _throttle_map(sweeps: list, c, sigma_i, command_min_us: float, command_max_us: float,
+                  file: str) -> ThrottleMap:
+    """Step 4 of the module doc: σ averaged per command, knots non-decreasing, ≤ 1, with
+    σ = 0 at u = 0 and at the highest command where the rotor stood still."""
+    cat = np.concatenate
     commands_all = cat([s.command_us for s in sweeps])
     if commands_all.min() < command_min_us or commands_all.max() > command_max_us:
         raise MeasuredDataError(
             f"{file}: commands {commands_all.min():g}-{commands_all.max():g} µs lie "
             f"outside the ESC command range {command_min_us:g}-{command_max_us:g} µs (set "
             f"--command-min/--command-max)")
-    # I_m = M/K_T + I_m0 with I_m0 = α/K (eq 3.12); σ = (K_E·ω + R·I_m)/U (eqs 3.13, 3.14)
-    motor_current = mot.motor_current(torque, motor.torque_constant_nm_a,
-                                      motor.no_load_current_a)
-    sigma_i = esc_model.throttle(mot.motor_voltage(w, motor_current, k, resistance), volts)
-    u_i = command_to_throttle(c, command_min_us, command_max_us)
     commands = np.unique(c)
     knots_u = [float(u) for u in command_to_throttle(commands, command_min_us, command_max_us)]
     knots_s = [float(np.mean(sigma_i[c == v])) for v in commands]
@@ -523,17 +658,20 @@ def calibrate(sweep, diameter_m: float, pitch_m: float,
     keep_knot = np.concatenate([[True], np.diff(all_u) > 0])
     all_u = all_u[keep_knot]
     all_s = np.clip(np.maximum.accumulate(all_s[keep_knot]), 0.0, 1.0)
-    throttle_map = ThrottleMap(all_u, all_s, file)
+    return ThrottleMap(all_u, all_s, file)
 
-    # residuals, each point at its own supply voltage
+
+def _model_errors(pts: _Points, constant, table, motor, throttle_map, rho, k_sw,
+                  u_i) -> dict:
+    """The model's predictions at each used point and their relative errors: at the
+    measured speed (constant coefficients and the table) and through the throttle map at
+    the commanded throttle ``u_i``."""
+    w, volts, thrust, current = pts.w, pts.volts, pts.thrust, pts.current
     at_speed = operating_at_speed(w, constant, motor, volts, rho, 0.0, k_sw)
     at_speed_table = operating_at_speed(w, table, motor, volts, rho, 0.0, k_sw)
     sig_cmd = throttle_map.voltage_fraction_at(u_i)
     at_cmd = operating_at_voltage_fraction(sig_cmd, constant, motor, volts, rho, 0.0, k_sw)
-    cols = {
-        "supply_voltage_v": volts, "thrust_coeff": ct_i, "torque_coeff": cm_i,
-        "torque_model_nm": torque, "voltage_fraction": sigma_i,
-        "motor_current_a": motor_current,
+    return {
         "thrust_at_speed_n": at_speed.thrust_n, "current_at_speed_a": at_speed.current_a,
         "thrust_at_speed_table_n": at_speed_table.thrust_n,
         "current_at_speed_table_a": at_speed_table.current_a,
@@ -546,25 +684,13 @@ def calibrate(sweep, diameter_m: float, pitch_m: float,
         "speed_at_command_error": at_cmd.speed_rad_s / w - 1.0,
         "thrust_at_command_error": at_cmd.thrust_n / thrust - 1.0,
         "current_at_command_error": at_cmd.current_a / current - 1.0,
-        "power_balance_error": residual(fit.x),
     }
-    for key, values in cols.items():
-        full_col = np.zeros(len(frame))
-        full_col[keep] = values
-        frame[key] = full_col
-    frame.loc[~keep, "supply_voltage_v"] = volts_row[~keep]
-    excluded = tuple(int(x) for x in cat([s.lines for s in sweeps])[~keep])
-    return Calibration(file, float(np.mean(volts)), float(rho), motor, constant, table,
-                       throttle_map, float(command_min_us), float(command_max_us), full_cmd,
-                       alpha, beta, frame, excluded, float(k_sw),
-                       "--kv" if kv_rpm_per_v is not None else "data (full throttle)",
-                       has_torque, tuple(notes))
 
 
 def synthetic_sweep(motor: MotorConstants, propeller, supply_voltage_v: float,
                     commands_us, throttle_map: ThrottleMap,
                     air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY,
-                    command_min_us: float = 1000.0, command_max_us: float = 2000.0,
+                    command_range_us: tuple[float, float] = (1000.0, 2000.0),
                     source: str = "synthetic", esc_switching_coeff: float = 0.0,
                     battery_resistance_ohm: float = 0.0, with_torque: bool = True,
                     with_voltage: bool = False) -> ThrustStandSweep:
@@ -574,8 +700,11 @@ def synthetic_sweep(motor: MotorConstants, propeller, supply_voltage_v: float,
     the command, torque, thrust, speed and supply current of each. With
     ``battery_resistance_ohm`` R_b > 0 the supply sags, U = U_b − R_b·I_e (solved to
     rounding by fixed-point iteration), and the sweep records the per-point voltage (as
-    it does with ``with_voltage``).
+    it does with ``with_voltage``). ``command_range_us`` is the ESC command range (min,
+    max) mapped to throttle 0..1 [µs], as ``command_min_us``, ``command_max_us`` of
+    :func:`calibrate`.
     """
+    command_min_us, command_max_us = command_range_us
     c = np.asarray(commands_us, dtype=float)
     sigma = throttle_map.voltage_fraction_at(command_to_throttle(c, command_min_us,
                                                                  command_max_us))
