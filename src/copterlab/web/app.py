@@ -26,12 +26,13 @@ import time
 from pathlib import Path
 from typing import Annotated
 
-from fastapi import FastAPI, File, Query, Request, UploadFile
+from fastapi import Depends, FastAPI, File, Request, UploadFile
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse, StreamingResponse
 from fastapi.staticfiles import StaticFiles
 
 from copterlab.errors import CopterlabError
+from copterlab.web import queries as Q
 from copterlab.web import service as S
 
 STATIC = Path(__file__).parent / "static"
@@ -162,6 +163,16 @@ def create_app(catalog: str | Path | None = None) -> FastAPI:
     app = FastAPI(title="copterlab", version=__version__, lifespan=lifespan,
                   description="The JSON API behind `copterlab serve` (docs/web.md).")
     app.state.store, app.state.searches = store, searches
+    _add_error_handlers(app)
+    _add_page_and_catalog(app, store, searches, __version__)
+    _add_build_routes(app, store)
+    _add_search_routes(app, store, searches)
+    _add_mission_route(app, store)
+    return app
+
+
+def _add_error_handlers(app: FastAPI) -> None:
+    """400 for bad input (one line), 500 for a bug; the upload's size limit."""
 
     @app.exception_handler(CopterlabError)
     async def _bad_input(request: Request, exc: CopterlabError):
@@ -194,6 +205,9 @@ def create_app(catalog: str | Path | None = None) -> FastAPI:
                                    f"{S.MAX_UPLOAD_BYTES:,}")
         return await call_next(request)
 
+
+def _add_page_and_catalog(app: FastAPI, store, searches: Searches, version: str) -> None:
+    """The page, its static files, the health check and the catalog routes."""
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
     @app.get("/", include_in_schema=False)
@@ -207,7 +221,7 @@ def create_app(catalog: str | Path | None = None) -> FastAPI:
 
     @app.get("/api/health")
     def health() -> dict:
-        return {"ok": True, "version": __version__, "searches_running": searches.running()}
+        return {"ok": True, "version": version, "searches_running": searches.running()}
 
     @app.get("/api/catalog")
     def catalog_parts(catalog: str | None = None) -> dict:
@@ -231,55 +245,44 @@ def create_app(catalog: str | Path | None = None) -> FastAPI:
         summary = await asyncio.to_thread(store.add_upload, contents)
         return JSONResponse(summary, status_code=200 if summary["ok"] else 422)
 
-    def model_query(mode, mass_model, propeller_model, fallback, altitude_m, temperature_c,
-                    bmcf, other_current_a) -> S.ModelQuery:
-        return S.ModelQuery(mode=mode, mass_model=mass_model, propeller_model=propeller_model,
-                            fallback=fallback, altitude_m=altitude_m,
-                            temperature_c=temperature_c, bmcf=bmcf,
-                            other_current_a=other_current_a)
 
-    def build_catalog(request: Request, catalog: str | None, ids: dict):
-        cat = store.get(catalog)
-        S.check_ids(cat, ids)
-        custom = S.parse_custom(dict(request.query_params))
-        return S.with_custom_parts(cat, ids, custom)
+Build = Annotated[Q.BuildQuery, Depends(Q.build_query)]
+Model = Annotated[S.ModelQuery, Depends(Q.model_query)]
+Band = Annotated[Q.BandQuery, Depends(Q.band_query)]
+
+
+def _build_catalog(store, request: Request, q: Q.BuildQuery) -> tuple:
+    """The build's ids (checked) and its catalog with the request's custom part values
+    (``motor.kv_rpm_per_v=900`` and the like)."""
+    ids = q.ids()
+    cat = store.get(q.catalog)
+    S.check_ids(cat, ids)
+    custom = S.parse_custom(dict(request.query_params))
+    return ids, S.with_custom_parts(cat, ids, custom)
+
+
+def _add_build_routes(app: FastAPI, store) -> None:
+    """One build: ``/api/evaluate``, ``/api/build`` and ``/api/charts``."""
 
     @app.get("/api/evaluate")
-    def evaluate(request: Request, catalog: str | None = None, rotors: int | None = None,
-                 battery: int | None = None, esc: int | None = None, motor: int | None = None,
-                 propeller: int | None = None, mode: str = "default",
-                 mass_model: str = "program", propeller_model: str | None = None,
-                 fallback: str | None = None, altitude_m: float = 200.0,
-                 temperature_c: float = 40.0, bmcf: float = 0.20,
-                 other_current_a: float = 1.0, band: bool | None = None,
-                 samples: int = 256) -> dict:
+    def evaluate(request: Request, build: Build, model: Model, band: Band) -> dict:
         """The object ``copterlab evaluate --json`` writes for the same build and options.
 
         Custom values for a part's columns: ``motor.kv_rpm_per_v=900`` and the like."""
-        ids = S.build_ids(rotors, battery, esc, motor, propeller)
-        cat = build_catalog(request, catalog, ids)
-        doc, _ = S.evaluate_document(cat, ids, model_query(
-            mode, mass_model, propeller_model, fallback, altitude_m, temperature_c, bmcf,
-            other_current_a), band, samples)
+        ids, cat = _build_catalog(store, request, build)
+        doc, _ = S.evaluate_document(cat, ids, model, band.band, band.samples)
         return doc
 
     @app.get("/api/build")
-    def build(request: Request, catalog: str | None = None, rotors: int | None = None,
-              battery: int | None = None, esc: int | None = None, motor: int | None = None,
-              propeller: int | None = None, payload_kg: float = 0.0, mode: str = "default",
-              mass_model: str = "program", propeller_model: str | None = None,
-              fallback: str | None = None, altitude_m: float = 200.0,
-              temperature_c: float = 40.0, bmcf: float = 0.20, other_current_a: float = 1.0,
-              band: bool | None = None, samples: int = 256) -> dict:
+    def build(request: Request, build: Build,
+              payload_kg: Annotated[float, Depends(Q.payload_query)], model: Model,
+              band: Band) -> dict:
         """What the page's results card shows: ``evaluate`` (the ``/api/evaluate`` object),
         ``parts``, ``at_payload`` (hover with the payload on board), ``remarks``."""
         t0 = time.perf_counter()
         S.finite("payload_kg", payload_kg, 0.0, 1e3)
-        ids = S.build_ids(rotors, battery, esc, motor, propeller)
-        cat = build_catalog(request, catalog, ids)
-        doc, perf = S.evaluate_document(cat, ids, model_query(
-            mode, mass_model, propeller_model, fallback, altitude_m, temperature_c, bmcf,
-            other_current_a), band, samples)
+        ids, cat = _build_catalog(store, request, build)
+        doc, perf = S.evaluate_document(cat, ids, model, band.band, band.samples)
         loaded = S.hover_at_payload(cat, perf, payload_kg) if payload_kg > 0 else None
         return S._json_safe({
             "evaluate": doc, "parts": S.parts_document(cat, ids), "at_payload": loaded,
@@ -288,74 +291,65 @@ def create_app(catalog: str | Path | None = None) -> FastAPI:
             "server_ms": 1000 * (time.perf_counter() - t0)})
 
     @app.get("/api/charts")
-    def charts(request: Request, catalog: str | None = None, rotors: int | None = None,
-               battery: int | None = None, esc: int | None = None, motor: int | None = None,
-               propeller: int | None = None, mode: str = "default",
-               mass_model: str = "program", propeller_model: str | None = None,
-               fallback: str | None = None, altitude_m: float = 200.0,
-               temperature_c: float = 40.0, bmcf: float = 0.20,
-               other_current_a: float = 1.0) -> dict:
+    def charts(request: Request, build: Build, model: Model) -> dict:
         """Endurance against payload, the virtual bench (speed, thrust, current, power, g/W
         per throttle at the battery's voltage) and range against forward speed."""
         from copterlab.design.evaluate import evaluate_build
 
-        ids = S.build_ids(rotors, battery, esc, motor, propeller)
-        cat = build_catalog(request, catalog, ids)
-        options = model_query(mode, mass_model, propeller_model, fallback, altitude_m,
-                              temperature_c, bmcf, other_current_a).options()
-        perf = evaluate_build(cat, options=options, **ids)
+        ids, cat = _build_catalog(store, request, build)
+        perf = evaluate_build(cat, options=model.options(), **ids)
         return S._json_safe(S.charts_document(cat, perf))
 
+
+def _event(name: str, data) -> str:
+    return f"event: {name}\ndata: {json.dumps(data, allow_nan=False)}\n\n"
+
+
+async def _search_events(job: SearchJob, searches: Searches):
+    """The search's server-sent events: progress every :data:`HEARTBEAT_S` (or a
+    heartbeat), then the result, the error or ``cancelled``."""
+    try:
+        last = None
+        while not job.finished.is_set():
+            now = (job.state, job.done, job.total)
+            if now != last:
+                yield _event("progress", {"state": job.state, "done": job.done,
+                                          "total": job.total})
+                last = now
+            else:
+                yield ": heartbeat\n\n"
+            await asyncio.sleep(HEARTBEAT_S)
+        if job.state == "done":
+            yield _event("progress", {"state": "done", "done": job.total,
+                                      "total": job.total})
+            yield _event("result", job.result)
+        elif job.state == "error":
+            yield _event("error", {"error": job.error})
+        else:
+            yield _event("cancelled", {"done": job.done, "total": job.total})
+    finally:  # also when the client went away: its search stops
+        job.cancel()
+        searches.forget(job)
+
+
+def _add_search_routes(app: FastAPI, store, searches: Searches) -> None:
+    """``/api/search`` (a stream) and ``/api/search/cancel``."""
+
     @app.get("/api/search")
-    async def search(request: Request, catalog: str | None = None, rotors: str = "3,4,6",
-                     require: Annotated[list[str] | None, Query()] = None,
-                     weights: str = "4,1,1,4,1,2", pareto: str = "payload_kg:max,cost_usd:min",
-                     top: int = 10, objective: str = "best_criterion", mode: str = "default",
-                     mass_model: str = "program", propeller_model: str | None = None,
-                     fallback: str | None = None, altitude_m: float = 200.0,
-                     temperature_c: float = 40.0, bmcf: float = 0.20,
-                     other_current_a: float = 1.0):
+    async def search(request: Request,
+                     params: Annotated[Q.SearchParams, Depends(Q.search_query)],
+                     model: Model):
         """The search as server-sent events: ``progress`` ``{"state", "done", "total"}``
         every 0.1 s, then ``result`` (the ``copterlab design --json`` document with the
         top sets), ``cancelled`` or ``error``. One search per client (the page's cookie);
         a new one replaces the old, and a client that leaves stops its search."""
-        q = S.SearchQuery(rotors=S.parse_rotors(rotors), requirements=tuple(require or ()),
-                          weights=weights, pareto=pareto, top=top, top_by=objective)
-        kwargs = q.checked()
-        options = model_query(mode, mass_model, propeller_model, fallback, altitude_m,
-                              temperature_c, bmcf, other_current_a).options()
-        cat = await asyncio.to_thread(store.get, catalog)
+        kwargs = params.query().checked()
+        options = model.options()
+        cat = await asyncio.to_thread(store.get, params.catalog)
         job = SearchJob(_client_id(request), cat, options, kwargs, searches.run_lock)
         searches.start(job)
-
-        def event(name: str, data) -> str:
-            return f"event: {name}\ndata: {json.dumps(data, allow_nan=False)}\n\n"
-
-        async def stream():
-            try:
-                last = None
-                while not job.finished.is_set():
-                    now = (job.state, job.done, job.total)
-                    if now != last:
-                        yield event("progress", {"state": job.state, "done": job.done,
-                                                 "total": job.total})
-                        last = now
-                    else:
-                        yield ": heartbeat\n\n"
-                    await asyncio.sleep(HEARTBEAT_S)
-                if job.state == "done":
-                    yield event("progress", {"state": "done", "done": job.total,
-                                             "total": job.total})
-                    yield event("result", job.result)
-                elif job.state == "error":
-                    yield event("error", {"error": job.error})
-                else:
-                    yield event("cancelled", {"done": job.done, "total": job.total})
-            finally:  # also when the client went away: its search stops
-                job.cancel()
-                searches.forget(job)
-
-        return StreamingResponse(stream(), media_type="text/event-stream",
+        return StreamingResponse(_search_events(job, searches),
+                                 media_type="text/event-stream",
                                  headers={"Cache-Control": "no-cache",
                                           "X-Accel-Buffering": "no"})
 
@@ -364,25 +358,16 @@ def create_app(catalog: str | Path | None = None) -> FastAPI:
         """Stop this client's running search (its stream then sends ``cancelled``)."""
         return {"cancelled": searches.cancel(_client_id(request))}
 
+
+def _add_mission_route(app: FastAPI, store) -> None:
+    """``/api/mission``."""
+
     @app.get("/api/mission")
-    def mission(request: Request, catalog: str | None = None, rotors: int | None = None,
-                battery: int | None = None, esc: int | None = None, motor: int | None = None,
-                propeller: int | None = None, payload_kg: float = 0.5,
-                distance_m: float = 1000.0, bearing_deg: float = 0.0, wind_m_s: float = 0.0,
-                wind_from_deg: float | None = None, cruise_altitude_m: float = 30.0,
-                vehicles: int = 0, mode: str = "default", propeller_model: str | None = None,
-                fallback: str | None = None) -> dict:
+    def mission(request: Request, build: Build,
+                mission: Annotated[S.MissionQuery, Depends(Q.mission_query)],
+                model: Annotated[S.ModelQuery, Depends(Q.mission_model_query)]) -> dict:
         """Fly the build through a delivery mission (``copterlab mission --json``) with
         thinned time series (path, altitude, voltage, charge, current), and with
         ``vehicles`` > 0 a flight Monte-Carlo of that many perturbed vehicles."""
-        ids = S.build_ids(rotors, battery, esc, motor, propeller)
-        cat = build_catalog(request, catalog, ids)
-        return S.mission_document(
-            cat, ids, S.ModelQuery(mode=mode, propeller_model=propeller_model,
-                                   fallback=fallback),
-            S.MissionQuery(payload_kg=payload_kg, distance_m=distance_m,
-                           bearing_deg=bearing_deg, wind_m_s=wind_m_s,
-                           wind_from_deg=wind_from_deg, cruise_altitude_m=cruise_altitude_m,
-                           vehicles=vehicles))
-
-    return app
+        ids, cat = _build_catalog(store, request, build)
+        return S.mission_document(cat, ids, model, mission)
