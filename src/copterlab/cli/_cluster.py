@@ -25,14 +25,19 @@ def search_on_cluster(cat, scheduler, workers, resume, progress, **kwargs):
     finished Parquet parts kept."""
     import logging
 
-    from copterlab.design.distributed import SchedulerLostError, search_distributed
+    from copterlab.design.distributed import (
+        ClusterOptions,
+        SchedulerLostError,
+        search_distributed,
+    )
 
     for name in ("distributed", "tornado"):  # a lost connection is reported once, below
         logging.getLogger(name).setLevel(logging.CRITICAL)
     parts = kwargs.get("parquet_dir")
     try:
-        return search_distributed(cat, scheduler=scheduler, workers=workers, resume=resume,
-                                  progress=progress, on_dashboard=dashboard, **kwargs)
+        return search_distributed(cat, cluster=ClusterOptions(scheduler, workers),
+                                  resume=resume, progress=progress, on_dashboard=dashboard,
+                                  **kwargs)
     except KeyboardInterrupt:
         progress.close()
         kept = (f"the finished parts in {parts} are kept: rerun with --resume to compute "

@@ -28,14 +28,12 @@ import os
 import re
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from copterlab.design.search import (
-    CRITERION,
-    DEFAULT_PARETO,
-    THESIS_WEIGHTS,
     BlockReducer,
     BlockResult,
     SearchPlan,
@@ -270,39 +268,73 @@ def _load_finished(folder: Path, n: int, start: int, stop: int) -> BlockResult |
         return None  # unreadable: computed again
 
 
+SEARCH_ARGUMENTS = ("weights", "requirements", "pareto", "top", "top_by", "theta_search",
+                    "sample_rows", "seed")
+"""The keyword arguments of :func:`~copterlab.design.search.search` that
+:func:`search_distributed` passes on (through :func:`_search_plan`, the one place that
+builds the search's plan)."""
+
+
+@dataclass(frozen=True)
+class ClusterOptions:
+    """The cluster to run on when no client is given (:func:`cluster_client`).
+
+    Attributes
+    ----------
+    scheduler : str or None
+        Address of a running scheduler (``tcp://HOST:8786``).
+    workers : int or None
+        Else: the number of local worker processes (one thread each).
+    memory_limit : str or None
+        Memory limit of each local worker (Dask's ``memory_limit``, e.g. ``"2GiB"``).
+    """
+
+    scheduler: str | None = None
+    workers: int | None = None
+    memory_limit: str | None = None
+
+    def client(self):
+        """:func:`cluster_client` of these options (a context manager)."""
+        return cluster_client(self.scheduler, self.workers, self.memory_limit)
+
+
+def _search_plan(catalog, rotors, options, parquet: bool, search_args: dict) -> SearchPlan:
+    """The search's plan; ``search_args`` are :data:`SEARCH_ARGUMENTS` (others: TypeError,
+    as for a function)."""
+    unknown = sorted(set(search_args) - set(SEARCH_ARGUMENTS))
+    if unknown:
+        raise TypeError(f"search_distributed() got unexpected keyword argument(s) "
+                        f"{', '.join(map(repr, unknown))}")
+    return SearchPlan(catalog, rotors, options, parquet=parquet, **search_args)
+
+
 def search_distributed(
     catalog,
     rotors=(3, 4, 6),
     options=None,
     *,
     client=None,
-    scheduler: str | None = None,
-    workers: int | None = None,
-    weights=THESIS_WEIGHTS,
-    requirements=(),
-    pareto=DEFAULT_PARETO,
-    top: int = 0,
-    top_by: str = CRITERION,
+    cluster: ClusterOptions | None = None,
     parquet_dir=None,
     resume: bool = False,
+    task_sets: int = DEFAULT_TASK_SETS,
     progress: Callable[[int, int], None] | None = None,
     on_dashboard: Callable[[str | None], None] | None = None,
-    task_sets: int = DEFAULT_TASK_SETS,
-    theta_search: str = "fast",
-    sample_rows: int = 0,
-    seed: int = 0,
-    memory_limit: str | None = None,
     stats: dict | None = None,
+    **search_args,
 ) -> SearchResult:
     """:func:`copterlab.design.search.search` on a Dask cluster: the same result.
 
     Parameters
     ----------
-    catalog, rotors, options, weights, requirements, pareto, top, top_by, theta_search
+    catalog, rotors, options
         As :func:`~copterlab.design.search.search`; the result is identical to its result
         (counts, picks, P, top k, Pareto front, ids and every metric bit for bit).
     client : distributed.Client, optional
-        Use this client; else ``scheduler`` (address) or ``workers`` (a local cluster).
+        Use this client; else the cluster of ``cluster``.
+    cluster : ClusterOptions, optional
+        A scheduler's address or a number of local workers (and their memory limit), when
+        no client is given.
     parquet_dir : path, optional
         Folder for one Parquet part per task (``part-n{n}-b{start}-{stop}.parquet``, the
         in-process file's columns; together the same rows as its single file) and the
@@ -310,23 +342,23 @@ def search_distributed(
     resume : bool
         Keep the finished parts of an earlier run of the same search and compute only the
         rest (the manifest must match: same catalog, options, arguments and layout).
+    task_sets : int
+        About this many sets per task (:data:`DEFAULT_TASK_SETS`).
     progress : callable(done_sets, total_sets), optional
         Called as tasks finish (both phases; P's phase from the parts costs no kernel).
     on_dashboard : callable(link or None), optional
         Called once connected, with the dashboard's address.
-    task_sets : int
-        About this many sets per task (:data:`DEFAULT_TASK_SETS`).
-    sample_rows, seed
-        A uniform sample of the admissible sets per rotor count, as in search(); it is drawn
-        per task (seeded by the task's first block), so it is a different uniform sample
-        from the in-process one.
-    memory_limit : str, optional
-        Memory limit of each local worker (Dask's ``memory_limit``, e.g. ``"2GiB"``).
     stats : dict, optional
         Filled with ``tasks`` (block ranges per phase and rotor count, summed),
         ``resumed`` (ranges taken from finished parts), ``computed`` (phase-1 ranges run),
         ``criterion_tasks``, ``kernel_calls`` (kernel calls of both phases) and
         ``task_cpu_seconds`` (worker process id → thread CPU time of its tasks [s]).
+    **search_args
+        ``weights``, ``requirements``, ``pareto``, ``top``, ``top_by``, ``theta_search``,
+        ``sample_rows``, ``seed`` (:data:`SEARCH_ARGUMENTS`), as
+        :func:`~copterlab.design.search.search`. The sample (``sample_rows``, ``seed``) is
+        drawn per task (seeded by the task's first block), so it is a different uniform
+        sample from the in-process one.
 
     Raises
     ------
@@ -336,9 +368,7 @@ def search_distributed(
         Ctrl-C: the tasks are cancelled; the finished parts stay (rerun with resume).
     """
     started = time.perf_counter()
-    plan = SearchPlan(catalog, rotors, options, weights=weights, requirements=requirements,
-                      pareto=pareto, top=top, top_by=top_by, theta_search=theta_search,
-                      sample_rows=sample_rows, seed=seed, parquet=parquet_dir is not None)
+    plan = _search_plan(catalog, rotors, options, parquet_dir is not None, search_args)
     if resume and parquet_dir is None:
         raise CopterlabError("resume needs a Parquet folder (its parts are what is resumed)")
     folder = Path(parquet_dir) if parquet_dir is not None else None
@@ -346,112 +376,141 @@ def search_distributed(
     if folder is not None:
         finished = _prepare_folder(folder, fingerprint(plan, task_sets), resume, plan,
                                    task_sets)
-    from_parts = folder is not None and block_ids_unique(plan)
-    ranges = task_ranges(plan, task_sets)
-    per_n = plan.blocks * plan.block_sets
-    state = {"done": 0, "total": per_n * len(plan.rotors)}
-
-    def report(sets: int) -> None:
-        state["done"] += sets
-        if progress is not None:
-            progress(state["done"], state["total"])
-
-    counters = {"tasks": len(ranges) * len(plan.rotors), "resumed": 0, "computed": 0,
-                "criterion_tasks": 0, "kernel_calls": 0, "task_cpu_seconds": {}}
-    if stats is not None:
-        stats.clear()
-        stats.update(counters)
-        counters = stats
-    reducers = {n: BlockReducer(plan, n) for n in plan.rotors}
-    waiting = {n: 0 for n in plan.rotors}
-    criterion_waiting = {n: 0 for n in plan.rotors}
+    run = _ClusterSearch(plan, folder, task_ranges(plan, task_sets), progress, stats)
     context = (contextlib.nullcontext(client) if client is not None
-               else cluster_client(scheduler, workers, memory_limit))
+               else (cluster or ClusterOptions()).client())
     with context as client:
-        from distributed import as_completed
-
         if on_dashboard is not None:
             on_dashboard(dashboard_link(client))
-        submitted: list = []
         try:
-            plan_future = client.scatter(plan, broadcast=True, hash=False)
-            phase1_done = []
-            for n in plan.rotors:
-                for start, stop in ranges:
-                    part = (_load_finished(folder, n, start, stop)
-                            if (n, start, stop) in finished else None)
-                    if part is not None:
-                        phase1_done.append(part)
-                        continue
-                    submitted.append(client.submit(
-                        _phase1, plan_future, n, start, stop,
-                        None if folder is None else str(folder), pure=False,
-                        key=f"copterlab-search-n{n}-b{start}-{stop}-{os.urandom(4).hex()}"))
-                    waiting[n] += 1
-            tasks = as_completed(submitted, with_results=True)
-
-            def phase2(n: int) -> None:
-                reducer = reducers[n]
-                if not reducer.needs_criterion:
-                    return
-                maxima = reducer.criterion_maxima()
-                if not from_parts:
-                    state["total"] += per_n
-                for start, stop in ranges:
-                    part = (str(folder / part_name(n, start, stop)) if from_parts else None)
-                    future = client.submit(
-                        _phase2, plan_future, n, start, stop, maxima, part, pure=False,
-                        key=f"copterlab-criterion-n{n}-b{start}-{stop}-"
-                            f"{os.urandom(4).hex()}")
-                    submitted.append(future)
-                    tasks.add(future)
-                    criterion_waiting[n] += 1
-
-            for part in phase1_done:
-                counters["resumed"] += 1
-                reducers[part.rotors].add(part)
-                report((part.stop - part.start) * plan.block_sets)
-            for n in plan.rotors:
-                if waiting[n] == 0:
-                    phase2(n)
-            for future, part in tasks:
-                future.release()
-                if isinstance(part, BaseException):  # a cancelled future (scheduler lost)
-                    raise part
-                n = part.rotors
-                counters["kernel_calls"] += int(part.visited)
-                cpu = counters["task_cpu_seconds"]
-                cpu[part.pid] = cpu.get(part.pid, 0.0) + part.cpu_seconds
-                if part.counts is not None:
-                    counters["computed"] += 1
-                    reducers[n].add(part)
-                    waiting[n] -= 1
-                    report((part.stop - part.start) * plan.block_sets)
-                    if waiting[n] == 0:
-                        phase2(n)
-                else:
-                    counters["criterion_tasks"] += 1
-                    reducers[n].add_criterion(part)
-                    criterion_waiting[n] -= 1
-                    if not from_parts:
-                        report((part.stop - part.start) * plan.block_sets)
+            run.run(client, finished)
         except KeyboardInterrupt:
             with contextlib.suppress(Exception):
-                client.cancel(submitted)
+                client.cancel(run.submitted)
             raise
         except CopterlabError:
             raise
         except Exception as e:
             _raise_lost(e, folder)
-    rotor_results = {n: reducers[n].result() for n in plan.rotors}
-    return SearchResult(
-        mode=plan.options.mode, options=plan.options, rotors=rotor_results, complete=True,
-        weights=plan.weights, requested_weights=plan.requested_weights,
-        requirements=plan.requirements, pareto_objectives=plan.pareto,
-        top_by=plan.top_by if plan.top else None, parquet_path=folder,
-        seconds=time.perf_counter() - started,
-        coefficient_sources={str(k): int(v) for k, v in zip(
-            *np.unique(plan.prep.coefficients.source, return_counts=True), strict=True)})
+    return run.result(time.perf_counter() - started)
+
+
+class _ClusterSearch:
+    """The two phases of one cluster search: submits the block ranges, merges the partial
+    reducers as they arrive, and starts a rotor count's P phase once its first phase is
+    complete (module doc)."""
+
+    def __init__(self, plan: SearchPlan, folder: Path | None, ranges: list, progress,
+                 stats: dict | None):
+        self.plan, self.folder, self.ranges, self.progress = plan, folder, ranges, progress
+        self.from_parts = folder is not None and block_ids_unique(plan)
+        self.per_n = plan.blocks * plan.block_sets
+        self.done, self.total = 0, self.per_n * len(plan.rotors)
+        counters = {"tasks": len(ranges) * len(plan.rotors), "resumed": 0, "computed": 0,
+                    "criterion_tasks": 0, "kernel_calls": 0, "task_cpu_seconds": {}}
+        if stats is not None:
+            stats.clear()
+            stats.update(counters)
+            counters = stats
+        self.counters = counters
+        self.reducers = {n: BlockReducer(plan, n) for n in plan.rotors}
+        self.waiting = {n: 0 for n in plan.rotors}
+        self.criterion_waiting = {n: 0 for n in plan.rotors}
+        self.submitted: list = []
+        self.client = self.plan_future = self.tasks = None
+
+    def report(self, sets: int) -> None:
+        self.done += sets
+        if self.progress is not None:
+            self.progress(self.done, self.total)
+
+    def _sets(self, part) -> int:
+        return (part.stop - part.start) * self.plan.block_sets
+
+    def run(self, client, finished: set) -> None:
+        """Both phases on ``client``; ``finished`` ranges are read from their parts."""
+        from distributed import as_completed
+
+        plan, folder = self.plan, self.folder
+        self.client = client
+        self.plan_future = client.scatter(plan, broadcast=True, hash=False)
+        phase1_done = []
+        for n in plan.rotors:
+            for start, stop in self.ranges:
+                part = (_load_finished(folder, n, start, stop)
+                        if (n, start, stop) in finished else None)
+                if part is not None:
+                    phase1_done.append(part)
+                    continue
+                self.submitted.append(client.submit(
+                    _phase1, self.plan_future, n, start, stop,
+                    None if folder is None else str(folder), pure=False,
+                    key=f"copterlab-search-n{n}-b{start}-{stop}-{os.urandom(4).hex()}"))
+                self.waiting[n] += 1
+        self.tasks = as_completed(self.submitted, with_results=True)
+        for part in phase1_done:
+            self.counters["resumed"] += 1
+            self.reducers[part.rotors].add(part)
+            self.report(self._sets(part))
+        for n in plan.rotors:
+            if self.waiting[n] == 0:
+                self.phase2(n)
+        for future, part in self.tasks:
+            future.release()
+            if isinstance(part, BaseException):  # a cancelled future (scheduler lost)
+                raise part
+            self.take(part)
+
+    def phase2(self, n: int) -> None:
+        """Submit rotor count n's P phase (when its search needs P)."""
+        reducer = self.reducers[n]
+        if not reducer.needs_criterion:
+            return
+        maxima = reducer.criterion_maxima()
+        if not self.from_parts:
+            self.total += self.per_n
+        for start, stop in self.ranges:
+            part = (str(self.folder / part_name(n, start, stop)) if self.from_parts
+                    else None)
+            future = self.client.submit(
+                _phase2, self.plan_future, n, start, stop, maxima, part, pure=False,
+                key=f"copterlab-criterion-n{n}-b{start}-{stop}-{os.urandom(4).hex()}")
+            self.submitted.append(future)
+            self.tasks.add(future)
+            self.criterion_waiting[n] += 1
+
+    def take(self, part) -> None:
+        """Merge one finished task's partial reducers."""
+        counters = self.counters
+        n = part.rotors
+        counters["kernel_calls"] += int(part.visited)
+        cpu = counters["task_cpu_seconds"]
+        cpu[part.pid] = cpu.get(part.pid, 0.0) + part.cpu_seconds
+        if part.counts is not None:
+            counters["computed"] += 1
+            self.reducers[n].add(part)
+            self.waiting[n] -= 1
+            self.report(self._sets(part))
+            if self.waiting[n] == 0:
+                self.phase2(n)
+        else:
+            counters["criterion_tasks"] += 1
+            self.reducers[n].add_criterion(part)
+            self.criterion_waiting[n] -= 1
+            if not self.from_parts:
+                self.report(self._sets(part))
+
+    def result(self, seconds: float) -> SearchResult:
+        plan = self.plan
+        rotor_results = {n: self.reducers[n].result() for n in plan.rotors}
+        return SearchResult(
+            mode=plan.options.mode, options=plan.options, rotors=rotor_results, complete=True,
+            weights=plan.weights, requested_weights=plan.requested_weights,
+            requirements=plan.requirements, pareto_objectives=plan.pareto,
+            top_by=plan.top_by if plan.top else None, parquet_path=self.folder,
+            seconds=seconds,
+            coefficient_sources={str(k): int(v) for k, v in zip(
+                *np.unique(plan.prep.coefficients.source, return_counts=True), strict=True)})
 
 
 def _raise_lost(error: Exception, folder: Path | None):
