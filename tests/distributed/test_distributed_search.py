@@ -166,3 +166,12 @@ def test_a_lost_scheduler_ends_with_a_clear_message_and_keeps_the_finished_parts
     got = search_distributed(THESIS, client=client, resume=True, stats=stats, **kwargs)
     assert stats["resumed"] >= 3
     _assert_same(got, search(THESIS, rotors=(4,), options=DesignOptions()))
+
+
+def test_only_the_search_arguments_pass_through_to_the_plan():
+    # **search_args reach SearchPlan in one place; anything else is a TypeError at once,
+    # before a cluster is started (no client, no cluster options given)
+    with pytest.raises(TypeError, match="'threads'"):
+        search_distributed(THESIS, rotors=(4,), threads=2)
+    with pytest.raises(TypeError, match="'parquet'"):
+        search_distributed(THESIS, rotors=(4,), parquet=True)
