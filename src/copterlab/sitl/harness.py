@@ -37,6 +37,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -98,23 +99,38 @@ _DIVERGED = 8
 """A step gave a non-finite specific force or body rate (the chip got zeros)."""
 
 
+class _Vibration(NamedTuple):
+    """The rotor vibration of the compiled loop (as :meth:`Sitl._vibrate`)."""
+
+    amplitude_m_s2: float
+    """Amplitude at the hover speed [m/s²] (0: off)."""
+    w_hover: float
+    """Hover rotor speed [rad/s]."""
+    phase: np.ndarray
+    """(1,) the rotor phase [rad], updated."""
+
+
 @numba.njit(cache=True)
-def _nb_world_steps(k0, k_end, dt, s, cmd, alive, w_cmd, p, M, n, ah, af, work, ds, dist,
-                    ground_z, on_ground, out, vib, w_hover, phase, M_a, M_g, bias, tempco,
-                    dT, rng, bw, sigma, x, ns, noise, noise_i, t_chip, cc, next_fix_s,
-                    truth):
+def _nb_world_steps(k0, k_end, s, cmd, plant, vibration, chip, cc, next_fix_s, truth):
     """The simulated world from plant step ``k0 + 1`` to ``k_end`` (times k·dt): each step
     the plant (:func:`~copterlab.sitl.plant.nb_plant_step`), the rotor vibration on the
     specific force (as :meth:`Sitl._vibrate`) and the MPU6050's filter
     (:func:`~copterlab.onboard.sim.mpu6050_device.nb_chip_filter_step`), the same
     arithmetic in the same order as the per-step Python path.
 
-    Stops early after a step that touched down or at which a position fix is due
-    (``t + 1e-9 >= next_fix_s``), or before a step when the noise block is used up.
-    ``phase`` (1,) rotor phase, ``cc`` (13,) coefficient cache (dt, a ×6, g ×6),
-    ``truth`` (12,) gets the last body-frame truth (f, ω) and its sensor-frame image.
+    ``plant`` a :class:`~copterlab.sitl.plant.PlantArrays`, ``vibration`` a
+    :class:`_Vibration`, ``chip`` a :class:`~copterlab.onboard.sim.mpu6050_device.ChipKernel`
+    (its filter states ``x``, ``n`` advance in place; the loop starts at its ``noise_i``
+    and ``time_s``). Stops early after a step that touched down or at which a position fix
+    is due (``t + 1e-9 >= next_fix_s``), or before a step when the noise block is used up.
+    ``cc`` (13,) coefficient cache (dt, a ×6, g ×6), ``truth`` (12,) gets the last
+    body-frame truth (f, ω) and its sensor-frame image.
     Returns (last step done, flags, noise row, chip time).
     """
+    n, dt, out = plant.n, plant.dt, plant.out
+    vib, w_hover, phase = vibration
+    arrays, dT, x, ns, noise, noise_i, t_chip = chip
+    bw, sigma, rng, bias, tempco, M_a, M_g = arrays
     flags = 0
     k = k0
     two_pi = 2.0 * math.pi
@@ -124,8 +140,7 @@ def _nb_world_steps(k0, k_end, dt, s, cmd, alive, w_cmd, p, M, n, ah, af, work, 
             break
         k += 1
         t = k * dt
-        nb_plant_step(s, cmd, alive, w_cmd, p, M, n, dt, ah, af, work, ds, dist, ground_z,
-                      on_ground, out)
+        nb_plant_step(s, cmd, plant)
         f0, f1, f2, w0, w1, w2 = out[0], out[1], out[2], out[3], out[4], out[5]
         if not (math.isfinite(f0) and math.isfinite(f1) and math.isfinite(f2)
                 and math.isfinite(w0) and math.isfinite(w1) and math.isfinite(w2)):
@@ -602,16 +617,11 @@ class Sitl:
             k_stop = self._k_plant + self._steps_at_constant_voltage(k_end - self._k_plant, dt)
             cmd = self.motors.rotor_commands_rad_s()
             nxt = min(getattr(x, "next_sample_s", -math.inf) for x in self._samplers)
-            arr = ck.arrays
-            (alive, w_cmd, p, M, n, pdt, ah, af, work, ds, dist, ground_z, on_ground,
-             out) = plant.kernel_arrays()
+            vibration = _Vibration(self.vibration_m_s2 if self.vibration_m_s2 > 0.0 else 0.0,
+                                   self._w_hover, self._phase)
             k, flags, noise_i, t_chip = _nb_world_steps(
-                self._k_plant, k_stop, dt, plant.s, cmd,
-                alive, w_cmd, p, M, n, ah, af, work, ds, dist, ground_z, on_ground, out,
-                self.vibration_m_s2 if self.vibration_m_s2 > 0.0 else 0.0, self._w_hover,
-                self._phase, arr.M_accel, arr.M_gyro, arr.bias, arr.tempco, ck.dT,
-                arr.range_si, arr.bandwidth_hz, arr.sigma, ck.x, ck.n, ck.noise, ck.noise_i,
-                ck.time_s, self._coef_cache, nxt, self._truth_buf)
+                self._k_plant, k_stop, plant.s, cmd, plant.kernel_arrays(), vibration, ck,
+                self._coef_cache, nxt, self._truth_buf)
             done = k - self._k_plant
             if done:
                 self._k_plant = k

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -51,13 +52,49 @@ O_FX, O_FY, O_FZ, O_WX, O_WY, O_WZ, O_TOUCHDOWN, O_TD_VZ, O_TD_VH, O_TD_TILT = r
 N_OUT = 10
 
 
+class PlantArrays(NamedTuple):
+    """The plant's constants and work arrays for :func:`nb_plant_step` (one named tuple
+    instead of 14 arguments; numba unpacks it at no cost). Built by
+    :meth:`Plant.kernel_arrays`."""
+
+    alive: np.ndarray
+    """(n,) 0 for a failed rotor, else 1."""
+    w_cmd: np.ndarray
+    """(n,) work: the clipped rotor speed commands [rad/s]."""
+    p: np.ndarray
+    """Plant parameters (``flight.dynamics.P_*`` layout)."""
+    M: np.ndarray
+    """(4, n) mixer of the plant."""
+    n: int
+    """Rotor count."""
+    dt: float
+    """RK4 step [s]."""
+    ah: float
+    """Rotor-lag factor over half a step (``dynamics.lag_factors``)."""
+    af: float
+    """Rotor-lag factor over a full step."""
+    work: np.ndarray
+    """(5, N_BODY + n) RK4 work rows."""
+    ds: np.ndarray
+    """(N_BODY + n,) work: the state derivative."""
+    dist: np.ndarray
+    """(6,) disturbance: force F_e (3) [N], torque τ_b (3) [N·m]."""
+    ground_z: float
+    """Altitude of the ground [m]."""
+    on_ground: np.ndarray
+    """(1,) the contact flag, updated."""
+    out: np.ndarray
+    """(N_OUT,) the sensor truth and touchdown (``O_*`` layout)."""
+
+
 @numba.njit(cache=True)
-def nb_plant_step(s, cmd, alive, w_cmd, p, M, n, dt, ah, af, work, ds, dist, ground_z, on_ground,
-                out):
+def nb_plant_step(s, cmd, plant):
     """One plant step in place: RK4 of the full model, disturbances, ground contact, and
-    the sensor truth into ``out`` (layout ``O_*``). ``cmd`` (n,) rotor speed commands
-    [rad/s] (≤ 0 stops a motor; clipped at ω_max), ``alive`` (n,) 0 for a failed rotor;
-    ``dist`` = (F_e (3), τ_b (3)); ``on_ground`` (1,) is the contact flag, updated."""
+    the sensor truth into ``plant.out`` (layout ``O_*``). ``cmd`` (n,) rotor speed commands
+    [rad/s] (≤ 0 stops a motor; clipped at ω_max); ``plant`` a :class:`PlantArrays`
+    (``alive`` (n,) 0 for a failed rotor; ``dist`` = (F_e (3), τ_b (3)); ``on_ground`` (1,)
+    is the contact flag, updated)."""
+    alive, w_cmd, p, M, n, dt, ah, af, work, ds, dist, ground_z, on_ground, out = plant
     wmax = p[P_WMAX]
     for i in range(n):
         c = cmd[i]
@@ -218,18 +255,15 @@ class Plant:
         The commands go to the first-order rotor lag unclipped below (0 stops a motor) and
         clipped at the vehicle's maximum speed. Returns the touchdown of this step, if any.
         """
-        nb_plant_step(self.s, rotor_command_rad_s, self._alive, self._w, self._p, self._M,
-                      self.n, self.dt_s, self._ah, self._af, self._work, self._ds, self._dist,
-                      self.ground_z_m, self._on_ground, self._out)
+        nb_plant_step(self.s, rotor_command_rad_s, self.kernel_arrays())
         return self.steps_done(1)
 
-    def kernel_arrays(self) -> tuple:
-        """The arguments of :func:`nb_plant_step` after the rotor commands, for a compiled
-        loop that steps the plant itself (then report with :meth:`steps_done`): alive,
-        w_cmd, p, M, n, dt, ah, af, work, ds, dist, ground_z, on_ground, out."""
-        return (self._alive, self._w, self._p, self._M, self.n, self.dt_s, self._ah,
-                self._af, self._work, self._ds, self._dist, self.ground_z_m,
-                self._on_ground, self._out)
+    def kernel_arrays(self) -> PlantArrays:
+        """The third argument of :func:`nb_plant_step`, for :meth:`step` and for a compiled
+        loop that steps the plant itself (then report with :meth:`steps_done`)."""
+        return PlantArrays(self._alive, self._w, self._p, self._M, self.n, self.dt_s,
+                           self._ah, self._af, self._work, self._ds, self._dist,
+                           self.ground_z_m, self._on_ground, self._out)
 
     def steps_done(self, n_steps: int) -> Touchdown | None:
         """Book-keeping after ``n_steps`` steps of :func:`nb_plant_step` (by :meth:`step`
