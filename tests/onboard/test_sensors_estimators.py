@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from copterlab.onboard.estimators import AttitudeEKF, ComplementaryFilter, EstimatorError
+from copterlab.onboard.estimators import AttitudeEKF, ComplementaryFilter, EkfNoise, EstimatorError
 from copterlab.onboard.hal import ImuSample
 from copterlab.onboard.sim.synthetic import hover_truth, manoeuvre_truth, run_sensor_chain
 from copterlab.physics.constants import GRAVITY
@@ -164,7 +164,7 @@ def test_ekf_starts_at_its_steady_state_covariance():
         assert np.all(np.abs(residual) <= 1e-9 * scale), residual / scale
     assert ekf.P[2, 2] == pytest.approx((0.01 * DEG) ** 2)  # initial_yaw_std_rad 0.01°
     with pytest.raises(EstimatorError):
-        AttitudeEKF(accel_noise_density_m_s2_rthz=0.0)
+        AttitudeEKF(noise=EkfNoise(accel_noise_density_m_s2_rthz=0.0))
     with pytest.raises(EstimatorError):
         ComplementaryFilter(tau_s=-1.0)
 

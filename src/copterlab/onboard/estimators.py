@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -123,12 +124,54 @@ def _lowpass_accel(af, accel, dt, lpf_hz):
         af[i] += a * (accel[i] - af[i])
 
 
+class _CfConstants(NamedTuple):
+    """The complementary filter's constants for :func:`_cf_step`."""
+
+    kp: float
+    """Proportional gain k_P = 1/τ [1/s]."""
+    ki: float
+    """Bias-integral gain k_I [1/s²] (0: no bias estimation)."""
+    g: float
+    """Gravity [m/s²]."""
+    band: float
+    """Accelerometer trust band [m/s²]."""
+    bias_limit: float
+    """Clamp of the bias estimate [rad/s]."""
+    lpf_hz: float
+    """Accelerometer low-pass cutoff [Hz] (≤ 0: off)."""
+
+
+class _EkfConstants(NamedTuple):
+    """The EKF's constants for :func:`_ekf_step`."""
+
+    gyro_var_density: float
+    """Gyro white-noise variance density [rad²/s]."""
+    bias_var_density: float
+    """Bias random-walk variance density [rad²/s³]."""
+    accel_var_density: float
+    """Accelerometer-as-gravity variance density [m²/s³]."""
+    adapt_band: float
+    """Variance inflation band of ||f| − g| [m/s²]."""
+    g: float
+    """Gravity [m/s²]."""
+    bias_limit: float
+    """Clamp of the bias estimate [rad/s]."""
+    lpf_hz: float
+    """Accelerometer low-pass cutoff [Hz] (≤ 0: off)."""
+    tilt_only: bool
+    """Restrict the gain to the tilt and the x/y bias."""
+    bias_rate_limit: float
+    """Bias learning pauses above this |ω| [rad/s]."""
+    bias_accel_limit: float
+    """Bias learning pauses above this low-passed ||f| − g| [m/s²]."""
+
+
 @numba.njit(cache=True)
-def _cf_step(q, bias, af, gyro, accel, dt, kp, ki, g, band, bias_limit, saturated, lpf_hz,
-             out):
+def _cf_step(q, bias, af, gyro, accel, dt, saturated, tuning, out):
     """Complementary-filter step, in place on q (4,), bias (3,) and the filtered
-    accelerometer af (3,); writes out (7,) = roll, pitch, yaw, ωx, ωy, ωz
-    (bias-corrected), accel trust."""
+    accelerometer af (3,); ``tuning`` a :class:`_CfConstants`; writes out (7,) = roll, pitch,
+    yaw, ωx, ωy, ωz (bias-corrected), accel trust."""
+    kp, ki, g, band, bias_limit, lpf_hz = tuning
     wx = gyro[0] - bias[0]
     wy = gyro[1] - bias[1]
     wz = gyro[2] - bias[2]
@@ -190,12 +233,122 @@ def _inv3(S, out):
 
 
 @numba.njit(cache=True)
-def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_density,
-              accel_var_density, adapt_band, g, saturated, bias_limit, lpf_hz,
-              tilt_only, bias_rate_limit, bias_accel_limit, out):
+def _ekf_predict(q, P, w, dt, c, T):
+    """EKF prediction over ``dt`` with the bias-corrected rate w (3,), in place on q (4,)
+    and P (6, 6) (T (6, 6) work): nominal state, then P = F P Fᵀ + Q with
+    F = [[exp(−[ω×]dt), −I·dt], [0, I]] (body-frame error, δθ̇ = −ω×δθ − δb − n_g)."""
+    q[:] = nb_quat_integrate(q, w, dt)
+    F = np.eye(6)
+    # attitude block exp(−[ω×]·dt) by Rodrigues: exactly orthogonal, so the large yaw
+    # variance does not leak into roll/pitch (I − [ω×]·dt would, by O(ω²dt²) a step)
+    vx, vy, vz = -w[0] * dt, -w[1] * dt, -w[2] * dt
+    ang2 = vx * vx + vy * vy + vz * vz
+    if ang2 < 1e-12:
+        c1 = 1.0 - ang2 / 6.0
+        c2 = 0.5 - ang2 / 24.0
+    else:
+        ang = math.sqrt(ang2)
+        c1 = math.sin(ang) / ang
+        c2 = (1.0 - math.cos(ang)) / ang2
+    F[0, 0] = 1.0 - c2 * (vy * vy + vz * vz)
+    F[1, 1] = 1.0 - c2 * (vx * vx + vz * vz)
+    F[2, 2] = 1.0 - c2 * (vx * vx + vy * vy)
+    F[0, 1] = -c1 * vz + c2 * vx * vy
+    F[1, 0] = c1 * vz + c2 * vx * vy
+    F[0, 2] = c1 * vy + c2 * vx * vz
+    F[2, 0] = -c1 * vy + c2 * vx * vz
+    F[1, 2] = -c1 * vx + c2 * vy * vz
+    F[2, 1] = c1 * vx + c2 * vy * vz
+    for i in range(3):
+        F[i, 3 + i] = -dt
+    _mm(F, P, T)
+    _mm(T, F.T, P)
+    for i in range(3):
+        P[i, i] += c.gyro_var_density * dt
+    for i in range(2 if c.tilt_only else 3):  # tilt_only: the z bias is not a state
+        P[3 + i, 3 + i] += c.bias_var_density * dt
+
+
+@numba.njit(cache=True)
+def _ekf_gain(q, P, an, w, dt, c, K, H):
+    """Kalman gain K (6, 3) and Jacobian H (3, 6) of the accelerometer update, the
+    measurement variance r and the bias-learning flag (1.0/0.0), for |f| = an > 0."""
+    g = c.g
+    R = nb_quat_to_matrix(q)
+    vx, vy, vz = R[2, 0], R[2, 1], R[2, 2]
+    dev = (an - g) / c.adapt_band
+    trust = 1.0 / (1.0 + dev * dev)
+    r = c.accel_var_density / dt / trust
+    H[0, 1], H[0, 2] = -g * vz, g * vy
+    H[1, 0], H[1, 2] = g * vz, -g * vx
+    H[2, 0], H[2, 1] = -g * vy, g * vx
+    PHt = np.empty((6, 3))
+    _mm(P, H.T, PHt)
+    S = np.empty((3, 3))
+    _mm(H, PHt, S)
+    for i in range(3):
+        S[i, i] += r
+    Si = np.empty((3, 3))
+    _inv3(S, Si)
+    _mm(PHt, Si, K)
+    if c.tilt_only:  # no heading correction: remove the v̂ component of the δθ rows
+        for k in range(3):
+            d = vx * K[0, k] + vy * K[1, k] + vz * K[2, k]  # v̂·K[:3, k]
+            K[0, k] -= d * vx
+            K[1, k] -= d * vy
+            K[2, k] -= d * vz
+    wn = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    if wn > c.bias_rate_limit or abs(an - g) > c.bias_accel_limit:
+        learning = 0.0
+        for k in range(3):
+            K[3, k] = 0.0
+            K[4, k] = 0.0
+            K[5, k] = 0.0
+    else:
+        learning = 1.0
+    return trust, r, learning, vx, vy, vz
+
+
+@numba.njit(cache=True)
+def _ekf_correct(q, bias, P, K, H, y, r, bias_limit, T):
+    """Apply the gain K to the innovation y (3,): Joseph-form covariance update, the
+    attitude and bias corrections, and the reset of the error to the new nominal."""
+    dx = np.zeros(6)
+    for i in range(6):
+        for k in range(3):
+            dx[i] += K[i, k] * y[k]
+    IKH = np.empty((6, 6))
+    _mm(K, H, IKH)
+    for i in range(6):
+        for j in range(6):
+            IKH[i, j] = (1.0 if i == j else 0.0) - IKH[i, j]
+    _mm(IKH, P, T)
+    _mm(T, IKH.T, P)
+    for i in range(6):  # Joseph form: + K·r·Kᵀ
+        for j in range(6):
+            s = 0.0
+            for k in range(3):
+                s += K[i, k] * K[j, k]
+            P[i, j] += r * s
+    q[:] = nb_quat_integrate(q, dx[0:3], 1.0)  # q ⊗ exp(½·δθ)
+    # reset of the error to the new nominal: P_θ· ← G·P_θ·, G = I − ½[δθ×]
+    G = np.eye(6)
+    G[0, 1], G[0, 2] = 0.5 * dx[2], -0.5 * dx[1]
+    G[1, 0], G[1, 2] = -0.5 * dx[2], 0.5 * dx[0]
+    G[2, 0], G[2, 1] = 0.5 * dx[1], -0.5 * dx[0]
+    _mm(G, P, T)
+    _mm(T, G.T, P)
+    for i in range(3):
+        b = bias[i] + dx[3 + i]
+        bias[i] = min(bias_limit, max(-bias_limit, b))
+
+
+@numba.njit(cache=True)
+def _ekf_step(q, bias, P, af, gyro, accel, dt, saturated, constants, out):
     """Multiplicative EKF step, in place on q (4,), bias (3,), P (6, 6) and the filtered
-    accelerometer af (3,); writes out (9,) = roll, pitch, yaw, ωx, ωy, ωz
-    (bias-corrected), accel trust, tilt σ, 1.0 if the bias was learning else 0.0.
+    accelerometer af (3,); ``constants`` an :class:`_EkfConstants`; writes out (9,) =
+    roll, pitch, yaw, ωx, ωy, ωz (bias-corrected), accel trust, tilt σ, 1.0 if the bias
+    was learning else 0.0.
 
     ``tilt_only``: the accelerometer's gain is restricted to what gravity observes
     without a heading aid: the attitude correction loses its component along the
@@ -204,115 +357,28 @@ def _ekf_step(q, bias, P, af, gyro, accel, dt, gyro_var_density, bias_var_densit
     ``bias_rate_limit`` [rad/s], ``bias_accel_limit`` [m/s²]: the bias rows are zero
     while |ω| or the low-passed ||f| − g| exceeds them (manoeuvre). The Joseph form
     keeps P the covariance of the filter actually run for any such gain."""
+    c = constants
+    g = c.g
     w = np.empty(3)
     for i in range(3):
         w[i] = gyro[i] - bias[i]
     T = np.empty((6, 6))
-    # --- predict: nominal state, then P = F P Fᵀ + Q with
-    # F = [[exp(−[ω×]dt), −I·dt], [0, I]] (body-frame error, δθ̇ = −ω×δθ − δb − n_g)
     if dt > 0.0:
-        q[:] = nb_quat_integrate(q, w, dt)
-        F = np.eye(6)
-        # attitude block exp(−[ω×]·dt) by Rodrigues: exactly orthogonal, so the large yaw
-        # variance does not leak into roll/pitch (I − [ω×]·dt would, by O(ω²dt²) a step)
-        vx, vy, vz = -w[0] * dt, -w[1] * dt, -w[2] * dt
-        ang2 = vx * vx + vy * vy + vz * vz
-        if ang2 < 1e-12:
-            c1 = 1.0 - ang2 / 6.0
-            c2 = 0.5 - ang2 / 24.0
-        else:
-            ang = math.sqrt(ang2)
-            c1 = math.sin(ang) / ang
-            c2 = (1.0 - math.cos(ang)) / ang2
-        F[0, 0] = 1.0 - c2 * (vy * vy + vz * vz)
-        F[1, 1] = 1.0 - c2 * (vx * vx + vz * vz)
-        F[2, 2] = 1.0 - c2 * (vx * vx + vy * vy)
-        F[0, 1] = -c1 * vz + c2 * vx * vy
-        F[1, 0] = c1 * vz + c2 * vx * vy
-        F[0, 2] = c1 * vy + c2 * vx * vz
-        F[2, 0] = -c1 * vy + c2 * vx * vz
-        F[1, 2] = -c1 * vx + c2 * vy * vz
-        F[2, 1] = c1 * vx + c2 * vy * vz
-        for i in range(3):
-            F[i, 3 + i] = -dt
-        _mm(F, P, T)
-        _mm(T, F.T, P)
-        for i in range(3):
-            P[i, i] += gyro_var_density * dt
-        for i in range(2 if tilt_only else 3):  # tilt_only: the z bias is not a state
-            P[3 + i, 3 + i] += bias_var_density * dt
+        _ekf_predict(q, P, w, dt, c, T)
     # --- update with the (low-passed) accelerometer: z = f_b, h = g·v̂, H = [g·[v̂×], 0]
     if not saturated:
-        _lowpass_accel(af, accel, dt, lpf_hz)
+        _lowpass_accel(af, accel, dt, c.lpf_hz)
     ax, ay, az = af[0], af[1], af[2]
     an = math.sqrt(ax * ax + ay * ay + az * az)
     trust = 0.0
     learning = 0.0
     if not saturated and an > 0.0 and dt > 0.0:
-        R = nb_quat_to_matrix(q)
-        vx, vy, vz = R[2, 0], R[2, 1], R[2, 2]
-        dev = (an - g) / adapt_band
-        trust = 1.0 / (1.0 + dev * dev)
-        r = accel_var_density / dt / trust
+        K = np.empty((6, 3))
         H = np.zeros((3, 6))
-        H[0, 1], H[0, 2] = -g * vz, g * vy
-        H[1, 0], H[1, 2] = g * vz, -g * vx
-        H[2, 0], H[2, 1] = -g * vy, g * vx
+        trust, r, learning, vx, vy, vz = _ekf_gain(q, P, an, w, dt, c, K, H)
         y = np.empty(3)
         y[0], y[1], y[2] = ax - g * vx, ay - g * vy, az - g * vz
-        PHt = np.empty((6, 3))
-        _mm(P, H.T, PHt)
-        S = np.empty((3, 3))
-        _mm(H, PHt, S)
-        for i in range(3):
-            S[i, i] += r
-        Si = np.empty((3, 3))
-        _inv3(S, Si)
-        K = np.empty((6, 3))
-        _mm(PHt, Si, K)
-        if tilt_only:  # no heading correction: remove the v̂ component of the δθ rows
-            for k in range(3):
-                d = vx * K[0, k] + vy * K[1, k] + vz * K[2, k]  # v̂·K[:3, k]
-                K[0, k] -= d * vx
-                K[1, k] -= d * vy
-                K[2, k] -= d * vz
-        wn = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-        if wn > bias_rate_limit or abs(an - g) > bias_accel_limit:
-            learning = 0.0
-            for k in range(3):
-                K[3, k] = 0.0
-                K[4, k] = 0.0
-                K[5, k] = 0.0
-        else:
-            learning = 1.0
-        dx = np.zeros(6)
-        for i in range(6):
-            for k in range(3):
-                dx[i] += K[i, k] * y[k]
-        IKH = np.empty((6, 6))
-        _mm(K, H, IKH)
-        for i in range(6):
-            for j in range(6):
-                IKH[i, j] = (1.0 if i == j else 0.0) - IKH[i, j]
-        _mm(IKH, P, T)
-        _mm(T, IKH.T, P)
-        for i in range(6):  # Joseph form: + K·r·Kᵀ
-            for j in range(6):
-                s = 0.0
-                for k in range(3):
-                    s += K[i, k] * K[j, k]
-                P[i, j] += r * s
-        q[:] = nb_quat_integrate(q, dx[0:3], 1.0)  # q ⊗ exp(½·δθ)
-        # reset of the error to the new nominal: P_θ· ← G·P_θ·, G = I − ½[δθ×]
-        G = np.eye(6)
-        G[0, 1], G[0, 2] = 0.5 * dx[2], -0.5 * dx[1]
-        G[1, 0], G[1, 2] = -0.5 * dx[2], 0.5 * dx[0]
-        G[2, 0], G[2, 1] = 0.5 * dx[1], -0.5 * dx[0]
-        _mm(G, P, T)
-        _mm(T, G.T, P)
-        for i in range(3):
-            b = bias[i] + dx[3 + i]
-            bias[i] = min(bias_limit, max(-bias_limit, b))
+        _ekf_correct(q, bias, P, K, H, y, r, c.bias_limit, T)
     for i in range(6):  # keep P symmetric
         for j in range(i + 1, 6):
             s = 0.5 * (P[i, j] + P[j, i])
@@ -461,6 +527,8 @@ class ComplementaryFilter(_Base):
         self._out = np.zeros(7)
         super().__init__(gravity, bias_limit_rad_s, accel_lpf_hz, initial_quaternion,
                          initial_gyro_bias_rad_s)
+        self._tuning = _CfConstants(self.kp, self.ki, self.gravity, self.accel_trust_band_m_s2,
+                                self.bias_limit_rad_s, self.accel_lpf_hz)
 
     def update(self, sample: ImuSample, dt_s: float) -> AttitudeEstimate:
         """Advance the estimate by ``dt_s`` [s] with the (calibrated) sample.
@@ -476,10 +544,65 @@ class ComplementaryFilter(_Base):
             self._af[:] = sample.accel_m_s2
             self._af_primed = True
         _cf_step(self._q, self._bias, self._af, sample.gyro_rad_s, sample.accel_m_s2, dt,
-                 self.kp, self.ki, self.gravity, self.accel_trust_band_m_s2,
-                 self.bias_limit_rad_s, bool(sample.saturated), self.accel_lpf_hz, self._out)
+                 bool(sample.saturated), self._tuning, self._out)
         return self._estimate(sample.time_s, self._out, 0.0,
                               self.ki > 0.0 and self._out[6] > 0.0)
+
+
+@dataclass(frozen=True)
+class EkfNoise:
+    """Noise model of :class:`AttitudeEKF`.
+
+    Attributes
+    ----------
+    gyro_noise_density_rad_s_rthz : float
+        Gyro white-noise density [rad/s/√Hz] (datasheet 0.005 °/s/√Hz).
+    gyro_bias_walk_rad_s2_rthz : float
+        Bias random-walk density [rad/s/√s] that lets the bias drift (temperature).
+    accel_noise_density_m_s2_rthz : float
+        Noise density of the accelerometer as a measurement of gravity [m/s²/√Hz]: the
+        sensor's own noise (400 µg/√Hz = 0.0039 m/s²/√Hz) plus the accelerations of
+        flight that the model ignores. The per-sample variance is N²/dt, so the filter
+        behaves the same at any sample rate. For the tilt alone the steady-state time
+        constant is τ = N/(g·σ_g) (σ_g the gyro density); the default 0.0086 gives
+        τ ≈ 10 s, the same as the default :class:`ComplementaryFilter`.
+    accel_adapt_band_m_s2 : float
+        The variance is multiplied by 1 + ((|f| − g)/band)² [m/s²]: a specific force
+        that is not g is not only gravity.
+    """
+
+    gyro_noise_density_rad_s_rthz: float = 0.005 * DEG
+    gyro_bias_walk_rad_s2_rthz: float = 2e-4 * DEG
+    accel_noise_density_m_s2_rthz: float = 0.0086
+    accel_adapt_band_m_s2: float = 0.3
+
+
+@dataclass(frozen=True)
+class EkfPrior:
+    """Initial uncertainty of :class:`AttitudeEKF`.
+
+    Attributes
+    ----------
+    tilt_std_rad : float or None
+        1-σ of the initial roll/pitch error [rad]; None: the filter's steady state at
+        the EKF's ``nominal_dt_s`` (from the discrete Riccati equation of one tilt axis
+        and its bias), so that the filter does not start with a large gain that lets the
+        first manoeuvre pull the estimate towards level.
+    yaw_std_rad : float
+        1-σ of the initial yaw error [rad]. Small by default: without a magnetometer
+        the yaw is defined relative to the starting heading, so it is known exactly at
+        the start. A large value is harmful: when the vehicle tilts, any misalignment
+        between the covariance's vertical and the estimate's (first-order propagation and
+        reset) leaks it into roll/pitch, the filter then trusts the accelerometer too
+        much and the tilt error of a 20° manoeuvre grows from 1° to 3°.
+    bias_std_rad_s : float
+        1-σ of the initial bias error about z (unused with ``tilt_only``: the z bias is
+        then not a state), and about x/y if ``tilt_std_rad`` is given [rad/s].
+    """
+
+    tilt_std_rad: float | None = None
+    yaw_std_rad: float = 0.01 * DEG
+    bias_std_rad_s: float = 0.05 * DEG
 
 
 class AttitudeEKF(_Base):
@@ -511,39 +634,13 @@ class AttitudeEKF(_Base):
 
     Parameters
     ----------
-    gyro_noise_density_rad_s_rthz : float
-        Gyro white-noise density [rad/s/√Hz] (datasheet 0.005 °/s/√Hz).
-    gyro_bias_walk_rad_s2_rthz : float
-        Bias random-walk density [rad/s/√s] that lets the bias drift (temperature).
-    accel_noise_density_m_s2_rthz : float
-        Noise density of the accelerometer as a measurement of gravity [m/s²/√Hz]: the
-        sensor's own noise (400 µg/√Hz = 0.0039 m/s²/√Hz) plus the accelerations of
-        flight that the model ignores. The per-sample variance is N²/dt, so the filter
-        behaves the same at any sample rate. For the tilt alone the steady-state time
-        constant is τ = N/(g·σ_g) (σ_g the gyro density); the default 0.0086 gives
-        τ ≈ 10 s, the same as the default :class:`ComplementaryFilter`.
-    accel_adapt_band_m_s2 : float
-        The variance is multiplied by 1 + ((|f| − g)/band)² [m/s²]: a specific force
-        that is not g is not only gravity.
-    accel_lpf_hz : float
-        Low-pass on the accelerometer [Hz], as for :class:`ComplementaryFilter`.
+    noise : EkfNoise, optional
+        Gyro, bias-walk and accelerometer noise densities and the accelerometer's
+        adaptation band (default ``EkfNoise()``).
+    prior : EkfPrior, optional
+        Initial tilt, yaw and bias uncertainty (default ``EkfPrior()``).
     nominal_dt_s : float
         Sample period used to start the covariance at its steady state [s].
-    initial_tilt_std_rad : float or None
-        1-σ of the initial roll/pitch error [rad]; None: the filter's steady state at
-        ``nominal_dt_s`` (from the discrete Riccati equation of one tilt axis and its bias),
-        so that the filter does not start with a large gain that lets the first
-        manoeuvre pull the estimate towards level.
-    initial_yaw_std_rad : float
-        1-σ of the initial yaw error [rad]. Small by default: without a magnetometer
-        the yaw is defined relative to the starting heading, so it is known exactly at
-        the start. A large value is harmful: when the vehicle tilts, any misalignment
-        between the covariance's vertical and the estimate's (first-order propagation and
-        reset) leaks it into roll/pitch, the filter then trusts the accelerometer too
-        much and the tilt error of a 20° manoeuvre grows from 1° to 3°.
-    initial_bias_std_rad_s : float
-        1-σ of the initial bias error about z (unused with ``tilt_only``: the z bias is
-        then not a state), and about x/y if ``initial_tilt_std_rad`` is given [rad/s].
     tilt_only : bool
         Restrict the accelerometer's gain to the tilt and the x/y bias (default True;
         see above). False: the plain EKF gain (heading and z bias corrected through the
@@ -556,51 +653,51 @@ class AttitudeEKF(_Base):
         Bias learning pauses while the low-passed ||f| − g| exceeds this [m/s²] (default
         ``math.inf``: never; 0.3 = ``accel_adapt_band_m_s2`` means the measurement
         variance has at least doubled).
+    accel_lpf_hz : float
+        Low-pass on the accelerometer [Hz], as for :class:`ComplementaryFilter`.
     gravity, bias_limit_rad_s, initial_quaternion, initial_gyro_bias_rad_s
         As for :class:`ComplementaryFilter`.
     """
 
-    def __init__(self, *, gyro_noise_density_rad_s_rthz: float = 0.005 * DEG,
-                 gyro_bias_walk_rad_s2_rthz: float = 2e-4 * DEG,
-                 accel_noise_density_m_s2_rthz: float = 0.0086,
-                 accel_adapt_band_m_s2: float = 0.3, accel_lpf_hz: float = 5.0,
-                 nominal_dt_s: float = 0.002,
-                 initial_tilt_std_rad: float | None = None,
-                 initial_yaw_std_rad: float = 0.01 * DEG,
-                 initial_bias_std_rad_s: float = 0.05 * DEG,
-                 tilt_only: bool = True,
+    def __init__(self, *, noise: EkfNoise | None = None, prior: EkfPrior | None = None,
+                 nominal_dt_s: float = 0.002, tilt_only: bool = True,
                  bias_learning_rate_limit_rad_s: float = math.inf,
                  bias_learning_accel_limit_m_s2: float = math.inf,
-                 gravity: float = GRAVITY, bias_limit_rad_s: float = 20.0 * DEG,
+                 accel_lpf_hz: float = 5.0, gravity: float = GRAVITY,
+                 bias_limit_rad_s: float = 20.0 * DEG,
                  initial_quaternion: Sequence[float] | None = None,
                  initial_gyro_bias_rad_s: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
-        for name, v in (("gyro_noise_density_rad_s_rthz", gyro_noise_density_rad_s_rthz),
-                        ("accel_noise_density_m_s2_rthz", accel_noise_density_m_s2_rthz),
-                        ("accel_adapt_band_m_s2", accel_adapt_band_m_s2),
+        noise = EkfNoise() if noise is None else noise
+        prior = EkfPrior() if prior is None else prior
+        for name, v in (("gyro_noise_density_rad_s_rthz", noise.gyro_noise_density_rad_s_rthz),
+                        ("accel_noise_density_m_s2_rthz", noise.accel_noise_density_m_s2_rthz),
+                        ("accel_adapt_band_m_s2", noise.accel_adapt_band_m_s2),
                         ("nominal_dt_s", nominal_dt_s),
-                        ("initial_yaw_std_rad", initial_yaw_std_rad),
-                        ("initial_bias_std_rad_s", initial_bias_std_rad_s)):
+                        ("EkfPrior.yaw_std_rad", prior.yaw_std_rad),
+                        ("EkfPrior.bias_std_rad_s", prior.bias_std_rad_s)):
             if not (v > 0.0 and math.isfinite(v)):
                 raise EstimatorError(f"{name} must be finite and > 0, got {v!r}")
-        if not gyro_bias_walk_rad_s2_rthz >= 0.0:
+        if not noise.gyro_bias_walk_rad_s2_rthz >= 0.0:
             raise EstimatorError("gyro_bias_walk_rad_s2_rthz must be >= 0")
         for name, v in (("bias_learning_rate_limit_rad_s", bias_learning_rate_limit_rad_s),
                         ("bias_learning_accel_limit_m_s2", bias_learning_accel_limit_m_s2)):
             if not v > 0.0:  # math.inf allowed (never pause), NaN rejected
                 raise EstimatorError(f"{name} must be > 0 (math.inf: no limit), got {v!r}")
-        self.gyro_var_density = float(gyro_noise_density_rad_s_rthz) ** 2
-        self.bias_var_density = float(gyro_bias_walk_rad_s2_rthz) ** 2
-        self.accel_var_density = float(accel_noise_density_m_s2_rthz) ** 2
-        self.accel_adapt_band_m_s2 = float(accel_adapt_band_m_s2)
-        P0 = np.diag([0.0, 0.0, initial_yaw_std_rad ** 2] + [initial_bias_std_rad_s ** 2] * 3)
-        if initial_tilt_std_rad is None:
+        self.noise = noise
+        self.prior = prior
+        self.gyro_var_density = float(noise.gyro_noise_density_rad_s_rthz) ** 2
+        self.bias_var_density = float(noise.gyro_bias_walk_rad_s2_rthz) ** 2
+        self.accel_var_density = float(noise.accel_noise_density_m_s2_rthz) ** 2
+        self.accel_adapt_band_m_s2 = float(noise.accel_adapt_band_m_s2)
+        P0 = np.diag([0.0, 0.0, prior.yaw_std_rad ** 2] + [prior.bias_std_rad_s ** 2] * 3)
+        if prior.tilt_std_rad is None:
             Pa = self.steady_state_axis_covariance(nominal_dt_s, gravity)
             for axis in (0, 1):
                 P0[axis, axis] = Pa[0, 0]
                 P0[axis, 3 + axis] = P0[3 + axis, axis] = Pa[0, 1]
                 P0[3 + axis, 3 + axis] = Pa[1, 1]
         else:
-            P0[0, 0] = P0[1, 1] = float(initial_tilt_std_rad) ** 2
+            P0[0, 0] = P0[1, 1] = float(prior.tilt_std_rad) ** 2
         self.tilt_only = bool(tilt_only)
         if self.tilt_only:
             P0[5, 5] = 0.0  # the body-z bias is held at its initial (calibrated) value
@@ -611,6 +708,11 @@ class AttitudeEKF(_Base):
         self._out = np.zeros(9)
         super().__init__(gravity, bias_limit_rad_s, accel_lpf_hz, initial_quaternion,
                          initial_gyro_bias_rad_s)
+        self._constants = _EkfConstants(
+            self.gyro_var_density, self.bias_var_density, self.accel_var_density,
+            self.accel_adapt_band_m_s2, self.gravity, self.bias_limit_rad_s,
+            self.accel_lpf_hz, self.tilt_only, self.bias_learning_rate_limit_rad_s,
+            self.bias_learning_accel_limit_m_s2)
 
     def steady_state_axis_covariance(self, dt_s: float, gravity: float = GRAVITY
                                      ) -> np.ndarray:
@@ -642,10 +744,6 @@ class AttitudeEKF(_Base):
             self._af[:] = sample.accel_m_s2
             self._af_primed = True
         _ekf_step(self._q, self._bias, self.P, self._af, sample.gyro_rad_s,
-                  sample.accel_m_s2, dt, self.gyro_var_density, self.bias_var_density,
-                  self.accel_var_density, self.accel_adapt_band_m_s2, self.gravity,
-                  bool(sample.saturated), self.bias_limit_rad_s, self.accel_lpf_hz,
-                  self.tilt_only, self.bias_learning_rate_limit_rad_s,
-                  self.bias_learning_accel_limit_m_s2, self._out)
+                  sample.accel_m_s2, dt, bool(sample.saturated), self._constants, self._out)
         return self._estimate(sample.time_s, self._out, float(self._out[7]),
                               bool(self._out[8] > 0.0))
