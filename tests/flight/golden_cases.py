@@ -89,7 +89,7 @@ def _table_vehicle():
 
 def flight_cases() -> dict:
     """name → FlightResult of the scenarios the fingerprints cover."""
-    from copterlab.flight.simulate import simulate
+    from copterlab.flight.simulate import FlightChecks, simulate
     from copterlab.flight.trajectory import smooth_square, thesis_square
     from copterlab.flight.vehicle import thesis_vehicle
 
@@ -107,10 +107,10 @@ def flight_cases() -> dict:
         "crash_tilt": simulate(v, smooth_square(), payload_kg=0.5,
                                plant_vehicle=v.replace(motor_time_constant_s=0.6)),
         "ground_exit": simulate(v, smooth_square(), payload_kg=1.0, duration_s=6.0,
-                                ground_z_m=float(smooth_square().sample(0.0).position_e[2])
-                                - 0.01),
+                                checks=FlightChecks(ground_z_m=float(
+                                    smooth_square().sample(0.0).position_e[2]) - 0.01)),
         "diverged_distance": simulate(v, smooth_square(), payload_kg=1.0, duration_s=6.0,
-                                      divergence_distance_m=0.02),
+                                      checks=FlightChecks(divergence_distance_m=0.02)),
     }
 
 

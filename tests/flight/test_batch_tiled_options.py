@@ -18,7 +18,14 @@ import pytest
 from copterlab.flight import controllers as C
 from copterlab.flight.batch import LANES, _tiled_supported, run_batch
 from copterlab.flight.dynamics import N_BODY, P_MASS, P_TM
-from copterlab.flight.simulate import ExitStatus, ThesisQuirks, build_setup, run_setup
+from copterlab.flight.simulate import (
+    ExitStatus,
+    FlightChecks,
+    SimulationOptions,
+    ThesisQuirks,
+    build_setup,
+    run_setup,
+)
 from copterlab.flight.trajectory import smooth_square
 from copterlab.flight.vehicle import thesis_vehicle
 
@@ -48,16 +55,19 @@ OPTIONS = {
     "finite_difference_reference": {"quirks": ThesisQuirks(finite_difference_reference=True)},
     "program_allocation": {"quirks": ThesisQuirks(program_allocation=True)},
     "program_f_min": {"quirks": ThesisQuirks(program_f_min=True)},
-    "attitude_1khz": {"attitude_rate_hz": 1000.0},
-    "position_50hz": {"position_rate_hz": 50.0, "attitude_rate_hz": 250.0},
-    "tight_exits": {"divergence_distance_m": 0.08, "tilt_exit_rad": 0.25,
-                    "divergence_rate_rad_s": 3.0},
-    "plant_vehicle_and_ground": {"ground_z_m": -10.02, "initial_rotor_speed_rad_s": 400.0},
+    "attitude_1khz": {"options": SimulationOptions(attitude_rate_hz=1000.0)},
+    "position_50hz": {"options": SimulationOptions(position_rate_hz=50.0,
+                                                   attitude_rate_hz=250.0)},
+    "tight_exits": {"checks": FlightChecks(divergence_distance_m=0.08, tilt_exit_rad=0.25,
+                                           divergence_rate_rad_s=3.0)},
+    "plant_vehicle_and_ground": {"checks": FlightChecks(ground_z_m=-10.02),
+                                 "options": SimulationOptions(initial_rotor_speed_rad_s=400.0)},
 }
 
 
 def _setup(n, name):
-    opts = dict(OPTIONS[name], duration_s=3.0, settle_time_s=1.0)
+    opts = dict(OPTIONS[name], duration_s=3.0)
+    opts["checks"] = dataclasses.replace(opts.get("checks", FlightChecks()), settle_time_s=1.0)
     if n == 3:
         return _three_rotor_setup(**opts)
     v = _vehicle(n)

@@ -10,7 +10,7 @@ import pytest
 from copterlab.errors import CopterlabError
 from copterlab.flight.batch import MonteCarloRanges, monte_carlo, run_batch
 from copterlab.flight.dynamics import P_MASS, P_TM
-from copterlab.flight.simulate import ExitStatus, build_setup, run_setup, simulate
+from copterlab.flight.simulate import ExitStatus, FlightChecks, build_setup, run_setup, simulate
 from copterlab.flight.trajectory import smooth_square
 from copterlab.flight.vehicle import thesis_vehicle
 
@@ -50,7 +50,7 @@ def test_batched_exits_agree_with_single_runs(limits):
     # statistics as single runs; 37 vehicles in chunks of 20 (tiles of 16 lanes: full and
     # padded tiles, two thread groups in the first chunk).
     v = thesis_vehicle()
-    setup = build_setup(v, smooth_square(), **limits)
+    setup = build_setup(v, smooth_square(), checks=FlightChecks(**limits))
     nv = 37
     rng = np.random.default_rng(3)
     PP = np.repeat(setup.plant_params[None], nv, axis=0)

@@ -8,7 +8,13 @@ import numpy as np
 import pytest
 
 from copterlab.errors import CopterlabError
-from copterlab.flight.simulate import ExitStatus, ThesisQuirks, simulate
+from copterlab.flight.simulate import (
+    ExitStatus,
+    FlightChecks,
+    SimulationOptions,
+    ThesisQuirks,
+    simulate,
+)
 from copterlab.flight.trajectory import hover, smooth_square, thesis_square
 from copterlab.flight.vehicle import thesis_vehicle
 
@@ -182,34 +188,38 @@ def test_result_dataframe_and_dict(default_smooth):
 def test_bad_arguments():
     with pytest.raises(CopterlabError, match="mode"):
         simulate(mode="fast")
-    for kw, name in ((dict(attitude_rate_hz=0.0), "attitude_rate_hz"),
-                     (dict(position_rate_hz=-100.0), "position_rate_hz"),
-                     (dict(plant_rate_hz=float("nan")), "plant_rate_hz"),
-                     (dict(plant_rate_hz=float("inf")), "plant_rate_hz"),
+    O, K = SimulationOptions, FlightChecks
+    for kw, name in ((dict(options=O(attitude_rate_hz=0.0)), "attitude_rate_hz"),
+                     (dict(options=O(position_rate_hz=-100.0)), "position_rate_hz"),
+                     (dict(options=O(plant_rate_hz=float("nan"))), "plant_rate_hz"),
+                     (dict(options=O(plant_rate_hz=float("inf"))), "plant_rate_hz"),
                      (dict(duration_s=float("inf")), "duration_s"),
                      (dict(duration_s=0.0), "duration_s"),
                      (dict(duration_s=1e-4), "duration_s"),
-                     (dict(divergence_distance_m=float("nan")), "divergence_distance_m"),
-                     (dict(divergence_distance_m=0.0), "divergence_distance_m"),
-                     (dict(divergence_rate_rad_s=float("nan")), "divergence_rate_rad_s"),
-                     (dict(settle_time_s=float("nan")), "settle_time_s"),
-                     (dict(settle_time_s=-1.0), "settle_time_s"),
-                     (dict(initial_rotor_speed_rad_s=float("nan")),
+                     (dict(checks=K(divergence_distance_m=float("nan"))),
+                      "divergence_distance_m"),
+                     (dict(checks=K(divergence_distance_m=0.0)), "divergence_distance_m"),
+                     (dict(checks=K(divergence_rate_rad_s=float("nan"))),
+                      "divergence_rate_rad_s"),
+                     (dict(checks=K(settle_time_s=float("nan"))), "settle_time_s"),
+                     (dict(checks=K(settle_time_s=-1.0)), "settle_time_s"),
+                     (dict(options=O(initial_rotor_speed_rad_s=float("nan"))),
                       "initial_rotor_speed_rad_s"),
-                     (dict(initial_rotor_speed_rad_s=-1.0), "initial_rotor_speed_rad_s"),
-                     (dict(tilt_exit_rad=float("nan")), "tilt_exit_rad"),
-                     (dict(ground_z_m=float("nan")), "ground_z_m")):
+                     (dict(options=O(initial_rotor_speed_rad_s=-1.0)),
+                      "initial_rotor_speed_rad_s"),
+                     (dict(checks=K(tilt_exit_rad=float("nan"))), "tilt_exit_rad"),
+                     (dict(checks=K(ground_z_m=float("nan"))), "ground_z_m")):
         with pytest.raises(CopterlabError, match=name):
             simulate(record=False, **kw)
     # 0 is meaningful for the settle time and the initial rotor speed; +inf switches a
     # divergence check off explicitly
-    r = simulate(trajectory=hover((0.0, 0.0, -10.0), 0.0, 0.1), settle_time_s=0.0,
-                 divergence_distance_m=float("inf"), record=False)
+    r = simulate(trajectory=hover((0.0, 0.0, -10.0), 0.0, 0.1),
+                 checks=K(settle_time_s=0.0, divergence_distance_m=float("inf")), record=False)
     assert r.exit_status is ExitStatus.COMPLETED
     # the two-step mean integrates a whole position step: attitude updates in between
     # would be thrown away, so a faster attitude loop is refused
     with pytest.raises(CopterlabError, match="mean_of_two_step_integration"):
-        simulate(controller="thesis", mode="thesis", attitude_rate_hz=500.0)
+        simulate(controller="thesis", mode="thesis", options=O(attitude_rate_hz=500.0))
     # quirks of the thesis controller's code are off for the default controller in thesis
     # mode, and refused if asked for
     from copterlab.flight.simulate import THESIS_CONTROLLER_ONLY_QUIRKS, build_setup
@@ -224,7 +234,7 @@ def test_bad_arguments():
         with pytest.raises(CopterlabError, match="thesis controller only"):
             simulate(controller="default", mode="thesis", quirks=quirks, record=False)
     with pytest.raises(CopterlabError, match="divide the plant rate"):
-        simulate(attitude_rate_hz=300.0)
+        simulate(options=O(attitude_rate_hz=300.0))
     with pytest.raises(CopterlabError, match="payload"):
         simulate(payload_kg=-1.0)
 

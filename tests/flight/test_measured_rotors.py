@@ -21,7 +21,7 @@ from copterlab.flight.dynamics import (
     plant_parameters,
     state_derivative,
 )
-from copterlab.flight.simulate import ThesisQuirks, build_setup, simulate
+from copterlab.flight.simulate import SimulationOptions, ThesisQuirks, build_setup, simulate
 from copterlab.flight.vehicle import RotorCoefficientTable, thesis_vehicle
 from copterlab.measured.uiuc import read_uiuc
 from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
@@ -122,7 +122,8 @@ def test_hover_settles_where_the_table_carries_the_weight(uiuc_vehicle):
     # a 30 s hover started at the nominal-constant hover speed (the controller's belief):
     # the rotors end at ω_h (rel 1e-6), not at the nominal speed
     w_nom = math.sqrt(v.weight_n / (4 * v.thrust_coefficient_n_s2))
-    r = simulate(v, tr.hover((0.0, 0.0, -10.0), 0.0, 30.0), initial_rotor_speed_rad_s=w_nom)
+    r = simulate(v, tr.hover((0.0, 0.0, -10.0), 0.0, 30.0),
+                 options=SimulationOptions(initial_rotor_speed_rad_s=w_nom))
     assert r.completed
     w_end = r.rotor_speed[-1]
     np.testing.assert_allclose(w_end, w_h, rtol=1e-6)

@@ -21,7 +21,7 @@ import pytest
 
 from copterlab.flight.batch import MonteCarloRanges, monte_carlo
 from copterlab.flight.controllers import DefaultGains
-from copterlab.flight.simulate import simulate
+from copterlab.flight.simulate import FlightChecks, simulate
 from copterlab.flight.trajectory import hover, smooth_square, waypoints
 from copterlab.flight.vehicle import thesis_vehicle
 
@@ -67,7 +67,7 @@ def hover_study():
                                 gain_scale=(0.8, 1.2), inertia_scale=(0.8, 1.2),
                                 motor_time_constant_s=(0.06, 0.12)),
                     seed=3, trajectory=hover(duration_s=10.0), gains=_PD_GAINS,
-                    settle_time_s=6.0)
+                    checks=FlightChecks(settle_time_s=6.0))
     return r
 
 
@@ -103,7 +103,8 @@ def test_hover_rotor_speed_rises_with_the_drawn_mass(hover_study):
     speeds = []
     for i in (lightest, heaviest):
         single = simulate(v, hover(duration_s=10.0), plant_vehicle=_plant(v, r, i),
-                          gains=_scaled_gains(_PD_GAINS, r.gain_scale[i]), settle_time_s=6.0)
+                          gains=_scaled_gains(_PD_GAINS, r.gain_scale[i]),
+                          checks=FlightChecks(settle_time_s=6.0))
         np.testing.assert_array_equal(r.batch.max_abs_error_m[i], single.max_abs_error_m)
         w = single.rotor_speed[-1]
         np.testing.assert_allclose(

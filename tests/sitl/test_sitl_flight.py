@@ -33,7 +33,7 @@ from copterlab.onboard.flight_controller import (
 )
 from copterlab.onboard.modes import FlightState
 from copterlab.onboard.sim.esc_outputs import RecordingEscOutputs
-from copterlab.sitl.harness import Sitl
+from copterlab.sitl.harness import Pacing, Sitl
 from copterlab.sitl.plant import Plant
 from copterlab.sitl.scenario import Pilot, run_scenario
 
@@ -224,7 +224,7 @@ def test_wrong_who_am_i_keeps_the_vehicle_disarmed():
 def test_realtime_pacing_waits_for_the_wall_clock():
     # with realtime=True (what --mavlink selects) simulated time never runs ahead of the
     # wall clock: a lower bound only (a loaded machine may be slower than real time)
-    sitl = make_sitl(seed=6, realtime=True)
+    sitl = make_sitl(seed=6, pacing=Pacing(realtime=True))
     import time
 
     t0 = time.monotonic()

@@ -30,6 +30,7 @@ from copterlab.onboard.mission import (
 )
 from copterlab.onboard.modes import FlightState
 from copterlab.sitl.gnss import DEFAULT_HOME
+from copterlab.sitl.harness import SitlBattery
 
 mavsdk = pytest.importorskip("mavsdk", reason="MAVSDK's native library (pip install mavsdk, "
                                               "the gcs extra) drives this test")
@@ -83,7 +84,8 @@ def test_mavsdk_flies_the_delivery():
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     sdk.add_any_connection(f"udpin://127.0.0.1:{port}")
     sitl = make_sitl(seed=6, mavlink_url=f"udpout:127.0.0.1:{port}", payload_kg=0.2,
-                     battery_energy=True, state_of_charge=0.8, params={"FS_GCS_ACT": 0})
+                     battery=SitlBattery(energy=True, state_of_charge=0.8),
+                     params={"FS_GCS_ACT": 0})
     sitl.run_for(0.02)  # compile (numba) before the clocks start to matter
     runner = _Runner(sitl)
     runner.start()

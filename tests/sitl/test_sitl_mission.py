@@ -27,6 +27,7 @@ from copterlab.onboard.mission import (
 from copterlab.onboard.modes import FlightState
 from copterlab.onboard.telemetry import custom_mode_for
 from copterlab.sitl.gnss import DEFAULT_HOME
+from copterlab.sitl.harness import SitlBattery
 
 PAYLOAD_KG = 0.3
 NAN = math.nan
@@ -166,7 +167,8 @@ def test_low_battery_from_the_energy_model_returns_home():
     charge falls below FS_BATT_PCT (20 %) and the failsafe (action 2, return) interrupts
     the mission and brings the vehicle home."""
     gcs = LockstepGcs()
-    sitl = make_sitl(seed=5, mavlink_url=gcs.url, battery_energy=True, state_of_charge=0.203,
+    sitl = make_sitl(seed=5, mavlink_url=gcs.url,
+                     battery=SitlBattery(energy=True, state_of_charge=0.203),
                      params={"FS_GCS_ACT": 0, "FS_BATT_ACT": 2, "FS_BATT_TIME": 0.5,
                              "FS_BATT_V": 0.0})
     gcs.attach(sitl)

@@ -17,6 +17,7 @@ from sitl_setup import ALTITUDE_M, fly_to_mission, make_sitl
 
 import copterlab.sitl.harness as harness
 from copterlab.errors import CopterlabError
+from copterlab.sitl.harness import Pacing, SitlBattery
 from copterlab.sitl.scenario import run_scenario
 
 
@@ -56,7 +57,7 @@ def test_a_draining_battery_takes_the_per_step_path(monkeypatch):
         step(self)
 
     monkeypatch.setattr(harness.Sitl, "_python_step", counted)
-    sitl = make_sitl(seed=2, battery_drain_v_per_s=0.01)
+    sitl = make_sitl(seed=2, battery=SitlBattery(drain_v_per_s=0.01))
     try:
         assert not sitl.battery.voltage_constant
         sitl.run_for(3.0)
@@ -100,7 +101,7 @@ def _paced(monkeypatch, wall, **kw):
 @pytest.mark.parametrize("k", [1.0, 10.0, 0.5])
 def test_pacing_runs_k_times_real_time(monkeypatch, k):
     wall = _FakeWall(work_s=1e-5)
-    sitl, elapsed = _paced(monkeypatch, wall, speed_factor=k)
+    sitl, elapsed = _paced(monkeypatch, wall, pacing=Pacing(speed_factor=k))
     assert sitl.realtime and sitl.speed_factor == k
     # 2 s simulated take 2/K s of wall time, to the first tick's 4 ms
     assert elapsed == pytest.approx(2.0 / k, abs=0.005 / k + 1e-4)
@@ -110,9 +111,10 @@ def test_pacing_runs_k_times_real_time(monkeypatch, k):
 def test_lockstep_slips_where_free_pacing_catches_up(monkeypatch):
     # a machine that needs 10 ms of wall time per 4 ms tick cannot run at 1x
     slow = 0.010
-    free, elapsed_free = _paced(monkeypatch, _FakeWall(work_s=slow), speed_factor=1.0)
-    lock, elapsed_lock = _paced(monkeypatch, _FakeWall(work_s=slow), speed_factor=1.0,
-                                lockstep=True)
+    free, elapsed_free = _paced(monkeypatch, _FakeWall(work_s=slow),
+                                pacing=Pacing(speed_factor=1.0))
+    lock, elapsed_lock = _paced(monkeypatch, _FakeWall(work_s=slow),
+                                pacing=Pacing(speed_factor=1.0, lockstep=True))
     assert free.lockstep_slip_s == 0.0 and free.n_lockstep_slips == 0
     assert lock.n_lockstep_slips > 400 and lock.lockstep_slip_s > 2.5
     # both took the machine's time (no sleeping when late): about 5 s for 2 s simulated
@@ -125,7 +127,7 @@ def test_lockstep_keeps_simulated_time_on_k_times_wall_time(monkeypatch):
     # there: simulated time = K·(wall − wall0) with the new wall0, never a 10x burst
     wall = _FakeWall(work_s=1e-5)
     monkeypatch.setattr(harness, "time", wall)
-    sitl = make_sitl(seed=1, speed_factor=2.0, lockstep=True)
+    sitl = make_sitl(seed=1, pacing=Pacing(speed_factor=2.0, lockstep=True))
     sitl.run_for(1.0)
     wall.now += 1.0
     sitl.run_for(0.02)  # the late tick slips
@@ -140,7 +142,7 @@ def test_lockstep_keeps_simulated_time_on_k_times_wall_time(monkeypatch):
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf"), 1e4, True, "2"])
 def test_speed_factor_must_be_a_positive_number(bad):
     with pytest.raises(CopterlabError, match="speed factor"):
-        make_sitl(seed=1, speed_factor=bad)
+        make_sitl(seed=1, pacing=Pacing(speed_factor=bad))
 
 
 def test_paced_params_scale_the_link_loss_timeout():

@@ -188,11 +188,11 @@ def montecarlo(o: MonteCarloOptions) -> None:
                   progress=lambda done, total: progress.update(task, completed=done))
         if distributed:
             from copterlab.cli._cluster import dashboard
-            from copterlab.flight.distributed import monte_carlo_distributed
+            from copterlab.flight.distributed import ClusterOptions, monte_carlo_distributed
 
-            result = monte_carlo_distributed(o.vehicles, ranges, o.seed,
-                                             scheduler=o.scheduler, workers=o.workers,
-                                             on_dashboard=dashboard, **kw)
+            cluster = ClusterOptions(scheduler=o.scheduler, workers=o.workers,
+                                     on_dashboard=dashboard)
+            result = monte_carlo_distributed(o.vehicles, ranges, o.seed, cluster=cluster, **kw)
         else:
             result = monte_carlo(o.vehicles, ranges, o.seed, **kw)
     for text in montecarlo_lines(result):

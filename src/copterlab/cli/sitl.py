@@ -115,13 +115,15 @@ def sitl(o: SitlOptions) -> None:
         raise CopterlabError("--speed-factor and --lockstep pace a run with a ground "
                              "station: give --mavlink (without it the SITL runs as fast "
                              "as it can)")
-    from copterlab.sitl.harness import paced_params
+    from copterlab.sitl.harness import Pacing, SitlBattery, paced_params
     compile_notice("sitl")
-    sim = Sitl(vehicle, seed=o.seed, mavlink_url=o.mavlink, realtime=o.mavlink is not None,
-               home=home_point, payload_kg=o.payload_kg,
-               battery_energy=True if o.battery is BatteryModel.energy else None,
-               state_of_charge=o.state_of_charge, speed_factor=o.speed_factor,
-               lockstep=o.lockstep, params=paced_params(o.speed_factor))
+    battery = SitlBattery(energy=True if o.battery is BatteryModel.energy else None,
+                          state_of_charge=o.state_of_charge)
+    pacing = Pacing(realtime=o.mavlink is not None, speed_factor=o.speed_factor,
+                    lockstep=o.lockstep)
+    sim = Sitl(vehicle, seed=o.seed, mavlink_url=o.mavlink, home=home_point,
+               payload_kg=o.payload_kg, battery=battery, pacing=pacing,
+               params=paced_params(o.speed_factor))
     try:
         with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(),
                       TextColumn("{task.completed:.1f} s simulated"),

@@ -161,18 +161,50 @@ class DefaultGains:
 
 # More than 12 parameters by design: the public keyword-only API (issue 16 keeps it stable);
 # every option is named at the call, none is positional beyond the first few.
-def controller_parameters(kind: int, gains, vehicle, *, f_min_n=None, f_max_n=None,
-                          speed_squared_limits=None, max_torque_xy_nm=None,
-                          max_torque_z_nm=None, theta_max_rad=None, integral_without_dt=False,
-                          per_scalar_saturation=False, fd_attitude_rates=False,
-                          yaw_fixed=False, yaw0_rad=0.0) -> np.ndarray:
+@dataclass(frozen=True)
+class ControllerLimits:
+    """Overrides of the nominal vehicle's limits in :func:`controller_parameters` (None:
+    the vehicle's own value).
+
+    Attributes
+    ----------
+    f_min_n, f_max_n : float, optional
+        Collective thrust limits [N].
+    speed_squared_limits : (float, float), optional
+        Limits of ω² in the allocation [rad²/s²] (default the squared rotor speed limits).
+    max_torque_xy_nm, max_torque_z_nm : float, optional
+        Torque limits [N·m].
+    theta_max_rad : float, optional
+        Tilt limit of the thesis controller [rad] (default ``THESIS_MAX_TILT_RAD``; the
+        default controller takes its gains' ``tilt_max_rad``).
+    """
+
+    f_min_n: float | None = None
+    f_max_n: float | None = None
+    speed_squared_limits: tuple[float, float] | None = None
+    max_torque_xy_nm: float | None = None
+    max_torque_z_nm: float | None = None
+    theta_max_rad: float | None = None
+
+
+def controller_parameters(kind: int, gains, vehicle, *, limits: ControllerLimits | None = None,
+                          quirks=None, yaw0_rad=0.0) -> np.ndarray:
     """Flat parameter vector (``C_*`` layout) of a controller for a nominal vehicle.
 
     The controller knows only the nominal vehicle (mass, inertia, mixer); payloads and
-    parameter spreads live in the plant.
+    parameter spreads live in the plant. ``limits`` overrides the vehicle's limits;
+    ``quirks`` (a :class:`~copterlab.flight.simulate.ThesisQuirks`, None: all off) gives
+    the controller's thesis switches ``integral_without_dt``, ``per_scalar_saturation``,
+    ``finite_difference_attitude_rates`` and ``yaw_fixed_at_start``; ``yaw0_rad`` is the
+    start yaw [rad] that the last one holds.
     """
     from copterlab.flight.vehicle import THESIS_MAX_TILT_RAD
 
+    lim = ControllerLimits() if limits is None else limits
+    f_min_n, f_max_n = lim.f_min_n, lim.f_max_n
+    speed_squared_limits = lim.speed_squared_limits
+    max_torque_xy_nm, max_torque_z_nm = lim.max_torque_xy_nm, lim.max_torque_z_nm
+    theta_max_rad = lim.theta_max_rad
     c = np.zeros(N_CTRL_PARAMS)
     c[C_MASS] = vehicle.mass_kg
     c[C_G] = vehicle.gravity_m_s2
@@ -196,10 +228,11 @@ def controller_parameters(kind: int, gains, vehicle, *, f_min_n=None, f_max_n=No
         c[C_ROTOR_FB] = gains.rotor_feedback_gain
         c[C_MASS_TAU] = gains.mass_estimator_time_constant_s
         c[C_MASS_RATIO_MIN], c[C_MASS_RATIO_MAX] = gains.mass_ratio_limits
-    c[C_INTEGRAL_NO_DT] = float(integral_without_dt)
-    c[C_PER_SCALAR_SAT] = float(per_scalar_saturation)
-    c[C_FD_ATT_RATES] = float(fd_attitude_rates)
-    c[C_YAW_FIXED] = float(yaw_fixed)
+    if quirks is not None:
+        c[C_INTEGRAL_NO_DT] = float(quirks.integral_without_dt)
+        c[C_PER_SCALAR_SAT] = float(quirks.per_scalar_saturation)
+        c[C_FD_ATT_RATES] = float(quirks.finite_difference_attitude_rates)
+        c[C_YAW_FIXED] = float(quirks.yaw_fixed_at_start)
     c[C_YAW0] = yaw0_rad
     return c
 

@@ -180,11 +180,35 @@ class MonteCarloSummary:
                                     self.exit_status_counts, self.seed)
 
 
-def monte_carlo_distributed(vehicles: int, ranges=None, seed: int = 0, *, client=None,
-                            scheduler: str | None = None, workers: int | None = None,
-                            vehicle=None, trajectory=None, controller="default", mode="full",
-                            gains=None, batch: int = DEFAULT_BATCH, chunk: int = 500,
-                            progress=None, on_dashboard=None,
+@dataclass(frozen=True)
+class ClusterOptions:
+    """Where and in what pieces :func:`monte_carlo_distributed` runs.
+
+    Attributes
+    ----------
+    client : distributed.Client, optional
+        A client of a running cluster (used as is, not closed).
+    scheduler : str, optional
+        A scheduler address (``tcp://HOST:8786``) to connect to.
+    workers : int, optional
+        A local cluster of N worker processes (when neither of the above is given).
+    batch : int
+        Vehicles per task.
+    on_dashboard : callable(link or None), optional
+        Called once with the cluster's dashboard link.
+    """
+
+    client: object = None
+    scheduler: str | None = None
+    workers: int | None = None
+    batch: int = DEFAULT_BATCH
+    on_dashboard: object = None
+
+
+def monte_carlo_distributed(vehicles: int, ranges=None, seed: int = 0, *,
+                            cluster: ClusterOptions | None = None, vehicle=None,
+                            trajectory=None, controller="default", mode="full", gains=None,
+                            chunk: int = 500, progress=None,
                             **simulate_options) -> MonteCarloSummary:
     """:func:`copterlab.flight.batch.monte_carlo` on a Dask cluster: the same statistics.
 
@@ -192,15 +216,14 @@ def monte_carlo_distributed(vehicles: int, ranges=None, seed: int = 0, *, client
     ----------
     vehicles, ranges, seed, vehicle, trajectory, controller, mode, gains, **simulate_options
         As :func:`~copterlab.flight.batch.monte_carlo`.
-    client, scheduler, workers
-        A ``distributed.Client``, a scheduler address, or a local cluster of N processes.
-    batch : int
-        Vehicles per task.
+    cluster : ClusterOptions, optional
+        The cluster (a client, a scheduler address or a local cluster of N processes),
+        the vehicles per task and the dashboard callback (default ``ClusterOptions()``:
+        a local cluster, 2,000 vehicles per task).
     chunk : int
         Vehicles per kernel call inside a task.
     progress : callable(done, total), optional
         Called as batches finish.
-    on_dashboard : callable(link or None), optional
 
     Returns
     -------
@@ -217,6 +240,8 @@ def monte_carlo_distributed(vehicles: int, ranges=None, seed: int = 0, *, client
     if not (isinstance(vehicles, int | np.integer) and not isinstance(vehicles, bool)
             and vehicles >= 1):
         raise CopterlabError(f"vehicles must be an integer ≥ 1, got {vehicles!r}")
+    cluster = ClusterOptions() if cluster is None else cluster
+    batch = cluster.batch
     if not (isinstance(batch, int) and batch >= 1):
         raise CopterlabError(f"batch must be an integer ≥ 1, got {batch!r}")
     check_seed(seed)
@@ -244,14 +269,14 @@ def monte_carlo_distributed(vehicles: int, ranges=None, seed: int = 0, *, client
         raise CopterlabError(f"MonteCarloRanges: {heavy} drawn vehicles are heavier than the "
                              "maximum thrust can lift; narrow payload_kg or mass_scale")
     edges = list(range(0, n, batch)) + [n]
-    context = (contextlib.nullcontext(client) if client is not None
-               else cluster_client(scheduler, workers))
+    context = (contextlib.nullcontext(cluster.client) if cluster.client is not None
+               else cluster_client(cluster.scheduler, cluster.workers))
     parts = {}
     with context as client:
         from distributed import as_completed
 
-        if on_dashboard is not None:
-            on_dashboard(dashboard_link(client))
+        if cluster.on_dashboard is not None:
+            cluster.on_dashboard(dashboard_link(client))
         futures = []
         try:
             study_future = client.scatter(study, broadcast=True, hash=False)

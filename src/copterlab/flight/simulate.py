@@ -565,15 +565,56 @@ def _rate_ratio(plant_rate_hz, rate_hz, what):
     return k
 
 
-# More than 12 parameters by design: the public keyword-only API (issue 16 keeps it stable);
-# every option is named at the call, none is positional beyond the first few.
-def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirks=None,
-                gains=None, plant_rate_hz=1000.0, attitude_rate_hz=None,
-                position_rate_hz=None, payload_kg=0.0, plant_vehicle=None,
-                duration_s=None, initial_rotor_speed_rad_s=None, ground_z_m=None,
-                tilt_exit_rad=None, divergence_distance_m=50.0,
-                divergence_rate_rad_s=None, settle_time_s=3.0) -> SimulationSetup:
-    """Arrays for :func:`run_kernel` (arguments as :func:`simulate`)."""
+@dataclass(frozen=True)
+class SimulationOptions:
+    """How a flight is integrated and started (the arguments of :func:`simulate` that
+    flights rarely change).
+
+    Attributes
+    ----------
+    plant_rate_hz : float
+        RK4 rate [Hz] (1 kHz).
+    attitude_rate_hz, position_rate_hz : float, optional
+        Controller rates [Hz]; default 100/100 Hz for the thesis controller or thesis mode,
+        500/100 Hz for the default controller.
+    initial_rotor_speed_rad_s : float, optional
+        Rotor speed at the start [rad/s]. Default: hover speed of the nominal vehicle (the
+        program's choice; eq 4.36 says 4000 rpm).
+    """
+
+    plant_rate_hz: float = 1000.0
+    attitude_rate_hz: float | None = None
+    position_rate_hz: float | None = None
+    initial_rotor_speed_rad_s: float | None = None
+
+
+@dataclass(frozen=True)
+class FlightChecks:
+    """What the kernel checks at every step: the exits (module docstring) and the time
+    from which the errors are also reported.
+
+    Attributes
+    ----------
+    ground_z_m : float, optional
+        Ground altitude [m] (default 10 m below the start).
+    tilt_exit_rad, divergence_distance_m, divergence_rate_rad_s : float
+        Exit limits [rad], [m], [rad/s]. Defaults: 80°, 50 m, 100 rad/s for the full
+        model; the linearised model (thesis mode) has no tilt or rate exit, since its
+        equations take any angle literally (as the program did). +inf switches a
+        divergence check off.
+    settle_time_s : float
+        Errors are also reported from this time on [s].
+    """
+
+    ground_z_m: float | None = None
+    tilt_exit_rad: float | None = None
+    divergence_distance_m: float = 50.0
+    divergence_rate_rad_s: float | None = None
+    settle_time_s: float = 3.0
+
+
+def _controller_kind(controller, mode, quirks, gains):
+    """(kind, quirks, gains) after the checks of :func:`build_setup`."""
     if mode not in ("full", "thesis"):
         raise CopterlabError(f"mode must be 'full' or 'thesis', got {mode!r}")
     if controller not in ("default", "thesis"):
@@ -582,8 +623,6 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
         quirks = ThesisQuirks.all() if mode == "thesis" else ThesisQuirks.none()
         if mode == "thesis" and controller == "default":
             quirks = quirks.without(*THESIS_CONTROLLER_ONLY_QUIRKS)
-    if not math.isfinite(payload_kg) or payload_kg < 0:
-        raise CopterlabError(f"payload_kg must be ≥ 0, got {payload_kg!r}")
     kind = C.THESIS if controller == "thesis" else C.DEFAULT
     if gains is None:
         gains = C.ThesisGains() if kind == C.THESIS else C.DefaultGains()
@@ -594,11 +633,17 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
     if kind == C.DEFAULT and any(getattr(quirks, q) for q in THESIS_CONTROLLER_ONLY_QUIRKS):
         raise CopterlabError(f"the quirks {', '.join(THESIS_CONTROLLER_ONLY_QUIRKS)} apply to "
                              "the thesis controller only")
+    return kind, quirks, gains
+
+
+def _checked_rates(options: SimulationOptions, mode, kind, quirks):
+    """(plant, attitude, position) rates [Hz], checked, with their defaults."""
+    attitude_rate_hz, position_rate_hz = options.attitude_rate_hz, options.position_rate_hz
     if attitude_rate_hz is None:
         attitude_rate_hz = 100.0 if mode == "thesis" or kind == C.THESIS else 500.0
     if position_rate_hz is None:
         position_rate_hz = 100.0
-    plant_rate_hz = _check_number("plant_rate_hz", plant_rate_hz)
+    plant_rate_hz = _check_number("plant_rate_hz", options.plant_rate_hz)
     attitude_rate_hz = _check_number("attitude_rate_hz", attitude_rate_hz)
     position_rate_hz = _check_number("position_rate_hz", position_rate_hz)
     if quirks.mean_of_two_step_integration and attitude_rate_hz != position_rate_hz:
@@ -606,20 +651,101 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
             "the thesis quirk mean_of_two_step_integration integrates a whole position-loop "
             "step with frozen inputs, so the attitude rate must equal the position rate "
             f"(got {attitude_rate_hz} Hz and {position_rate_hz} Hz)")
+    return plant_rate_hz, attitude_rate_hz, position_rate_hz
+
+
+def _checked_limits(checks: FlightChecks, options: SimulationOptions):
+    """The numbers of ``checks`` and the initial rotor speed, checked (None kept)."""
     # +inf switches a divergence check off explicitly; NaN would do so silently
-    divergence_distance_m = _check_number("divergence_distance_m", divergence_distance_m,
-                                          allow_inf=True)
-    if divergence_rate_rad_s is not None:
-        divergence_rate_rad_s = _check_number("divergence_rate_rad_s", divergence_rate_rad_s,
-                                              allow_inf=True)
-    settle_time_s = _check_number("settle_time_s", settle_time_s, strict=False)
-    if initial_rotor_speed_rad_s is not None:
-        initial_rotor_speed_rad_s = _check_number(
-            "initial_rotor_speed_rad_s", initial_rotor_speed_rad_s, strict=False)
-    if ground_z_m is not None and not math.isfinite(ground_z_m):
-        raise CopterlabError(f"ground_z_m must be finite, got {ground_z_m!r}")
-    if tilt_exit_rad is not None:
-        tilt_exit_rad = _check_number("tilt_exit_rad", tilt_exit_rad)
+    distance = _check_number("divergence_distance_m", checks.divergence_distance_m,
+                             allow_inf=True)
+    rate = checks.divergence_rate_rad_s
+    if rate is not None:
+        rate = _check_number("divergence_rate_rad_s", rate, allow_inf=True)
+    settle = _check_number("settle_time_s", checks.settle_time_s, strict=False)
+    w0 = options.initial_rotor_speed_rad_s
+    if w0 is not None:
+        w0 = _check_number("initial_rotor_speed_rad_s", w0, strict=False)
+    ground = checks.ground_z_m
+    if ground is not None and not math.isfinite(ground):
+        raise CopterlabError(f"ground_z_m must be finite, got {ground!r}")
+    tilt = checks.tilt_exit_rad
+    if tilt is not None:
+        tilt = _check_number("tilt_exit_rad", tilt)
+    return FlightChecks(ground, tilt, distance, rate, settle), w0
+
+
+def _allocation(vehicle, plant, quirks):
+    """(controller mixer, plant mixer matrix, c_T of the rotor unit, rotor unit name)."""
+    if quirks.program_allocation and (vehicle.has_rotor_table or plant.has_rotor_table):
+        raise CopterlabError("the thesis quirk program_allocation (c_T = c_M = 1, rotor "
+                             "'speeds' in √N) cannot fly a vehicle with a rotor table "
+                             "(its speeds are in rad/s); switch the quirk off")
+    if quirks.program_allocation:
+        # c_T = c_M = 1, moment arm l/2 (eq 4.25); rotor "speeds" in √N
+        Mprog = mixer_matrix(vehicle.rotor_azimuths_rad, vehicle.arm_length_m / math.sqrt(2.0),
+                             vehicle.spin_signs, 1.0, 1.0)
+        return Mixer.from_matrix(Mprog), Mprog, 1.0, "sqrt_n"
+    # the controller models the rotors with the nominal constants (docs/flight.md)
+    return (vehicle.nominal().mixer, plant.mixer.matrix, vehicle.thrust_coefficient_n_s2,
+            "rad_s")
+
+
+def _initial_state(vehicle, model, ref, w0, quirks, unit_ct, ct_ratio):
+    """State at the reference start, at rest, level at the reference yaw."""
+    n = vehicle.n_rotors
+    yaw0 = float(ref[0, 12])
+    if w0 is None and not quirks.program_allocation:
+        w0 = vehicle.hover_rotor_speed_rad_s  # with a rotor table: its hover root
+    elif w0 is None:
+        w0 = math.sqrt(vehicle.weight_n / (n * unit_ct))
+    else:
+        w0 = w0 * ct_ratio
+    s0 = np.zeros(N_BODY + n)
+    s0[0:3] = ref[0, 0:3]
+    if model == FULL:
+        s0[6] = math.cos(0.5 * yaw0)
+        s0[9] = math.sin(0.5 * yaw0)
+    else:
+        s0[8] = yaw0
+    s0[N_BODY:] = w0
+    return s0
+
+
+def _options_vector(checks: FlightChecks, model, s0, t0, quirks):
+    """The kernel's ``O_*`` vector (exit limits with the model's defaults, quirk flags)."""
+    tilt_exit_rad = checks.tilt_exit_rad
+    if tilt_exit_rad is None:  # the linearised model holds no meaning of tilt: no check
+        tilt_exit_rad = math.pi if model == LINEAR else DEFAULT_TILT_EXIT_RAD
+    divergence_rate_rad_s = checks.divergence_rate_rad_s
+    if divergence_rate_rad_s is None:
+        divergence_rate_rad_s = math.inf if model == LINEAR else DEFAULT_DIVERGENCE_RATE_RAD_S
+    opt = np.zeros(N_OPTIONS)
+    opt[O_GROUND_Z] = s0[2] - 10.0 if checks.ground_z_m is None else checks.ground_z_m
+    opt[O_TILT_EXIT_COS] = math.cos(tilt_exit_rad)
+    opt[O_MAX_DIST] = checks.divergence_distance_m
+    opt[O_MAX_RATE] = min(divergence_rate_rad_s, 1e150)
+    opt[O_SETTLE_T] = t0 + checks.settle_time_s
+    opt[O_RAMP] = float(quirks.start_up_ramp_motor)
+    opt[O_MEAN2] = float(quirks.mean_of_two_step_integration)
+    opt[O_CLAMP_NEG_ONLY] = float(quirks.no_rotor_speed_limits)
+    opt[O_T0] = t0
+    return opt
+
+
+def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirks=None,
+                gains=None, options: SimulationOptions | None = None, payload_kg=0.0,
+                plant_vehicle=None, duration_s=None,
+                checks: FlightChecks | None = None) -> SimulationSetup:
+    """Arrays for :func:`run_kernel` (arguments as :func:`simulate`)."""
+    options = SimulationOptions() if options is None else options
+    checks = FlightChecks() if checks is None else checks
+    kind, quirks, gains = _controller_kind(controller, mode, quirks, gains)
+    if not math.isfinite(payload_kg) or payload_kg < 0:
+        raise CopterlabError(f"payload_kg must be ≥ 0, got {payload_kg!r}")
+    plant_rate_hz, attitude_rate_hz, position_rate_hz = _checked_rates(options, mode, kind,
+                                                                       quirks)
+    checks, w0 = _checked_limits(checks, options)
     pos_every = _rate_ratio(plant_rate_hz, position_rate_hz, "position loop")
     att_every = _rate_ratio(plant_rate_hz, attitude_rate_hz, "attitude loop")
     if pos_every % att_every:
@@ -637,28 +763,9 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
     ref = reference_table(trajectory, t0, pos_every * dt, n_pos + 1,
                           quirks.finite_difference_reference)
     plant = plant_vehicle if plant_vehicle is not None else vehicle.with_payload(payload_kg)
-    n = vehicle.n_rotors
     model = LINEAR if quirks.linearised_plant else FULL
-    # mixers and units
-    if quirks.program_allocation and (vehicle.has_rotor_table or plant.has_rotor_table):
-        raise CopterlabError("the thesis quirk program_allocation (c_T = c_M = 1, rotor "
-                             "'speeds' in √N) cannot fly a vehicle with a rotor table "
-                             "(its speeds are in rad/s); switch the quirk off")
-    # the controller models the rotors with the nominal constants (docs/flight.md)
+    mixer, Mp, unit_ct, rotor_unit = _allocation(vehicle, plant, quirks)
     nominal = vehicle.nominal()
-    if quirks.program_allocation:
-        # c_T = c_M = 1, moment arm l/2 (eq 4.25); rotor "speeds" in √N
-        Mprog = mixer_matrix(vehicle.rotor_azimuths_rad, vehicle.arm_length_m / math.sqrt(2.0),
-                             vehicle.spin_signs, 1.0, 1.0)
-        mixer = Mixer.from_matrix(Mprog)
-        unit_ct = 1.0
-        rotor_unit = "sqrt_n"
-        Mp = Mprog
-    else:
-        mixer = nominal.mixer
-        unit_ct = vehicle.thrust_coefficient_n_s2
-        rotor_unit = "rad_s"
-        Mp = plant.mixer.matrix
     pp = plant_parameters(plant, frozen_rotors=quirks.start_up_ramp_motor)
     ct_ratio = math.sqrt(vehicle.thrust_coefficient_n_s2 / unit_ct)
     if quirks.no_rotor_speed_limits:
@@ -669,42 +776,11 @@ def build_setup(vehicle, trajectory, *, controller="default", mode="full", quirk
         pp[P_WMAX] = plant.rotor_speed_max_rad_s * ct_ratio
         usq = (pp[P_WMIN] ** 2, pp[P_WMAX] ** 2)
     f_min = 0.1 * vehicle.weight_n if quirks.program_f_min else nominal.min_thrust_n
-    yaw0 = float(ref[0, 12])
     cp = C.controller_parameters(
-        kind, gains, nominal, f_min_n=f_min, speed_squared_limits=usq,
-        integral_without_dt=quirks.integral_without_dt,
-        per_scalar_saturation=quirks.per_scalar_saturation,
-        fd_attitude_rates=quirks.finite_difference_attitude_rates,
-        yaw_fixed=quirks.yaw_fixed_at_start, yaw0_rad=yaw0)
-    # initial state: at the reference start, at rest, level at the reference yaw
-    if initial_rotor_speed_rad_s is None and not quirks.program_allocation:
-        w0 = vehicle.hover_rotor_speed_rad_s  # with a rotor table: its hover root
-    elif initial_rotor_speed_rad_s is None:
-        w0 = math.sqrt(vehicle.weight_n / (n * unit_ct))
-    else:
-        w0 = initial_rotor_speed_rad_s * ct_ratio
-    s0 = np.zeros(N_BODY + n)
-    s0[0:3] = ref[0, 0:3]
-    if model == FULL:
-        s0[6] = math.cos(0.5 * yaw0)
-        s0[9] = math.sin(0.5 * yaw0)
-    else:
-        s0[8] = yaw0
-    s0[N_BODY:] = w0
-    if tilt_exit_rad is None:  # the linearised model holds no meaning of tilt: no check
-        tilt_exit_rad = math.pi if model == LINEAR else DEFAULT_TILT_EXIT_RAD
-    if divergence_rate_rad_s is None:
-        divergence_rate_rad_s = math.inf if model == LINEAR else DEFAULT_DIVERGENCE_RATE_RAD_S
-    opt = np.zeros(N_OPTIONS)
-    opt[O_GROUND_Z] = s0[2] - 10.0 if ground_z_m is None else ground_z_m
-    opt[O_TILT_EXIT_COS] = math.cos(tilt_exit_rad)
-    opt[O_MAX_DIST] = divergence_distance_m
-    opt[O_MAX_RATE] = min(divergence_rate_rad_s, 1e150)
-    opt[O_SETTLE_T] = t0 + settle_time_s
-    opt[O_RAMP] = float(quirks.start_up_ramp_motor)
-    opt[O_MEAN2] = float(quirks.mean_of_two_step_integration)
-    opt[O_CLAMP_NEG_ONLY] = float(quirks.no_rotor_speed_limits)
-    opt[O_T0] = t0
+        kind, gains, nominal, limits=C.ControllerLimits(f_min_n=f_min, speed_squared_limits=usq),
+        quirks=quirks, yaw0_rad=float(ref[0, 12]))
+    s0 = _initial_state(vehicle, model, ref, w0, quirks, unit_ct, ct_ratio)
+    opt = _options_vector(checks, model, s0, t0, quirks)
     if quirks.start_up_ramp_motor:
         pp[P_FROZEN_ROTORS] = 1.0
     return SimulationSetup(
@@ -924,14 +1000,10 @@ def _wrap(setup, rec, summary, status, steps, s, t_wall) -> FlightResult:
         settle_time_s=float(setup.options[O_SETTLE_T] - t0))
 
 
-# More than 12 parameters by design: the public keyword-only API (issue 16 keeps it stable);
-# every option is named at the call, none is positional beyond the first few.
 def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full",
-             quirks=None, gains=None, plant_rate_hz=1000.0, attitude_rate_hz=None,
-             position_rate_hz=None, payload_kg=0.0, plant_vehicle=None, duration_s=None,
-             initial_rotor_speed_rad_s=None, ground_z_m=None,
-             tilt_exit_rad=None, divergence_distance_m=50.0,
-             divergence_rate_rad_s=None, settle_time_s=3.0, record=True) -> FlightResult:
+             quirks=None, gains=None, options: SimulationOptions | None = None,
+             payload_kg=0.0, plant_vehicle=None, duration_s=None,
+             checks: FlightChecks | None = None, record=True) -> FlightResult:
     """Fly a vehicle along a trajectory.
 
     Parameters
@@ -948,11 +1020,10 @@ def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full"
     quirks : ThesisQuirks, optional
         Override the mode's quirks one by one.
     gains : ThesisGains or DefaultGains, optional
-    plant_rate_hz : float
-        RK4 rate [Hz] (1 kHz).
-    attitude_rate_hz, position_rate_hz : float, optional
-        Controller rates [Hz]; default 100/100 Hz for the thesis controller or thesis mode,
-        500/100 Hz for the default controller.
+    options : SimulationOptions, optional
+        Plant and controller rates, initial rotor speed (default ``SimulationOptions()``:
+        1 kHz plant; 100/100 Hz controller for the thesis controller or thesis mode,
+        500/100 Hz for the default controller; hover speed).
     payload_kg : float
         Point mass at the centre of mass that the controller is not told about [kg].
     plant_vehicle : Vehicle, optional
@@ -961,17 +1032,10 @@ def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full"
         ``plant.with_payload(kg)``.
     duration_s : float, optional
         Flight time (default: the trajectory's).
-    initial_rotor_speed_rad_s : float, optional
-        Default: hover speed of the nominal vehicle (the program's choice; eq 4.36 says
-        4000 rpm).
-    ground_z_m : float, optional
-        Ground altitude (default 10 m below the start).
-    tilt_exit_rad, divergence_distance_m, divergence_rate_rad_s : float
-        Exit limits (module docstring). Defaults: 80°, 50 m, 100 rad/s for the full
-        model; the linearised model (thesis mode) has no tilt or rate exit, since its
-        equations take any angle literally (as the program did).
-    settle_time_s : float
-        Errors are also reported from this time on [s].
+    checks : FlightChecks, optional
+        Ground, tilt and divergence exits and the settle time of the errors (default
+        ``FlightChecks()``: 10 m below the start; 80°, 50 m, 100 rad/s for the full model,
+        no tilt or rate exit for the linearised one; 3 s).
     record : bool
         Keep the time series.
 
@@ -993,12 +1057,7 @@ def simulate(vehicle=None, trajectory=None, *, controller="default", mode="full"
 
     vehicle = thesis_vehicle() if vehicle is None else vehicle
     trajectory = thesis_square() if trajectory is None else trajectory
-    setup = build_setup(
-        vehicle, trajectory, controller=controller, mode=mode, quirks=quirks, gains=gains,
-        plant_rate_hz=plant_rate_hz, attitude_rate_hz=attitude_rate_hz,
-        position_rate_hz=position_rate_hz, payload_kg=payload_kg, plant_vehicle=plant_vehicle,
-        duration_s=duration_s,
-        initial_rotor_speed_rad_s=initial_rotor_speed_rad_s, ground_z_m=ground_z_m,
-        tilt_exit_rad=tilt_exit_rad, divergence_distance_m=divergence_distance_m,
-        divergence_rate_rad_s=divergence_rate_rad_s, settle_time_s=settle_time_s)
+    setup = build_setup(vehicle, trajectory, controller=controller, mode=mode, quirks=quirks,
+                        gains=gains, options=options, payload_kg=payload_kg,
+                        plant_vehicle=plant_vehicle, duration_s=duration_s, checks=checks)
     return run_setup(setup, record=record)

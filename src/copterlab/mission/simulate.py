@@ -653,14 +653,34 @@ class MissionResult:
         return plot_mission(self, directory, prefix=prefix)
 
 
-# More than 12 parameters by design: the public keyword-only API (issue 16 keeps it stable);
-# every option is named at the call, none is positional beyond the first few.
+@dataclass(frozen=True)
+class MissionLimits:
+    """When :func:`simulate_mission` ends a flight as failed or a landing as completed.
+
+    Attributes
+    ----------
+    max_tracking_error_m : float
+        Exit when the tracking error exceeds this [m].
+    tilt_exit_deg : float
+        Exit when the tilt exceeds this [deg].
+    ground_z_m : float
+        Altitude below which the vehicle has hit the ground (no contact model; the
+        landing is flown to z = 0) [m].
+    landing_tolerance_m : float
+        A completed mission ends within this distance of home, z = 0 [m].
+    """
+
+    max_tracking_error_m: float = 50.0
+    tilt_exit_deg: float = 80.0
+    ground_z_m: float = -1.0
+    landing_tolerance_m: float = 1.0
+
+
 def simulate_mission(build, spec: MissionSpec | None = None, *, plan: MissionPlan | None = None,
                      gains=None, plant_rate_hz: float = 1000.0, attitude_rate_hz: float = 500.0,
                      position_rate_hz: float = 100.0, energy: EnergyParameters | None = None,
-                     drag_feedforward_on: bool = True, max_tracking_error_m: float = 50.0,
-                     tilt_exit_deg: float = 80.0, ground_z_m: float = -1.0,
-                     landing_tolerance_m: float = 1.0, release_window_s: float | None = None,
+                     drag_feedforward_on: bool = True, limits: MissionLimits | None = None,
+                     release_window_s: float | None = None,
                      extra_time_s: float = 0.0) -> MissionResult:
     """Fly a delivery mission with a build (module docstring).
 
@@ -680,11 +700,9 @@ def simulate_mission(build, spec: MissionSpec | None = None, *, plan: MissionPla
         Default from the build.
     drag_feedforward_on : bool
         Add the drag model's acceleration to the reference (module docstring).
-    max_tracking_error_m, tilt_exit_deg, ground_z_m : float
-        Exit limits: tracking error [m], tilt [deg], altitude below which the vehicle has
-        hit the ground (no contact model; the landing is flown to z = 0) [m].
-    landing_tolerance_m : float
-        A completed mission ends within this distance of home, z = 0 [m].
+    limits : MissionLimits, optional
+        Exit limits (tracking error, tilt, ground) and the landing tolerance (default
+        ``MissionLimits()``: 50 m, 80°, z = −1 m, 1 m).
     release_window_s : float, optional
         Window after the release for the altitude-error figure (default: rest of the hold).
     extra_time_s : float
@@ -694,6 +712,7 @@ def simulate_mission(build, spec: MissionSpec | None = None, *, plan: MissionPla
     -------
     MissionResult
     """
+    limits = MissionLimits() if limits is None else limits
     if plan is None:
         spec = MissionSpec() if spec is None else spec
         plan = mission_plan_for_build(build, spec)
@@ -743,9 +762,9 @@ def simulate_mission(build, spec: MissionSpec | None = None, *, plan: MissionPla
     aero[A_RELEASE_STEP] = (round(plan.release_time_s / dt)
                             if spec.payload_kg > 0 and math.isfinite(plan.release_time_s)
                             else n_steps + 10)
-    aero[A_GROUND_Z] = ground_z_m
-    aero[A_TILT_EXIT_COS] = math.cos(math.radians(tilt_exit_deg))
-    aero[A_MAX_ERR] = max_tracking_error_m
+    aero[A_GROUND_Z] = limits.ground_z_m
+    aero[A_TILT_EXIT_COS] = math.cos(math.radians(limits.tilt_exit_deg))
+    aero[A_MAX_ERR] = limits.max_tracking_error_m
     aero[A_RELEASE_WINDOW_S] = (spec.hold_s - spec.release_delay_s if release_window_s is None
                                 else release_window_s)
     rec = np.zeros((n_pos + 2, N_REC))
@@ -758,7 +777,7 @@ def simulate_mission(build, spec: MissionSpec | None = None, *, plan: MissionPla
     status, steps, rows = mission_kernel(clock, tables, s, pp, cp, e, rec, summary)
     wall = time.perf_counter() - t0
     return _wrap(build, plan, energy, rec[:rows], summary, int(status), int(steps), wall,
-                 landing_tolerance_m)
+                 limits.landing_tolerance_m)
 
 
 def _wrap(build, plan, energy, rec, summary, status, steps, wall, tol) -> MissionResult:

@@ -155,7 +155,7 @@ def fly_delivery_via_sitl(build, spec, *, seed: int = 0, max_time_s: float | Non
     from copterlab.mission.simulate import mission_plan_for_build
     from copterlab.onboard.flight_controller import FlightControllerConfig, PropulsionModel
     from copterlab.sitl.gnss import DEFAULT_HOME
-    from copterlab.sitl.harness import Sitl
+    from copterlab.sitl.harness import Sitl, SitlBattery
 
     plan = mission_plan_for_build(build, spec)
     energy = EnergyParameters.from_build(build)
@@ -176,7 +176,7 @@ def fly_delivery_via_sitl(build, spec, *, seed: int = 0, max_time_s: float | Non
     wall0 = time.perf_counter()
     try:
         sitl = Sitl(build.vehicle, cfg, seed=seed, mavlink_url=gcs.url, params=params,
-                    home=home, payload_kg=spec.payload_kg, battery_energy=energy)
+                    home=home, payload_kg=spec.payload_kg, battery=SitlBattery(energy=energy))
         # the build's ESC map on board and in the simulated ESCs (one chain in both)
         sitl.fc.propulsion = PropulsionModel.from_energy(energy)
         sitl.motors.propulsion = sitl.fc.propulsion

@@ -66,8 +66,8 @@ from copterlab.onboard.sim.mpu6050_device import (
 from copterlab.physics.rotation import nb_quat_to_euler_zxy
 from copterlab.sitl.plant import O_TOUCHDOWN, Plant, nb_plant_step
 
-__all__ = ["SimBattery", "SimEscMotors", "SimPositionSensor", "Sitl", "SitlEvent",
-           "SitlRecord", "paced_params"]
+__all__ = ["Pacing", "SimBattery", "SimEscMotors", "SimPositionSensor", "Sitl", "SitlBattery",
+           "SitlEvent", "SitlRecord", "SitlSensors", "paced_params"]
 
 _NAN3 = (math.nan, math.nan, math.nan)
 
@@ -445,6 +445,73 @@ def paced_params(speed_factor: float | None) -> dict:
 
 
 
+@dataclass(frozen=True)
+class SitlSensors:
+    """The simulated sensors of :class:`Sitl`.
+
+    Attributes
+    ----------
+    imu_imperfections : MPU6050Imperfections, optional
+        Chip errors (default: a chip drawn from the harness's ``seed`` within the
+        datasheet tolerances, at ``imu_spread`` of the bands).
+    imu_spread : float
+        Fraction of the datasheet tolerance bands for the default chip draw (0.5).
+    position_rate_hz, position_noise_m : float
+        Position sensor rate [Hz] and 1-σ noise [m].
+    vibration_m_s2 : float
+        Rotor-vibration amplitude on the accelerometer at the hover speed [m/s²] (3 m/s²
+        at the rotor frequency, 78 Hz in hover, plus 0.6 of it at twice that; 0: off).
+    """
+
+    imu_imperfections: MPU6050Imperfections | None = None
+    imu_spread: float = 0.5
+    position_rate_hz: float = 50.0
+    position_noise_m: float = 0.02
+    vibration_m_s2: float = 3.0
+
+
+@dataclass(frozen=True)
+class SitlBattery:
+    """The battery of :class:`Sitl`: a voltage-only model or the energy model.
+
+    Attributes
+    ----------
+    voltage_v, drain_v_per_s : float
+        Voltage-only model (:class:`SimBattery`) [V], [V/s].
+    energy : EnergyParameters or True, optional
+        Fly on the energy model's battery instead (:class:`copterlab.sitl.battery.
+        SimEnergyBattery`; True: the thesis pack).
+    state_of_charge : float
+        Its charge at the start (0..1).
+    """
+
+    voltage_v: float = 16.0
+    drain_v_per_s: float = 0.0
+    energy: object = None
+    state_of_charge: float = 1.0
+
+
+@dataclass(frozen=True)
+class Pacing:
+    """How :class:`Sitl` follows the wall clock.
+
+    Attributes
+    ----------
+    realtime : bool
+        Pace the simulation on the wall clock (at ``speed_factor``, default 1).
+    speed_factor : float, optional
+        Pace the simulation at K × real time (implies ``realtime``; (0, 1000]).
+    lockstep : bool
+        With pacing: keep simulated time at K × wall time within one control tick at
+        every tick (docs/sitl.md, "Speed"): when the machine cannot keep up, the
+        simulation slips (:attr:`Sitl.lockstep_slip_s`) instead of catching up in a burst.
+    """
+
+    realtime: bool = False
+    speed_factor: float | None = None
+    lockstep: bool = False
+
+
 class Sitl:
     """The onboard flight controller in the loop with the simulator.
 
@@ -458,25 +525,14 @@ class Sitl:
         The vehicle flown, if different from the nominal one (payload, other lag ...).
     seed : int
         Seed of every random source (IMU chip draw and noise, position noise).
-    imu_imperfections : MPU6050Imperfections, optional
-        Chip errors (default: a chip drawn from ``seed`` within the datasheet tolerances,
-        at ``imu_spread`` of the bands).
-    imu_spread : float
-        Fraction of the datasheet tolerance bands for the default chip draw (0.5).
-    position_rate_hz, position_noise_m : float
-        Position sensor rate [Hz] and 1-σ noise [m].
-    battery_voltage_v, battery_drain_v_per_s : float
-        Battery model [V], [V/s].
+    sensors : SitlSensors, optional
+        IMU chip, position sensor and rotor vibration (default ``SitlSensors()``).
+    battery : SitlBattery, optional
+        Battery model (default ``SitlBattery()``: 16 V, no drain).
     mavlink_url : str, optional
         Telemetry link of the flight controller.
-    realtime : bool
-        Pace the simulation on the wall clock (at ``speed_factor``, default 1).
-    speed_factor : float, optional
-        Pace the simulation at K × real time (implies ``realtime``; (0, 1000]).
-    lockstep : bool
-        With pacing: keep simulated time at K × wall time within one control tick at
-        every tick (docs/sitl.md, "Speed"): when the machine cannot keep up, the
-        simulation slips (:attr:`lockstep_slip_s`) instead of catching up in a burst.
+    pacing : Pacing, optional
+        Wall-clock pacing (default ``Pacing()``: as fast as it can).
     params : dict, optional
         Parameter values set before the first tick (name → value).
     home : GeodeticPoint, optional
@@ -485,63 +541,56 @@ class Sitl:
     payload_kg : float
         Parcel carried by the plant (not known to the controller); a DO_GRIPPER release
         drops it (:meth:`Plant.set_payload_mass_kg`).
-    battery_energy : EnergyParameters or True, optional
-        Fly on the energy model's battery (:class:`copterlab.sitl.battery.SimEnergyBattery`;
-        True: the thesis pack) instead of the voltage-only :class:`SimBattery`.
-    state_of_charge : float
-        Its charge at the start (0..1).
-    vibration_m_s2 : float
-        Rotor-vibration amplitude on the accelerometer at the hover speed [m/s²] (3 m/s²
-        at the rotor frequency, 78 Hz in hover, plus 0.6 of it at twice that; 0: off).
     """
 
     def __init__(self, vehicle=None, config: FlightControllerConfig | None = None, *,
-                 plant_vehicle=None, seed: int = 0,
-                 imu_imperfections: MPU6050Imperfections | None = None,
-                 imu_spread: float = 0.5, position_rate_hz: float = 50.0,
-                 position_noise_m: float = 0.02, battery_voltage_v: float = 16.0,
-                 battery_drain_v_per_s: float = 0.0, mavlink_url: str | None = None,
-                 realtime: bool = False, params: dict | None = None,
-                 vibration_m_s2: float = 3.0, home=None, payload_kg: float = 0.0,
-                 battery_energy=None, state_of_charge: float = 1.0,
-                 speed_factor: float | None = None, lockstep: bool = False) -> None:
+                 plant_vehicle=None, seed: int = 0, sensors: SitlSensors | None = None,
+                 battery: SitlBattery | None = None, mavlink_url: str | None = None,
+                 pacing: Pacing | None = None, params: dict | None = None, home=None,
+                 payload_kg: float = 0.0) -> None:
         from copterlab.flight.vehicle import thesis_vehicle
 
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
             raise CopterlabError(f"seed must be an integer >= 0, got {seed!r}")
         vehicle = thesis_vehicle() if vehicle is None else vehicle
         config = FlightControllerConfig(vehicle) if config is None else config
+        sensors = SitlSensors() if sensors is None else sensors
+        battery = SitlBattery() if battery is None else battery
+        pacing = Pacing() if pacing is None else pacing
         self.vehicle = vehicle
         self.plant = Plant(plant_vehicle if plant_vehicle is not None else vehicle,
                            dt_s=PLANT_DT_S)
         rng = random_generator(seed)
+        imu_imperfections = sensors.imu_imperfections
         if imu_imperfections is None:
-            imu_imperfections = MPU6050Imperfections.sample(rng, spread=imu_spread)
+            imu_imperfections = MPU6050Imperfections.sample(rng, spread=sensors.imu_spread)
         self.imu = SimMPU6050(imu_imperfections, seed=rng)
         self._imu_port = _FaultyImu(self.imu)
         self.bus = SimI2CBus()
         self.bus.attach(reg.DEFAULT_ADDRESS, self._imu_port)
         self.clock = SimClock(0.0, on_advance=self._advance)
         self.esc_outputs = RecordingEscOutputs(vehicle.n_rotors, keep_history=False)
-        self.position_sensor = SimPositionSensor(position_rate_hz, position_noise_m, rng)
+        self.position_sensor = SimPositionSensor(sensors.position_rate_hz,
+                                                 sensors.position_noise_m, rng)
         self._samplers: list = [self.position_sensor]
-        self.battery = SimBattery(battery_voltage_v, battery_drain_v_per_s)
-        if battery_energy is not None:  # the energy model of copterlab mission
+        self.battery = SimBattery(battery.voltage_v, battery.drain_v_per_s)
+        if battery.energy is not None:  # the energy model of copterlab mission
             from copterlab.sitl.battery import SimEnergyBattery, thesis_energy_parameters
 
-            e = thesis_energy_parameters(vehicle) if battery_energy is True else \
-                battery_energy
-            self.battery = SimEnergyBattery(e, self.plant, state_of_charge)
+            e = thesis_energy_parameters(vehicle) if battery.energy is True else \
+                battery.energy
+            self.battery = SimEnergyBattery(e, self.plant, battery.state_of_charge)
+        speed_factor = pacing.speed_factor
         if speed_factor is not None:
             k = speed_factor
             if isinstance(k, bool) or not isinstance(k, int | float) or not (
                     math.isfinite(k) and 0.0 < k <= MAX_SPEED_FACTOR):
                 raise CopterlabError(f"speed factor must be a number in (0, "
                                      f"{MAX_SPEED_FACTOR:g}], got {speed_factor!r}")
-        self.realtime = bool(realtime) or speed_factor is not None
+        self.realtime = bool(pacing.realtime) or speed_factor is not None
         self.speed_factor = float(speed_factor) if speed_factor is not None else 1.0
         """Simulated seconds per wall-clock second while paced (``realtime``)."""
-        self.lockstep = bool(lockstep)
+        self.lockstep = bool(pacing.lockstep)
         self.lockstep_slip_s = 0.0
         """Simulated time by which lockstep pacing let the simulation fall behind K × the
         wall clock, in total [s] (0 while the machine keeps up)."""
@@ -566,7 +615,7 @@ class Sitl:
         self._wall0: float | None = None
         self.max_tilt_rad = 0.0
         self.diverged = False
-        self.vibration_m_s2 = float(vibration_m_s2)
+        self.vibration_m_s2 = float(sensors.vibration_m_s2)
         self._rotor_phase = 0.0
         self._phase = np.zeros(1)  # the rotor phase, as the compiled loop keeps it
         self._coef_cache = np.full(13, math.nan)  # chip filter coefficients of the last dt
