@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, make_dataclass
 from typing import Protocol
 
 import numpy as np
@@ -41,6 +41,7 @@ __all__ = [
     "CommandTarget",
     "LinkStats",
     "MavlinkLink",
+    "PERIODIC_MESSAGES",
     "TelemetryError",
     "TelemetryRates",
     "TelemetrySnapshot",
@@ -63,14 +64,28 @@ MAX_STREAM_RATE_HZ = 100.0
 MIN_STREAM_RATE_HZ = 0.01
 """Lowest non-zero rate MAV_CMD_SET_MESSAGE_INTERVAL may ask for [Hz]."""
 
-_KINDS = ("heartbeat", "sys_status", "attitude", "local_position", "battery", "servo_output",
-          "gps_raw", "global_position", "vfr_hud", "extended_sys_state", "mission_current",
-          "home_position")
+PERIODIC_MESSAGES = (
+    # kind, MAVLink message (id), default rate [Hz] (the field ``kind_hz`` of TelemetryRates)
+    ("heartbeat", "HEARTBEAT", 0, 1.0),
+    ("sys_status", "SYS_STATUS", 1, 1.0),
+    ("attitude", "ATTITUDE", 30, 10.0),
+    ("local_position", "LOCAL_POSITION_NED", 32, 5.0),
+    ("battery", "BATTERY_STATUS", 147, 1.0),
+    ("servo_output", "SERVO_OUTPUT_RAW", 36, 5.0),
+    ("gps_raw", "GPS_RAW_INT", 24, 5.0),
+    ("global_position", "GLOBAL_POSITION_INT", 33, 5.0),
+    ("vfr_hud", "VFR_HUD", 74, 4.0),
+    ("extended_sys_state", "EXTENDED_SYS_STATE", 245, 1.0),
+    ("mission_current", "MISSION_CURRENT", 42, 1.0),
+    ("home_position", "HOME_POSITION", 242, 0.5),
+)
+"""The periodic messages, declared once: their kinds, the :class:`TelemetryRates` fields
+and the message ids that MAV_CMD_SET_MESSAGE_INTERVAL and REQUEST_MESSAGE accept all come
+from this table."""
+
+_KINDS = tuple(row[0] for row in PERIODIC_MESSAGES)
 # MAVLink message id -> periodic message kind (each can be requested and re-timed)
-_PERIODIC = {0: "heartbeat", 1: "sys_status", 30: "attitude", 32: "local_position",
-             147: "battery", 36: "servo_output", 24: "gps_raw", 33: "global_position",
-             74: "vfr_hud", 245: "extended_sys_state", 42: "mission_current",
-             242: "home_position"}
+_PERIODIC = {row[2]: row[0] for row in PERIODIC_MESSAGES}
 
 # PX4 custom_mode = main_mode << 16 | sub_mode << 24 (px4_custom_mode.h), docs/onboard-link.md
 PX4_MAIN_POSCTL = 3
@@ -284,28 +299,23 @@ class TelemetrySnapshot:
         return self.state not in (FlightState.DISARMED, FlightState.EMERGENCY_STOP)
 
 
-@dataclass(frozen=True)
-class TelemetryRates:
-    """Send rates [Hz] of the periodic messages; 0 disables a message."""
+def _check_rates(self) -> None:
+    for name, v in self.__dict__.items():
+        if not (math.isfinite(v) and v >= 0.0):
+            raise TelemetryError(f"telemetry rate {name} must be finite and >= 0, got {v!r}")
 
-    heartbeat_hz: float = 1.0
-    sys_status_hz: float = 1.0
-    attitude_hz: float = 10.0
-    local_position_hz: float = 5.0
-    battery_hz: float = 1.0
-    servo_output_hz: float = 5.0
-    gps_raw_hz: float = 5.0
-    global_position_hz: float = 5.0
-    vfr_hud_hz: float = 4.0
-    extended_sys_state_hz: float = 1.0
-    mission_current_hz: float = 1.0
-    home_position_hz: float = 0.5
 
-    def __post_init__(self) -> None:
-        for name, v in self.__dict__.items():
-            if not (math.isfinite(v) and v >= 0.0):
-                raise TelemetryError(f"telemetry rate {name} must be finite and >= 0, "
-                                     f"got {v!r}")
+TelemetryRates = make_dataclass(
+    "PERIODIC_MESSAGES",
+    "TelemetryRates",
+    [(f"{kind}_hz", float, field(default=rate)) for kind, _, _, rate in PERIODIC_MESSAGES],
+    frozen=True, namespace={"__post_init__": _check_rates})
+TelemetryRates.__module__ = __name__
+TelemetryRates.__doc__ = (
+    "Send rates [Hz] of the periodic messages; 0 disables a message.\n\n"
+    "One float field ``kind_hz`` per row of :data:`PERIODIC_MESSAGES`, with its default: "
+    + ", ".join(f"``{kind}_hz`` ({name}, {rate:g} Hz)"
+                for kind, name, _, rate in PERIODIC_MESSAGES) + ".")
 
 
 PEER_TIMEOUT_S = 10.0
