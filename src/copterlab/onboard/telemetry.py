@@ -306,7 +306,6 @@ def _check_rates(self) -> None:
 
 
 TelemetryRates = make_dataclass(
-    "PERIODIC_MESSAGES",
     "TelemetryRates",
     [(f"{kind}_hz", float, field(default=rate)) for kind, _, _, rate in PERIODIC_MESSAGES],
     frozen=True, namespace={"__post_init__": _check_rates})
