@@ -201,27 +201,24 @@ def controller_parameters(kind: int, gains, vehicle, *, limits: ControllerLimits
     from copterlab.flight.vehicle import THESIS_MAX_TILT_RAD
 
     lim = ControllerLimits() if limits is None else limits
-    f_min_n, f_max_n = lim.f_min_n, lim.f_max_n
-    speed_squared_limits = lim.speed_squared_limits
-    max_torque_xy_nm, max_torque_z_nm = lim.max_torque_xy_nm, lim.max_torque_z_nm
-    theta_max_rad = lim.theta_max_rad
     c = np.zeros(N_CTRL_PARAMS)
     c[C_MASS] = vehicle.mass_kg
     c[C_G] = vehicle.gravity_m_s2
     c[C_JX], c[C_JY], c[C_JZ] = vehicle.inertia_kg_m2
-    c[C_FMIN] = vehicle.min_thrust_n if f_min_n is None else f_min_n
-    c[C_FMAX] = vehicle.max_thrust_n if f_max_n is None else f_max_n
-    if speed_squared_limits is None:
-        speed_squared_limits = (vehicle.rotor_speed_min_rad_s**2, vehicle.rotor_speed_max_rad_s**2)
-    c[C_USQ_MIN], c[C_USQ_MAX] = speed_squared_limits
+    c[C_FMIN] = vehicle.min_thrust_n if lim.f_min_n is None else lim.f_min_n
+    c[C_FMAX] = vehicle.max_thrust_n if lim.f_max_n is None else lim.f_max_n
+    usq = lim.speed_squared_limits
+    if usq is None:
+        usq = (vehicle.rotor_speed_min_rad_s**2, vehicle.rotor_speed_max_rad_s**2)
+    c[C_USQ_MIN], c[C_USQ_MAX] = usq
     c[C_KPX:C_KPZ + 1] = gains.kp_pos
     c[C_KDX:C_KDZ + 1] = gains.kd_pos
     c[C_KIX:C_KIZ + 1] = gains.ki_pos
     c[C_KPA_X:C_KPA_Z + 1] = gains.kp_att
     c[C_KDA_X:C_KDA_Z + 1] = gains.kd_att
-    c[C_TAU_XY] = vehicle.max_torque_xy_nm if max_torque_xy_nm is None else max_torque_xy_nm
-    c[C_TAU_Z] = vehicle.max_torque_z_nm if max_torque_z_nm is None else max_torque_z_nm
-    c[C_TILT_MAX] = THESIS_MAX_TILT_RAD if theta_max_rad is None else theta_max_rad
+    c[C_TAU_XY] = vehicle.max_torque_xy_nm if lim.max_torque_xy_nm is None else lim.max_torque_xy_nm
+    c[C_TAU_Z] = vehicle.max_torque_z_nm if lim.max_torque_z_nm is None else lim.max_torque_z_nm
+    c[C_TILT_MAX] = THESIS_MAX_TILT_RAD if lim.theta_max_rad is None else lim.theta_max_rad
     if kind == DEFAULT:
         c[C_TILT_MAX] = gains.tilt_max_rad
         c[C_I_LIMIT] = gains.integral_limit_m_s2
