@@ -1246,10 +1246,11 @@ class FlightController:
         return self.machine.return_to_home(t)
 
     def cmd_gripper(self, t: float, grab: bool) -> None:
-        self.payload_released = not grab
         self._status(t, "payload grabbed" if grab else "payload released")
         if self.on_gripper is not None:
             self.on_gripper(t, grab)
+        # set after the hook: a thread that sees the flag also sees the hook's effect
+        self.payload_released = not grab
 
     def mission_status(self, text: str, severity: int) -> None:
         self._status(self.clock.now_s(), text, severity)
