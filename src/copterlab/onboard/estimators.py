@@ -169,7 +169,8 @@ class _EkfConstants(NamedTuple):
 @numba.njit(cache=True)
 def _cf_step(q, bias, af, gyro, accel, dt, saturated, tuning, out):
     """Complementary-filter step, in place on q (4,), bias (3,) and the filtered
-    accelerometer af (3,); ``tuning`` a :class:`_CfConstants`; writes out (7,) = roll, pitch,
+    accelerometer af (3,); ``tuning`` the fields of :class:`_CfConstants` (a tuple); writes
+    out (7,) = roll, pitch,
     yaw, ωx, ωy, ωz (bias-corrected), accel trust."""
     kp, ki, g, band, bias_limit, lpf_hz = tuning
     wx = gyro[0] - bias[0]
@@ -346,7 +347,8 @@ def _ekf_correct(q, bias, P, K, H, y, r, bias_limit, T):
 @numba.njit(cache=True)
 def _ekf_step(q, bias, P, af, gyro, accel, dt, saturated, constants, out):
     """Multiplicative EKF step, in place on q (4,), bias (3,), P (6, 6) and the filtered
-    accelerometer af (3,); ``constants`` an :class:`_EkfConstants`; writes out (9,) =
+    accelerometer af (3,); ``constants`` the fields of :class:`_EkfConstants` (a tuple);
+    writes out (9,) =
     roll, pitch, yaw, ωx, ωy, ωz (bias-corrected), accel trust, tilt σ, 1.0 if the bias
     was learning else 0.0.
 
@@ -357,7 +359,7 @@ def _ekf_step(q, bias, P, af, gyro, accel, dt, saturated, constants, out):
     ``bias_rate_limit`` [rad/s], ``bias_accel_limit`` [m/s²]: the bias rows are zero
     while |ω| or the low-passed ||f| − g| exceeds them (manoeuvre). The Joseph form
     keeps P the covariance of the filter actually run for any such gain."""
-    c = constants
+    c = _EkfConstants(*constants)
     g = c.g
     w = np.empty(3)
     for i in range(3):
@@ -527,8 +529,10 @@ class ComplementaryFilter(_Base):
         self._out = np.zeros(7)
         super().__init__(gravity, bias_limit_rad_s, accel_lpf_hz, initial_quaternion,
                          initial_gyro_bias_rad_s)
-        self._tuning = _CfConstants(self.kp, self.ki, self.gravity, self.accel_trust_band_m_s2,
-                                self.bias_limit_rad_s, self.accel_lpf_hz)
+        # a plain tuple: numba types it in C at each call (a named tuple costs ~1 µs more)
+        self._tuning = tuple(_CfConstants(self.kp, self.ki, self.gravity,
+                                          self.accel_trust_band_m_s2, self.bias_limit_rad_s,
+                                          self.accel_lpf_hz))
 
     def update(self, sample: ImuSample, dt_s: float) -> AttitudeEstimate:
         """Advance the estimate by ``dt_s`` [s] with the (calibrated) sample.
@@ -708,11 +712,12 @@ class AttitudeEKF(_Base):
         self._out = np.zeros(9)
         super().__init__(gravity, bias_limit_rad_s, accel_lpf_hz, initial_quaternion,
                          initial_gyro_bias_rad_s)
-        self._constants = _EkfConstants(
+        # a plain tuple: numba types it in C at each call (a named tuple costs ~1 µs more)
+        self._constants = tuple(_EkfConstants(
             self.gyro_var_density, self.bias_var_density, self.accel_var_density,
             self.accel_adapt_band_m_s2, self.gravity, self.bias_limit_rad_s,
             self.accel_lpf_hz, self.tilt_only, self.bias_learning_rate_limit_rad_s,
-            self.bias_learning_accel_limit_m_s2)
+            self.bias_learning_accel_limit_m_s2))
 
     def steady_state_axis_covariance(self, dt_s: float, gravity: float = GRAVITY
                                      ) -> np.ndarray:

@@ -64,7 +64,7 @@ from copterlab.onboard.sim.mpu6050_device import (
     nb_chip_filter_step,
 )
 from copterlab.physics.rotation import nb_quat_to_euler_zxy
-from copterlab.sitl.plant import O_TOUCHDOWN, Plant, nb_plant_step
+from copterlab.sitl.plant import O_TOUCHDOWN, Plant, PlantArrays, nb_plant_step
 
 __all__ = ["Pacing", "SimBattery", "SimEscMotors", "SimPositionSensor", "Sitl", "SitlBattery",
            "SitlEvent", "SitlRecord", "SitlSensors", "paced_params"]
@@ -118,16 +118,20 @@ def _nb_world_steps(k0, k_end, s, cmd, plant, vibration, chip, cc, next_fix_s, t
     (:func:`~copterlab.onboard.sim.mpu6050_device.nb_chip_filter_step`), the same
     arithmetic in the same order as the per-step Python path.
 
-    ``plant`` a :class:`~copterlab.sitl.plant.PlantArrays`, ``vibration`` a
-    :class:`_Vibration`, ``chip`` a :class:`~copterlab.onboard.sim.mpu6050_device.ChipKernel`
-    (its filter states ``x``, ``n`` advance in place; the loop starts at its ``noise_i``
-    and ``time_s``). Stops early after a step that touched down or at which a position fix
-    is due (``t + 1e-9 >= next_fix_s``), or before a step when the noise block is used up.
+    ``plant``, ``vibration`` and ``chip`` are plain tuples (numba types them in C; named
+    tuples cost about 1 µs a call) of the fields of
+    :class:`~copterlab.sitl.plant.PlantArrays`, :class:`_Vibration` and
+    :class:`~copterlab.onboard.sim.mpu6050_device.ChipKernel` (its ``arrays`` a tuple of
+    :class:`~copterlab.onboard.sim.mpu6050_device.ChipArrays`' fields; the filter states
+    ``x``, ``n`` advance in place; the loop starts at its ``noise_i`` and ``time_s``).
+    Stops early after a step that touched down or at which a position fix is due
+    (``t + 1e-9 >= next_fix_s``), or before a step when the noise block is used up.
     ``cc`` (13,) coefficient cache (dt, a ×6, g ×6), ``truth`` (12,) gets the last
     body-frame truth (f, ω) and its sensor-frame image.
     Returns (last step done, flags, noise row, chip time).
     """
-    n, dt, out = plant.n, plant.dt, plant.out
+    pa = PlantArrays(*plant)
+    n, dt, out = pa.n, pa.dt, pa.out
     vib, w_hover, phase = vibration
     arrays, dT, x, ns, noise, noise_i, t_chip = chip
     bw, sigma, rng, bias, tempco, M_a, M_g = arrays
@@ -666,10 +670,11 @@ class Sitl:
             k_stop = self._k_plant + self._steps_at_constant_voltage(k_end - self._k_plant, dt)
             cmd = self.motors.rotor_commands_rad_s()
             nxt = min(getattr(x, "next_sample_s", -math.inf) for x in self._samplers)
-            vibration = _Vibration(self.vibration_m_s2 if self.vibration_m_s2 > 0.0 else 0.0,
-                                   self._w_hover, self._phase)
+            vibration = (self.vibration_m_s2 if self.vibration_m_s2 > 0.0 else 0.0,
+                         self._w_hover, self._phase)  # the fields of _Vibration
+            chip = (tuple(ck.arrays),) + tuple(ck)[1:]  # ChipKernel, plain tuples
             k, flags, noise_i, t_chip = _nb_world_steps(
-                self._k_plant, k_stop, plant.s, cmd, plant.kernel_arrays(), vibration, ck,
+                self._k_plant, k_stop, plant.s, cmd, plant.kernel_arrays(), vibration, chip,
                 self._coef_cache, nxt, self._truth_buf)
             done = k - self._k_plant
             if done:

@@ -53,9 +53,10 @@ N_OUT = 10
 
 
 class PlantArrays(NamedTuple):
-    """The plant's constants and work arrays for :func:`nb_plant_step` (one named tuple
-    instead of 14 arguments; numba unpacks it at no cost). Built by
-    :meth:`Plant.kernel_arrays`."""
+    """The plant's constants and work arrays for :func:`nb_plant_step`, in this order (one
+    tuple instead of 14 arguments; numba unpacks it at no cost). :meth:`Plant.kernel_arrays`
+    hands them over as a plain tuple: numba types a plain tuple in C at each call from
+    Python, a named tuple in Python (about 1 µs more per call, measured)."""
 
     alive: np.ndarray
     """(n,) 0 for a failed rotor, else 1."""
@@ -90,10 +91,10 @@ class PlantArrays(NamedTuple):
 @numba.njit(cache=True)
 def nb_plant_step(s, cmd, plant):
     """One plant step in place: RK4 of the full model, disturbances, ground contact, and
-    the sensor truth into ``plant.out`` (layout ``O_*``). ``cmd`` (n,) rotor speed commands
-    [rad/s] (≤ 0 stops a motor; clipped at ω_max); ``plant`` a :class:`PlantArrays`
-    (``alive`` (n,) 0 for a failed rotor; ``dist`` = (F_e (3), τ_b (3)); ``on_ground`` (1,)
-    is the contact flag, updated)."""
+    the sensor truth into ``out`` (layout ``O_*``). ``cmd`` (n,) rotor speed commands
+    [rad/s] (≤ 0 stops a motor; clipped at ω_max); ``plant`` the fields of
+    :class:`PlantArrays` as a tuple (``alive`` (n,) 0 for a failed rotor; ``dist`` = (F_e
+    (3), τ_b (3)); ``on_ground`` (1,) is the contact flag, updated)."""
     alive, w_cmd, p, M, n, dt, ah, af, work, ds, dist, ground_z, on_ground, out = plant
     wmax = p[P_WMAX]
     for i in range(n):
@@ -224,6 +225,7 @@ class Plant:
         self.weight_n = vehicle.weight_n
         g = vehicle.gravity_m_s2
         self._truth = ((0.0, 0.0, g), (0.0, 0.0, 0.0))
+        self._kernel = self._kernel_tuple()
 
     # -- inputs ----------------------------------------------------------------------
     def set_disturbance(self, force_e=(0.0, 0.0, 0.0), torque_b=(0.0, 0.0, 0.0)) -> None:
@@ -241,6 +243,7 @@ class Plant:
         self.payload_kg = float(payload_kg)
         self._p = plant_parameters(self.vehicle)
         self.weight_n = self.vehicle.weight_n
+        self._kernel = self._kernel_tuple()
 
     def fail_rotor(self, index: int) -> None:
         """Rotor ``index`` (0-based) stops: its speed command is 0 from now on."""
@@ -255,15 +258,19 @@ class Plant:
         The commands go to the first-order rotor lag unclipped below (0 stops a motor) and
         clipped at the vehicle's maximum speed. Returns the touchdown of this step, if any.
         """
-        nb_plant_step(self.s, rotor_command_rad_s, self.kernel_arrays())
+        nb_plant_step(self.s, rotor_command_rad_s, self._kernel)
         return self.steps_done(1)
 
-    def kernel_arrays(self) -> PlantArrays:
-        """The third argument of :func:`nb_plant_step`, for :meth:`step` and for a compiled
-        loop that steps the plant itself (then report with :meth:`steps_done`)."""
-        return PlantArrays(self._alive, self._w, self._p, self._M, self.n, self.dt_s,
-                           self._ah, self._af, self._work, self._ds, self._dist,
-                           self.ground_z_m, self._on_ground, self._out)
+    def kernel_arrays(self) -> tuple:
+        """The third argument of :func:`nb_plant_step` (the fields of :class:`PlantArrays`
+        as a plain tuple), for :meth:`step` and for a compiled loop that steps the plant
+        itself (then report with :meth:`steps_done`)."""
+        return self._kernel
+
+    def _kernel_tuple(self) -> tuple:
+        return tuple(PlantArrays(self._alive, self._w, self._p, self._M, self.n, self.dt_s,
+                                 self._ah, self._af, self._work, self._ds, self._dist,
+                                 self.ground_z_m, self._on_ground, self._out))
 
     def steps_done(self, n_steps: int) -> Touchdown | None:
         """Book-keeping after ``n_steps`` steps of :func:`nb_plant_step` (by :meth:`step`
