@@ -44,8 +44,10 @@ import numpy as np
 from copterlab import jit as _jit
 from copterlab.design import _twins
 from copterlab.design._layout import (
+    CRITERION_COLUMNS,
     FEASIBLE,
     N_CHECKS,
+    N_CRITERION,
     N_METRICS,
     N_OBJECTIVES,
     PASSED,
@@ -54,6 +56,7 @@ from copterlab.design._layout import (
     Objective,
     Op,
     Opt,
+    RowOutput,
     Theta,
 )
 from copterlab.physics import airframe as _airframe
@@ -150,12 +153,15 @@ FullThrottleTable = namedtuple("FullThrottleTable",
 Parts = namedtuple("Parts", "prop motor esc battery pairs grid full")
 """Everything read-only the search kernel reads."""
 Settings = namedtuple("Settings", "rotors thesis_mode battery_in_factor theta_method "
-                                  "write_rows opt cons_metric cons_op cons_value")
-"""Rotor count, mode flags, :class:`Theta` method, whether rows are written, the option
-vector (:class:`Opt` layout) and the requirements (metric column, :class:`Op`, value)."""
-Results = namedtuple("Results", "counts best_value best_index best_rows rows row_index")
+                                  "row_output opt cons_metric cons_op cons_value")
+"""Rotor count, mode flags, :class:`Theta` method, what is written per admissible set
+(:class:`RowOutput`), the option vector (:class:`Opt` layout) and the requirements (metric
+column, :class:`Op`, value)."""
+Results = namedtuple("Results", "counts best_value best_index best_rows rows terms row_index")
 """Updated in place: counts (N_CHECKS + 1), the best value, index and metric row per
-objective, and the row buffer with the sets' linear indices."""
+objective, and the row buffer: ``rows`` (capacity × N_METRICS, RowOutput.METRICS) or
+``terms`` (N_CRITERION × capacity, the P-term columns, RowOutput.CRITERION; a view of the
+same memory), with the sets' linear indices."""
 
 # built inside the kernel
 _Env = namedtuple("_Env", "n rho g bmcf i_other step mass_factor cd1 cd2 hover_per_mass "
@@ -508,9 +514,10 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
     ``results.counts`` gets the sets rejected by each check (:class:`Check` slots), then
     the feasible sets (slot FEASIBLE); each feasible set that meets the requirements
     updates the picks (strictly better replaces: the first set in loop order wins ties)
-    and is written to ``results.rows`` from ``row_start`` on (with ``settings.write_rows``
-    False nothing is written: ``row_end − row_start`` is then only the number of such
-    sets, no buffer limit).
+    and is written from ``row_start`` on: its metric row to ``results.rows``
+    (``settings.row_output`` METRICS) or its P terms to the columns of ``results.terms``
+    (CRITERION); with NONE nothing is written (``row_end − row_start`` is then only the
+    number of such sets, no buffer limit).
 
     Returns
     -------
@@ -526,10 +533,11 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
     pair_start, pair_motor, be_ok, bm_ok, mp_range = parts.pairs
     speed_shape, sec, sqrt_sec, cos_grid = parts.grid
     ft_battery_group, ft_esc_group, ft_speed, ft_torque, ft_current = parts.full
-    counts, best_value, best_index, best_rows, rows, row_index = results
+    counts, best_value, best_index, best_rows, rows, terms, row_index = results
     cons_metric, cons_op, cons_value = settings.cons_metric, settings.cons_op, \
         settings.cons_value
-    write_rows = settings.write_rows
+    row_output = settings.row_output
+    capacity = terms.shape[1] if row_output == RowOutput.CRITERION else rows.shape[0]
     n_esc = e_re.shape[0]
     n_motor = m_ke.shape[0]
     n_prop = p_d.shape[0]
@@ -552,7 +560,7 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
         j = b % n_esc
         q0 = pair_start[j]
         q1 = pair_start[j + 1]
-        if write_rows and written + (q1 - q0) * n_prop > rows.shape[0]:
+        if row_output != RowOutput.NONE and written + (q1 - q0) * n_prop > capacity:
             break
         b += 1
         counts[Check.ESC_MOTOR_CURRENT_MARGIN] += (n_motor - (q1 - q0)) * n_prop
@@ -703,9 +711,13 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
                         best_index[o] = index_base + r
                         for c in range(N_METRICS):
                             best_rows[o, c] = metric[c]
-                if write_rows:
+                if row_output == RowOutput.METRICS:
                     for c in range(N_METRICS):
                         rows[written, c] = metric[c]
+                    row_index[written] = index_base + r
+                elif row_output == RowOutput.CRITERION:  # P's terms only, column-major
+                    for c in range(N_CRITERION):
+                        terms[c, written] = metric[CRITERION_COLUMNS[c]]
                     row_index[written] = index_base + r
                 written += 1
     for c in range(N_CHECKS):

@@ -85,6 +85,16 @@ OPERATORS = (">=", "<=", ">", "<")
 THETA_SEARCHES = ("fast", "scan")
 """Flight-distance angle searches: exact bisection, reference linear scan."""
 
+CRITERION_TERMS = ("hover_endurance_min", "cost_usd", "efficiency", "payload_kg",
+                   "max_speed_m_s", "max_distance_m")
+"""The metrics of the six terms of P (eq 3.46), in the order of its weights; the cost term
+is min_cost/cost."""
+
+ROW_OUTPUTS = ("none", "metrics", "criterion")
+"""What the search kernel writes per admissible set: nothing (only counted), its metric
+row (every metric, row-major), or the six P-term metrics only (column-major, one column
+per term of ``CRITERION_TERMS``: when nothing but P needs the rows, docs/search.md)."""
+
 
 def _enum(name: str, names) -> type[IntEnum]:
     return IntEnum(name, [(str(n).upper(), q) for q, n in enumerate(names)])
@@ -96,6 +106,7 @@ Objective = _enum("Objective", (o[0] for o in OBJECTIVE_DEFINITIONS))
 Opt = _enum("Opt", OPTIONS)
 Op = IntEnum("Op", [("GE", 0), ("LE", 1), ("GT", 2), ("LT", 3)])
 Theta = _enum("Theta", THETA_SEARCHES)
+RowOutput = _enum("RowOutput", ROW_OUTPUTS)
 
 CHECK_NAMES = tuple(c for c, _ in CHECKS)
 METRIC_NAMES = tuple(m for m, _ in METRICS)
@@ -105,6 +116,9 @@ N_CHECKS = len(CHECKS)
 N_METRICS = len(METRICS)
 N_OBJECTIVES = len(OBJECTIVE_DEFINITIONS)
 N_OPT = len(OPTIONS)
+N_CRITERION = len(CRITERION_TERMS)
+CRITERION_COLUMNS = tuple(int(Metric[name.upper()]) for name in CRITERION_TERMS)
+"""Metric column of each P term."""
 FEASIBLE = N_CHECKS
 """Count slot of the feasible sets (after the check slots): counts have N_CHECKS + 1."""
 PASSED = N_CHECKS

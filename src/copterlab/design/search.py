@@ -48,9 +48,12 @@ _OBJECTIVE_DEF = {o: (metric, per_cost, sign)
                   for o, metric, per_cost, sign in _layout.OBJECTIVE_DEFINITIONS}
 """objective: (metric, divide by cost, sign); value = sign·metric[/cost], larger is better."""
 
-CRITERION_TERMS = ("hover_endurance_min", "cost_usd", "efficiency", "payload_kg",
-                   "max_speed_m_s", "max_distance_m")
-"""The six terms of P (eq 3.46); the cost term is min_cost/cost."""
+CRITERION_TERMS = _layout.CRITERION_TERMS
+"""The six terms of P (eq 3.46); the cost term is min_cost/cost (copterlab.design._layout)."""
+
+_RowOutput = _layout.RowOutput
+_TERM_COLUMNS = {name: q for q, name in enumerate(CRITERION_TERMS)}
+"""Column of each P term in the rows the kernel writes with RowOutput.CRITERION."""
 
 THESIS_WEIGHTS = (4.0, 1.0, 1.0, 4.0, 1.0, 2.0)
 """Weights of P used by the thesis (hover endurance, cost, efficiency, payload, speed,
@@ -595,6 +598,13 @@ def _take_buffer(rows: int, columns: int):
     return np.empty((rows, columns)), np.empty(rows, dtype=np.int64)
 
 
+def _terms(rows: np.ndarray) -> np.ndarray:
+    """The P-term columns (N_CRITERION × capacity) in the memory of a row buffer
+    (capacity × N_METRICS): what the kernel writes with RowOutput.CRITERION."""
+    cap = rows.shape[0]
+    return rows.reshape(-1)[: _layout.N_CRITERION * cap].reshape(_layout.N_CRITERION, cap)
+
+
 def _return_buffer(rows, row_index, keep: int = 2) -> None:
     """Keep the buffer for the next search (bounded: the pool holds at most ``keep``)."""
     _BUFFER_POOL.insert(0, (rows, row_index))
@@ -776,6 +786,18 @@ class _Plan:
     need_rows: bool
     per_n_sets: int
 
+    @property
+    def row_output(self) -> int:
+        """What the first pass's kernel writes per admissible set (:class:`_layout.
+        RowOutput`): nothing when nothing needs the rows, P's six terms when only P needs
+        them (no front, top k, sample or Parquet file: 48 instead of 128 bytes per row,
+        the pick's metric row recomputed from its block), else every metric."""
+        if not self.need_rows:
+            return _RowOutput.NONE
+        if self.pareto or self.top or self.sample_rows > 0 or self.writer is not None:
+            return _RowOutput.METRICS
+        return _RowOutput.CRITERION
+
 
 def _plan(prep, w, pobj, top, top_by, sample_rows, seed, parquet_path, threads) -> _Plan:
     tables = (prep.prop, prep.motor, prep.esc, prep.battery)
@@ -806,8 +828,9 @@ def _search_rotor(res: RotorSearchResult, prep, options, setup: _RunSetup, plan:
     w = plan.weights
     kernel_run = _KernelRun(prep, n, options, setup)
     kernel_run.drop_unknown_cost = plan.criterion_uses_cost and plan.unknown_cost
-    kernel_run.write_rows = plan.need_rows
-    pass1 = _FirstPassRows(n, prep, plan, _Sample(plan.sample_rows, plan.seed + n), plan.writer)
+    kernel_run.row_output = plan.row_output
+    pass1 = _FirstPassRows(n, prep, plan, _Sample(plan.sample_rows, plan.seed + n), plan.writer,
+                           kernel_run.columns)
     front, topk, sample = pass1.front, pass1.topk, pass1.sample
     try:
         kernel_run.run(pass1, keep_rows=True, threads=plan.threads)
@@ -828,14 +851,14 @@ def _search_rotor(res: RotorSearchResult, prep, options, setup: _RunSetup, plan:
         res.sample = sample.table(prep, n)
         if not kernel_run.overflowed:
             best_p = _BestCriterion()
-            r_all = setup.rows[:kernel_run.pos]
+            r_all = kernel_run.view(setup.rows, 0, kernel_run.pos)
             idx_all = setup.row_index[:kernel_run.pos]
             if len(idx_all):
-                p = _criterion(r_all, w, maxima)
+                p = _criterion(r_all, w, maxima, kernel_run.columns)
                 best_p.add(r_all, idx_all, p)
                 if plan.top_by == CRITERION:
                     topk.add(r_all, idx_all, p)
-            res.best[CRITERION] = best_p.result(prep, n)
+            res.best[CRITERION] = best_p.result(prep, n, kernel_run)
         if not (kernel_run.overflowed and plan.top_by == CRITERION):
             res.top = topk.results(prep, n, w, maxima)
     if kernel_run.overflowed:
@@ -849,18 +872,21 @@ def _criterion_pass(res, prep, options, setup: _RunSetup, plan: _Plan, maxima) -
     best_p = _BestCriterion()
     topk_p = _TopK(plan.top, plan.top_by) if plan.top_by == CRITERION else None
 
+    setup.progress_state["total"] += plan.per_n_sets
+    second = _KernelRun(prep, n, options, setup)
+    # only P needs the rows of this pass unless the top k is by P
+    second.row_output = _RowOutput.CRITERION if topk_p is None else _RowOutput.METRICS
+
     def on_rows_pass2(r, idx):
-        p = _criterion(r, w, maxima)
+        p = _criterion(r, w, maxima, second.columns)
         best_p.add(r, idx, p)
         if topk_p is not None:
             topk_p.add(r, idx, p)
 
-    setup.progress_state["total"] += plan.per_n_sets
-    second = _KernelRun(prep, n, options, setup)
     try:
         second.run(on_rows_pass2, keep_rows=False, threads=plan.threads)
     finally:
-        res.best[CRITERION] = best_p.result(prep, n)
+        res.best[CRITERION] = best_p.result(prep, n, second)
         if topk_p is not None:
             res.top = topk_p.results(prep, n, w, maxima)
 
@@ -932,7 +958,9 @@ class _KernelRun:
         self.pos = 0
         self.overflowed = False
         self.drop_unknown_cost = False  # P uses cost: rows of unknown cost are not kept
-        self.write_rows = True  # False: nothing needs the rows; only count them
+        # METRICS: every metric per row; CRITERION: P's terms only (nothing else needs the
+        # rows); NONE: nothing needs them, only count them
+        self.row_output = _RowOutput.METRICS
         self.admitted = 0  # admissible sets counted without rows
         self.block_rows = len(prep.ids[2]) * len(prep.ids[3])  # most rows of one block
         self._parts = None
@@ -952,27 +980,66 @@ class _KernelRun:
                 full=K.FullThrottleTable(*p.full_throttle))
         return self._parts
 
+    @property
+    def columns(self) -> dict:
+        """Metric name → column of the rows :meth:`view` gives (every metric, or P's terms
+        only with RowOutput.CRITERION)."""
+        return _TERM_COLUMNS if self.row_output == _RowOutput.CRITERION else _M
+
+    def view(self, rows, start, end):
+        """The rows ``[start, end)`` of a row buffer as written by the kernel: a
+        (k × N_METRICS) slice, or with RowOutput.CRITERION a (k × N_CRITERION) view of the
+        P-term columns."""
+        if self.row_output == _RowOutput.CRITERION:
+            return _terms(rows)[:, start:end].T
+        return rows[start:end]
+
     def _kept(self, rows, row_index, start, end) -> int:
         """Drop the rows P cannot use (unknown cost, when P has a cost term) from the
         buffer's ``[start, end)``; the new end."""
         if not self.drop_unknown_cost or end == start:
             return end
-        cost = rows[start:end, _M["cost_usd"]]
+        cost = self.view(rows, start, end)[:, self.columns["cost_usd"]]
         known = ~np.isnan(cost)
         if known.all():
             return end
         k = int(known.sum())
-        rows[start:start + k] = rows[start:end][known]
+        if self.row_output == _RowOutput.CRITERION:
+            terms = _terms(rows)
+            terms[:, start:start + k] = terms[:, start:end][:, known]
+        else:
+            rows[start:start + k] = rows[start:end][known]
         row_index[start:start + k] = row_index[start:end][known]
         return start + k
 
-    def _call(self, b, stop, counts, best_value, best_index, best_rows, rows, row_index, start):
+    def _call(self, b, stop, counts, best_value, best_index, best_rows, rows, row_index, start,
+              row_output=None):
         K, p, o = self.K, self.prep, self.options
         settings = K.Settings(self.n, o.thesis_mode, o.battery_in_factor, self.method,
-                              self.write_rows, p.opt, *self.cons)
-        results = K.Results(counts, best_value, best_index, best_rows, rows, row_index)
+                              int(self.row_output if row_output is None else row_output),
+                              p.opt, *self.cons)
+        results = K.Results(counts, best_value, best_index, best_rows, rows, _terms(rows),
+                            row_index)
         return K.search_blocks(settings, self.parts(), results, p.tables, p.compatible[2], b,
                                stop, start)
+
+    def full_row(self, index: int) -> np.ndarray:
+        """The metric row of the admissible set ``index`` (linear), when the pass wrote P's
+        terms only: the kernel once more over its (battery, ESC) block, every metric
+        written (the same code on the same inputs: the same row, bit for bit)."""
+        per_block = self.block_rows
+        rows = np.empty((per_block, _layout.N_METRICS))
+        row_index = np.empty(per_block, dtype=np.int64)
+        b = int(index) // per_block
+        _, end = self._call(b, b + 1, np.zeros_like(self.counts),
+                            np.full(_layout.N_OBJECTIVES, -np.inf),
+                            np.full(_layout.N_OBJECTIVES, -1, dtype=np.int64),
+                            np.zeros((_layout.N_OBJECTIVES, _layout.N_METRICS)), rows,
+                            row_index, 0, _RowOutput.METRICS)
+        at = np.flatnonzero(row_index[:end] == index)
+        if len(at) != 1:  # cannot happen: the set was admitted in this block before
+            raise CopterlabError(f"internal error: set {index} not found in its block")
+        return rows[at[0]].copy()
 
     def _run_range(self, b, stop, on_rows, keep_rows) -> None:
         """Blocks [b, stop) in order on this thread, into the row buffer."""
@@ -980,11 +1047,11 @@ class _KernelRun:
             start = self.pos if (keep_rows and not self.overflowed) else 0
             b, end = self._call(b, stop, self.counts, self.best_value, self.best_index,
                                 self.best_rows, self.rows, self.row_index, start)
-            if not self.write_rows:
+            if self.row_output == _RowOutput.NONE:
                 self.admitted += end - start
                 continue
             if end > start:
-                on_rows(self.rows[start:end], self.row_index[start:end])
+                on_rows(self.view(self.rows, start, end), self.row_index[start:end])
             if keep_rows and not self.overflowed:
                 end = self._kept(self.rows, self.row_index, start, end)
                 self.pos = end
@@ -1062,16 +1129,19 @@ class _KernelRun:
         self.best_index[better] = other["index"][better]
         self.best_rows[better] = other["rows"][better]
         end = other["end"]
-        if not self.write_rows:
+        if self.row_output == _RowOutput.NONE:
             self.admitted += end
             return
         if end == 0:
             return
-        on_rows(rows[:end], row_index[:end])
+        on_rows(self.view(rows, 0, end), row_index[:end])
         end = self._kept(rows, row_index, 0, end)
         if keep_rows and not self.overflowed:
             if self.pos + end <= self.rows.shape[0]:
-                self.rows[self.pos:self.pos + end] = rows[:end]
+                if self.row_output == _RowOutput.CRITERION:
+                    _terms(self.rows)[:, self.pos:self.pos + end] = _terms(rows)[:, :end]
+                else:
+                    self.rows[self.pos:self.pos + end] = rows[:end]
                 self.row_index[self.pos:self.pos + end] = row_index[:end]
                 self.pos += end
             else:
@@ -1099,11 +1169,12 @@ def _criterion_maxima(best_value, best_index) -> np.ndarray:
                      best_value[o["max_speed"]], best_value[o["max_distance"]]])
 
 
-def _criterion(rows: np.ndarray, weights, maxima: np.ndarray) -> np.ndarray:
-    """P of eq 3.46 for admissible rows: Σ w·p/p_max / Σ w; a term with p_max = 0 adds 0."""
+def _criterion(rows: np.ndarray, weights, maxima: np.ndarray, columns=_M) -> np.ndarray:
+    """P of eq 3.46 for admissible rows: Σ w·p/p_max / Σ w; a term with p_max = 0 adds 0.
+    ``columns``: metric name → column of ``rows`` (every metric, or P's terms only)."""
     from copterlab.design._kernels import criterion_values
 
-    columns = np.array([_M[name] for name in CRITERION_TERMS], dtype=np.int64)
+    columns = np.array([columns[name] for name in CRITERION_TERMS], dtype=np.int64)
     return criterion_values(rows, np.asarray(weights, dtype=float),
                             np.asarray(maxima, dtype=float), columns,
                             CRITERION_TERMS.index("cost_usd"))
@@ -1116,12 +1187,12 @@ class _KnownCostMaxima:
     def __init__(self):
         self.values = None
 
-    def add(self, rows) -> None:
+    def add(self, rows, columns=_M) -> None:
         if len(rows) == 0:
             return
-        cols = [_M[name] for name in CRITERION_TERMS]
+        cols = [columns[name] for name in CRITERION_TERMS]
         best = rows[:, cols].max(axis=0)
-        best[CRITERION_TERMS.index("cost_usd")] = rows[:, _M["cost_usd"]].min()
+        best[CRITERION_TERMS.index("cost_usd")] = rows[:, columns["cost_usd"]].min()
         if self.values is None:
             self.values = best
         else:
@@ -1152,10 +1223,15 @@ class _BestCriterion:
             self.index = int(idx[a])
             self.row = rows[a].copy()
 
-    def result(self, prep, n):
+    def result(self, prep, n, run=None):
+        """The pick; ``run``: the :class:`_KernelRun` whose rows held P's terms only, which
+        recomputes the pick's metric row."""
         if self.index < 0:
             return None
-        return _set_result(prep, n, self.index, self.row, self.value)
+        row = self.row
+        if run is not None and run.row_output == _RowOutput.CRITERION:
+            row = run.full_row(self.index)
+        return _set_result(prep, n, self.index, row, self.value)
 
 
 def _objective_values(name: str, rows: np.ndarray) -> np.ndarray:
@@ -1264,8 +1340,9 @@ class _FirstPassRows:
     :class:`SearchPlan` (``pareto``, ``top``, ``top_by``, ``unknown_cost``,
     ``criterion_uses_cost``)."""
 
-    def __init__(self, n: int, prep, plan, sample, writer) -> None:
+    def __init__(self, n: int, prep, plan, sample, writer, columns=_M) -> None:
         self.n, self.prep, self.plan, self.sample, self.writer = n, prep, plan, sample, writer
+        self.columns = columns  # metric name → column of the rows (all, or P's terms only)
         self.front = _ParetoFront(plan.pareto)
         self.topk = _TopK(plan.top, plan.top_by)
         self.known = _KnownCostMaxima()
@@ -1276,10 +1353,10 @@ class _FirstPassRows:
     def __call__(self, r, idx) -> None:
         self.admissible += len(idx)
         if self.plan.unknown_cost:
-            unknown = np.isnan(r[:, _M["cost_usd"]])
+            unknown = np.isnan(r[:, self.columns["cost_usd"]])
             self.unknown_cost_sets += int(unknown.sum())
             if self.plan.criterion_uses_cost:
-                self.known.add(r[~unknown])
+                self.known.add(r[~unknown], self.columns)
         self.sample.add(r, idx)
         self.front.add(r, idx)
         self.topk.add(r, idx, None)
@@ -1602,7 +1679,7 @@ def search_block_range(plan: SearchPlan, n: int, start: int, stop: int, *,
     run._call = counted
     try:
         if maxima is None:
-            run.write_rows = plan.need_rows
+            run.row_output = _RowOutput.METRICS if plan.need_rows else _RowOutput.NONE
             sample = _Sample(plan.sample_rows, 0)
             sample.rng = np.random.default_rng([plan.seed + n, start])
             writer = _ParquetSink(parquet_path) if parquet_path is not None else None
@@ -1618,7 +1695,7 @@ def search_block_range(plan: SearchPlan, n: int, start: int, stop: int, *,
             if writer is not None:
                 writer.close(True)
             res.admissible, res.unknown_cost = pass1.admissible, pass1.unknown_cost_sets
-            if not run.write_rows:
+            if run.row_output == _RowOutput.NONE:
                 res.admissible = res.unknown_cost = run.admitted
             res.counts = run.counts.copy()
             res.best_value, res.best_index = run.best_value.copy(), run.best_index.copy()
@@ -1632,7 +1709,7 @@ def search_block_range(plan: SearchPlan, n: int, start: int, stop: int, *,
         else:
             maxima = np.asarray(maxima, dtype=float)
             acc = _CriterionPartial(plan, maxima)
-            run.write_rows = True
+            run.row_output = _RowOutput.METRICS
 
             def on_rows(r, idx):
                 acc.add(r, idx, run.drop_unknown_cost)
