@@ -51,6 +51,7 @@ from copterlab.design._layout import (
     N_METRICS,
     N_OBJECTIVES,
     PASSED,
+    SET_CHECK_SLOTS,
     Check,
     Metric,
     Objective,
@@ -169,6 +170,10 @@ _Env = namedtuple("_Env", "n rho g bmcf i_other step mass_factor cd1 cd2 hover_p
 _Rotor = namedtuple("_Rotor", "r d wk mk area")  # one propeller's scalars
 _Supply = namedtuple("_Supply", "cb ub iub ibmax mb re ksw iemax me")
 _Drive = namedtuple("_Drive", "ke kt ikt im0 rm wmax mm")
+_CheckState = namedtuple("_CheckState", "w_h ie_h ib_h sig_h w_f im_f ib_f d wmax iemax ibmax")
+"""What the "set" checks read (:func:`_set_check_values`): hover speed [rad/s], ESC input
+and battery current [A], throttle [-]; full-throttle speed, motor current and battery
+current; propeller diameter [m]; the limits ω_max [rad/s], I_eMAX and I_bMAX [A]."""
 _SetState = namedtuple("_SetState", "n ub w_h m_h sig_h ib_h w_f m_f ib_f t_max payload "
                                     "theta_max v_max z_max theta_z t_hover_min mass cost")
 
@@ -367,23 +372,30 @@ def _environment(settings, grid):
 
 
 @numba.njit(inline="always")
-def _set_check(w_h, ie_h, ib_h, w_f, im_f, ib_f, drive, supply):
-    """The first failing "set" check of one set (hover and full throttle), or PASSED.
-    Branch-free (selects), so that the check loop vectorises; written in reverse canonical
-    order so that the first failing check wins."""
+def _set_check_values(st):
+    """``(value, limit)`` of every "set" check of ``_layout.CHECKS``, in their order (one
+    line per check): the check passes when value ≤ limit. ``st`` is a :class:`_CheckState`
+    (scalars in the search kernel; arrays in one-build evaluation, which runs this same
+    function, so both decide and report the same checks)."""
+    return ((st.w_h, st.wmax),  # hover_speed, eq 3.43
+            (st.ie_h, st.iemax),  # hover_esc_current, eq 3.44
+            (st.ib_h, st.ibmax),  # hover_battery_current, eq 3.45
+            (st.w_f, st.wmax),  # full_throttle_speed, eq 3.43
+            (st.im_f, st.iemax),  # full_throttle_esc_current, eq 3.44
+            (st.ib_f, st.ibmax),  # full_throttle_battery_current, eq 3.45
+            )
+
+
+@numba.njit(inline="always")
+def _set_check(st):
+    """The first failing "set" check of one set (:func:`_set_check_values`), as its
+    :class:`Check` slot, or PASSED. Branch-free (selects over a loop LLVM unrolls), so that
+    the check loop vectorises; visited in reverse order so that the first failing wins."""
+    values = _set_check_values(st)
     code = PASSED
-    if not ib_f <= supply.ibmax:  # eq 3.45
-        code = Check.FULL_THROTTLE_BATTERY_CURRENT
-    if not im_f <= supply.iemax:  # eq 3.44
-        code = Check.FULL_THROTTLE_ESC_CURRENT
-    if not w_f <= drive.wmax:  # eq 3.43
-        code = Check.FULL_THROTTLE_SPEED
-    if not ib_h <= supply.ibmax:  # eq 3.45
-        code = Check.HOVER_BATTERY_CURRENT
-    if not ie_h <= supply.iemax:  # eq 3.44
-        code = Check.HOVER_ESC_CURRENT
-    if not w_h <= drive.wmax:  # eq 3.43
-        code = Check.HOVER_SPEED
+    for q in range(len(values) - 1, -1, -1):
+        if not values[q][0] <= values[q][1]:
+            code = SET_CHECK_SLOTS[q]
     return code
 
 
@@ -613,7 +625,8 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
                 ib_f = battery_current(esc_input_current_with_switching(1.0, f_im[r],
                                                                         supply.ksw),
                                        n, env.i_other)
-                code = _set_check(w_h, ie_h, ib_h, f_w[r], f_im[r], ib_f, drive, supply)
+                code = _set_check(_CheckState(w_h, ie_h, ib_h, sig_h, f_w[r], f_im[r], ib_f,
+                                              p_d[r], drive.wmax, supply.iemax, supply.ibmax))
                 if mp_ok is not None:
                     if not mp_ok[k, r]:
                         code = Check.PROPELLER_MOTOR_SIZE

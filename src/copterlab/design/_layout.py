@@ -6,8 +6,8 @@ results use (``CHECK_NAMES``, ``METRIC_NAMES``, ``OBJECTIVES``, the metric units
 constant in numba), and the array sizes. No bare slot or column number appears elsewhere.
 
 To add a feasibility check or a metric, see docs/contributing.md: one entry here and one
-line in one kernel function (:func:`copterlab.design._kernels._set_check` or
-:func:`copterlab.design._kernels._set_metrics`).
+line in one kernel function (:func:`copterlab.design._kernels._set_check_values` or
+:func:`copterlab.design._kernels._set_metrics`), which one-build evaluation runs too.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ CHECKS = (
     ("esc_motor_current_margin", "pair"),  # I_eMAX ≥ margin·I_mMAX per (ESC, motor)
     ("battery_esc_voltage", "pair"),  # copterlab.design.compatibility
     ("battery_motor_cells", "pair"),
-    ("propeller_motor_size", "set"),
+    ("propeller_motor_size", "pair"),  # per (motor, propeller)
     ("hover_speed", "set"),  # eq 3.43 in hover: ω_h ≤ ω_max
     ("hover_esc_current", "set"),  # eq 3.44 in hover: I_e ≤ I_eMAX
     ("hover_battery_current", "set"),  # eq 3.45 in hover: I_b ≤ I_bMAX
@@ -32,9 +32,10 @@ CHECKS = (
     ("distance_esc_current", "survivor"),  # eq 3.44 at θ_Z
     ("distance_battery_current", "survivor"),  # eq 3.45 at θ_Z
 )
-"""Feasibility checks (name, stage): "pair" checks reject whole blocks before any
-physics, "set" checks run branch-free over the propellers of a (battery, ESC, motor),
-"survivor" checks run on the sets that passed the "set" checks."""
+"""Feasibility checks (name, stage): "pair" checks reject whole blocks (or a motor's
+propellers) before any physics, "set" checks run branch-free over the propellers of a
+(battery, ESC, motor) (decided by ``_kernels._set_check_values``, one line per check, in
+this order), "survivor" checks run on the sets that passed the "set" checks."""
 
 METRICS = (
     # name, unit (SI except the named units)
@@ -119,6 +120,10 @@ N_OPT = len(OPTIONS)
 N_CRITERION = len(CRITERION_TERMS)
 CRITERION_COLUMNS = tuple(int(Metric[name.upper()]) for name in CRITERION_TERMS)
 """Metric column of each P term."""
+SET_CHECK_NAMES = tuple(c for c, stage in CHECKS if stage == "set")
+"""The "set" checks, in the order of ``_kernels._set_check_values``."""
+SET_CHECK_SLOTS = tuple(int(Check[c.upper()]) for c in SET_CHECK_NAMES)
+"""Their count slots."""
 FEASIBLE = N_CHECKS
 """Count slot of the feasible sets (after the check slots): counts have N_CHECKS + 1."""
 PASSED = N_CHECKS

@@ -877,20 +877,9 @@ def _check_table(params: PowertrainParameters, hover: OperatingPoint, full: Full
                                 _compat.battery_motor_cells_ok(cells, lo_cells, hi_cells)),
         "propeller_motor_size": (p.diameter_m, _compat.size_limit(p.diameter_m, lo_d, hi_d),
                                  _compat.propeller_motor_size_ok(p.diameter_m, lo_d, hi_d)),
-        # eq 3.43
-        "hover_speed": (hover.speed_rad_s, n_max, hover.speed_rad_s <= n_max),
-        # eq 3.44
-        "hover_esc_current": (hover.esc_current_a, e_max, hover.esc_current_a <= e_max),
-        # eq 3.45
-        "hover_battery_current": (hover.battery_current_a, b_max,
-                                  hover.battery_current_a <= b_max),
-        # eq 3.43
-        "full_throttle_speed": (full.speed_rad_s, n_max, full.speed_rad_s <= n_max),
-        # eq 3.44
-        "full_throttle_esc_current": (full.motor_current_a, e_max, full.motor_current_a <= e_max),
-        # eq 3.45
-        "full_throttle_battery_current": (full.battery_current_a, b_max,
-                                          full.battery_current_a <= b_max),
+        # the "set" checks (eqs 3.43, 3.44, 3.45 in hover and at full throttle): the search
+        # kernel's own declared function, run here on arrays
+        **_set_check_table(params, hover, full, n_max, e_max, b_max),
         "cannot_hover": (man.lift_ratio, np.ones_like(man.lift_ratio), man.lift_ratio > 1.0),
         # eq 3.43
         "distance_speed": (dist.speed_rad_s, n_max, dist.speed_rad_s <= n_max),
@@ -902,6 +891,18 @@ def _check_table(params: PowertrainParameters, hover: OperatingPoint, full: Full
     }
     return {name: tuple(np.broadcast_to(np.asarray(x), p.shape) for x in table[name])
             for name in CHECK_NAMES}
+
+
+def _set_check_table(p, hover, full, n_max, e_max, b_max) -> dict:
+    """name: (value, limit, passed) of the "set" checks, by ``_kernels._set_check_values``."""
+    from copterlab.design._kernels import _CheckState, _set_check_values
+
+    st = _CheckState(w_h=hover.speed_rad_s, ie_h=hover.esc_current_a,
+                     ib_h=hover.battery_current_a, sig_h=hover.throttle, w_f=full.speed_rad_s,
+                     im_f=full.motor_current_a, ib_f=full.battery_current_a, d=p.diameter_m,
+                     wmax=n_max, iemax=e_max, ibmax=b_max)
+    return {name: (value, limit, value <= limit) for name, (value, limit) in
+            zip(_layout.SET_CHECK_NAMES, _set_check_values.py_func(st), strict=True)}
 
 
 def evaluate_arrays(params: PowertrainParameters, options: DesignOptions) -> BuildArrays:
@@ -1311,6 +1312,13 @@ def _pair(value: float, limit: float, decimals: int, thousands: bool = False) ->
     return a, b
 
 
+_WORDED_CHECKS = frozenset(
+    f"{phase}_{what}" for phase in ("hover", "full_throttle", "distance")
+    for what in ("speed", "esc_current", "battery_current"))
+"""The checks of eqs 3.43, 3.44, 3.45 that :func:`_failed_check` words by their phase (the
+pair and lift checks have their own wording)."""
+
+
 def _failed_check(name: str, value: float, limit: float, arrays: BuildArrays) -> FailedCheck:
     p, o = arrays.params, arrays.options
     where = {"hover": "hover", "full_throttle": "full-throttle",
@@ -1346,6 +1354,9 @@ def _failed_check(name: str, value: float, limit: float, arrays: BuildArrays) ->
         message = (f"cannot hover: full-throttle lift {a} N <= weight {b} N "
                    f"(lift ratio {value:.3f})")
         return FailedCheck(name, message, value, limit, "-")
+    if name not in _WORDED_CHECKS:  # a check added to _layout.CHECKS: value and limit in SI
+        message = f"{name.replace('_', ' ')}: {value:.6g} > limit {limit:.6g}"
+        return FailedCheck(name, message, value, limit, "SI")
     if name.endswith("_speed"):
         phase = name[: -len("_speed")]
         value_rpm, limit_rpm = value / RPM, limit / RPM
