@@ -43,7 +43,7 @@ import time
 
 from copterlab.catalog import load_catalog
 from copterlab.catalog.synthetic import synthetic_catalog
-from copterlab.design.options import DesignOptions
+from copterlab.design.options import DesignOptions, SearchExecution
 from copterlab.design.search import CRITERION_BUFFER_ROWS, search
 
 
@@ -156,7 +156,8 @@ def main(argv=None) -> int:
                pareto=None)
         rss_before = _peak_rss_mb()
         wall, cpu = time.perf_counter(), time.thread_time()
-        result = search(catalog, rotors=rotors, options=options, threads=args.threads)
+        result = search(catalog, rotors=rotors, options=options,
+                        execution=SearchExecution(threads=args.threads))
         wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
         sets = sum(r.evaluated_sets for r in result.rotors.values())
         out = {
@@ -170,13 +171,14 @@ def main(argv=None) -> int:
         }
     else:
         catalog = load_catalog(args.catalog)
+        execution = SearchExecution(threads=args.threads)
         search(catalog, rotors=rotors, options=options, pareto=None,
-               threads=args.threads)  # warm: JIT, caches
+               execution=execution)  # warm: JIT, caches
         best_wall, best_cpu = math.inf, math.inf
         for _ in range(args.repeats):
             wall, cpu = time.perf_counter(), time.thread_time()
             result = search(catalog, rotors=rotors, options=options, pareto=None,
-                            threads=args.threads)
+                            execution=execution)
             best_wall = min(best_wall, time.perf_counter() - wall)
             best_cpu = min(best_cpu, time.thread_time() - cpu)
         sets = sum(r.evaluated_sets for r in result.rotors.values())

@@ -16,7 +16,7 @@ import pytest
 from copterlab.catalog import Catalog, catalog_from_tables, load_catalog
 from copterlab.design import compatibility as compat
 from copterlab.design.evaluate import CHECK_NAMES, METRIC_NAMES, evaluate_build, evaluate_sets
-from copterlab.design.options import DesignOptions
+from copterlab.design.options import DesignOptions, SearchExecution
 from copterlab.design.search import CRITERION, OBJECTIVES, search
 from copterlab.units import INCH
 
@@ -202,8 +202,8 @@ def test_two_threads_and_small_chunks_give_the_same_market_results(sample_rows):
     catalog = _market_sample()
     options = DesignOptions(mode="default")
     one = search(catalog, rotors=(4,), options=options, sample_rows=sample_rows).rotors[4]
-    two = search(catalog, rotors=(4,), options=options, sample_rows=sample_rows, threads=2,
-                 chunk_sets=3000).rotors[4]
+    two = search(catalog, rotors=(4,), options=options, sample_rows=sample_rows,
+                 execution=SearchExecution(threads=2, chunk_sets=3000)).rotors[4]
     assert one.rejected_by_check == two.rejected_by_check
     assert (one.admissible_sets, one.unknown_cost_sets) == (two.admissible_sets,
                                                             two.unknown_cost_sets)

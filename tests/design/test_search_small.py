@@ -13,7 +13,7 @@ import pytest
 
 from copterlab.catalog import Catalog, load_catalog
 from copterlab.design.evaluate import evaluate_sets
-from copterlab.design.options import DesignOptions
+from copterlab.design.options import DesignOptions, SearchExecution
 from copterlab.design.search import (
     CHECK_NAMES,
     CRITERION,
@@ -253,7 +253,7 @@ def test_pareto_front_matches_brute_force_dominance(objectives):
         dominated[a] = np.any(ge & gt)
     expected = [tuple(int(x) for x in row) for row in fids[~dominated]]
     front = search(SMALL, rotors=[4], options=options, pareto=objectives,
-                   chunk_sets=50).rotors[4].pareto
+                   execution=SearchExecution(chunk_sets=50)).rotors[4].pareto
     assert [s.ids for s in front] == expected  # in loop order
     assert len(expected) >= 2
 
@@ -266,7 +266,8 @@ def test_top_k_and_criterion_with_and_without_second_pass(by, buffer_rows):
     v = _criterion(metrics, feasible) if by == CRITERION else _objective(by, metrics)
     order = np.lexsort((np.arange(len(v)), -np.where(feasible, v, -np.inf)))[:7]
     r = search(SMALL, rotors=[4], options=options, pareto=None, top=7, top_by=by,
-               chunk_sets=40, criterion_buffer_rows=buffer_rows).rotors[4]
+               execution=SearchExecution(chunk_sets=40,
+                                         criterion_buffer_rows=buffer_rows)).rotors[4]
     assert [s.ids for s in r.top] == [tuple(int(x) for x in ids[k]) for k in order]
     p = _criterion(metrics, feasible)
     _assert_set(r.best[CRITERION], ids, metrics, _first_best(p, feasible), 4)
@@ -282,7 +283,7 @@ def test_interrupt_keeps_what_is_done():
 
     full = search(SMALL, rotors=[3, 4], options=DesignOptions.thesis(), pareto=None)
     part = search(SMALL, rotors=[3, 4], options=DesignOptions.thesis(), pareto=None,
-                  chunk_sets=50, progress=stop_after_two)
+                  execution=SearchExecution(chunk_sets=50, progress=stop_after_two))
     assert full.complete and not part.complete
     r = part.rotors[3]
     assert 0 < r.evaluated_sets < r.total_sets
@@ -299,8 +300,8 @@ def test_interrupt_keeps_what_is_done():
 
 def test_progress_reaches_the_total():
     seen = []
-    search(SMALL, rotors=[3, 4], pareto=None, chunk_sets=100,
-           progress=lambda done, total: seen.append((done, total)))
+    search(SMALL, rotors=[3, 4], pareto=None, execution=SearchExecution(
+        chunk_sets=100, progress=lambda done, total: seen.append((done, total))))
     assert seen[-1][0] == seen[-1][1] == 2 * 300
     assert [d for d, _ in seen] == sorted(d for d, _ in seen)
 
@@ -309,7 +310,7 @@ def test_parquet_round_trip(tmp_path):
     options = DesignOptions.thesis()
     path = tmp_path / "out" / "feasible.parquet"
     result = search(SMALL, rotors=[3, 4], options=options, pareto=None, parquet_path=path,
-                    chunk_sets=60)
+                    execution=SearchExecution(chunk_sets=60))
     table = pd.read_parquet(path)
     assert list(table.columns) == ["rotors", "battery", "esc", "motor", "propeller",
                                    *METRIC_NAMES]
@@ -328,7 +329,8 @@ def test_parquet_round_trip(tmp_path):
 def test_scan_reference_gives_the_same_result():
     options = DesignOptions.thesis()
     fast = search(SMALL, rotors=[3, 4, 6], options=options, pareto=None)
-    scan = search(SMALL, rotors=[3, 4, 6], options=options, pareto=None, theta_search="scan")
+    scan = search(SMALL, rotors=[3, 4, 6], options=options, pareto=None,
+                  execution=SearchExecution(theta_search="scan"))
     # Same sets, counts and angles; values to rel 1e-12 (the fast path takes V(θ_Z) from the
     # tabulated shape of eq 3.33, a few ulp from the direct evaluation).
     _assert_same(fast.to_json_dict(), scan.to_json_dict())
@@ -408,10 +410,12 @@ def test_two_threads_give_the_same_result(tmp_path, buffer_rows):
     # after the current one: the same counts, picks, P, Pareto front, top-k and Parquet rows
     # (also when the row buffer overflows and P takes a second pass).
     options = DesignOptions.thesis()
-    kwargs = dict(rotors=[3, 4], options=options, chunk_sets=40, top=5, top_by=CRITERION,
-                  criterion_buffer_rows=buffer_rows)
-    one = search(SMALL, parquet_path=tmp_path / "one.parquet", **kwargs)
-    two = search(SMALL, parquet_path=tmp_path / "two.parquet", threads=2, **kwargs)
+    kwargs = dict(rotors=[3, 4], options=options, top=5, top_by=CRITERION)
+    one = search(SMALL, parquet_path=tmp_path / "one.parquet", **kwargs,
+                 execution=SearchExecution(chunk_sets=40, criterion_buffer_rows=buffer_rows))
+    two = search(SMALL, parquet_path=tmp_path / "two.parquet", **kwargs,
+                 execution=SearchExecution(chunk_sets=40, criterion_buffer_rows=buffer_rows,
+                                           threads=2))
     assert one.to_json_dict() == two.to_json_dict()
     pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "one.parquet"),
                                   pd.read_parquet(tmp_path / "two.parquet"))

@@ -22,7 +22,7 @@ from copterlab.design.evaluate import (
     evaluate_build,
     evaluate_sets,
 )
-from copterlab.design.options import DesignOptions
+from copterlab.design.options import DesignOptions, SearchExecution
 from copterlab.design.search import CHECK_NAMES, CRITERION, METRIC_NAMES, search
 
 CATALOG = load_catalog()
@@ -147,7 +147,7 @@ def test_fast_theta_search_equals_linear_scan_on_every_thesis_set(thesis_run, tm
     # angle, for every set of the thesis catalog that reaches the distance search.
     path = tmp_path / "scan.parquet"
     scan = search(CATALOG, rotors=(3, 4, 6), options=THESIS, pareto=None, parquet_path=path,
-                  theta_search="scan")
+                  execution=SearchExecution(theta_search="scan"))
     fast_table = thesis_run[1]
     scan_table = pd.read_parquet(path)
     for n in (3, 4, 6):

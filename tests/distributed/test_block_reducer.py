@@ -16,6 +16,7 @@ from copterlab.design.search import (
     BlockReducer,
     BlockResult,
     SearchPlan,
+    SearchQuery,
     search,
     search_block_range,
 )
@@ -58,7 +59,7 @@ def test_ranges_merged_in_any_order_equal_search_on_the_thesis_catalog(mode):
     options = DesignOptions(mode=mode)
     kwargs = dict(top=30, pareto=["payload_kg:max", "cost_usd:min", "max_distance_m:max"])
     ref = search(THESIS, rotors=(3, 4, 6), options=options, **kwargs)
-    plan = SearchPlan(THESIS, (3, 4, 6), options, **kwargs)
+    plan = SearchPlan(THESIS, (3, 4, 6), options, SearchQuery(**kwargs))
     ranges = task_ranges(plan, 1 << 18)  # 12 ranges of 114 blocks
     assert len(ranges) == 12 and ranges[0] == (0, 114) and ranges[-1][1] == 36 * 38
     order = np.random.default_rng(1).permutation(len(ranges))
@@ -73,7 +74,7 @@ def test_exact_ties_merged_in_reverse_go_to_the_first_set_in_loop_order():
     cat = _subset(batteries=[32, 32], escs=[1, 1], motors=[37, 37], propellers=[20, 20])
     kwargs = dict(top=4, top_by="max_distance", pareto=None)
     ref = search(cat, rotors=[4], options=DesignOptions.thesis(), **kwargs).rotors[4]
-    plan = SearchPlan(cat, (4,), DesignOptions.thesis(), **kwargs)
+    plan = SearchPlan(cat, (4,), DesignOptions.thesis(), SearchQuery(**kwargs))
     got = _merged(plan, [(0, 1), (1, 2), (2, 3), (3, 4)], [3, 2, 1, 0])[4]
     for name in got.best:
         assert got.best[name].ids == (1, 1, 1, 1) == ref.best[name].ids, name
@@ -92,7 +93,7 @@ def test_unknown_costs_and_requirements_merge_like_search():
                   batteries=THESIS.batteries, source="thesis, two unknown prices")
     kwargs = dict(top=10, top_by=CRITERION, requirements=["payload_kg>=0.5"])
     ref = search(cat, rotors=(4,), options=DesignOptions(), **kwargs)
-    plan = SearchPlan(cat, (4,), DesignOptions(), **kwargs)
+    plan = SearchPlan(cat, (4,), DesignOptions(), SearchQuery(**kwargs))
     assert plan.unknown_cost and plan.criterion_uses_cost
     ranges = task_ranges(plan, 1 << 19)
     got = _merged(plan, ranges, list(reversed(range(len(ranges)))))

@@ -373,6 +373,7 @@ def design(o: DesignCommandOptions) -> int | None:
     from rich.markup import escape
 
     from copterlab.catalog import load_catalog
+    from copterlab.design.options import SearchExecution
     from copterlab.design.search import search
 
     console = Console()  # the terminal's width ($COLUMNS; 80 when it cannot be told)
@@ -401,9 +402,10 @@ def design(o: DesignCommandOptions) -> int | None:
             parquet_path = o.out / "feasible_sets.parquet" if o.parquet else None
             result = search(cat, rotors=rotor_list, options=options, weights=o.weights,
                             requirements=o.require or (), pareto=o.pareto or None, top=o.top,
-                            top_by=o.by, parquet_path=parquet_path, progress=progress,
-                            theta_search=o.theta_search, threads=o.threads,
-                            sample_rows=200_000 if o.out is not None else 0)
+                            top_by=o.by, parquet_path=parquet_path,
+                            sample_rows=200_000 if o.out is not None else 0,
+                            execution=SearchExecution(progress=progress, threads=o.threads,
+                                                      theta_search=o.theta_search))
     finally:
         progress.close()
     console.print(f"catalog: {escape(cat.source)}")

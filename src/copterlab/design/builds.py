@@ -241,9 +241,11 @@ def best_build(catalog, rotors: int, options=None, progress=None) -> tuple[dict,
     CopterlabError
         No feasible set, or no set with a known price when P needs one.
     """
+    from copterlab.design.options import SearchExecution
     from copterlab.design.search import search
 
-    result = search(catalog, rotors=(rotors,), options=options, progress=progress)
+    result = search(catalog, rotors=(rotors,), options=options,
+                    execution=SearchExecution(progress=progress))
     r = result.rotors[rotors]
     best = r.best.get("best_criterion")
     if best is None:

@@ -39,6 +39,7 @@ from copterlab.design.search import (
     BlockReducer,
     BlockResult,
     SearchPlan,
+    SearchQuery,
     SearchResult,
     block_ids_unique,
     criterion_from_rows,
@@ -336,9 +337,10 @@ def search_distributed(
         Ctrl-C: the tasks are cancelled; the finished parts stay (rerun with resume).
     """
     started = time.perf_counter()
-    plan = SearchPlan(catalog, rotors, options, weights=weights, requirements=requirements,
-                      pareto=pareto, top=top, top_by=top_by, theta_search=theta_search,
-                      sample_rows=sample_rows, seed=seed, parquet=parquet_dir is not None)
+    plan = SearchPlan(catalog, rotors, options,
+                      SearchQuery(weights=weights, requirements=requirements, pareto=pareto,
+                                  top=top, top_by=top_by, sample_rows=sample_rows, seed=seed),
+                      theta_search=theta_search, parquet=parquet_dir is not None)
     if resume and parquet_dir is None:
         raise CopterlabError("resume needs a Parquet folder (its parts are what is resumed)")
     folder = Path(parquet_dir) if parquet_dir is not None else None

@@ -11,6 +11,7 @@ import math
 import numbers
 from dataclasses import dataclass, field, fields
 
+from copterlab.design._layout import THETA_SEARCHES
 from copterlab.errors import CopterlabError
 from copterlab.numbers import check_range
 from copterlab.physics.atmosphere import air_density, air_pressure, check_atmosphere
@@ -374,3 +375,46 @@ def propeller_model_options(model: str | None, fallback: str | None = None) -> d
         out["propeller_fallback"] = "fitted" if fallback == "fitted" else "formula"
         out["propeller_constants"] = propeller_constants_for(fallback)
     return out
+
+
+SEARCH_CHUNK_SETS = 1 << 21
+"""Sets per kernel call of the design search (progress and interrupt granularity)."""
+SEARCH_CRITERION_BUFFER_ROWS = 1 << 22
+"""Admissible rows the design search keeps per rotor count for P in one pass."""
+
+
+@dataclass(frozen=True)
+class SearchExecution:
+    """How :func:`copterlab.design.search.search` runs, not what it finds: every value gives
+    the same results (docs/search.md), only the speed, memory and progress reports differ.
+
+    Attributes
+    ----------
+    progress : callable(done_sets, total_sets) or None
+        Called after every chunk; may raise ``KeyboardInterrupt`` to stop the search.
+    chunk_sets : int
+        Approximate sets per kernel call (progress and interrupt granularity).
+    theta_search : "fast" or "scan"
+        Flight-distance angle search: exact bisection (default) or the reference linear scan.
+    criterion_buffer_rows : int
+        Admissible rows kept per rotor count to compute P in one pass; above it, a second
+        pass.
+    threads : int
+        1 (default) or 2: evaluate the next chunk on a second thread while the current one
+        runs (a bonus over the single-threaded design target).
+    """
+
+    progress: object = None
+    chunk_sets: int = SEARCH_CHUNK_SETS
+    theta_search: str = "fast"
+    criterion_buffer_rows: int = SEARCH_CRITERION_BUFFER_ROWS
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        if self.threads not in (1, 2):
+            raise CopterlabError(f"threads must be 1 or 2, got {self.threads!r}")
+        if self.theta_search not in THETA_SEARCHES:
+            raise CopterlabError(f"theta_search must be 'fast' or 'scan', got "
+                                 f"{self.theta_search!r}")
+        if self.progress is not None and not callable(self.progress):
+            raise CopterlabError(f"progress must be callable, got {self.progress!r}")

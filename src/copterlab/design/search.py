@@ -28,7 +28,12 @@ import numpy as np
 
 from copterlab.design import _layout, _twins
 from copterlab.design.evaluate import CHECK_NAMES, MAX_ROTORS, METRIC_NAMES, esc_switching_column
-from copterlab.design.options import DesignOptions
+from copterlab.design.options import (
+    SEARCH_CHUNK_SETS,
+    SEARCH_CRITERION_BUFFER_ROWS,
+    DesignOptions,
+    SearchExecution,
+)
 from copterlab.errors import CatalogError, CopterlabError
 from copterlab.numbers import NumberError, as_real, is_real, parse_real
 from copterlab.units import RPM
@@ -62,8 +67,8 @@ distance)."""
 DEFAULT_PARETO = ("payload_kg:max", "cost_usd:min")
 """Pareto objectives when none are given: the spec's design question, payload against cost."""
 
-DEFAULT_CHUNK_SETS = 1 << 21
-CRITERION_BUFFER_ROWS = 1 << 22
+DEFAULT_CHUNK_SETS = SEARCH_CHUNK_SETS
+CRITERION_BUFFER_ROWS = SEARCH_CRITERION_BUFFER_ROWS
 """Feasible rows kept for P in one pass; beyond it P takes a second pass (bounded memory).
 
 2²² rows of 16 metrics and an index, 544 MB at most, touched only as far as used: the
@@ -622,9 +627,28 @@ MAX_TOP = 1_000_000
 """Most sets ``top`` may keep per rotor count (each row is held in memory and printed)."""
 
 
-# Over 12 parameters by exception (issue 16): the public API, stable for its callers (the
-# CLI, the web app, the distributed runner); all but catalog, rotors and options are
-# keyword-only.
+@dataclass(frozen=True)
+class SearchQuery:
+    """What a search is asked for besides the picks: the keywords of :func:`search` of the
+    same names, checked and parsed on construction (weights to six floats, requirements
+    and Pareto objectives to their objects). :class:`SearchPlan` takes one; :func:`search`
+    builds one from its keywords."""
+
+    weights: Sequence[float] | str = THESIS_WEIGHTS
+    requirements: Iterable[Requirement | str] = ()
+    pareto: Iterable[ParetoObjective | str] | str | None = DEFAULT_PARETO
+    top: int = 0
+    top_by: str = CRITERION
+    sample_rows: int = 0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        _check_choices(self.top, self.top_by)
+        object.__setattr__(self, "weights", parse_weights(self.weights))
+        object.__setattr__(self, "requirements", _parse_list(self.requirements, Requirement))
+        object.__setattr__(self, "pareto", _pareto_objectives(self.pareto))
+
+
 def search(
     catalog,
     rotors: Iterable[int] = (3, 4, 6),
@@ -636,13 +660,9 @@ def search(
     top: int = 0,
     top_by: str = CRITERION,
     parquet_path: str | os.PathLike | None = None,
-    progress: Callable[[int, int], None] | None = None,
-    chunk_sets: int = DEFAULT_CHUNK_SETS,
-    theta_search: str = "fast",
-    criterion_buffer_rows: int = CRITERION_BUFFER_ROWS,
     sample_rows: int = 0,
     seed: int = 0,
-    threads: int = 1,
+    execution: SearchExecution | None = None,
 ) -> SearchResult:
     """Evaluate every set of ``catalog`` for each rotor count and aggregate the results.
 
@@ -666,22 +686,15 @@ def search(
         Keep the best ``top`` sets by ``top_by`` (an objective name or ``best_criterion``).
     parquet_path : path or None
         Write every admissible set (ids, rotors, metrics) to this Parquet file (atomically).
-    progress : callable(done_sets, total_sets) or None
-        Called after every chunk; may raise ``KeyboardInterrupt`` to stop the search.
-    chunk_sets : int
-        Approximate sets per kernel call (progress and interrupt granularity).
-    theta_search : "fast" or "scan"
-        Flight-distance angle search: exact bisection (default) or the reference linear scan.
-    criterion_buffer_rows : int
-        Feasible rows kept per rotor count to compute P in one pass; above it, a second pass.
     sample_rows : int
         Keep a uniform random sample of at most this many admissible sets per rotor count
         (all of them when there are fewer), e.g. for scatter plots; 0: none.
     seed : int
         Seed of that sample.
-    threads : int
-        1 (default) or 2: evaluate the next chunk on a second thread while the current one
-        runs (same results; a bonus over the single-threaded design target).
+    execution : SearchExecution or None
+        How the search runs, not what it finds (:class:`copterlab.design.options.
+        SearchExecution`: progress callback, chunk size, θ search, P's row buffer, threads);
+        ``SearchExecution()`` by default.
 
     Returns
     -------
@@ -691,11 +704,12 @@ def search(
 
     started = time.perf_counter()
     options = options if options is not None else DesignOptions()
+    ex = execution if execution is not None else SearchExecution()
+    progress, chunk_sets, threads = ex.progress, ex.chunk_sets, ex.threads
+    theta_search, criterion_buffer_rows = ex.theta_search, ex.criterion_buffer_rows
     rotor_list = _rotor_list(rotors)
-    w = parse_weights(weights)
-    reqs = _parse_list(requirements, Requirement)
-    pobj = _pareto_objectives(pareto)
-    _check_choices(top, top_by, threads, theta_search)
+    q = SearchQuery(weights, requirements, pareto, top, top_by, sample_rows, seed)
+    w, reqs, pobj = q.weights, q.requirements, q.pareto
     prep = _prepare(catalog, options)
     plan = _plan(prep, w, pobj, top, top_by, sample_rows, seed, parquet_path, threads)
     nb, ne, nm, npr = (len(x) for x in prep.ids)
@@ -757,16 +771,12 @@ def _pareto_objectives(pareto) -> tuple:
     return _parse_list(pareto, ParetoObjective)
 
 
-def _check_choices(top, top_by, threads, theta_search) -> None:
+def _check_choices(top, top_by) -> None:
     if not 0 <= top <= MAX_TOP:
         raise CopterlabError(f"top must be from 0 to {MAX_TOP:,}, got {top}")
     if top and top_by not in OBJECTIVES and top_by != CRITERION:
         raise CopterlabError(f"unknown objective {top_by!r} for top; known: "
                              f"{', '.join(OBJECTIVES + (CRITERION,))}")
-    if threads not in (1, 2):
-        raise CopterlabError(f"threads must be 1 or 2, got {threads!r}")
-    if theta_search not in _layout.THETA_SEARCHES:
-        raise CopterlabError(f"theta_search must be 'fast' or 'scan', got {theta_search!r}")
 
 
 @dataclass
@@ -1510,24 +1520,34 @@ class SearchPlan:
     arrays of the catalog (prepared lazily, once per process; not pickled, so a plan is
     cheap to send to workers).
 
-    Parameters are those of :func:`search` (``parquet``: whether every admissible row is
-    written, which makes the kernel produce rows even when nothing else needs them).
+    Parameters
+    ----------
+    catalog, rotors, options
+        As for :func:`search`.
+    query : SearchQuery or None
+        The keywords of :func:`search` that say what is asked for (``SearchQuery()``: its
+        defaults).
+    theta_search : "fast" or "scan"
+        As ``SearchExecution.theta_search``.
+    parquet : bool
+        Whether every admissible row is written, which makes the kernel produce rows even
+        when nothing else needs them.
     """
 
-    def __init__(self, catalog, rotors=(3, 4, 6), options=None, *, weights=THESIS_WEIGHTS,
-                 requirements=(), pareto=DEFAULT_PARETO, top=0, top_by=CRITERION,
-                 theta_search="fast", sample_rows=0, seed=0, parquet=False):
+    def __init__(self, catalog, rotors=(3, 4, 6), options=None, query=None, *,
+                 theta_search="fast", parquet=False):
 
         options = options if options is not None else DesignOptions()
+        q = query if query is not None else SearchQuery()
         rotor_list = _rotor_list(rotors)  # the argument checks of search()
-        pobj = _pareto_objectives(pareto)
-        _check_choices(top, top_by, 1, theta_search)
+        SearchExecution(theta_search=theta_search)  # its check
+        pobj, top = q.pareto, q.top
         self.catalog, self.rotors, self.options = catalog, tuple(rotor_list), options
-        self.requested_weights = parse_weights(weights)
-        self.requirements = _parse_list(requirements, Requirement)
-        self.pareto, self.top, self.top_by = pobj, int(top), top_by
+        self.requested_weights = q.weights
+        self.requirements = q.requirements
+        self.pareto, self.top, self.top_by = pobj, int(top), q.top_by
         self.method = int(_layout.Theta[theta_search.upper()])
-        self.sample_rows, self.seed, self.parquet = int(sample_rows), int(seed), bool(parquet)
+        self.sample_rows, self.seed, self.parquet = int(q.sample_rows), int(q.seed), bool(parquet)
         self._prep = None
         prep = self.prep
         costs = [t["cost"] for t in (prep.prop, prep.motor, prep.esc, prep.battery)]

@@ -71,6 +71,7 @@ class SearchJob:
             raise KeyboardInterrupt  # the search's own way to stop between chunks
 
     def _run(self) -> None:
+        from copterlab.design.options import SearchExecution
         from copterlab.design.search import search
 
         try:
@@ -83,8 +84,9 @@ class SearchJob:
                     self.state = "cancelled"
                     return
                 self.state = "running"
-                result = search(self._catalog, options=self._options, progress=self._progress,
-                                chunk_sets=SEARCH_CHUNK_SETS, **self._kwargs)
+                result = search(self._catalog, options=self._options, **self._kwargs,
+                                execution=SearchExecution(progress=self._progress,
+                                                          chunk_sets=SEARCH_CHUNK_SETS))
                 if not result.complete or self.cancelled.is_set():
                     self.state = "cancelled"
                     return
