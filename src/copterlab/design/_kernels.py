@@ -50,6 +50,7 @@ from copterlab.design._layout import (
     N_CRITERION,
     N_METRICS,
     N_OBJECTIVES,
+    OBJECTIVE_DEFINITIONS,
     PASSED,
     SET_CHECK_SLOTS,
     Check,
@@ -459,6 +460,11 @@ def _set_metrics(metric, st):
     metric[Metric.COST_USD] = st.cost
 
 
+_COST_OBJECTIVES = tuple(int(Objective[o.upper()]) for o, metric, per_cost, _ in
+                         OBJECTIVE_DEFINITIONS if per_cost or metric == "cost_usd")
+"""The objectives that read the cost (NaN for a set of unknown cost)."""
+
+
 @numba.njit(inline="always")
 def _set_objectives(obj, metric):
     """The objective values of a metric row (one line per :class:`Objective`; larger is
@@ -467,18 +473,22 @@ def _set_objectives(obj, metric):
     costs 20 % of the search (a branch and a table load per objective and set)."""
     cost = metric[Metric.COST_USD]
     obj[Objective.MAX_HOVER_ENDURANCE] = metric[Metric.HOVER_ENDURANCE_MIN]
-    obj[Objective.MIN_COST] = -cost
-    obj[Objective.MAX_ENDURANCE_PER_COST] = metric[Metric.HOVER_ENDURANCE_MIN] / cost
     obj[Objective.MAX_EFFICIENCY] = metric[Metric.EFFICIENCY]
-    obj[Objective.MAX_EFFICIENCY_PER_COST] = metric[Metric.EFFICIENCY] / cost
     obj[Objective.MAX_THRUST] = metric[Metric.MAX_THRUST_PER_ROTOR_N]
     obj[Objective.MAX_PAYLOAD] = metric[Metric.PAYLOAD_KG]
-    obj[Objective.MAX_PAYLOAD_PER_COST] = metric[Metric.PAYLOAD_KG] / cost
     obj[Objective.MAX_PITCH] = metric[Metric.MAX_PITCH_RAD]
     obj[Objective.MAX_SPEED] = metric[Metric.MAX_SPEED_M_S]
     obj[Objective.MAX_DISTANCE] = metric[Metric.MAX_DISTANCE_M]
-    obj[Objective.MAX_DISTANCE_PER_COST] = metric[Metric.MAX_DISTANCE_M] / cost
     obj[Objective.MIN_MASS] = -metric[Metric.MASS_KG]
+    if cost == cost:
+        obj[Objective.MIN_COST] = -cost
+        obj[Objective.MAX_ENDURANCE_PER_COST] = metric[Metric.HOVER_ENDURANCE_MIN] / cost
+        obj[Objective.MAX_EFFICIENCY_PER_COST] = metric[Metric.EFFICIENCY] / cost
+        obj[Objective.MAX_PAYLOAD_PER_COST] = metric[Metric.PAYLOAD_KG] / cost
+        obj[Objective.MAX_DISTANCE_PER_COST] = metric[Metric.MAX_DISTANCE_M] / cost
+    else:  # unknown cost: NaN as the formulas give (never a pick), without the 4 divisions
+        for o in _COST_OBJECTIVES:
+            obj[o] = np.nan
 
 
 @numba.njit(inline="always")
