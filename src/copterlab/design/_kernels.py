@@ -44,16 +44,21 @@ import numpy as np
 from copterlab import jit as _jit
 from copterlab.design import _twins
 from copterlab.design._layout import (
+    CRITERION_COLUMNS,
     FEASIBLE,
     N_CHECKS,
+    N_CRITERION,
     N_METRICS,
     N_OBJECTIVES,
+    OBJECTIVE_DEFINITIONS,
     PASSED,
+    SET_CHECK_SLOTS,
     Check,
     Metric,
     Objective,
     Op,
     Opt,
+    RowOutput,
     Theta,
 )
 from copterlab.physics import airframe as _airframe
@@ -150,12 +155,15 @@ FullThrottleTable = namedtuple("FullThrottleTable",
 Parts = namedtuple("Parts", "prop motor esc battery pairs grid full")
 """Everything read-only the search kernel reads."""
 Settings = namedtuple("Settings", "rotors thesis_mode battery_in_factor theta_method "
-                                  "write_rows opt cons_metric cons_op cons_value")
-"""Rotor count, mode flags, :class:`Theta` method, whether rows are written, the option
-vector (:class:`Opt` layout) and the requirements (metric column, :class:`Op`, value)."""
-Results = namedtuple("Results", "counts best_value best_index best_rows rows row_index")
+                                  "row_output opt cons_metric cons_op cons_value")
+"""Rotor count, mode flags, :class:`Theta` method, what is written per admissible set
+(:class:`RowOutput`), the option vector (:class:`Opt` layout) and the requirements (metric
+column, :class:`Op`, value)."""
+Results = namedtuple("Results", "counts best_value best_index best_rows rows terms row_index")
 """Updated in place: counts (N_CHECKS + 1), the best value, index and metric row per
-objective, and the row buffer with the sets' linear indices."""
+objective, and the row buffer: ``rows`` (capacity × N_METRICS, RowOutput.METRICS) or
+``terms`` (N_CRITERION × capacity, the P-term columns, RowOutput.CRITERION; a view of the
+same memory), with the sets' linear indices."""
 
 # built inside the kernel
 _Env = namedtuple("_Env", "n rho g bmcf i_other step mass_factor cd1 cd2 hover_per_mass "
@@ -163,6 +171,10 @@ _Env = namedtuple("_Env", "n rho g bmcf i_other step mass_factor cd1 cd2 hover_p
 _Rotor = namedtuple("_Rotor", "r d wk mk area")  # one propeller's scalars
 _Supply = namedtuple("_Supply", "cb ub iub ibmax mb re ksw iemax me")
 _Drive = namedtuple("_Drive", "ke kt ikt im0 rm wmax mm")
+_CheckState = namedtuple("_CheckState", "w_h ie_h ib_h sig_h w_f im_f ib_f d wmax iemax ibmax")
+"""What the "set" checks read (:func:`_set_check_values`): hover speed [rad/s], ESC input
+and battery current [A], throttle [-]; full-throttle speed, motor current and battery
+current; propeller diameter [m]; the limits ω_max [rad/s], I_eMAX and I_bMAX [A]."""
 _SetState = namedtuple("_SetState", "n ub w_h m_h sig_h ib_h w_f m_f ib_f t_max payload "
                                     "theta_max v_max z_max theta_z t_hover_min mass cost")
 
@@ -361,23 +373,30 @@ def _environment(settings, grid):
 
 
 @numba.njit(inline="always")
-def _set_check(w_h, ie_h, ib_h, w_f, im_f, ib_f, drive, supply):
-    """The first failing "set" check of one set (hover and full throttle), or PASSED.
-    Branch-free (selects), so that the check loop vectorises; written in reverse canonical
-    order so that the first failing check wins."""
+def _set_check_values(st):
+    """``(value, limit)`` of every "set" check of ``_layout.CHECKS``, in their order (one
+    line per check): the check passes when value ≤ limit. ``st`` is a :class:`_CheckState`
+    (scalars in the search kernel; arrays in one-build evaluation, which runs this same
+    function, so both decide and report the same checks)."""
+    return ((st.w_h, st.wmax),  # hover_speed, eq 3.43
+            (st.ie_h, st.iemax),  # hover_esc_current, eq 3.44
+            (st.ib_h, st.ibmax),  # hover_battery_current, eq 3.45
+            (st.w_f, st.wmax),  # full_throttle_speed, eq 3.43
+            (st.im_f, st.iemax),  # full_throttle_esc_current, eq 3.44
+            (st.ib_f, st.ibmax),  # full_throttle_battery_current, eq 3.45
+            )
+
+
+@numba.njit(inline="always")
+def _set_check(st):
+    """The first failing "set" check of one set (:func:`_set_check_values`), as its
+    :class:`Check` slot, or PASSED. Branch-free (selects over a loop LLVM unrolls), so that
+    the check loop vectorises; visited in reverse order so that the first failing wins."""
+    values = _set_check_values(st)
     code = PASSED
-    if not ib_f <= supply.ibmax:  # eq 3.45
-        code = Check.FULL_THROTTLE_BATTERY_CURRENT
-    if not im_f <= supply.iemax:  # eq 3.44
-        code = Check.FULL_THROTTLE_ESC_CURRENT
-    if not w_f <= drive.wmax:  # eq 3.43
-        code = Check.FULL_THROTTLE_SPEED
-    if not ib_h <= supply.ibmax:  # eq 3.45
-        code = Check.HOVER_BATTERY_CURRENT
-    if not ie_h <= supply.iemax:  # eq 3.44
-        code = Check.HOVER_ESC_CURRENT
-    if not w_h <= drive.wmax:  # eq 3.43
-        code = Check.HOVER_SPEED
+    for q in range(len(values) - 1, -1, -1):
+        if not values[q][0] <= values[q][1]:
+            code = SET_CHECK_SLOTS[q]
     return code
 
 
@@ -441,6 +460,11 @@ def _set_metrics(metric, st):
     metric[Metric.COST_USD] = st.cost
 
 
+_COST_OBJECTIVES = tuple(int(Objective[o.upper()]) for o, metric, per_cost, _ in
+                         OBJECTIVE_DEFINITIONS if per_cost or metric == "cost_usd")
+"""The objectives that read the cost (NaN for a set of unknown cost)."""
+
+
 @numba.njit(inline="always")
 def _set_objectives(obj, metric):
     """The objective values of a metric row (one line per :class:`Objective`; larger is
@@ -449,18 +473,22 @@ def _set_objectives(obj, metric):
     costs 20 % of the search (a branch and a table load per objective and set)."""
     cost = metric[Metric.COST_USD]
     obj[Objective.MAX_HOVER_ENDURANCE] = metric[Metric.HOVER_ENDURANCE_MIN]
-    obj[Objective.MIN_COST] = -cost
-    obj[Objective.MAX_ENDURANCE_PER_COST] = metric[Metric.HOVER_ENDURANCE_MIN] / cost
     obj[Objective.MAX_EFFICIENCY] = metric[Metric.EFFICIENCY]
-    obj[Objective.MAX_EFFICIENCY_PER_COST] = metric[Metric.EFFICIENCY] / cost
     obj[Objective.MAX_THRUST] = metric[Metric.MAX_THRUST_PER_ROTOR_N]
     obj[Objective.MAX_PAYLOAD] = metric[Metric.PAYLOAD_KG]
-    obj[Objective.MAX_PAYLOAD_PER_COST] = metric[Metric.PAYLOAD_KG] / cost
     obj[Objective.MAX_PITCH] = metric[Metric.MAX_PITCH_RAD]
     obj[Objective.MAX_SPEED] = metric[Metric.MAX_SPEED_M_S]
     obj[Objective.MAX_DISTANCE] = metric[Metric.MAX_DISTANCE_M]
-    obj[Objective.MAX_DISTANCE_PER_COST] = metric[Metric.MAX_DISTANCE_M] / cost
     obj[Objective.MIN_MASS] = -metric[Metric.MASS_KG]
+    if cost == cost:
+        obj[Objective.MIN_COST] = -cost
+        obj[Objective.MAX_ENDURANCE_PER_COST] = metric[Metric.HOVER_ENDURANCE_MIN] / cost
+        obj[Objective.MAX_EFFICIENCY_PER_COST] = metric[Metric.EFFICIENCY] / cost
+        obj[Objective.MAX_PAYLOAD_PER_COST] = metric[Metric.PAYLOAD_KG] / cost
+        obj[Objective.MAX_DISTANCE_PER_COST] = metric[Metric.MAX_DISTANCE_M] / cost
+    else:  # unknown cost: NaN as the formulas give (never a pick), without the 4 divisions
+        for o in _COST_OBJECTIVES:
+            obj[o] = np.nan
 
 
 @numba.njit(inline="always")
@@ -508,9 +536,10 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
     ``results.counts`` gets the sets rejected by each check (:class:`Check` slots), then
     the feasible sets (slot FEASIBLE); each feasible set that meets the requirements
     updates the picks (strictly better replaces: the first set in loop order wins ties)
-    and is written to ``results.rows`` from ``row_start`` on (with ``settings.write_rows``
-    False nothing is written: ``row_end − row_start`` is then only the number of such
-    sets, no buffer limit).
+    and is written from ``row_start`` on: its metric row to ``results.rows``
+    (``settings.row_output`` METRICS) or its P terms to the columns of ``results.terms``
+    (CRITERION); with NONE nothing is written (``row_end − row_start`` is then only the
+    number of such sets, no buffer limit).
 
     Returns
     -------
@@ -526,10 +555,11 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
     pair_start, pair_motor, be_ok, bm_ok, mp_range = parts.pairs
     speed_shape, sec, sqrt_sec, cos_grid = parts.grid
     ft_battery_group, ft_esc_group, ft_speed, ft_torque, ft_current = parts.full
-    counts, best_value, best_index, best_rows, rows, row_index = results
+    counts, best_value, best_index, best_rows, rows, terms, row_index = results
     cons_metric, cons_op, cons_value = settings.cons_metric, settings.cons_op, \
         settings.cons_value
-    write_rows = settings.write_rows
+    row_output = settings.row_output
+    capacity = terms.shape[1] if row_output == RowOutput.CRITERION else rows.shape[0]
     n_esc = e_re.shape[0]
     n_motor = m_ke.shape[0]
     n_prop = p_d.shape[0]
@@ -552,7 +582,7 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
         j = b % n_esc
         q0 = pair_start[j]
         q1 = pair_start[j + 1]
-        if write_rows and written + (q1 - q0) * n_prop > rows.shape[0]:
+        if row_output != RowOutput.NONE and written + (q1 - q0) * n_prop > capacity:
             break
         b += 1
         counts[Check.ESC_MOTOR_CURRENT_MARGIN] += (n_motor - (q1 - q0)) * n_prop
@@ -605,7 +635,8 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
                 ib_f = battery_current(esc_input_current_with_switching(1.0, f_im[r],
                                                                         supply.ksw),
                                        n, env.i_other)
-                code = _set_check(w_h, ie_h, ib_h, f_w[r], f_im[r], ib_f, drive, supply)
+                code = _set_check(_CheckState(w_h, ie_h, ib_h, sig_h, f_w[r], f_im[r], ib_f,
+                                              p_d[r], drive.wmax, supply.iemax, supply.ibmax))
                 if mp_ok is not None:
                     if not mp_ok[k, r]:
                         code = Check.PROPELLER_MOTOR_SIZE
@@ -703,9 +734,13 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
                         best_index[o] = index_base + r
                         for c in range(N_METRICS):
                             best_rows[o, c] = metric[c]
-                if write_rows:
+                if row_output == RowOutput.METRICS:
                     for c in range(N_METRICS):
                         rows[written, c] = metric[c]
+                    row_index[written] = index_base + r
+                elif row_output == RowOutput.CRITERION:  # P's terms only, column-major
+                    for c in range(N_CRITERION):
+                        terms[c, written] = metric[CRITERION_COLUMNS[c]]
                     row_index[written] = index_base + r
                 written += 1
     for c in range(N_CHECKS):

@@ -37,6 +37,7 @@ from copterlab.design.search import (
     BlockReducer,
     BlockResult,
     SearchPlan,
+    SearchQuery,
     SearchResult,
     block_ids_unique,
     criterion_from_rows,
@@ -305,7 +306,9 @@ def _search_plan(catalog, rotors, options, parquet: bool, search_args: dict) -> 
     if unknown:
         raise TypeError(f"search_distributed() got unexpected keyword argument(s) "
                         f"{', '.join(map(repr, unknown))}")
-    return SearchPlan(catalog, rotors, options, parquet=parquet, **search_args)
+    query = SearchQuery(**{k: v for k, v in search_args.items() if k != "theta_search"})
+    return SearchPlan(catalog, rotors, options, query,
+                      theta_search=search_args.get("theta_search", "fast"), parquet=parquet)
 
 
 def search_distributed(
