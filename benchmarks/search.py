@@ -56,6 +56,7 @@ def _cluster_benchmark(args, rotors, options) -> dict:
     from copterlab.catalog.packs import parallel_packs
     from copterlab.design.distributed import (
         DEFAULT_TASK_SETS,
+        ClusterOptions,
         cluster_client,
         search_distributed,
         task_ranges,
@@ -90,11 +91,12 @@ def _cluster_benchmark(args, rotors, options) -> dict:
     one = None
     for workers in [int(w) for w in args.workers.split(",") if w.strip()]:
         with cluster_client(workers=workers) as client:
-            search_distributed(small, rotors=rotors[:1], options=options, client=client)
+            search_distributed(small, rotors=rotors[:1], options=options,
+                               cluster=ClusterOptions(client=client))
             stats = {}
             wall = time.perf_counter()
-            got = search_distributed(catalog, rotors=rotors, options=options, client=client,
-                                     task_sets=task_sets, stats=stats)
+            got = search_distributed(catalog, rotors=rotors, options=options, stats=stats,
+                                     cluster=ClusterOptions(client=client, task_size=task_sets))
             wall = time.perf_counter() - wall
             memory = worker_peak_memory_mb(client)
         sets = sum(r.evaluated_sets for r in got.rotors.values())

@@ -7,9 +7,9 @@ import pytest
 
 pytest.importorskip("distributed", reason="needs dask[distributed]")
 
+from copterlab.design.distributed import ClusterOptions  # noqa: E402
 from copterlab.flight.batch import MonteCarloRanges, monte_carlo  # noqa: E402
 from copterlab.flight.distributed import (  # noqa: E402
-    ClusterOptions,
     _Study,
     _uniform,
     draws,
@@ -42,7 +42,7 @@ def test_statistics_on_the_cluster_equal_in_process(client):
     r = MonteCarloRanges(gain_scale=(0.2, 3.0), payload_kg=(0.0, 1.5))
     ref = monte_carlo(60, r, seed=4).to_dict()
     got = monte_carlo_distributed(60, r, seed=4,
-                                  cluster=ClusterOptions(client=client, batch=7))
+                                  cluster=ClusterOptions(client=client, task_size=7))
     assert 0 < ref["failure_rate"] < 1
     assert got.to_dict() == ref
     assert got.vehicle_steps > 0

@@ -17,7 +17,7 @@ distributed = pytest.importorskip("distributed", reason="needs dask[distributed]
 
 from copterlab.catalog import load_catalog  # noqa: E402
 from copterlab.catalog.synthetic import synthetic_catalog  # noqa: E402
-from copterlab.design.distributed import search_distributed  # noqa: E402
+from copterlab.design.distributed import ClusterOptions, search_distributed  # noqa: E402
 from copterlab.design.options import DesignOptions  # noqa: E402
 from copterlab.design.search import search  # noqa: E402
 
@@ -43,7 +43,7 @@ def test_thesis_catalog_search_equals_in_process(client, mode):
     options = DesignOptions(mode=mode)
     ref = search(THESIS, rotors=(3, 4, 6), options=options, top=30)
     got = search_distributed(THESIS, rotors=(3, 4, 6), options=options, top=30,
-                             client=client)
+                             cluster=ClusterOptions(client=client))
     _assert_same(got, ref)
     if mode == "thesis":  # the thesis's feasible counts (spec), as in-process
         assert [got.rotors[n].feasible_sets for n in (3, 4, 6)] == [177_530, 135_920, 84_990]
@@ -57,8 +57,9 @@ def _parts(folder):
 
 def test_resume_after_an_interrupt_skips_finished_parts_and_equals_an_uninterrupted_run(
         client, tmp_path):
-    kwargs = dict(rotors=(3, 4), options=DesignOptions(), top=10, client=client,
-                  task_sets=1 << 18)  # 12 ranges per rotor count
+    # 12 ranges per rotor count
+    kwargs = dict(rotors=(3, 4), options=DesignOptions(), top=10,
+                  cluster=ClusterOptions(client=client, task_size=1 << 18))
     whole = search_distributed(THESIS, parquet_dir=tmp_path / "whole", **kwargs)
     ref = search(THESIS, rotors=(3, 4), options=DesignOptions(), top=10,
                  parquet_path=tmp_path / "ref.parquet")
@@ -122,8 +123,8 @@ def test_a_worker_killed_during_a_1e8_set_search_gives_the_in_process_answer(cli
         os.kill(killed["pid"], signal.SIGKILL)  # mid-task: its tasks are lost
 
     stats = {}
-    got = search_distributed(catalog, client=client, progress=kill_one, stats=stats,
-                             task_sets=1 << 23, **kwargs)
+    got = search_distributed(catalog, cluster=ClusterOptions(client=client, task_size=1 << 23),
+                             progress=kill_one, stats=stats, **kwargs)
     assert killed, "no worker was busy when the first task finished"
     assert killed["address"] not in client.scheduler_info()["workers"]
     _assert_same(got, ref)
@@ -149,12 +150,12 @@ def test_a_lost_scheduler_ends_with_a_clear_message_and_keeps_the_finished_parts
         if calls["n"] == 3:
             lonely.sync(lonely.scheduler.close)
 
-    kwargs = dict(rotors=(4,), options=DesignOptions(), task_sets=1 << 17,
-                  parquet_dir=tmp_path / "parts")
+    kwargs = dict(rotors=(4,), options=DesignOptions(), parquet_dir=tmp_path / "parts")
     try:
         with pytest.raises(SchedulerLostError, match=r"lost the Dask scheduler during the "
                            r"search .*finished parts in .* are kept: rerun with --resume") as e:
-            search_distributed(THESIS, client=own, progress=close_scheduler, **kwargs)
+            search_distributed(THESIS, cluster=ClusterOptions(client=own, task_size=1 << 17),
+                               progress=close_scheduler, **kwargs)
         assert "\n" not in str(e.value)  # one line on stderr
     finally:
         with contextlib.suppress(Exception):
@@ -163,7 +164,8 @@ def test_a_lost_scheduler_ends_with_a_clear_message_and_keeps_the_finished_parts
             lonely.close(timeout=2)
     assert len(list((tmp_path / "parts").glob("part-*.npz"))) >= 3
     stats = {}
-    got = search_distributed(THESIS, client=client, resume=True, stats=stats, **kwargs)
+    got = search_distributed(THESIS, cluster=ClusterOptions(client=client, task_size=1 << 17),
+                             resume=True, stats=stats, **kwargs)
     assert stats["resumed"] >= 3
     _assert_same(got, search(THESIS, rotors=(4,), options=DesignOptions()))
 

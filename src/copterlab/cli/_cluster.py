@@ -35,8 +35,8 @@ def search_on_cluster(cat, scheduler, workers, resume, progress, **kwargs):
         logging.getLogger(name).setLevel(logging.CRITICAL)
     parts = kwargs.get("parquet_dir")
     try:
-        return search_distributed(cat, cluster=ClusterOptions(scheduler, workers),
-                                  resume=resume, progress=progress, on_dashboard=dashboard,
+        cluster = ClusterOptions(scheduler=scheduler, workers=workers, on_dashboard=dashboard)
+        return search_distributed(cat, cluster=cluster, resume=resume, progress=progress,
                                   **kwargs)
     except KeyboardInterrupt:
         progress.close()

@@ -188,7 +188,8 @@ def montecarlo(o: MonteCarloOptions) -> None:
                   progress=lambda done, total: progress.update(task, completed=done))
         if distributed:
             from copterlab.cli._cluster import dashboard
-            from copterlab.flight.distributed import ClusterOptions, monte_carlo_distributed
+            from copterlab.design.distributed import ClusterOptions
+            from copterlab.flight.distributed import monte_carlo_distributed
 
             cluster = ClusterOptions(scheduler=o.scheduler, workers=o.workers,
                                      on_dashboard=dashboard)

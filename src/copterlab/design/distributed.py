@@ -278,25 +278,46 @@ builds the search's plan)."""
 
 @dataclass(frozen=True)
 class ClusterOptions:
-    """The cluster to run on when no client is given (:func:`cluster_client`).
+    """Where a distributed job runs, and how it is cut into tasks: the one set of cluster
+    options of :func:`search_distributed` and
+    :func:`copterlab.flight.distributed.monte_carlo_distributed`.
 
     Attributes
     ----------
+    client : distributed.Client or None
+        A client of a running cluster, used as is (not closed); else:
     scheduler : str or None
-        Address of a running scheduler (``tcp://HOST:8786``).
+        Address of a running scheduler (``tcp://HOST:8786``); else:
     workers : int or None
-        Else: the number of local worker processes (one thread each).
+        The number of local worker processes (one thread each).
     memory_limit : str or None
         Memory limit of each local worker (Dask's ``memory_limit``, e.g. ``"2GiB"``).
+    task_size : int or None
+        The work in one task: about this many sets for the search
+        (:data:`DEFAULT_TASK_SETS`), this many vehicles for the Monte-Carlo (its
+        ``DEFAULT_BATCH``); ``None``: the job's default.
+    on_dashboard : callable(link or None), optional
+        Called once connected, with the dashboard's address.
     """
 
+    client: object = None
     scheduler: str | None = None
     workers: int | None = None
     memory_limit: str | None = None
+    task_size: int | None = None
+    on_dashboard: Callable[[str | None], None] | None = None
 
-    def client(self):
-        """:func:`cluster_client` of these options (a context manager)."""
-        return cluster_client(self.scheduler, self.workers, self.memory_limit)
+    @contextlib.contextmanager
+    def connect(self):
+        """The client (a context manager): :attr:`client` as is, else
+        :func:`cluster_client` of the scheduler or local workers; tells
+        :attr:`on_dashboard` where the dashboard is."""
+        context = (contextlib.nullcontext(self.client) if self.client is not None
+                   else cluster_client(self.scheduler, self.workers, self.memory_limit))
+        with context as client:
+            if self.on_dashboard is not None:
+                self.on_dashboard(dashboard_link(client))
+            yield client
 
 
 def _search_plan(catalog, rotors, options, parquet: bool, search_args: dict) -> SearchPlan:
@@ -316,13 +337,10 @@ def search_distributed(
     rotors=(3, 4, 6),
     options=None,
     *,
-    client=None,
     cluster: ClusterOptions | None = None,
     parquet_dir=None,
     resume: bool = False,
-    task_sets: int = DEFAULT_TASK_SETS,
     progress: Callable[[int, int], None] | None = None,
-    on_dashboard: Callable[[str | None], None] | None = None,
     stats: dict | None = None,
     **search_args,
 ) -> SearchResult:
@@ -333,11 +351,10 @@ def search_distributed(
     catalog, rotors, options
         As :func:`~copterlab.design.search.search`; the result is identical to its result
         (counts, picks, P, top k, Pareto front, ids and every metric bit for bit).
-    client : distributed.Client, optional
-        Use this client; else the cluster of ``cluster``.
-    cluster : ClusterOptions, optional
-        A scheduler's address or a number of local workers (and their memory limit), when
-        no client is given.
+    cluster : ClusterOptions
+        A client, a scheduler's address or a number of local workers (and their memory
+        limit); the sets per task (``task_size``, default :data:`DEFAULT_TASK_SETS`); the
+        dashboard callback.
     parquet_dir : path, optional
         Folder for one Parquet part per task (``part-n{n}-b{start}-{stop}.parquet``, the
         in-process file's columns; together the same rows as its single file) and the
@@ -345,12 +362,8 @@ def search_distributed(
     resume : bool
         Keep the finished parts of an earlier run of the same search and compute only the
         rest (the manifest must match: same catalog, options, arguments and layout).
-    task_sets : int
-        About this many sets per task (:data:`DEFAULT_TASK_SETS`).
     progress : callable(done_sets, total_sets), optional
         Called as tasks finish (both phases; P's phase from the parts costs no kernel).
-    on_dashboard : callable(link or None), optional
-        Called once connected, with the dashboard's address.
     stats : dict, optional
         Filled with ``tasks`` (block ranges per phase and rotor count, summed),
         ``resumed`` (ranges taken from finished parts), ``computed`` (phase-1 ranges run),
@@ -371,6 +384,8 @@ def search_distributed(
         Ctrl-C: the tasks are cancelled; the finished parts stay (rerun with resume).
     """
     started = time.perf_counter()
+    cluster = ClusterOptions() if cluster is None else cluster
+    task_sets = DEFAULT_TASK_SETS if cluster.task_size is None else cluster.task_size
     plan = _search_plan(catalog, rotors, options, parquet_dir is not None, search_args)
     if resume and parquet_dir is None:
         raise CopterlabError("resume needs a Parquet folder (its parts are what is resumed)")
@@ -380,11 +395,7 @@ def search_distributed(
         finished = _prepare_folder(folder, fingerprint(plan, task_sets), resume, plan,
                                    task_sets)
     run = _ClusterSearch(plan, folder, task_ranges(plan, task_sets), progress, stats)
-    context = (contextlib.nullcontext(client) if client is not None
-               else (cluster or ClusterOptions()).client())
-    with context as client:
-        if on_dashboard is not None:
-            on_dashboard(dashboard_link(client))
+    with cluster.connect() as client:
         try:
             run.run(client, finished)
         except KeyboardInterrupt:

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from copterlab.design.distributed import ClusterOptions
 from copterlab.errors import CopterlabError
 
 DEFAULT_BATCH = 2000
@@ -180,31 +181,6 @@ class MonteCarloSummary:
                                     self.exit_status_counts, self.seed)
 
 
-@dataclass(frozen=True)
-class ClusterOptions:
-    """Where and in what pieces :func:`monte_carlo_distributed` runs.
-
-    Attributes
-    ----------
-    client : distributed.Client, optional
-        A client of a running cluster (used as is, not closed).
-    scheduler : str, optional
-        A scheduler address (``tcp://HOST:8786``) to connect to.
-    workers : int, optional
-        A local cluster of N worker processes (when neither of the above is given).
-    batch : int
-        Vehicles per task.
-    on_dashboard : callable(link or None), optional
-        Called once with the cluster's dashboard link.
-    """
-
-    client: object = None
-    scheduler: str | None = None
-    workers: int | None = None
-    batch: int = DEFAULT_BATCH
-    on_dashboard: object = None
-
-
 def monte_carlo_distributed(vehicles: int, ranges=None, seed: int = 0, *,
                             cluster: ClusterOptions | None = None, vehicle=None,
                             trajectory=None, controller="default", mode="full", gains=None,
@@ -216,10 +192,10 @@ def monte_carlo_distributed(vehicles: int, ranges=None, seed: int = 0, *,
     ----------
     vehicles, ranges, seed, vehicle, trajectory, controller, mode, gains, **simulate_options
         As :func:`~copterlab.flight.batch.monte_carlo`.
-    cluster : ClusterOptions, optional
-        The cluster (a client, a scheduler address or a local cluster of N processes),
-        the vehicles per task and the dashboard callback (default ``ClusterOptions()``:
-        a local cluster, 2,000 vehicles per task).
+    cluster : copterlab.design.distributed.ClusterOptions
+        The cluster (a client, a scheduler address or a local cluster of N processes), the
+        vehicles per task (``task_size``, default :data:`DEFAULT_BATCH`) and the dashboard
+        callback.
     chunk : int
         Vehicles per kernel call inside a task.
     progress : callable(done, total), optional
@@ -230,7 +206,7 @@ def monte_carlo_distributed(vehicles: int, ranges=None, seed: int = 0, *,
     MonteCarloSummary
         ``to_dict()`` equals the in-process ``monte_carlo(...).to_dict()``.
     """
-    from copterlab.design.distributed import _raise_lost, cluster_client, dashboard_link
+    from copterlab.design.distributed import _raise_lost
     from copterlab.flight.batch import MonteCarloRanges
     from copterlab.flight.simulate import ExitStatus
     from copterlab.flight.trajectory import smooth_square
@@ -241,7 +217,7 @@ def monte_carlo_distributed(vehicles: int, ranges=None, seed: int = 0, *,
             and vehicles >= 1):
         raise CopterlabError(f"vehicles must be an integer ≥ 1, got {vehicles!r}")
     cluster = ClusterOptions() if cluster is None else cluster
-    batch = cluster.batch
+    batch = DEFAULT_BATCH if cluster.task_size is None else cluster.task_size
     if not (isinstance(batch, int) and batch >= 1):
         raise CopterlabError(f"batch must be an integer ≥ 1, got {batch!r}")
     check_seed(seed)
@@ -269,14 +245,10 @@ def monte_carlo_distributed(vehicles: int, ranges=None, seed: int = 0, *,
         raise CopterlabError(f"MonteCarloRanges: {heavy} drawn vehicles are heavier than the "
                              "maximum thrust can lift; narrow payload_kg or mass_scale")
     edges = list(range(0, n, batch)) + [n]
-    context = (contextlib.nullcontext(cluster.client) if cluster.client is not None
-               else cluster_client(cluster.scheduler, cluster.workers))
     parts = {}
-    with context as client:
+    with cluster.connect() as client:
         from distributed import as_completed
 
-        if cluster.on_dashboard is not None:
-            cluster.on_dashboard(dashboard_link(client))
         futures = []
         try:
             study_future = client.scatter(study, broadcast=True, hash=False)
