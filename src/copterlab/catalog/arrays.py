@@ -5,99 +5,50 @@ the same length and order (ascending id, the search's tie-break order); ``id`` i
 everything else float64 (``blades`` included, so the arrays go straight into the
 vectorised physics and numba kernels). The arrays are writable C-contiguous copies:
 changing them does not change the catalog.
+
+The fields of each class are declared once, by the schema (:mod:`copterlab.catalog.schema`):
+``id``, then every numeric column a table always has (not the optional limits such as
+``min_cells``), then the optional columns with a default (:data:`OPTIONAL_DEFAULTS`), each
+with the schema's unit and description in the class docstring.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, fields, make_dataclass
 
 import numpy as np
 
-from copterlab.catalog.schema import ESC_SWITCHING_DEFAULT
+from copterlab.catalog.schema import ESC_SWITCHING_DEFAULT, SCHEMAS
 
-if TYPE_CHECKING:  # only for the type hint: importing this module needs no pandas
-    import pandas as pd
-
-
-@dataclass(frozen=True)
-class PropellerArrays:
-    """Propellers, shape (n_propellers,) each."""
-
-    id: np.ndarray
-    """Component ids, int64."""
-    diameter_m: np.ndarray
-    """Diameter D [m]."""
-    pitch_m: np.ndarray
-    """Pitch H [m]."""
-    blades: np.ndarray
-    """Blade count B, as float64."""
-    mass_kg: np.ndarray
-    """Mass of one propeller [kg]."""
-    cost_usd: np.ndarray
-    """Price of one propeller [USD]."""
+OPTIONAL_DEFAULTS = {"escs": {"switching_loss_coeff": ESC_SWITCHING_DEFAULT}}
+"""Value of an optional column where a table lacks it or a cell is empty."""
 
 
-@dataclass(frozen=True)
-class MotorArrays:
-    """Motors, shape (n_motors,) each."""
-
-    id: np.ndarray
-    """Component ids, int64."""
-    kv_rpm_per_v: np.ndarray
-    """Speed constant K_V0 [rpm/V]."""
-    max_current_a: np.ndarray
-    """Maximum current I_mMAX [A]."""
-    no_load_current_a: np.ndarray
-    """No-load current I_m0 [A]."""
-    no_load_voltage_v: np.ndarray
-    """No-load test voltage U_m0 [V]."""
-    resistance_ohm: np.ndarray
-    """Winding resistance R_m [Ω]."""
-    mass_kg: np.ndarray
-    """Mass [kg]."""
-    cost_usd: np.ndarray
-    """Price [USD]."""
-    max_speed_rpm: np.ndarray
-    """Maximum speed N_max [rpm]."""
+def _array_class(table: str, class_name: str, noun: str):
+    """The frozen dataclass of one table's arrays: one ``np.ndarray`` field per column."""
+    schema = SCHEMAS[table]
+    columns = [c for c in schema.numeric
+               if not c.empty_ok or c.name in OPTIONAL_DEFAULTS.get(table, {})]
+    lines = [f"{noun}, shape (n_{table},) each.", "", "Attributes", "----------",
+             "id : ndarray of int64", "    Component ids."]
+    for c in columns:
+        unit = f" [{c.unit}]" if c.unit and c.unit != "-" else ""
+        default = OPTIONAL_DEFAULTS.get(table, {}).get(c.name)
+        lines += [f"{c.name} : ndarray of float64",
+                  f"    {c.description}{unit}"
+                  + ("" if default is None else f"; absent or empty: {default:g}") + "."]
+    cls = make_dataclass(class_name, [("id", np.ndarray)] + [(c.name, np.ndarray)
+                                                               for c in columns],
+                         frozen=True)
+    cls.__module__ = __name__
+    cls.__doc__ = "\n".join(lines)
+    return cls
 
 
-@dataclass(frozen=True)
-class EscArrays:
-    """ESCs, shape (n_escs,) each."""
-
-    id: np.ndarray
-    """Component ids, int64."""
-    max_current_a: np.ndarray
-    """Maximum current I_eMAX [A]."""
-    resistance_ohm: np.ndarray
-    """Resistance R_e [Ω]."""
-    mass_kg: np.ndarray
-    """Mass [kg]."""
-    cost_usd: np.ndarray
-    """Price [USD]."""
-    switching_loss_coeff: np.ndarray
-    """ESC switching loss k_sw [-] (optional column; absent or empty: 0)."""
-
-
-@dataclass(frozen=True)
-class BatteryArrays:
-    """Batteries, shape (n_batteries,) each."""
-
-    id: np.ndarray
-    """Component ids, int64."""
-    capacity_mah: np.ndarray
-    """Capacity C_b [mAh]."""
-    resistance_ohm: np.ndarray
-    """Internal resistance R_b [Ω]."""
-    voltage_v: np.ndarray
-    """Voltage U_b [V]."""
-    max_discharge_c: np.ndarray
-    """Maximum discharge rate K_b [1/h, "C"]."""
-    mass_kg: np.ndarray
-    """Mass [kg]."""
-    cost_usd: np.ndarray
-    """Price [USD]."""
+PropellerArrays = _array_class("propellers", "PropellerArrays", "Propellers")
+MotorArrays = _array_class("motors", "MotorArrays", "Motors")
+EscArrays = _array_class("escs", "EscArrays", "ESCs")
+BatteryArrays = _array_class("batteries", "BatteryArrays", "Batteries")
 
 
 @dataclass(frozen=True)
@@ -118,24 +69,22 @@ ARRAY_CLASSES = {
 }
 
 
-OPTIONAL_DEFAULTS = {"escs": {"switching_loss_coeff": ESC_SWITCHING_DEFAULT}}
-"""Value of an optional column where a table lacks it or a cell is empty."""
+def table_arrays(name: str, table):
+    """One validated table (a :class:`~copterlab.catalog.table.ComponentTable`, or a
+    DataFrame indexed by id) as its arrays dataclass, in ascending id order."""
+    from copterlab.catalog.table import core_of
 
-
-def table_arrays(name: str, frame: pd.DataFrame):
-    """One validated table (indexed by id) as its arrays dataclass, in ascending id order."""
-    cls = ARRAY_CLASSES[name]
-    frame = frame.sort_index()
-    values = {"id": np.array(frame.index.to_numpy(), dtype=np.int64, order="C", copy=True)}
-    for f in fields(cls):
-        if f.name != "id":
-            if f.name in OPTIONAL_DEFAULTS.get(name, {}):
-                default = OPTIONAL_DEFAULTS[name][f.name]
-                column = (frame[f.name].to_numpy(dtype=np.float64, na_value=np.nan)
-                          if f.name in frame else np.full(len(frame), np.nan))
-                values[f.name] = np.array(np.where(np.isnan(column), default, column),
-                                          dtype=np.float64, order="C", copy=True)
-                continue
-            values[f.name] = np.array(frame[f.name].to_numpy(), dtype=np.float64, order="C",
-                                      copy=True)
-    return cls(**values)
+    table = core_of(table).sorted()
+    values = {"id": np.array(table.ids, dtype=np.int64, order="C", copy=True)}
+    for f in fields(ARRAY_CLASSES[name]):
+        if f.name == "id":
+            continue
+        default = OPTIONAL_DEFAULTS.get(name, {}).get(f.name)
+        if default is None:
+            column = table.floats(f.name)  # KeyError when a required column is missing
+        else:
+            column = (table.floats(f.name) if f.name in table
+                      else np.full(len(table), np.nan))
+            column = np.where(np.isnan(column), default, column)
+        values[f.name] = np.array(column, dtype=np.float64, order="C", copy=True)
+    return ARRAY_CLASSES[name](**values)

@@ -1,21 +1,45 @@
 """Loading, validating and saving catalogs."""
 
+from __future__ import annotations
+
 import dataclasses
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from copterlab.catalog.arrays import CatalogArrays, table_arrays
 from copterlab.catalog.problems import CatalogProblem, CatalogValidationError
 from copterlab.catalog.readers import FORMATS, locate_tables, read_frame, read_table
 from copterlab.catalog.schema import TABLES
+from copterlab.catalog.table import ComponentTable, core_of
 from copterlab.catalog.validation import ValidatedTable, validate_table
 from copterlab.errors import CatalogError
 from copterlab.io import check_writable, write_file
+
+if TYPE_CHECKING:  # the DataFrames are built on demand: loading a catalog needs no pandas
+    import pandas as pd
+
+
+class _Table:
+    """A table field of :class:`Catalog`: it keeps what was given (a DataFrame or a
+    :class:`ComponentTable`) and reads as a DataFrame (built from the core on first read,
+    which imports pandas); :meth:`Catalog.core` gives the core without pandas."""
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, catalog, owner=None):
+        if catalog is None:
+            raise AttributeError(self.name)  # a required field: no class-level default
+        given = catalog.__dict__[f"_given_{self.name}"]
+        return given.to_frame() if isinstance(given, ComponentTable) else given
+
+    def __set__(self, catalog, value) -> None:
+        catalog.__dict__[f"_given_{self.name}"] = value
+        catalog.__dict__.pop(f"_core_{self.name}", None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -25,6 +49,11 @@ class Catalog:
     Rows are in ascending id order (the search's tie-break order). Numeric columns are
     float64 except ``blades`` (int64); optional text columns (``name``, ``note``,
     ``designation``) appear when the source has them. Schema: docs/catalog.md.
+
+    A loaded catalog holds each table as a :class:`ComponentTable` (numpy columns and the
+    file and line of each row, :meth:`core`), which is all the search and evaluation read;
+    the DataFrame attributes are built from it on first access (pandas is imported then).
+    A Catalog may also be made from DataFrames (or a mix), which are kept as given.
 
     Attributes
     ----------
@@ -37,24 +66,43 @@ class Catalog:
         ``measured_propellers.csv`` (docs/measured-data.md); empty when there is none.
     """
 
-    propellers: pd.DataFrame
-    motors: pd.DataFrame
-    escs: pd.DataFrame
-    batteries: pd.DataFrame
+    propellers: pd.DataFrame = _Table()
+    motors: pd.DataFrame = _Table()
+    escs: pd.DataFrame = _Table()
+    batteries: pd.DataFrame = _Table()
     source: str
     measured_propellers: Mapping = field(default_factory=dict)
 
     def table(self, name: str) -> pd.DataFrame:
         """The table called ``name`` (``"propellers"``, ``"motors"``, ``"escs"``,
-        ``"batteries"``)."""
+        ``"batteries"``) as a DataFrame."""
         if name not in TABLES:
             raise KeyError(f"no table {name!r}; the tables are {', '.join(TABLES)}")
         return getattr(self, name)
 
+    def core(self, name: str) -> ComponentTable:
+        """The table called ``name`` as a :class:`ComponentTable` (no pandas needed for a
+        loaded catalog; made once from a DataFrame given instead)."""
+        if name not in TABLES:
+            raise KeyError(f"no table {name!r}; the tables are {', '.join(TABLES)}")
+        cached = self.__dict__.get(f"_core_{name}")
+        if cached is None:
+            cached = core_of(self.__dict__[f"_given_{name}"])
+            self.__dict__[f"_core_{name}"] = cached
+        return cached
+
+    def with_tables(self, source: str, **tables) -> Catalog:
+        """A copy with some tables (DataFrames or ComponentTables) and the source replaced,
+        the other tables kept as they are (no DataFrame built)."""
+        given = {name: tables.pop(name, self.__dict__[f"_given_{name}"]) for name in TABLES}
+        if tables:
+            raise KeyError(f"no table {', '.join(tables)}; the tables are {', '.join(TABLES)}")
+        return Catalog(**given, source=source, measured_propellers=self.measured_propellers)
+
     @property
     def counts(self) -> dict[str, int]:
         """Number of components per table."""
-        return {name: len(self.table(name)) for name in TABLES}
+        return {name: len(self.core(name)) for name in TABLES}
 
     @property
     def set_count(self) -> int:
@@ -67,7 +115,7 @@ class Catalog:
     def arrays(self) -> CatalogArrays:
         """Every table as float64 numpy arrays in ascending id order (see
         :mod:`copterlab.catalog.arrays`); fresh copies on each call."""
-        return CatalogArrays(**{name: table_arrays(name, self.table(name)) for name in TABLES})
+        return CatalogArrays(**{name: table_arrays(name, self.core(name)) for name in TABLES})
 
 
 @dataclass(frozen=True)
@@ -113,7 +161,7 @@ class CatalogInspection:
         """The catalog; raises :class:`CatalogValidationError` listing every problem."""
         if self.problems:
             raise CatalogValidationError(self.source, self.problems)
-        return Catalog(**{name: self.tables[name].frame for name in TABLES},
+        return Catalog(**{name: self.tables[name].table for name in TABLES},
                        source=self.source, measured_propellers=dict(self.measured_propellers))
 
 
@@ -199,7 +247,10 @@ def inspect_catalog(directory=None) -> CatalogInspection:
         problems.extend(checked.problems)
     measured: Mapping = {}
     error = None
-    if path != thesis_catalog_dir() and path.is_dir() and "propellers" in tables:
+    from copterlab.measured.measured_propeller import MEASURED_FILE
+
+    if (path != thesis_catalog_dir() and path.is_dir() and "propellers" in tables
+            and (path / MEASURED_FILE).is_file()):
         from copterlab.measured import MeasuredDataError
         from copterlab.measured.measured_propeller import read_catalog_measured
 
@@ -348,6 +399,8 @@ def save_catalog(catalog: Catalog, path, format: str = "csv") -> Path:
                                f"tables of {len(measured)} propeller(s); save to a folder")
 
         def write_workbook(tmp: Path) -> None:
+            import pandas as pd
+
             with pd.ExcelWriter(tmp, engine="openpyxl") as writer:
                 for name in TABLES:
                     catalog.table(name).reset_index().to_excel(writer, sheet_name=name,

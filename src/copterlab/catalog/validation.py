@@ -14,7 +14,6 @@ import numbers
 from dataclasses import dataclass, replace
 
 import numpy as np
-import pandas as pd
 
 from copterlab.catalog.designation import PropellerSize, parse_propeller_designation
 from copterlab.catalog.problems import CatalogProblem
@@ -28,6 +27,14 @@ from copterlab.catalog.schema import (
     Column,
     TableSchema,
 )
+from copterlab.catalog.table import (
+    NUMERIC,
+    RAW,
+    TEXT,
+    ComponentTable,
+    number_array,
+    object_array,
+)
 from copterlab.numbers import NumberError, parse_int, parse_real
 
 _DIMENSIONS = ("diameter_m", "pitch_m", "blades")
@@ -39,18 +46,23 @@ class ValidatedTable:
 
     Attributes
     ----------
-    frame : pandas.DataFrame
-        The valid rows, indexed by int ``id``, sorted by id; numeric columns float64
-        (``blades`` int64). Equals the whole table when ``problems`` is empty.
+    table : ComponentTable
+        The valid rows, sorted by id; numeric columns float64 (``blades`` int64), with the
+        file and line of each row. Equals the whole table when ``problems`` is empty.
     rows_read : int
         Number of non-empty rows in the file.
     problems : tuple of CatalogProblem
         Every problem of the table, in file order.
     """
 
-    frame: pd.DataFrame
+    table: ComponentTable
     rows_read: int
     problems: tuple[CatalogProblem, ...]
+
+    @property
+    def frame(self):
+        """:attr:`table` as a pandas DataFrame indexed by int ``id`` (imports pandas)."""
+        return self.table.to_frame()
 
 
 def show(cell) -> str:
@@ -123,15 +135,6 @@ def _text(cell) -> str | float:
     return str(cell).strip()
 
 
-def _text_series(values: list, index: pd.Index) -> pd.Series:
-    """A text column with NaN for missing values, as pandas' CSV reader makes it."""
-    try:
-        dtype = pd.StringDtype(na_value=np.nan)
-    except TypeError:  # pandas < 2.3: no NaN-backed string dtype
-        dtype = object
-    return pd.Series(values, index=index, dtype=dtype)
-
-
 def validate_table(raw: RawTable, schema: TableSchema | None = None,
                    allow_unknown_cost: bool = False) -> ValidatedTable:
     """Check a raw table against its schema and convert it.
@@ -149,7 +152,8 @@ def validate_table(raw: RawTable, schema: TableSchema | None = None,
     Returns
     -------
     ValidatedTable
-        The valid rows as a DataFrame and every problem found (reading problems included).
+        The valid rows as a ComponentTable and every problem found (reading problems
+        included).
     """
     schema = schema if schema is not None else SCHEMAS[raw.name]
     problems: list[CatalogProblem] = list(raw.problems)
@@ -162,7 +166,7 @@ def validate_table(raw: RawTable, schema: TableSchema | None = None,
         problems.append(CatalogProblem(raw.file, row_id, line, column, message, raw.line_kind))
 
     if not raw.readable:
-        return ValidatedTable(_frame([], schema, []), 0, tuple(problems))
+        return ValidatedTable(_core([], [], schema, [], raw), 0, tuple(problems))
     has_designation = schema.name == "propellers" and "designation" in position
     for column in schema.columns:
         needed = column.required or (column.name in _DIMENSIONS and not has_designation
@@ -233,8 +237,10 @@ def validate_table(raw: RawTable, schema: TableSchema | None = None,
     problems = [replace(p, row_id=id_of_line.get(p.line)) if k < len(raw.problems)
                 and p.row_id is None and p.column is None and p.line in id_of_line else p
                 for k, p in enumerate(problems)]
-    frame = _frame([r for r, ok in zip(records, valid, strict=True) if ok], schema, raw.header)
-    return ValidatedTable(frame, len(raw.rows), tuple(problems))
+    kept = [k for k, ok in enumerate(valid) if ok]
+    table = _core([records[k] for k in kept], [raw.lines[k] for k in kept], schema, raw.header,
+                  raw)
+    return ValidatedTable(table, len(raw.rows), tuple(problems))
 
 
 def _clean_column(cells: list, column: Column) -> np.ndarray | None:
@@ -406,23 +412,32 @@ def _duplicates(ids, lines, valid, problem, line_kind) -> None:
             first[row_id] = k
 
 
-def _frame(records: list[dict], schema: TableSchema, header: list[str]) -> pd.DataFrame:
-    records = sorted(records, key=lambda r: r["id"])
-    index = pd.Index(np.array([r["id"] for r in records], dtype=np.int64), name="id")
-    data: dict[str, pd.Series] = {}
+def _core(records: list[dict], lines: list[int], schema: TableSchema, header: list[str],
+          raw: RawTable) -> ComponentTable:
+    """The valid rows as a :class:`ComponentTable` in ascending id order: the schema's
+    columns the header has (numeric columns also when absent, as NaN, but for optional
+    limits), then the unknown columns as read."""
+    order = sorted(range(len(records)), key=lambda k: records[k]["id"])
+    records = [records[k] for k in order]
+    data: dict[str, np.ndarray] = {}
+    kinds: dict[str, str] = {}
     for column in schema.columns[1:]:
         if column.kind == "text":
             if column.name not in header:
                 continue
-            data[column.name] = _text_series([r[column.name] for r in records], index)
+            data[column.name] = object_array(r[column.name] for r in records)
+            kinds[column.name] = TEXT
         else:
             if column.empty_ok and column.name not in header:
                 continue  # optional limit column not given: no column, no limit
             values = np.array([r[column.name] for r in records], dtype=np.float64)
             if column.kind == "int" and np.isfinite(values).all():
                 values = values.astype(np.int64)  # else a missing column: keep NaN, float
-            data[column.name] = pd.Series(values, index=index)
-    extras = [h for h in dict.fromkeys(header) if h and h not in schema.names]
-    for name in extras:
-        data[name] = pd.Series([r[name] for r in records], index=index)
-    return pd.DataFrame(data, index=index)
+            data[column.name] = number_array(values, values.dtype)
+            kinds[column.name] = NUMERIC
+    for name in (h for h in dict.fromkeys(header) if h and h not in schema.names):
+        data[name] = object_array(r[name] for r in records)
+        kinds[name] = RAW
+    ids = number_array([r["id"] for r in records], np.int64)
+    return ComponentTable(schema.name, ids, data, kinds, raw.file,
+                          number_array([lines[k] for k in order], np.int64), raw.line_kind)
