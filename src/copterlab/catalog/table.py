@@ -81,6 +81,10 @@ class ComponentTable:
     def __contains__(self, column: str) -> bool:
         return column in self.data
 
+    def __getitem__(self, column: str) -> np.ndarray:
+        """The column ``column`` (read-only); KeyError when the table has none."""
+        return self.data[column]
+
     @property
     def columns(self) -> tuple[str, ...]:
         """Column names (``id`` excluded), in order."""

@@ -136,8 +136,9 @@ def _parts_table(cat, sets):
     from rich.markup import escape
     from rich.table import Table
 
-    named = {table: cat.table(table)["name"] for _, table in _KINDS
-             if "name" in cat.table(table).columns}
+    named = {table: dict(zip(cat.core(table).ids.tolist(), cat.core(table)["name"],
+                             strict=True))
+             for _, table in _KINDS if "name" in cat.core(table)}
     if not named:
         return None
     table = Table(title="parts of the sets above", title_justify="left", padding=(0, 1),

@@ -1032,7 +1032,7 @@ def component_rows(catalog, kind: str, ids) -> dict[str, np.ndarray]:
         An id that is not an integer or not in the table (named with the table).
     """
     table_name = _TABLES[kind]
-    table = getattr(catalog, table_name)
+    table = catalog.core(table_name)
     if isinstance(ids, numbers.Integral) and not isinstance(ids, bool) and ids > MAX_ID:
         raise CopterlabError(f"{kind} id {ids} is out of range (ids are 1 to 2^53 = "
                              f"{MAX_ID})")  # before int64 could wrap it
@@ -1042,12 +1042,12 @@ def component_rows(catalog, kind: str, ids) -> dict[str, np.ndarray]:
     if bad.size:
         raise CopterlabError(f"{kind} id {bad[0]} is out of range (ids are 1 to 2^53 = "
                              f"{MAX_ID})")
-    missing = sorted(set(flat.tolist()) - set(table.index.tolist()))
+    missing = sorted(set(flat.tolist()) - set(table.ids.tolist()))
     if missing:
         shown = ", ".join(str(i) for i in missing[:5])
         raise CopterlabError(
             f"{kind} id {shown} is not in the {table_name} table of the catalog "
-            f"{getattr(catalog, 'source', '')!s} (ids {table.index.min()}-{table.index.max()})")
+            f"{getattr(catalog, 'source', '')!s} (ids {table.ids.min()}-{table.ids.max()})")
     columns = {
         "propeller": PROPELLER_COLUMNS, "motor": MOTOR_COLUMNS, "esc": ESC_COLUMNS,
         "battery": BATTERY_COLUMNS}[kind]
@@ -1055,13 +1055,10 @@ def component_rows(catalog, kind: str, ids) -> dict[str, np.ndarray]:
     for name in columns:
         if name not in table.columns:
             raise CatalogError(f"{table_name} table of {catalog.source}: missing column {name!r}")
-        column = table[name].to_numpy(dtype=float)
-        positions = table.index.get_indexer(flat)
-        out[name] = column[positions].reshape(values.shape)
+        out[name] = table.floats(name)[table.positions(flat)].reshape(values.shape)
     for name in OPTIONAL_COLUMNS[kind]:  # absent: the default of the consumer
         if name in table.columns:
-            column = table[name].to_numpy(dtype=float, na_value=np.nan)
-            out[name] = column[table.index.get_indexer(flat)].reshape(values.shape)
+            out[name] = table.floats(name)[table.positions(flat)].reshape(values.shape)
     out["id"] = values
     return out
 

@@ -371,12 +371,12 @@ class SearchResult:
 def _column(df, name, table):
     if name not in df.columns:
         raise CatalogError(f"catalog table {table}: column {name!r} is missing")
-    values = df[name].to_numpy(dtype=float)
+    values = df.floats(name)
     bad = ~np.isfinite(values)
     if name == "cost_usd":
         bad &= ~np.isnan(values)  # NaN: unknown price (catalog.toml allow_unknown_cost)
     if bad.any():
-        row = df.index[np.flatnonzero(bad)[0]]
+        row = df.ids[np.flatnonzero(bad)[0]]
         raise CatalogError(f"catalog table {table}, id {row}: column {name!r} is not a "
                            f"finite number")
     return np.ascontiguousarray(values)
@@ -413,8 +413,8 @@ def _packed_in_loop_order(catalog, options: DesignOptions):
     from copterlab.design.evaluate import propeller_coefficients
 
     packed = propeller_coefficients(catalog, options)
-    if not catalog.propellers.index.is_monotonic_increasing:
-        order = np.argsort(np.asarray(catalog.propellers.index), kind="stable")
+    if not catalog.core("propellers").is_sorted:
+        order = np.argsort(catalog.core("propellers").ids, kind="stable")
         packed = dataclasses.replace(packed, **{
             name: getattr(packed, name)[order] for name in
             ("ids", "count", "speed_rad_s", "thrust_coeff", "torque_coeff", "source")})
@@ -429,15 +429,14 @@ def _packed_in_loop_order(catalog, options: DesignOptions):
 def _prepare(catalog, options: DesignOptions) -> _Prepared:
     from copterlab.physics import battery, drag, motor
 
-    p, m, e, b = catalog.propellers, catalog.motors, catalog.escs, catalog.batteries
+    p, m, e, b = (catalog.core(name) for name in ("propellers", "motors", "escs", "batteries"))
     for df, table in ((p, "propellers"), (m, "motors"), (e, "escs"), (b, "batteries")):
         if len(df) == 0:
             raise CatalogError(f"catalog table {table} is empty")
     # Loop order (and so every tie) is by ascending id, whatever the tables' row order: a
     # Catalog built through the library API need not be sorted (load_catalog sorts). Stable,
     # so rows with equal ids keep their table order.
-    p, m, e, b = (df if df.index.is_monotonic_increasing else df.sort_index(kind="stable")
-                  for df in (p, m, e, b))
+    p, m, e, b = (df.sorted() for df in (p, m, e, b))
     d = _column(p, "diameter_m", "propellers")
     for name in ("pitch_m", "blades"):
         _column(p, name, "propellers")
@@ -486,7 +485,7 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
         "mass": _column(b, "mass_kg", "batteries"), "cost": _column(b, "cost_usd", "batteries"),
     }
     bat["iub"] = np.ascontiguousarray(_twins.inverse_battery_voltage(bat["ub"]), float)
-    ids = tuple(np.asarray(df.index, dtype=np.int64) for df in (b, e, m, p))
+    ids = tuple(np.asarray(df.ids, dtype=np.int64) for df in (b, e, m, p))
     dc = options.drag_constants
     opt = np.empty(_layout.N_OPT)
     opt[_layout.Opt.RHO] = options.air_density_kg_m3
@@ -516,7 +515,7 @@ def _optional(df, name) -> np.ndarray:
     """An optional limit column as float (NaN: no limit), all NaN when absent."""
     if name not in df.columns:
         return np.full(len(df), np.nan)
-    return df[name].to_numpy(dtype=float)
+    return df.floats(name)
 
 
 def _compatibility_tables(p, m, e, b) -> tuple:
@@ -525,12 +524,12 @@ def _compatibility_tables(p, m, e, b) -> tuple:
     battery × motor (cells), motor × propeller (size)."""
     from copterlab.design import compatibility as compat
 
-    be = compat.battery_esc_voltage_ok(b["voltage_v"].to_numpy(float)[:, None],
+    be = compat.battery_esc_voltage_ok(b.floats("voltage_v")[:, None],
                                        _optional(e, "max_voltage_v")[None, :])
     cells = _optional(b, "cells")[:, None]
     bm = compat.battery_motor_cells_ok(cells, _optional(m, "min_cells")[None, :],
                                        _optional(m, "max_cells")[None, :])
-    mp = compat.propeller_motor_size_ok(p["diameter_m"].to_numpy(float)[None, :],
+    mp = compat.propeller_motor_size_ok(p.floats("diameter_m")[None, :],
                                         _optional(m, "min_propeller_diameter_m")[:, None],
                                         _optional(m, "max_propeller_diameter_m")[:, None])
     tables = tuple(np.ascontiguousarray(t, dtype=np.bool_) for t in (be, bm, mp))

@@ -558,11 +558,14 @@ def pack_coefficients(propellers, model: PropellerModelName = "auto",
     """:class:`PackedCoefficients` of a catalog propeller table (arguments as in
     :func:`catalog_coefficients`). Under ``"measured"`` every propeller without a table is
     named in one error."""
+    from copterlab.catalog.table import core_of
+
     measured = dict(measured or {})
-    ids = np.asarray(propellers.index, dtype=np.int64)
-    d = propellers["diameter_m"].to_numpy(float)
-    h = propellers["pitch_m"].to_numpy(float)
-    b = propellers["blades"].to_numpy()
+    propellers = core_of(propellers)  # a DataFrame or the catalog's core
+    ids = np.asarray(propellers.ids, dtype=np.int64)
+    d = propellers.floats("diameter_m")
+    h = propellers.floats("pitch_m")
+    b = propellers["blades"]
     if model == "measured":
         missing = [int(i) for i in ids if int(i) not in measured]
         if len(missing) > 1:  # one error for all (a single one: propeller_model's own)
@@ -621,9 +624,9 @@ def design_coefficients(catalog, options, propeller_ids=None) -> PackedCoefficie
     propeller_ids : sequence of int, optional
         Propellers to pack, in this order (default: the whole table in id order).
     """
-    table = catalog.propellers
+    table = catalog.core("propellers")
     if propeller_ids is not None:
-        table = table.loc[list(propeller_ids)]
+        table = table.select(propeller_ids)
     # the formula with the UIUC refit constants is labelled "refit" (same numbers)
     formula = "refit" if options.propeller_constants == _refit_constants() else "formula"
     model = {"formula": formula, "fitted": "fitted", "measured": "measured",
