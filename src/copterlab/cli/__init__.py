@@ -54,6 +54,16 @@ class _OneLineErrors(TyperGroup):
             sys.exit(EXIT_BAD_INPUT)
         sys.exit(code if isinstance(code, int) else EXIT_OK)
 
+    def format_commands(self, ctx, formatter) -> None:
+        """The list of commands, each with its first sentence whole (wrapped to the terminal
+        by Click's formatter) rather than cut at the end of the line."""
+        rows = [(name, command.get_short_help_str(limit=10_000))
+                for name in self.list_commands(ctx)
+                if (command := self.get_command(ctx, name)) is not None and not command.hidden]
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
+
 
 app = typer.Typer(
     name="copterlab",
@@ -61,6 +71,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
     cls=_OneLineErrors,
 )
 

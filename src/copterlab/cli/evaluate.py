@@ -160,7 +160,7 @@ class EvaluateOptions:
     propeller_model: PropellerModelOption = None
     fallback: FallbackOption = None
     altitude_m: Annotated[float, typer.Option(
-        "--altitude-m", help="Design altitude h \\[m].")] = 200.0
+        "--altitude-m", help="Design altitude h [m].")] = 200.0
     temperature_c: Annotated[float, typer.Option(
         "--temperature-c", help="Air temperature [°C].")] = 40.0
     bmcf: Annotated[float, typer.Option(
