@@ -1,6 +1,11 @@
 """The ``copterlab`` command line. Thin: each command lives in its own module of this
 package, parses options, calls the library and prints; heavy imports (numba, pandas,
 matplotlib) happen inside the command functions so that start-up stays fast.
+
+``copterlab.cli.app`` is the whole command line (every command module imported on first
+access); the entry point :func:`main` imports only the module of the command it runs
+(all of them for ``--help`` and anything it does not recognise), so that ``copterlab
+design`` does not load the other twelve command modules and what they import.
 """
 
 import atexit
@@ -8,108 +13,51 @@ import importlib
 import os
 import sys
 
-import typer
-from typer.core import TyperGroup
-
-# Click's exception classes, from wherever this Typer takes Click (0.29 vendors its own copy)
-_click_exceptions = importlib.import_module(typer.BadParameter.__module__)
-
-EXIT_OK, EXIT_INCOMPLETE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
-"""Exit codes (README): 0 done; 1 ran but did not reach its goal (a mission that does not
-complete); 2 bad input or usage, with a one-line message on stderr; 130 interrupted."""
-
-
-def one_line(message: str) -> str:
-    """A message as one line (inner line breaks and runs of spaces become one space)."""
-    return " ".join(str(message).split())
-
-
-class _OneLineErrors(TyperGroup):
-    """The command group, with every usage error (Click's and Typer's: unknown option or
-    command, missing or bad value) and every :class:`CopterlabError` that reaches it shown
-    as one line on stderr with exit code 2, in place of Typer's multi-line box."""
-
-    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True,
-             **extra):
-        if not standalone_mode:
-            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
-        from copterlab.errors import CopterlabError
-
-        try:
-            code = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
-        except _click_exceptions.ClickException as e:
-            message = one_line(e.format_message()).replace("Value error, ", "")
-            if not message:  # no arguments: the help was printed
-                sys.exit(e.exit_code)
-            ctx = getattr(e, "ctx", None)
-            where = f"{ctx.command_path}: " if ctx is not None else ""
-            hint = f" (see {ctx.command_path} --help)" if ctx is not None else ""
-            typer.echo(f"{where}{message}{hint}", err=True)
-            sys.exit(EXIT_BAD_INPUT)
-        except typer.Abort:
-            typer.echo("interrupted", err=True)
-            sys.exit(EXIT_INTERRUPTED)
-        except CopterlabError as e:
-            typer.echo(one_line(e), err=True)
-            sys.exit(EXIT_BAD_INPUT)
-        sys.exit(code if isinstance(code, int) else EXIT_OK)
-
-    def format_commands(self, ctx, formatter) -> None:
-        """The list of commands, each with its first sentence whole (wrapped to the terminal
-        by Click's formatter) rather than cut at the end of the line."""
-        rows = [(name, command.get_short_help_str(limit=10_000))
-                for name in self.list_commands(ctx)
-                if (command := self.get_command(ctx, name)) is not None and not command.hidden]
-        if rows:
-            with formatter.section("Commands"):
-                formatter.write_dl(rows)
-
-
-app = typer.Typer(
-    name="copterlab",
-    help="Design delivery multicopters: propulsion search, flight simulation, onboard control.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
-    cls=_OneLineErrors,
+from copterlab.cli._app import (  # noqa: F401 - the exit codes and one_line, re-exported
+    EXIT_BAD_INPUT,
+    EXIT_INCOMPLETE,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    one_line,
 )
 
+COMMAND_MODULES = {
+    "bench": "bench",
+    "calibrate": "calibrate",
+    "catalog": "catalog",
+    "design": "design",
+    "evaluate": "evaluate",
+    "export-params": "export_params",
+    "fly": "fly",
+    "montecarlo": "fly",
+    "frame": "frame",
+    "imu": "imu",
+    "mission": "mission",
+    "serve": "serve",
+    "sitl": "sitl",
+    "validate": "validate",
+}
+"""Each command, in the order ``--help`` lists them, and the module that registers it."""
 
-def _version(value: bool) -> None:
-    if value:
-        from copterlab import __version__
 
-        typer.echo(f"copterlab {__version__}")
-        raise typer.Exit(EXIT_OK)
+def load_commands(names=None):
+    """Import the modules of the commands ``names`` (default: every command), which
+    register themselves on the app, and return the app (commands in
+    :data:`COMMAND_MODULES` order, whatever order their modules were imported in)."""
+    from copterlab.cli import _app
+
+    for module in dict.fromkeys(COMMAND_MODULES[n] for n in (names or COMMAND_MODULES)):
+        importlib.import_module(f"copterlab.cli.{module}")
+    order = {name: k for k, name in enumerate(COMMAND_MODULES)}
+    _app.app.registered_commands.sort(
+        key=lambda c: order.get(c.name or c.callback.__name__.replace("_", "-"), len(order)))
+    return _app.app
 
 
-@app.callback()
-def _root(
-    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
-                                 help="Print the version and exit."),
-) -> None:
-    """Design delivery multicopters: propulsion search, flight simulation, onboard control.
-
-    Exit codes: 0 done, 1 ran but did not reach its goal (a mission that does not
-    complete), 2 bad input (one line on stderr), 130 interrupted."""
-
-# Each command module registers itself on ``app`` when imported.
-from copterlab.cli import (  # noqa: E402,F401
-    bench,
-    calibrate,
-    catalog,
-    design,
-    evaluate,
-    export_params,
-    fly,
-    frame,
-    imu,
-    mission,
-    serve,
-    sitl,
-    validate,
-)
+def __getattr__(name: str):
+    if name == "app":  # the whole command line: every command registered
+        return load_commands()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main() -> None:
@@ -132,6 +80,8 @@ def main() -> None:
         import warnings
 
         warnings.simplefilter("ignore", RuntimeWarning)
+    command = sys.argv[1] if len(sys.argv) > 1 else None
+    app = load_commands([command] if command in COMMAND_MODULES else None)
     try:
         app(prog_name="copterlab")
         code = 0

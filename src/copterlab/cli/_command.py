@@ -42,7 +42,7 @@ from typing import Annotated
 
 import typer
 
-from copterlab.cli import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+from copterlab.cli._app import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 
 JsonOption = Annotated[Path | None, typer.Option(
     "--json", help="Write the result as JSON to this file.")]

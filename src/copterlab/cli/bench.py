@@ -5,7 +5,7 @@ from typing import Annotated
 
 import typer
 
-from copterlab.cli import app
+from copterlab.cli._app import app
 from copterlab.cli._build import ByOption, CatalogOption, build_or_components
 from copterlab.cli._command import comma_floats, command, options
 from copterlab.design.builds import BUILD_HELP

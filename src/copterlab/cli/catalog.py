@@ -5,7 +5,7 @@ from typing import Annotated
 
 import typer
 
-from copterlab.cli import EXIT_BAD_INPUT, app
+from copterlab.cli._app import EXIT_BAD_INPUT, app
 from copterlab.cli._command import command, options
 
 

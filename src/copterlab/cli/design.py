@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from copterlab.cli import EXIT_INTERRUPTED, app
+from copterlab.cli._app import EXIT_INTERRUPTED, app
 from copterlab.cli._cluster import SchedulerOption, WorkersOption
 from copterlab.cli._command import command, options
 from copterlab.cli._propeller import (

@@ -5,7 +5,7 @@ from typing import Annotated
 
 import typer
 
-from copterlab.cli import app
+from copterlab.cli._app import app
 from copterlab.cli._build import CatalogOption, build_or_components
 from copterlab.cli._command import JsonOption, command, options
 from copterlab.cli._propeller import (

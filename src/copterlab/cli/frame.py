@@ -5,7 +5,7 @@ from typing import Annotated
 
 import typer
 
-from copterlab.cli import app
+from copterlab.cli._app import app
 from copterlab.design.builds import BUILD_HELP
 
 

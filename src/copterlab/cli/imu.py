@@ -6,7 +6,7 @@ from typing import Annotated
 
 import typer
 
-from copterlab.cli import app
+from copterlab.cli._app import app
 from copterlab.cli._command import check_outputs, command, options
 
 

@@ -6,7 +6,7 @@ from typing import Annotated
 
 import typer
 
-from copterlab.cli import EXIT_INCOMPLETE, app
+from copterlab.cli._app import EXIT_INCOMPLETE, app
 from copterlab.cli._build import mission_build
 from copterlab.cli._command import JsonOption, command, options
 from copterlab.cli._help import choices

@@ -6,7 +6,7 @@ from typing import Annotated
 
 import typer
 
-from copterlab.cli import app
+from copterlab.cli._app import app
 
 
 def is_loopback(host: str) -> bool:
@@ -31,7 +31,7 @@ def serve(
 ) -> None:
     """Start the local web app: one-build calculator, search with a Pareto plot, mission
     flight, JSON API (docs at /docs). Works offline."""
-    from copterlab.cli import one_line
+    from copterlab.cli._app import one_line
     from copterlab.errors import CopterlabError
 
     if not 0 <= port <= 65535:

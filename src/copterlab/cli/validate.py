@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from copterlab.cli import app
+from copterlab.cli._app import app
 from copterlab.cli._command import check_outputs, command, options
 from copterlab.cli._stand import CommandMaxOption, CommandMinOption, StandAirDensityOption
 from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
