@@ -14,8 +14,8 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import pandas as pd
 
+from copterlab.catalog.table import number_array, object_array
 from copterlab.errors import CopterlabError
 
 MAX_PACKS = 9
@@ -52,23 +52,21 @@ def parallel_packs(catalog, packs: int):
     if isinstance(packs, bool) or not (isinstance(packs, int | np.integer)
                                        and 1 <= packs <= MAX_PACKS):
         raise CopterlabError(f"packs must be an integer from 1 to {MAX_PACKS}, got {packs!r}")
-    b = catalog.batteries
-    if len(b) and int(b.index.max()) > (np.iinfo(np.int64).max - 9) // 10:
+    b = catalog.core("batteries")
+    if len(b) and int(b.ids.max()) > (np.iinfo(np.int64).max - 9) // 10:
         raise CopterlabError("batteries: ids too large to number their parallel packs")
-    base = b.index.to_numpy(dtype=np.int64)
     k = np.arange(1, int(packs) + 1)
-    rows = b.iloc[np.repeat(np.arange(len(b)), len(k))].copy()
+    rows = b.take(np.repeat(np.arange(len(b)), len(k)))
     count = np.tile(k, len(b)).astype(float)
+    data = dict(rows.data)
     for column in ("capacity_mah", "mass_kg", "cost_usd"):
-        rows[column] = rows[column].to_numpy(float) * count
-    rows["resistance_ohm"] = rows["resistance_ohm"].to_numpy(float) / count
-    if "name" in rows.columns:
-        names = rows["name"].astype(object).to_numpy()
-        rows["name"] = [n if c == 1 else (f"{n} ×{int(c)} parallel" if isinstance(n, str)
-                                          else n) for n, c in zip(names, count, strict=True)]
-    ids = np.repeat(base, len(k)) * 10 + np.tile(k, len(b))
-    rows.index = pd.Index(ids, dtype=np.int64, name=b.index.name)
-    rows = rows.sort_index(kind="stable")
-    return dataclasses.replace(catalog, batteries=rows,
-                               source=f"{catalog.source} (batteries in 1-{int(packs)} "
-                                      f"parallel packs)")
+        data[column] = number_array(rows.floats(column) * count)
+    data["resistance_ohm"] = number_array(rows.floats("resistance_ohm") / count)
+    if "name" in rows:
+        data["name"] = object_array(
+            n if c == 1 else (f"{n} ×{int(c)} parallel" if isinstance(n, str) else n)
+            for n, c in zip(rows["name"], count, strict=True))
+    ids = number_array(np.repeat(b.ids, len(k)) * 10 + np.tile(k, len(b)), np.int64)
+    rows = dataclasses.replace(rows, ids=ids, data=data, _frame=[]).sorted()
+    return catalog.with_tables(f"{catalog.source} (batteries in 1-{int(packs)} parallel packs)",
+                               batteries=rows)
