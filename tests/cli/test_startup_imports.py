@@ -66,3 +66,17 @@ def test_help_imports_no_numeric_library(tmp_path):
     loaded, r = _loaded_modules(tmp_path, "--help")
     assert "design" in r.stdout and "Commands" in r.stdout
     assert loaded == set(), loaded
+
+
+@pytest.mark.parametrize("args", [[], ["validate"]])
+def test_no_arguments_print_the_plain_help(args):
+    # the plain layout (no rich renderer): a group without a command prints its help on
+    # stdout, exit code 2 as before, not the help squeezed into a one-line error
+    from typer.testing import CliRunner
+
+    from copterlab.cli import app
+
+    r = CliRunner().invoke(app, args)
+    assert r.exit_code == 2
+    assert r.stdout.startswith("Usage: copterlab")
+    assert "\nCommands:\n" in r.stdout and "(see copterlab" not in r.output

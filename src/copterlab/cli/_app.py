@@ -22,7 +22,21 @@ def one_line(message: str) -> str:
     return " ".join(str(message).split())
 
 
-class _OneLineErrors(TyperGroup):
+class WholeSentenceGroup(TyperGroup):
+    """A command group whose ``--help`` lists each command with its first sentence whole
+    (wrapped to the terminal by Click's formatter) rather than cut at the end of the line."""
+
+    def format_commands(self, ctx, formatter) -> None:
+        """The list of commands, each with its first sentence."""
+        rows = [(name, command.get_short_help_str(limit=10_000))
+                for name in self.list_commands(ctx)
+                if (command := self.get_command(ctx, name)) is not None and not command.hidden]
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
+
+
+class _OneLineErrors(WholeSentenceGroup):
     """The command group, with every usage error (Click's and Typer's: unknown option or
     command, missing or bad value) and every :class:`CopterlabError` that reaches it shown
     as one line on stderr with exit code 2, in place of Typer's multi-line box."""
@@ -35,6 +49,9 @@ class _OneLineErrors(TyperGroup):
 
         try:
             code = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except _click_exceptions.NoArgsIsHelpError as e:  # no arguments: the help, on stdout
+            typer.echo(e.format_message())
+            sys.exit(e.exit_code)
         except _click_exceptions.ClickException as e:
             message = one_line(e.format_message()).replace("Value error, ", "")
             if not message:  # no arguments: the help was printed
@@ -52,15 +69,6 @@ class _OneLineErrors(TyperGroup):
             sys.exit(EXIT_BAD_INPUT)
         sys.exit(code if isinstance(code, int) else EXIT_OK)
 
-    def format_commands(self, ctx, formatter) -> None:
-        """The list of commands, each with its first sentence whole (wrapped to the terminal
-        by Click's formatter) rather than cut at the end of the line."""
-        rows = [(name, command.get_short_help_str(limit=10_000))
-                for name in self.list_commands(ctx)
-                if (command := self.get_command(ctx, name)) is not None and not command.hidden]
-        if rows:
-            with formatter.section("Commands"):
-                formatter.write_dl(rows)
 
 
 app = typer.Typer(

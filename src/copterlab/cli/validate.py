@@ -8,13 +8,13 @@ from typing import Annotated
 
 import typer
 
-from copterlab.cli._app import app
+from copterlab.cli._app import WholeSentenceGroup, app
 from copterlab.cli._command import check_outputs, command, options
 from copterlab.cli._stand import CommandMaxOption, CommandMinOption, StandAirDensityOption
 from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
 
 validate_app = typer.Typer(help="Compare copterlab's models with measured data.",
-                           no_args_is_help=True)
+                           no_args_is_help=True, cls=WholeSentenceGroup)
 app.add_typer(validate_app, name="validate")
 
 UIUC_ENV = "COPTERLAB_UIUC"
