@@ -1,4 +1,4 @@
-"""The fast attitude pass's division-free collective test (batch._k_bound_hit) against
+"""The fast attitude pass's division-free collective test (mixer.alloc_k_bound_hit) against
 the priority allocation's own steps (mixer.alloc_k_bounds, alloc_k).
 
 Reference: the allocation steps themselves, exactly. Wherever the test passes a rotor
@@ -8,8 +8,7 @@ with no cut, to the last bit; it must also flag (return 1) lanes clearly outside
 
 import numpy as np
 
-from copterlab.flight.batch import _k_bound_hit
-from copterlab.flight.mixer import alloc_k, alloc_k_bounds
+from copterlab.flight.mixer import alloc_k, alloc_k_bound_hit, alloc_k_bounds
 
 
 def _alloc(f, c, v, lo, hi):
@@ -28,7 +27,7 @@ def test_pass_means_alloc_k_keeps_f_exactly_also_at_the_boundaries():
         edge = (lo - v) / c if rng.random() < 0.5 else (hi - v) / c
         f = rng.choice([edge, np.nextafter(edge, np.inf), np.nextafter(edge, -np.inf),
                         edge * (1 + 1e-11), edge * (1 - 1e-11), rng.uniform(0.0, 100.0)])
-        if _k_bound_hit(f, c, v, lo, hi) == 0:
+        if alloc_k_bound_hit(f, c, v, lo, hi) == 0:
             passed += 1
             assert _alloc(f, c, v, lo, hi) == (f, 0), (f, c, v)
         else:
@@ -38,9 +37,9 @@ def test_pass_means_alloc_k_keeps_f_exactly_also_at_the_boundaries():
 
 def test_outside_negative_or_nan_is_flagged():
     lo, hi, c, v = 26841.98947069076, 1272272.308263834, 18443.03247951818, 1000.0
-    assert _k_bound_hit(0.5 * (lo - v) / c, c, v, lo, hi) == 1  # below the lower bound
-    assert _k_bound_hit(2.0 * (hi - v) / c, c, v, lo, hi) == 1  # above the upper bound
-    assert _k_bound_hit(30.0, -c, v, lo, hi) == 1  # c ≤ 0: full update
-    assert _k_bound_hit(float("nan"), c, v, lo, hi) == 1
-    assert _k_bound_hit(30.0, c, v, lo, hi) == 0  # hover-like: inside
+    assert alloc_k_bound_hit(0.5 * (lo - v) / c, c, v, lo, hi) == 1  # below the lower bound
+    assert alloc_k_bound_hit(2.0 * (hi - v) / c, c, v, lo, hi) == 1  # above the upper bound
+    assert alloc_k_bound_hit(30.0, -c, v, lo, hi) == 1  # c ≤ 0: full update
+    assert alloc_k_bound_hit(float("nan"), c, v, lo, hi) == 1
+    assert alloc_k_bound_hit(30.0, c, v, lo, hi) == 0  # hover-like: inside
     assert _alloc(30.0, c, v, lo, hi) == (30.0, 0)

@@ -47,7 +47,6 @@ from copterlab.flight.dynamics import (
 )
 from copterlab.flight.layout import STATUS, TILE, tile_fields
 from copterlab.flight.loop import advance, exit_code, row_after, ticks, tilt_cos
-from copterlab.flight.mixer import nb_allocate_priority
 from copterlab.flight.simulate import (
     _STATUS,
     N_REC_FIXED,
@@ -159,6 +158,19 @@ def initial_wrench(Mp, rotor_speeds):
     return np.array(w)
 
 
+def tile_mixers(setup):
+    """The mixers of a tiled flight as flat tuples of floats (the same numbers as the
+    setup's arrays): the plant mixer's n columns (f, τx, τy, τz per unit ω|ω|, rotor i at
+    4i … 4i + 3) and the controller's M⁺ by rows (``mixer.inverse_entry``).
+
+    Their length is part of the kernel's type, so numba compiles (and caches) one tiled
+    kernel per rotor count with every rotor loop unrolled inside the loops over vehicles:
+    one source for every n, specialised by the compiler. (Flat, because a prange loop does
+    not take nested tuples.)"""
+    return (tuple(float(x) for x in setup.plant_mixer.T.ravel()),
+            tuple(float(x) for x in setup.controller_inverse.ravel()))
+
+
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _lane_exit(total, pos, qxy, w, ref_pos, min_tilt_cos, alive, lim):
     """The exit checks of one lane after a plant step (``flight.loop.exit_code``, selects).
@@ -239,104 +251,42 @@ def _store_error_stats(summ, T, b):
 
 
 
-@numba.njit(cache=True, inline="always")
-def _lane_attitude4(T, i0, L, a4, fr0, fast):
-    """The attitude update of a quadrotor for lane ``i0``: controllers.attitude_torque,
-    mixer.nb_allocate_priority (its steps, rotors unrolled, a4 = M⁺ as tuples),
-    controllers.rotor_feedback and the plant's speed limits. Returns the 4 rotor commands
-    [rad/s], the allocation's cut flag and (``fast``) whether a limit is active.
-
-    ``fast`` = True skips the torque sat_gd, the roll/pitch scale and the yaw bound and
-    reports instead whether any of them would act (their factors are then exactly 1, so
-    without a flag the result is the full update's to the last bit), and takes the
-    collective k = f without the 8 divisions of the bounds when :func:`_k_bound_hit`
-    proves f inside them (flagged otherwise); ``fast`` = False is the full update."""
-    slow = 0
-    if fast:
-        tx, ty, tz = _lane_attitude_torque_unsaturated(T, i0, L)
-        txy = T[i0 + TILE.TAUXY * L]
-        slow |= 1 if (abs(tx) > txy or abs(ty) > txy or abs(tz) > T[i0 + TILE.TAUZ * L]) else 0
-    else:
-        tx, ty, tz = _lane_attitude_torque(T, i0, L)
-    f = T[i0 + TILE.FD * L]
-    lo = T[i0 + TILE.USQLO * L]
-    hi = T[i0 + TILE.USQHI * L]
-    v0 = a4[0][1] * tx + a4[0][2] * ty
-    v1 = a4[1][1] * tx + a4[1][2] * ty
-    v2 = a4[2][1] * tx + a4[2][2] * ty
-    v3 = a4[3][1] * tx + a4[3][2] * ty
-    mn = min(min(min(min(1e300, v0), v1), v2), v3)
-    mx = max(max(max(max(-1e300, v0), v1), v2), v3)
-    if fast:
-        cut = 0
-        slow |= 1 if mx - mn > hi - lo else 0  # alloc_rp_scale's test
-    else:
-        sc, cut = MX.alloc_rp_scale(mn, mx, lo, hi)
-        v0 *= sc  # × 1.0 (exact) when nothing is cut
-        v1 *= sc
-        v2 *= sc
-        v3 *= sc
-    if fast:  # alloc_k's result when f is certainly inside every rotor's bounds
-        kc, cut2 = f, 0
-        slow |= (_k_bound_hit(f, a4[0][0], v0, lo, hi) | _k_bound_hit(f, a4[1][0], v1, lo, hi)
-                 | _k_bound_hit(f, a4[2][0], v2, lo, hi) | _k_bound_hit(f, a4[3][0], v3, lo, hi))
-    else:
-        klo, khi = MX.alloc_k_bounds(-1e300, 1e300, a4[0][0], v0, lo, hi)
-        klo, khi = MX.alloc_k_bounds(klo, khi, a4[1][0], v1, lo, hi)
-        klo, khi = MX.alloc_k_bounds(klo, khi, a4[2][0], v2, lo, hi)
-        klo, khi = MX.alloc_k_bounds(klo, khi, a4[3][0], v3, lo, hi)
-        kc, cut2 = MX.alloc_k(f, klo, khi)
-    v0 += kc * a4[0][0]
-    v1 += kc * a4[1][0]
-    v2 += kc * a4[2][0]
-    v3 += kc * a4[3][0]
-    if fast:
-        lam = 1.0
-        slow |= (_yaw_hit(a4[0][3] * tz, v0, lo, hi) | _yaw_hit(a4[1][3] * tz, v1, lo, hi)
-                 | _yaw_hit(a4[2][3] * tz, v2, lo, hi) | _yaw_hit(a4[3][3] * tz, v3, lo, hi))
-    else:
-        lam = MX.alloc_yaw_bound(1.0, a4[0][3] * tz, v0, lo, hi)
-        lam = MX.alloc_yaw_bound(lam, a4[1][3] * tz, v1, lo, hi)
-        lam = MX.alloc_yaw_bound(lam, a4[2][3] * tz, v2, lo, hi)
-        lam = MX.alloc_yaw_bound(lam, a4[3][3] * tz, v3, lo, hi)
-    cut = cut | cut2 | (1 if lam < 1.0 else 0)
-    # controllers.rotor_feedback, then the plant's speed limits
-    K = T[i0 + TILE.KFB * L]
-    wlo = T[i0 + TILE.WMINC * L]
-    whi = T[i0 + TILE.WMAXC * L]
-    pl = T[i0 + TILE.WMIN * L]
-    ph = T[i0 + TILE.WMAX * L]
-    u = MX.alloc_final(v0, lam, a4[0][3], tz, lo, hi)
-    c0 = min(max(C.rotor_feedback(u, T[fr0 + i0], K, wlo, whi), pl), ph)
-    u = MX.alloc_final(v1, lam, a4[1][3], tz, lo, hi)
-    c1 = min(max(C.rotor_feedback(u, T[fr0 + L + i0], K, wlo, whi), pl), ph)
-    u = MX.alloc_final(v2, lam, a4[2][3], tz, lo, hi)
-    c2 = min(max(C.rotor_feedback(u, T[fr0 + 2 * L + i0], K, wlo, whi), pl), ph)
-    u = MX.alloc_final(v3, lam, a4[3][3], tz, lo, hi)
-    c3 = min(max(C.rotor_feedback(u, T[fr0 + 3 * L + i0], K, wlo, whi), pl), ph)
-    return c0, c1, c2, c3, cut, slow
-
-
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _k_bound_hit(f, c, v, lo, hi):
-    """0 where mixer.alloc_k_bounds certainly keeps f inside this rotor's interval of the
-    collective k, i.e. (lo − v)/c ≤ f ≤ (hi − v)/c after rounding, decided without dividing;
-    else 1 (also for c ≤ 0 and NaN: the caller then runs the full update).
+def _lane_attitude(T, b, inv, fast):
+    """The attitude update of lane ``b``: controllers.attitude_torque, the mixer's priority
+    allocation (``mixer.priority_allocation`` with M⁺ = ``inv``, the flat tuple of its n
+    rows; ω² into the tile's ω² block), controllers.rotor_feedback and the plant's speed
+    limits into the command block. Returns (cut, slow).
 
-    For c > 0, (lo − v)/c ≤ f exactly iff lo − v ≤ f·c, and then also after rounding (the
-    quotient rounds monotonically to at most the representable f). f·c is compared in
-    floating point with a margin (1e-12 relative plus 1e-300 absolute) far above its
-    rounding error (2⁻⁵³ relative, 2⁻¹⁰⁷⁴ absolute), so a pass is exact; a lane within the
-    margin merely takes the full update."""
-    p = f * c
-    m = 1e-12 * abs(p) + 1e-300
-    return 0 if (c > 0.0 and lo - v <= p - m and hi - v >= p + m) else 1
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _yaw_hit(d, v, lo, hi):
-    """1 where mixer.alloc_yaw_bound would lower λ below 1 (its tests), else 0."""
-    return 1 if ((d > 0.0 and v + d > hi) or (d < 0.0 and v + d < lo)) else 0
+    ``fast`` = True skips the torque sat_gd and takes the allocation's fast pass (no
+    roll/pitch scale, k = f, no yaw bound) and reports instead in ``slow`` whether any of
+    these limits would act (their factors are then exactly 1, so without a flag the result
+    is the full update's to the last bit, with nothing cut); ``fast`` = False is the full
+    update."""
+    L = LANES
+    n = MX.inverse_rows(inv)
+    fr0 = TILE.ROT * L
+    fc0 = fr0 + n * L
+    fu0 = fc0 + n * L
+    if fast:
+        tx, ty, tz = _lane_attitude_torque_unsaturated(T, b, L)
+        txy = T[b + TILE.TAUXY * L]
+        slow = 1 if (abs(tx) > txy or abs(ty) > txy or abs(tz) > T[b + TILE.TAUZ * L]) else 0
+    else:
+        tx, ty, tz = _lane_attitude_torque(T, b, L)
+        slow = 0
+    cut, slow_alloc = MX.priority_allocation(inv, (T[b + TILE.FD * L], tx, ty, tz),
+                                             T[b + TILE.USQLO * L], T[b + TILE.USQHI * L],
+                                             T, fu0 + b, L, fast)
+    K = T[b + TILE.KFB * L]
+    wlo = T[b + TILE.WMINC * L]
+    whi = T[b + TILE.WMAXC * L]
+    pl = T[b + TILE.WMIN * L]
+    ph = T[b + TILE.WMAX * L]
+    for i in range(n):
+        c = C.rotor_feedback(T[fu0 + i * L + b], T[fr0 + i * L + b], K, wlo, whi)
+        T[fc0 + i * L + b] = min(max(c, pl), ph)
+    return cut, slow | slow_alloc
 
 
 @numba.njit(cache=True, inline="always")
@@ -405,69 +355,23 @@ def _tile_position(T, n, Mc, refrow, trig, dt_pos, settled):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _tile_attitude4(T, a4):
-    """The attitude update of every lane of a quadrotor tile (vectorised): first without
-    the rarely active limits (torque sat_gd, roll/pitch scale, yaw bound, collective bounds:
-    16 of the 20 divisions); a lane that reaches one (or is near a collective bound) flags
-    the tile, which then runs the full update (both give the same numbers where no limit is
-    active: the limits' factors are exactly 1 then)."""
+def _tile_attitude(T, inv):
+    """The attitude update of every lane of tile T (vectorised): first without the rarely
+    active limits (torque sat_gd, roll/pitch scale, yaw bound, collective bounds: 16 of the
+    20 divisions of a quadrotor); a lane that reaches one (or is near a collective bound)
+    flags the tile, which then runs the full update (both give the same numbers where no
+    limit is active: the limits' factors are exactly 1 then, and the fast pass cuts
+    nothing, so only the full update counts cuts)."""
     L = LANES
-    fr0 = TILE.ROT * L
     nslow = 0
     for b in range(L):
-        c0, c1, c2, c3, cut, slow = _lane_attitude4(T, b, L, a4, fr0, True)
-        T[fr0 + 4 * L + b] = c0
-        T[fr0 + 5 * L + b] = c1
-        T[fr0 + 6 * L + b] = c2
-        T[fr0 + 7 * L + b] = c3
-        T[TILE.CUT * L + b] = cut
+        _, slow = _lane_attitude(T, b, inv, True)
         nslow += slow
-    if nslow == 0:
+    if nslow != 0:
         for b in range(L):
-            alive = T[TILE.ALIVE * L + b] != 0.0
-            T[TILE.SATN * L + b] += 1.0 if (alive and T[TILE.CUT * L + b] != 0) else 0.0
-    else:
-        for b in range(L):
-            c0, c1, c2, c3, cut, _ = _lane_attitude4(T, b, L, a4, fr0, False)
-            T[fr0 + 4 * L + b] = c0
-            T[fr0 + 5 * L + b] = c1
-            T[fr0 + 6 * L + b] = c2
-            T[fr0 + 7 * L + b] = c3
+            cut, _ = _lane_attitude(T, b, inv, False)
             alive = T[TILE.ALIVE * L + b] != 0.0
             T[TILE.SATN * L + b] += 1.0 if (alive and cut != 0) else 0.0
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _tile_attitude(T, n, inv, CP, v0, summary, ucmd):
-    """The attitude update of tile T for any rotor count: torque lane-wise, the mixer's
-    priority allocation per vehicle (``mixer.nb_allocate_priority``), rotor feedback and
-    the plant's speed limits lane-wise; ``v0`` is the tile's first vehicle."""
-    L = LANES
-    fr0 = TILE.ROT * L
-    fc0 = (TILE.ROT + n) * L
-    fu0 = (TILE.ROT + 2 * n) * L
-    for b in range(L):
-        tx, ty, tz = _lane_attitude_torque(T, b, L)
-        _put3(T, b, TILE.TX, tx, ty, tz)
-    for b in range(L):
-        if T[TILE.ALIVE * L + b] == 0.0:
-            continue
-        v = v0 + b
-        cut = nb_allocate_priority(inv, T[TILE.FD * L + b], T[TILE.TX * L + b],
-                                   T[TILE.TY * L + b], T[TILE.TZ * L + b],
-                                   CP[v, C.C_USQ_MIN], CP[v, C.C_USQ_MAX], ucmd)
-        if cut:
-            summary[v, S_SAT_EVENTS] += 1.0
-        for i in range(n):
-            T[fu0 + i * L + b] = ucmd[i]
-    for i in range(n):
-        fr = fr0 + i * L
-        fc = fc0 + i * L
-        fu = fu0 + i * L
-        for b in range(L):
-            c = C.rotor_feedback(T[fu + b], T[fr + b], T[TILE.KFB * L + b],
-                                 T[TILE.WMINC * L + b], T[TILE.WMAXC * L + b])
-            T[fc + b] = min(max(c, T[TILE.WMIN * L + b]), T[TILE.WMAX * L + b])
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -517,82 +421,37 @@ def _lane_checks(T, b, state, rotor_sum_from, ref_pos, lim):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _tile_plant4(T, m4, dt, ref_pos, lim):
-    """Plant step and exit checks of a quadrotor tile in one fused lane loop (vectorised):
-    closed-form rotor lag (``dynamics._rotor_lag``), RK4 of the body, state sum, exit
-    checks. The wrench at τ = 0 is the last step's wrench at τ = dt (the same sums of the
-    same rotor speeds, ω|ω| of the speed the lag ended on). Returns Σ of the exit codes."""
+def _tile_plant(T, m, dt, ref_pos, lim):
+    """Plant step and exit checks of a tile in one fused lane loop (vectorised): per rotor
+    the closed-form lag (``dynamics._rotor_lag``) and its column of the plant mixer times
+    ω|ω| added to the wrench sums at τ = dt/2 and dt, then RK4 of the body, the state sum
+    and the exit checks. ``m`` is the plant mixer as the flat tuple of its n columns: n is a
+    compile-time constant (from the tuple's length), so the rotor loops unroll inside the
+    lane loop and the wrench sums stay in registers. The wrench at τ = 0 is the last step's
+    wrench at τ = dt (the same sums of the same rotor speeds, ω|ω| of the speed the lag
+    ended on). Returns Σ of the exit codes."""
     L = LANES
+    n = len(m) // 4
     fr0 = TILE.ROT * L
+    fc0 = fr0 + n * L
     anyexit = 0
     for b in range(L):
         ah = T[TILE.AH * L + b]
         af = T[TILE.AF * L + b]
         w0 = _get4(T, b, TILE.WRENCH)
-        acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        _, uh, u1, r0 = _rotor_lag(T[fr0 + b], T[fr0 + 4 * L + b], ah, af)
-        acc = _wrench_add2(acc, m4[0], uh, u1)
-        _, uh, u1, r1 = _rotor_lag(T[fr0 + L + b], T[fr0 + 5 * L + b], ah, af)
-        acc = _wrench_add2(acc, m4[1], uh, u1)
-        _, uh, u1, r2 = _rotor_lag(T[fr0 + 2 * L + b], T[fr0 + 6 * L + b], ah, af)
-        acc = _wrench_add2(acc, m4[2], uh, u1)
-        _, uh, u1, r3 = _rotor_lag(T[fr0 + 3 * L + b], T[fr0 + 7 * L + b], ah, af)
-        acc = _wrench_add2(acc, m4[3], uh, u1)
-        T[fr0 + b] = r0
-        T[fr0 + L + b] = r1
-        T[fr0 + 2 * L + b] = r2
-        T[fr0 + 3 * L + b] = r3
+        acc = (0.0,) * 8
+        for i in range(n):
+            _, uh, u1, r = _rotor_lag(T[fr0 + i * L + b], T[fc0 + i * L + b], ah, af)
+            acc = _wrench_add2(acc, (m[4 * i], m[4 * i + 1], m[4 * i + 2], m[4 * i + 3]), uh, u1)
+            T[fr0 + i * L + b] = r
         w1 = (acc[4], acc[5], acc[6], acc[7])
         _put3(T, b, TILE.WRENCH, w1[0], w1[1], w1[2])
         T[b + (TILE.WRENCH + 3) * L] = w1[3]
         x = _lane_body(T, b, w0, (acc[0], acc[1], acc[2], acc[3]), w1, dt)
         total = _state_sum(x)
-        total += r0
-        total += r1
-        total += r2
-        total += r3
+        for i in range(n):  # the rotor speeds after the body, in the single kernel's order
+            total += T[fr0 + i * L + b]
         anyexit += _lane_checks(T, b, x, total, ref_pos, lim)
-    return anyexit
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _tile_plant(T, n, Mp, dt, ref_pos, lim):
-    """Plant step and exit checks of a tile for any rotor count: rotor lag and the wrench
-    sums at τ = 0, dt/2, dt in the tile, then RK4 of the body, the state sum and the exit
-    checks, each lane-wise (vectorised). Returns Σ of the exit codes."""
-    L = LANES
-    fr0 = TILE.ROT * L
-    fc0 = (TILE.ROT + n) * L
-    for q in range(12):
-        for b in range(L):
-            T[(TILE.WRENCH + q) * L + b] = 0.0
-    for i in range(n):
-        m0, m1, m2, m3 = Mp[0, i], Mp[1, i], Mp[2, i], Mp[3, i]
-        fr = fr0 + i * L
-        fc = fc0 + i * L
-        for b in range(L):
-            u0, uh, u1, w1 = _rotor_lag(T[fr + b], T[fc + b], T[b + TILE.AH * L],
-                                        T[b + TILE.AF * L])
-            w = _wrench_add2(_get8(T, b, TILE.WRENCH), (m0, m1, m2, m3), u0, uh)
-            _put12(T, b, TILE.WRENCH, w + (T[b + (TILE.WRENCH + 8) * L] + m0 * u1,
-                                           T[b + (TILE.WRENCH + 9) * L] + m1 * u1,
-                                           T[b + (TILE.WRENCH + 10) * L] + m2 * u1,
-                                           T[b + (TILE.WRENCH + 11) * L] + m3 * u1))
-            T[fr + b] = w1
-    for b in range(L):
-        x = _lane_body(T, b, _get4(T, b, TILE.WRENCH), _get4(T, b, TILE.WRENCH + 4),
-                       _get4(T, b, TILE.WRENCH + 8), dt)
-        T[b + TILE.TOTAL * L] = _state_sum(x)
-    for i in range(n):
-        fr = fr0 + i * L
-        for b in range(L):
-            T[TILE.TOTAL * L + b] += T[fr + b]
-    anyexit = 0
-    for b in range(L):
-        x = (T[b + TILE.PX * L], T[b + TILE.PY * L], T[b + TILE.PZ * L], 0.0, 0.0, 0.0, 0.0,
-             T[b + TILE.QX * L], T[b + TILE.QY * L], 0.0, T[b + TILE.WX * L],
-             T[b + TILE.WY * L], T[b + TILE.WZ * L])
-        anyexit += _lane_checks(T, b, x, T[b + TILE.TOTAL * L], ref_pos, lim)
     return anyexit
 
 
@@ -643,12 +502,14 @@ def _tile_finish(T, v0, n, clock, tab, out):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _fly_group(X, nf, ta, tb, alive_count, clock, tab, CP, S0, W0, out):
-    """Fly tiles ta … tb − 1 of X through the whole flight (the step of flight.loop)."""
+def _fly_group(X, ta, tb, alive_count, clock, tab, plant, inverse, CP, S0, W0, out):
+    """Fly tiles ta … tb − 1 of X through the whole flight (the step of flight.loop).
+    ``plant``, ``inverse``: the mixers as :func:`tile_mixers` gives them (their length
+    specialises the compiled kernel to the rotor count)."""
     L = LANES
-    n = tab.Mp.shape[1]
-    ref, Mp, inv = tab.ref, tab.Mp, tab.inv
-    ucmd = np.empty(n)
+    n = len(plant) // 4
+    nf = tile_fields(n)
+    ref = tab.ref
     dt_pos = clock.dt * clock.pos_every
     t0 = tab.opt[O_T0]
     lim = exit_limits(tab.opt)
@@ -659,13 +520,6 @@ def _fly_group(X, nf, ta, tb, alive_count, clock, tab, CP, S0, W0, out):
     for tt in range(ta, tb):  # tan(tilt_max) as the single kernel computes it
         for b in range(L):
             X[(tt * nf + TILE.TANT) * L + b] = math.tan(CP[tt * L + b, C.C_TILT_MAX])
-    quad = n == 4
-    m4 = ((Mp[0, 0], Mp[1, 0], Mp[2, 0], Mp[3, 0]), (Mp[0, 1], Mp[1, 1], Mp[2, 1], Mp[3, 1]),
-          (Mp[0, 2], Mp[1, 2], Mp[2, 2], Mp[3, 2]), (Mp[0, 3], Mp[1, 3], Mp[2, 3], Mp[3, 3])) \
-        if quad else ((0.0, 0.0, 0.0, 0.0),) * 4
-    a4 = ((inv[0, 0], inv[0, 1], inv[0, 2], inv[0, 3]), (inv[1, 0], inv[1, 1], inv[1, 2],
-          inv[1, 3]), (inv[2, 0], inv[2, 1], inv[2, 2], inv[2, 3]),
-          (inv[3, 0], inv[3, 1], inv[3, 2], inv[3, 3])) if quad else ((0.0,) * 4,) * 4
     cpos = 0
     catt = 0
     j = 0
@@ -685,15 +539,9 @@ def _fly_group(X, nf, ta, tb, alive_count, clock, tab, CP, S0, W0, out):
             T = X[tt * nf * L:(tt + 1) * nf * L]  # one tile (a view: fields do not alias)
             if pos_now:
                 _tile_position(T, n, tab.Mc, refrow, trig, dt_pos, settled)
-            if att_now and quad:
-                _tile_attitude4(T, a4)
-            elif att_now:
-                _tile_attitude(T, n, inv, CP, tt * L, out.summary, ucmd)
-            if quad:
-                anyexit = _tile_plant4(T, m4, clock.dt, ref_pos, lim)
-            else:
-                anyexit = _tile_plant(T, n, Mp, clock.dt, ref_pos, lim)
-            if anyexit != 0:
+            if att_now:
+                _tile_attitude(T, inverse)
+            if _tile_plant(T, plant, clock.dt, ref_pos, lim) != 0:
                 _tile_retire(T, tt * L, k, S0, W0, out, alive_count, tt)
         cpos, catt, j = advance(cpos, catt, j, clock.pos_every, clock.att_every)
     for tt in range(ta, tb):  # vehicles still flying: final sample
@@ -701,14 +549,14 @@ def _fly_group(X, nf, ta, tb, alive_count, clock, tab, CP, S0, W0, out):
 
 
 @numba.njit(cache=True, parallel=True)
-def _tiled_kernel(X, nf, alive_count, clock, tab, CP, S0, W0, out):
+def _tiled_kernel(X, alive_count, clock, tab, plant, inverse, CP, S0, W0, out):
     """Threads take groups of TILES_PER_GROUP tiles through the whole flight."""
     ntiles = alive_count.shape[0]
     ngroups = (ntiles + TILES_PER_GROUP - 1) // TILES_PER_GROUP
     for g in numba.prange(ngroups):
         ta = g * TILES_PER_GROUP
         tb = min(ntiles, ta + TILES_PER_GROUP)
-        _fly_group(X, nf, ta, tb, alive_count, clock, tab, CP, S0, W0, out)
+        _fly_group(X, ta, tb, alive_count, clock, tab, plant, inverse, CP, S0, W0, out)
 
 
 @numba.njit(cache=True)
@@ -778,12 +626,12 @@ def _pack(setup, PP, CP):
         X[TILE.ROT + 2 * n + i] = w0 * w0
     # (fields, vehicles) → (tiles, fields, lanes)
     X = np.ascontiguousarray(X.reshape(nf, ntiles, LANES).transpose(1, 0, 2)).ravel()
-    return X, nf, ntiles, np.ascontiguousarray(Cq)
+    return X, ntiles, np.ascontiguousarray(Cq)
 
 
 def _run_tiled(setup, PP, CP, status, steps, summary):
     nv = PP.shape[0]
-    X, nf, ntiles, Cq = _pack(setup, PP, CP)
+    X, ntiles, Cq = _pack(setup, PP, CP)
     nvp = ntiles * LANES
     alive = np.full(ntiles, LANES, dtype=np.int64)
     alive[-1] = nv - (ntiles - 1) * LANES
@@ -791,7 +639,7 @@ def _run_tiled(setup, PP, CP, status, steps, summary):
     sp = np.zeros(nvp, dtype=np.int64)
     sm = np.zeros((nvp, N_SUMMARY))
     clock, tables = kernel_inputs(setup)
-    _tiled_kernel(X, nf, alive, clock, tables, Cq, setup.state0,
+    _tiled_kernel(X, alive, clock, tables, *tile_mixers(setup), Cq, setup.state0,
                   initial_wrench(setup.plant_mixer, setup.state0[N_BODY:]), BatchOut(st, sp, sm))
     status[:] = st[:nv]
     steps[:] = sp[:nv]

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from collections import namedtuple
 
+from numba.extending import register_jitable
+
 
 def declare(name: str, *fields):
     """A named tuple of offsets for ``fields`` in order.
@@ -54,14 +56,15 @@ TILE = declare(
     "TileField",
     # rigid-body state, in the order of the single-vehicle state vector (dynamics.N_BODY)
     "PX", "PY", "PZ", "VX", "VY", "VZ", "QW", "QX", "QY", "QZ", "WX", "WY", "WZ",
-    ("WRENCH", 12),  # (f, τx, τy, τz) at τ = 0, dt/2, dt
+    ("WRENCH", 4),  # (f, τx, τy, τz) at the end of the last plant step (τ = 0 of the next)
     # plant parameters and lane bookkeeping
     "MINV", "DRAG", "G", "JX", "JY", "JZ", "IJX", "IJY", "IJZ", "AH", "AF",
-    "ALIVE", "MINTC", "NEWST", "DETAIL", "TOTAL", "WMIN", "WMAX",
+    "ALIVE", "MINTC", "NEWST", "DETAIL", "WMIN", "WMAX",
     ("RD", 9),  # R_d, row-major
-    # attitude loop: ω_d, f_d, controller inertia and gains, limits, torque, feedback
+    # attitude loop: ω_d, f_d, controller inertia and gains, torque limits, feedback, ω² limits,
+    # cuts counted
     "WDX", "WDY", "WDZ", "FD", "CJX", "CJY", "CJZ", "KPAX", "KPAY", "KPAZ", "KDAX", "KDAY",
-    "KDAZ", "TAUXY", "TAUZ", "TX", "TY", "TZ", "KFB", "WMINC", "WMAXC",
+    "KDAZ", "TAUXY", "TAUZ", "KFB", "WMINC", "WMAXC",
     "USQLO", "USQHI", "SATN",
     "FMEAS",  # Σ c_T·ω² of the measured speeds
     "TANT",  # tan(tilt_max)
@@ -69,12 +72,12 @@ TILE = declare(
     ("LIM", 8),  # g, m_nom, mass τ, mass ratio min, max, f_min, f_max, integral limit
     ("GAIN", 9),  # k_p, k_d, k_i per axis
     ("SUM", 12),  # error statistics (simulate.error_stats order)
-    "CUT",  # the attitude update's cut flag (fast pass)
     "ROT",  # then n rotor speeds, n rotor commands, n allocated ω² (tile_fields)
 )
 """Fields of a batch tile (``flight.batch``): field f of lane b at ``T[b + f·LANES]``."""
 
 
+@register_jitable
 def tile_fields(n: int) -> int:
     """Fields of a tile for n rotors: the fixed part, then speed, command and ω² per rotor."""
     return TILE.ROT + 3 * n

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 from copterlab.errors import CopterlabError
 
@@ -143,18 +145,51 @@ class Mixer:
         return AllocationResult(out, self.matrix @ out, bool(sat))
 
 
-# The steps of the priority allocation on scalars, shared by :func:`nb_allocate_priority`
-# (loops over the rotors) and the batched kernel (the same steps, rotors unrolled, across
-# vehicles). error_model="numpy": no zero-division branch, so those loops vectorise.
+# The priority allocation, written once: :func:`priority_allocation` sequences its steps
+# (the small functions below) over the rotors. The simulator calls it through
+# :func:`nb_allocate_priority` (M⁺ an array, ω² into an array); the batched kernel calls it
+# inside its loop over the vehicles of a tile (M⁺ as a flat tuple of its rows, so that the
+# rotor count is a compile-time constant and the rotor loops unroll; ω² into the tile,
+# ``stride`` apart).
+# error_model="numpy": no zero-division branch, so the loops over vehicles vectorise.
 _nb_step = numba.njit(cache=True, error_model="numpy", inline="always")
+
+
+def inverse_entry(inv, i, c):
+    """M⁺[i, c] of an (n, 4) array, or of the flat tuple of its n rows (``inv[4i + c]``)."""
+    return inv[4 * i + c] if isinstance(inv, tuple) else inv[i, c]
+
+
+def inverse_rows(inv):
+    """n, the rows of M⁺ as an (n, 4) array or a flat tuple of 4n entries."""
+    return len(inv) // 4 if isinstance(inv, tuple) else inv.shape[0]
+
+
+@overload(inverse_entry, inline="always")
+def _inverse_entry_nb(inv, i, c):
+    if isinstance(inv, types.Array):  # no row view: a view inside a loop is reference-counted
+        return lambda inv, i, c: inv[i, c]
+    return lambda inv, i, c: inv[4 * i + c]
+
+
+@overload(inverse_rows, inline="always")
+def _inverse_rows_nb(inv):
+    if isinstance(inv, types.Array):
+        return lambda inv: inv.shape[0]
+    return lambda inv: len(inv) // 4  # a compile-time constant: the rotor loops unroll
+
+
+@_nb_step
+def alloc_rp_cuts(mn, mx, lo, hi):
+    """Step 1's test: 1 if the roll/pitch part's spread max − min exceeds hi − lo, else 0."""
+    return 1 if mx - mn > hi - lo else 0
 
 
 @_nb_step
 def alloc_rp_scale(mn, mx, lo, hi):
     """Step 1: factor on the roll/pitch part (1 if its spread fits in [lo, hi]) and cut."""
-    span = hi - lo
-    if mx - mn > span:
-        return span / (mx - mn), 1
+    if alloc_rp_cuts(mn, mx, lo, hi):
+        return (hi - lo) / (mx - mn), 1
     return 1.0, 0
 
 
@@ -172,6 +207,22 @@ def alloc_k_bounds(klo, khi, c, v, lo, hi):
 
 
 @_nb_step
+def alloc_k_bound_hit(f, c, v, lo, hi):
+    """Step 2's test without division: 0 where :func:`alloc_k_bounds` certainly keeps f
+    inside this rotor's interval of the collective k, i.e. (lo − v)/c ≤ f ≤ (hi − v)/c
+    after rounding; else 1 (also for c ≤ 0 and NaN: the caller then runs the full steps).
+
+    For c > 0, (lo − v)/c ≤ f exactly iff lo − v ≤ f·c, and then also after rounding (the
+    quotient rounds monotonically to at most the representable f). f·c is compared in
+    floating point with a margin (1e-12 relative plus 1e-300 absolute) far above its
+    rounding error (2⁻⁵³ relative, 2⁻¹⁰⁷⁴ absolute), so a pass is exact; a rotor within the
+    margin merely takes the full steps."""
+    p = f * c
+    m = 1e-12 * abs(p) + 1e-300
+    return 0 if (c > 0.0 and lo - v <= p - m and hi - v >= p + m) else 1
+
+
+@_nb_step
 def alloc_k(f, klo, khi):
     """Step 2: the collective k (wanted: f) inside [klo, khi], and cut."""
     if klo > khi:  # cannot happen after step 1 with c_i > 0; keep the middle
@@ -184,11 +235,25 @@ def alloc_k(f, klo, khi):
 
 
 @_nb_step
+def alloc_yaw_over(d, v, lo, hi):
+    """Step 3's tests: (v + d above hi with d > 0, v + d below lo with d < 0)."""
+    return d > 0.0 and v + d > hi, d < 0.0 and v + d < lo
+
+
+@_nb_step
+def alloc_yaw_cuts(d, v, lo, hi):
+    """1 where :func:`alloc_yaw_bound` would lower λ below 1 (its tests), else 0."""
+    up, down = alloc_yaw_over(d, v, lo, hi)
+    return 1 if (up or down) else 0
+
+
+@_nb_step
 def alloc_yaw_bound(lam, d, v, lo, hi):
     """Step 3: the largest λ ≤ lam keeping v + λ·d (d = M⁺[i,3]·τz) in [lo, hi]."""
-    if d > 0.0 and v + d > hi:
+    up, down = alloc_yaw_over(d, v, lo, hi)
+    if up:
         lam = min(lam, max(hi - v, 0.0) / d)
-    elif d < 0.0 and v + d < lo:
+    elif down:
         lam = min(lam, max(v - lo, 0.0) / (-d))
     return lam
 
@@ -204,11 +269,13 @@ def alloc_final(v, lam, e, tz, lo, hi):
     return v
 
 
-@numba.njit(cache=True, inline="always")
-def nb_allocate_priority(inv, f, tx, ty, tz, lo, hi, out):
-    """Priority allocation into ``out`` (n,) ω² [(rad/s)²]; returns 1 if anything was cut.
+@_nb_step
+def priority_allocation(inv, wrench, lo, hi, out, o, stride, fast):
+    """Priority allocation of ``wrench`` = (f, τx, τy, τz) into ω² [(rad/s)²] at
+    ``out[o + i·stride]``, i = 0 … n − 1; returns (cut, slow).
 
-    With M⁺ split into its columns (collective c = M⁺[:,0], roll/pitch, yaw):
+    With M⁺ (``inv``: an (n, 4) array, or the flat tuple of its rows) split into its columns
+    (collective c = M⁺[:,0], roll/pitch, yaw):
 
     1. u_rp = M⁺[:,1]·τx + M⁺[:,2]·τy. If its spread max − min exceeds hi − lo, scale the
        roll/pitch torque down (direction kept, sat_gd) until it fits.
@@ -217,35 +284,65 @@ def nb_allocate_priority(inv, f, tx, ty, tz, lo, hi, out):
     3. Yaw: add the largest fraction λ ∈ [0, 1] of M⁺[:,3]·τz that keeps every rotor in
        [lo, hi].
     A final clip guards against rounding. In closed form for a symmetric layout, c_i > 0.
+    ``cut`` is 1 if anything was cut.
+
+    ``fast`` = True (the batch's first pass) takes every step's factor as 1 — scale 1,
+    k = f, λ = 1 — without the divisions, and returns ``slow`` = 1 where a step's test
+    (:func:`alloc_rp_cuts`, :func:`alloc_k_bound_hit`, :func:`alloc_yaw_cuts`) says it
+    would act; where ``slow`` = 0 the result is the full allocation's to the last bit (its
+    factors are exactly 1 then, and ``cut`` = 0). ``fast`` = False: the full allocation,
+    ``slow`` = 0.
     """
-    n = inv.shape[0]
+    f, tx, ty, tz = wrench
+    n = inverse_rows(inv)
     # 1. roll/pitch
     mn = 1e300
     mx = -1e300
     for i in range(n):
-        v = inv[i, 1] * tx + inv[i, 2] * ty
-        out[i] = v
+        v = inverse_entry(inv, i, 1) * tx + inverse_entry(inv, i, 2) * ty
+        out[o + i * stride] = v
         mn = min(mn, v)
         mx = max(mx, v)
-    sc, cut = alloc_rp_scale(mn, mx, lo, hi)
-    if cut:
-        for i in range(n):
-            out[i] *= sc
+    if fast:
+        sc, cut = 1.0, 0
+        slow = alloc_rp_cuts(mn, mx, lo, hi)
+    else:
+        sc, cut = alloc_rp_scale(mn, mx, lo, hi)
+        slow = 0
     # 2. collective: wanted k = f (u = M⁺ w is linear in f), allowed interval
     klo = -1e300
     khi = 1e300
     for i in range(n):
-        klo, khi = alloc_k_bounds(klo, khi, inv[i, 0], out[i], lo, hi)
-    k, cut2 = alloc_k(f, klo, khi)
-    cut = cut | cut2
-    for i in range(n):
-        out[i] += k * inv[i, 0]
+        v = out[o + i * stride] * sc  # × 1.0 (exact) when nothing is cut
+        out[o + i * stride] = v
+        if fast:
+            slow |= alloc_k_bound_hit(f, inverse_entry(inv, i, 0), v, lo, hi)
+        else:
+            klo, khi = alloc_k_bounds(klo, khi, inverse_entry(inv, i, 0), v, lo, hi)
+    if fast:
+        k, cut2 = f, 0
+    else:
+        k, cut2 = alloc_k(f, klo, khi)
     # 3. yaw: largest λ in [0, 1]
     lam = 1.0
     for i in range(n):
-        lam = alloc_yaw_bound(lam, inv[i, 3] * tz, out[i], lo, hi)
-    if lam < 1.0:
-        cut = 1
+        v = out[o + i * stride] + k * inverse_entry(inv, i, 0)
+        out[o + i * stride] = v
+        d = inverse_entry(inv, i, 3) * tz
+        if fast:
+            slow |= alloc_yaw_cuts(d, v, lo, hi)
+        else:
+            lam = alloc_yaw_bound(lam, d, v, lo, hi)
+    cut = cut | cut2 | (1 if lam < 1.0 else 0)
     for i in range(n):
-        out[i] = alloc_final(out[i], lam, inv[i, 3], tz, lo, hi)
+        out[o + i * stride] = alloc_final(out[o + i * stride], lam, inverse_entry(inv, i, 3),
+                                          tz, lo, hi)
+    return cut, slow
+
+
+@numba.njit(cache=True, inline="always")
+def nb_allocate_priority(inv, f, tx, ty, tz, lo, hi, out):
+    """Priority allocation (:func:`priority_allocation`) of the wrench (f, τx, τy, τz) with
+    M⁺ = ``inv`` (n, 4) into ``out`` (n,) ω² [(rad/s)²]; returns 1 if anything was cut."""
+    cut, _ = priority_allocation(inv, (f, tx, ty, tz), lo, hi, out, 0, 1, False)
     return cut
