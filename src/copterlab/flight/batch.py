@@ -121,12 +121,18 @@ def _batch_kernel(clock, tab, S0, PP, CP, out):
 # compile-time constants, which lets LLVM prove that the fields do not overlap. The loops call
 # the same scalar functions as the single-vehicle kernel (``dynamics._rk4_body``,
 # ``dynamics._rotor_lag``, ``controllers.attitude_torque``, ``controllers.rotor_feedback``,
-# ``mixer.nb_allocate_priority``, ``controllers.position_core``, ``simulate.error_stats``) in
+# ``mixer.priority_allocation``, ``controllers.position_core``, ``simulate.error_stats``) in
 # the same order, so a batched vehicle reproduces its single run to the last bit. Two
-# shortcuts keep that exactness (benchmarks/HISTORY.md, "Batch speed-up"): the wrench at the start
-# of a step is the previous step's end wrench (the same sums of the same speeds), and the
-# attitude update runs first without its rarely active limits, repeated in full for a tile
-# where one would act.
+# shortcuts keep that exactness (benchmarks/HISTORY.md, "Batch speed-up"): the wrench at the
+# start of a step is the previous step's end wrench (the same sums of the same speeds), and
+# the attitude update runs first without its rarely active limits (the allocation's fast
+# pass), repeated in full for a tile where one would act.
+#
+# One code path for every rotor count: the mixers enter as flat tuples (``tile_mixers``), so
+# n is a compile-time constant of each compiled kernel. numba compiles one specialisation per
+# n (cached); in each, LLVM unrolls the loops over the rotors inside the loops over the lanes,
+# which keeps the wrench sums and the allocation in vector registers. (A run-time n would
+# leave a loop inside the lane loop and stop its vectorisation.)
 
 LANES = 16
 """Vehicles per tile."""
@@ -142,7 +148,7 @@ def _state_field(i):
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _wrench_add2(w, m, uh, u1):
     """The wrench sums at τ = dt/2 and dt (8) plus one rotor's column m = M[:, i] times
-    ω|ω| (the sums at τ = 0 the n = 4 loop takes from the step before)."""
+    ω|ω| (the sums at τ = 0 are the step before's at τ = dt)."""
     return (w[0] + m[0] * uh, w[1] + m[1] * uh, w[2] + m[2] * uh, w[3] + m[3] * uh,
             w[4] + m[0] * u1, w[5] + m[1] * u1, w[6] + m[2] * u1, w[7] + m[3] * u1)
 
