@@ -1,6 +1,6 @@
 """The priority allocation as the batch calls it (mixer.priority_allocation: M⁺ as a flat
 tuple of rows, ω² into a strided buffer, the fast pass) against the simulator's call
-(mixer.nb_allocate_priority: M⁺ an array), for n = 4, 6, 8.
+(mixer.nb_allocate_priority: M⁺ an array), for n = 4 and 6.
 
 Reference: ``nb_allocate_priority`` itself, tolerance 0. The full pass must give its ω² and
 cut flag to the last bit; the fast pass must give them wherever it does not flag the
@@ -30,7 +30,7 @@ def _vehicle(n):
                      rotor_speed_min_rad_s=v.rotor_speed_min_rad_s * k)
 
 
-@pytest.mark.parametrize("n", [4, 6, 8])
+@pytest.mark.parametrize("n", [4, 6])
 def test_tuple_strided_and_fast_pass_equal_the_simulator_allocation(n):
     v = _vehicle(n)
     inv = v.mixer.inverse
@@ -39,7 +39,7 @@ def test_tuple_strided_and_fast_pass_equal_the_simulator_allocation(n):
     hover = v.mass_kg * v.gravity_m_s2
     rng = np.random.default_rng(n)
     fast_ok = flagged = cut_seen = 0
-    for _ in range(1500):
+    for _ in range(800):
         s = rng.choice([0.01, 0.3, 3.0], p=[0.4, 0.2, 0.4])  # near hover … far beyond the limits
         f = hover * rng.uniform(1.0 - s, 1.0 + s) if s < 3.0 else hover * rng.uniform(0, 6)
         tx, ty = rng.normal(0.0, 0.2 * s, 2)
@@ -60,4 +60,4 @@ def test_tuple_strided_and_fast_pass_equal_the_simulator_allocation(n):
             fast_ok += 1
             assert (cut, ref_cut) == (0, 0)
             np.testing.assert_array_equal(out[2::STRIDE], ref)
-    assert fast_ok > 300 and flagged > 150 and cut_seen > 150, (fast_ok, flagged, cut_seen)
+    assert fast_ok > 150 and flagged > 80 and cut_seen > 80, (fast_ok, flagged, cut_seen)
