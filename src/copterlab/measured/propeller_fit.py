@@ -540,13 +540,17 @@ def speed_trend(data) -> SpeedTrend:
     MeasuredDataError
         Fewer than two propellers tested at two or more speeds, or a coefficient ≤ 0.
     """
-    pts = data.points
+    return _speed_trend_of(data.points, data.source)
+
+
+def _speed_trend_of(pts, source) -> SpeedTrend:
+    """:func:`speed_trend` of the test points ``pts`` (``source``: for messages)."""
     ct = pts["thrust_coeff"].to_numpy(float)
     cm = pts["torque_coeff"].to_numpy(float)
     bad = ~(np.isfinite(ct) & np.isfinite(cm) & (ct > 0) & (cm > 0))
     if bad.any():
         line = int(pts["line"].to_numpy()[np.argmax(bad)])
-        raise MeasuredDataError(f"{data.source}, line {line}: the speed trend needs "
+        raise MeasuredDataError(f"{source}, line {line}: the speed trend needs "
                                 f"positive measured C_T and C_P at every point")
     n = pts["speed_rpm"].to_numpy(float) / 60.0
     x = np.log(n * pts["diameter_m"].to_numpy(float) ** 2)
@@ -554,7 +558,7 @@ def speed_trend(data) -> SpeedTrend:
     _, inverse, counts = np.unique(groups, return_inverse=True, return_counts=True)
     use = counts[inverse] >= 2
     if np.count_nonzero(counts >= 2) < 2:
-        raise MeasuredDataError(f"{data.source}: the speed trend needs at least two "
+        raise MeasuredDataError(f"{source}: the speed trend needs at least two "
                                 f"propellers tested at two or more speeds")
 
     def demeaned(values):
@@ -610,15 +614,44 @@ class StaticFitResult:
     rms_log_torque: float
 
 
-def fit_static_model(data, propeller_ids=None, exclude_doubtful: bool = True
-                     ) -> StaticFitResult:
+def point_trend_factors(pts, c: FittedPropellerConstants):
+    """Factors C(ω)/C0 of the speed trend (:func:`copterlab.physics.propeller.
+    speed_trend_factor`) at UIUC test points ``pts``: (C_T factors, C_M factors)."""
+    d = pts["diameter_m"].to_numpy(float)
+    w = pts["speed_rpm"].to_numpy(float) * (2.0 * np.pi / 60.0)
+    w0, w_lo, w_hi = prop.trend_speeds(d, c.reference_nd2_m2_s, c.nd2_min_m2_s,
+                                       c.nd2_max_m2_s)
+    return (prop.speed_trend_factor(w, w0, w_lo, w_hi, c.thrust_speed_exponent),
+            prop.speed_trend_factor(w, w0, w_lo, w_hi, c.torque_speed_exponent))
+
+
+def _propeller_means(pts, c: FittedPropellerConstants):
+    """Mean C_T0 and C_M0 of every propeller of ``pts``: the measured coefficients divided
+    by the speed trend's factors (the measured ones when the exponents are 0)."""
+    ft, fm = point_trend_factors(pts, c)
+    norm = pts.assign(thrust_coeff=pts["thrust_coeff"].to_numpy(float) / ft,
+                      torque_coeff=pts["torque_coeff"].to_numpy(float) / fm)
+    return norm.groupby("propeller")[["thrust_coeff", "torque_coeff"]].mean()
+
+
+STATIC_TREND_OFF = {"thrust_speed_exponent": 0.0, "torque_speed_exponent": 0.0,
+                    "reference_nd2_m2_s": 1.0, "nd2_min_m2_s": 0.0, "nd2_max_m2_s": 1.0}
+"""The trend fields of :class:`FittedPropellerConstants` for a speed-independent model."""
+
+
+def fit_static_model(data, propeller_ids=None, exclude_doubtful: bool = True,
+                     with_speed_trend: bool = True) -> StaticFitResult:
     """Fit the empirical static model to measured static coefficients
     (:func:`copterlab.physics.propeller.fitted_thrust_coefficient` and
     :func:`~copterlab.physics.propeller.fitted_torque_coefficient`).
 
-    Each propeller is one observation, its mean measured C_T and C_M over its test points
-    (the model is speed-independent, and the error metric of :class:`PropellerErrors` is
-    per propeller), every propeller weighted the same. ln C_T and ln C_M are each fitted by
+    With ``with_speed_trend`` (the default) the speed trend is fitted first: its exponents
+    are the within-propeller slopes of :func:`speed_trend` on the same points, its X0 the
+    points' median n·D² and its clamping range their range of n·D². Each propeller is then
+    one observation, its mean C_T0 and C_M0 (the measured coefficients divided by the
+    trend's factors) over its test points (the error metric of :class:`PropellerErrors` is
+    per propeller), every propeller weighted the same; without the trend, its mean measured
+    C_T and C_M (the speed-independent model). ln C_T and ln C_M are each fitted by
     ordinary least squares in the five terms 1, x, x², ln(B/2), ln(D/0.254 m) with
     x = ln(H/D); the clamping range of H/D and D is the range of the propellers fitted.
 
@@ -651,13 +684,22 @@ def fit_static_model(data, propeller_ids=None, exclude_doubtful: bool = True
             line = int(pts["line"].to_numpy()[np.argmax(bad)])
             raise MeasuredDataError(f"{data.source}, line {line}: the static fit needs "
                                     f"positive measured {label} at every point")
-    mean = pts.groupby("propeller")[["thrust_coeff", "torque_coeff"]].mean()
+    trend = dict(STATIC_TREND_OFF)
+    if with_speed_trend:
+        t = _speed_trend_of(pts, data.source)
+        nd2 = pts["speed_rpm"].to_numpy(float) / 60.0 * pts["diameter_m"].to_numpy(float) ** 2
+        trend = {"thrust_speed_exponent": t.thrust_slope,
+                 "torque_speed_exponent": t.torque_slope,
+                 "reference_nd2_m2_s": float(np.exp(t.median_log_nd2)),
+                 "nd2_min_m2_s": float(nd2.min()), "nd2_max_m2_s": float(nd2.max())}
+    base = replace(FittedPropellerConstants(), **trend)
+    mean = _propeller_means(pts, base)
     sel = props.loc[chosen].join(mean)
     d = sel["diameter_m"].to_numpy(float)
     h = sel["pitch_m"].to_numpy(float)
     b = sel["blades"].to_numpy(float)
     ratio = h / d
-    base = replace(FittedPropellerConstants(), pitch_ratio_min=float(ratio.min()),
+    base = replace(base, pitch_ratio_min=float(ratio.min()),
                    pitch_ratio_max=float(ratio.max()), diameter_min_m=float(d.min()),
                    diameter_max_m=float(d.max()))
     x = _design_matrix(d, h, b, base)
@@ -675,8 +717,8 @@ def fit_static_model(data, propeller_ids=None, exclude_doubtful: bool = True
 
 def fitted_points(data, constants: FittedPropellerConstants | None = None,
                   offsets: PropellerSeriesOffsets | None = None):
-    """The fitted model's C_T and C_M at every UIUC test point (constant per propeller),
-    pooled, or with the series offsets ``offsets`` (series from :func:`uiuc_series`).
+    """The fitted model's C_T and C_M at every UIUC test point (C0 of the propeller times
+    the speed trend's factor at the point's speed), pooled, or with the series offsets ``offsets`` (series from :func:`uiuc_series`).
 
     Returns
     -------
@@ -690,8 +732,9 @@ def fitted_points(data, constants: FittedPropellerConstants | None = None,
     series = None
     if offsets is not None:
         series = uiuc_series(data).reindex(pts["propeller"]).to_numpy(object)
-    return (np.asarray(prop.fitted_thrust_coefficient(d, h, b, c, series, offsets), float),
-            np.asarray(prop.fitted_torque_coefficient(d, h, b, c, series, offsets), float))
+    ft, fm = point_trend_factors(pts, c)
+    return (np.asarray(prop.fitted_thrust_coefficient(d, h, b, c, series, offsets), float) * ft,
+            np.asarray(prop.fitted_torque_coefficient(d, h, b, c, series, offsets), float) * fm)
 
 
 def fitted_errors(data, constants: FittedPropellerConstants | None = None,
@@ -762,8 +805,7 @@ def fit_series_offsets(data, constants: FittedPropellerConstants | None = None,
         keep &= ~props["doubtful"].to_numpy()
     chosen = props.index[keep]
     pts = data.points[data.points["propeller"].isin(chosen)]
-    mean = pts.groupby("propeller")[["thrust_coeff", "torque_coeff"]].mean()
-    sel = props.loc[chosen].join(mean)
+    sel = props.loc[chosen].join(_propeller_means(pts, constants))
     d = sel["diameter_m"].to_numpy(float)
     h = sel["pitch_m"].to_numpy(float)
     b = sel["blades"].to_numpy(float)
@@ -811,7 +853,8 @@ CROSS_VALIDATED_MODELS = ("formula", "refit", "fitted", "fitted-series")
 
 
 def leave_one_out_errors(data, model: str, exclude_doubtful: bool = True,
-                         label: str | None = None) -> PropellerErrors:
+                         label: str | None = None,
+                         with_speed_trend: bool = True) -> PropellerErrors:
     """Leave-one-propeller-out errors of a constant propeller model.
 
     Every propeller is predicted by the model fitted without it (``refit``: the formula's
@@ -832,6 +875,9 @@ def leave_one_out_errors(data, model: str, exclude_doubtful: bool = True,
         Leave doubtful propellers out of every fit (default True).
     label : str, optional
         Default ``"<model> (leave-one-out)"``; ``"formula (thesis Table 2)"`` for the formula.
+    with_speed_trend : bool
+        ``fitted`` and ``fitted-series``: with the speed trend, fitted without the held-out
+        propeller too (default), or the speed-independent model.
     """
     if model not in CROSS_VALIDATED_MODELS:
         raise MeasuredDataError(f"unknown propeller model {model!r} for cross-validation; "
@@ -854,13 +900,13 @@ def leave_one_out_errors(data, model: str, exclude_doubtful: bool = True,
             return formula_points(data, c)
     elif model == "fitted":
         def predict(train):
-            c = fit_static_model(data, propeller_ids=train,
-                                 exclude_doubtful=exclude_doubtful).constants
+            c = fit_static_model(data, propeller_ids=train, exclude_doubtful=exclude_doubtful,
+                                 with_speed_trend=with_speed_trend).constants
             return fitted_points(data, c)
     else:
         def predict(train):
-            c = fit_static_model(data, propeller_ids=train,
-                                 exclude_doubtful=exclude_doubtful).constants
+            c = fit_static_model(data, propeller_ids=train, exclude_doubtful=exclude_doubtful,
+                                 with_speed_trend=with_speed_trend).constants
             o = fit_series_offsets(data, c, train, exclude_doubtful)
             return fitted_points(data, c, o)
 
@@ -918,8 +964,8 @@ def coefficient_error(errs: PropellerErrors, doubtful: bool = False) -> Coeffici
 UIUC_LOPO_ERRORS: dict[str, CoefficientError] = {
     "formula": CoefficientError(-0.47687, -0.48054, 0.22123, 0.24579, 0.69182),
     "refit": CoefficientError(0.0015121, 0.0011799, 0.18073, 0.24578, 0.66965),
-    "fitted": CoefficientError(-0.00051726, -0.00020456, 0.16589, 0.18293, 0.80073),
-    "fitted-series": CoefficientError(-0.0013802, 0.00078089, 0.11325, 0.11671, 0.67375),
+    "fitted": CoefficientError(-0.00046663, -0.00028539, 0.16714, 0.18257, 0.79880),
+    "fitted-series": CoefficientError(-0.0010583, 0.00053981, 0.11461, 0.11696, 0.65554),
 }
 """Leave-one-propeller-out error distribution of each constant model on the 235 plausible
 UIUC propellers (:func:`coefficient_error` of :func:`leave_one_out_errors`), shipped for

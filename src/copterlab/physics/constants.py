@@ -77,24 +77,38 @@ class FittedPropellerConstants:
     diameter_min_m, diameter_max_m : float
         Range of D of the fitted propellers; D outside it is clamped (in the size term
         only) [m].
+    thrust_speed_exponent, torque_speed_exponent : float
+        a_T, a_M of the speed (Reynolds) trend C(ω) = C0·(n·D²/X0)^a, n = ω/2π: the
+        within-propeller slopes d ln C / d ln(n·D²) [-]; 0: a speed-independent model.
+        c0...c4 give C0, the coefficient at n·D² = X0.
+    reference_nd2_m2_s : float
+        X0, the n·D² at which c0...c4 give the coefficients (the tests' median) [m²/s].
+    nd2_min_m2_s, nd2_max_m2_s : float
+        Range of n·D² of the fitted test points; n·D² outside it is clamped in the trend
+        (the coefficients stay at their end values, never extrapolated) [m²/s].
     """
 
-    thrust_log_coeff: float = -2.1032629
-    thrust_pitch_ratio_exponent: float = 0.093569084
-    thrust_pitch_ratio_curvature: float = -0.42351067
-    thrust_blade_exponent: float = 0.57669372
-    thrust_diameter_exponent: float = -0.12468986
-    torque_log_coeff: float = -4.1984501
-    torque_pitch_ratio_exponent: float = 1.5878582
-    torque_pitch_ratio_curvature: float = 0.37231745
-    torque_blade_exponent: float = 0.78669664
-    torque_diameter_exponent: float = -0.29676131
+    thrust_log_coeff: float = -2.1083716
+    thrust_pitch_ratio_exponent: float = 0.11841504
+    thrust_pitch_ratio_curvature: float = -0.41732533
+    thrust_blade_exponent: float = 0.62546795
+    thrust_diameter_exponent: float = -0.27291289
+    torque_log_coeff: float = -4.1960564
+    torque_pitch_ratio_exponent: float = 1.5754383
+    torque_pitch_ratio_curvature: float = 0.36868057
+    torque_blade_exponent: float = 0.76060702
+    torque_diameter_exponent: float = -0.21926623
     reference_blades: float = 2.0
     reference_diameter_m: float = 0.254
     pitch_ratio_min: float = 0.27272727
     pitch_ratio_max: float = 1.2857143
     diameter_min_m: float = 0.057
     diameter_max_m: float = 0.4826
+    thrust_speed_exponent: float = 0.10201076
+    torque_speed_exponent: float = -0.0533933
+    reference_nd2_m2_s: float = 3.6638206
+    nd2_min_m2_s: float = 0.19780424
+    nd2_max_m2_s: float = 19.077058
 
 
 PROPELLER_SERIES: dict[str, str] = {
@@ -183,17 +197,18 @@ class PropellerSeriesOffsets:
         "uiuc-da4052", "uiuc-mi", "uiuc-mit", "uiuc-nr640", "uiuc-pl", "zinger",
     )
     thrust_log_offset: tuple[float, ...] = (
-        -0.058491138, -0.013718038, -0.02288989, -0.082522136, -0.049421954, -0.01540757,
-        0.26073364, -0.058591837, -0.15322013, 0.080801649, 0.11589777, 0.021830204, 0.25066852,
-        -0.0030376307, -0.023172873, -0.087283885, 0.084888517, -0.045464752, -0.11786198,
-        0.09572799, 0.27498164, -0.069701716, -0.19450572, 0.25786319, -0.27953035, 0.26584785,
-        -0.25303451,
+        -0.066211484, -0.01410355, -0.028065236, -0.088401648, -0.047770857, 0.0011904796,
+        0.25998481, -0.059963004, -0.1583549, 0.075842019, 0.11764328, 0.019068096, 0.24762266,
+        -0.0028847958, -0.028687782, -0.090509631, 0.079648816, -0.047644706, -0.12580134,
+        0.12063567, 0.28984626, -0.054555481, -0.19738526, 0.28542358, -0.27991119, 0.21928153,
+        -0.25217748,
     )
     torque_log_offset: tuple[float, ...] = (
-        -0.1388232, -0.085286662, 0.063660265, -0.050991906, -0.0072096329, 0.067570925,
-        0.27202537, 0.033863429, -0.13415813, 0.12418072, 0.052768258, -0.10249019, 0.22349052,
-        -0.0057776621, 0.003201716, -0.17288429, 0.2042309, -0.091116793, -0.069645354, 0.23168633,
-        0.27436937, -0.047542495, -0.40694842, 0.16497176, -0.25505163, 0.31108281, -0.059393422,
+        -0.13501776, -0.085617429, 0.066474512, -0.048214652, -0.0076004254, 0.058268618,
+        0.27371259, 0.034291, -0.13187144, 0.12746685, 0.052298439, -0.10130051, 0.22611309,
+        -0.0053834331, 0.0052669928, -0.17171617, 0.20662251, -0.089724541, -0.065800634,
+        0.21869233, 0.26690187, -0.055344443, -0.40440461, 0.15174898, -0.25530879, 0.33708947,
+        -0.060236119,
     )
     propellers: tuple[int, ...] = (
         2, 36, 2, 3, 17, 2, 11, 32, 7, 4, 10, 14, 8, 4, 5, 9, 3, 10, 8, 8, 6, 11, 3, 2, 8, 3, 2,

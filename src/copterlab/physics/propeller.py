@@ -180,3 +180,43 @@ def torque_for_thrust(thrust_n, thrust_coeff, torque_coeff, diameter_m):
     Same as :func:`torque` at :func:`speed_for_thrust`, without the square root.
     """
     return thrust_n * torque_coeff * diameter_m / thrust_coeff
+
+
+# --- the speed (Reynolds) trend of the fitted model (issue 10) -------------------------
+# C(ω) = C0·(X/X0)^a with X = n·D² clamped to [X_lo, X_hi]. With the clamped speed
+# ω_c = clip(ω, ω_lo, ω_hi) and ω = 2π·X/D², X/X0 = ω_c/ω0: the functions take the three
+# speeds ω0, ω_lo, ω_hi of the propeller (:func:`trend_speeds`). They are written for
+# scalars and arrays alike (np.minimum/np.maximum/np.where), and compile under numba.
+
+
+def trend_speeds(diameter_m, reference_nd2_m2_s, nd2_min_m2_s, nd2_max_m2_s):
+    """Speeds ω0, ω_lo, ω_hi [rad/s] at which n·D² is X0, X_lo and X_hi: ω = 2π·X/D²."""
+    d2 = diameter_m * diameter_m
+    return (TWO_PI * reference_nd2_m2_s / d2, TWO_PI * nd2_min_m2_s / d2,
+            TWO_PI * nd2_max_m2_s / d2)
+
+
+def speed_trend_factor(speed_rad_s, reference_speed_rad_s, low_speed_rad_s, high_speed_rad_s,
+                       exponent):
+    """Factor C(ω)/C0 = (clip(ω, ω_lo, ω_hi)/ω0)^a of the speed trend [-]."""
+    clipped = np.minimum(np.maximum(speed_rad_s, low_speed_rad_s), high_speed_rad_s)
+    return (clipped / reference_speed_rad_s) ** exponent
+
+
+def speed_for_thrust_trend(thrust_n, thrust_coeff, air_density_kg_m3, diameter_m,
+                           reference_speed_rad_s, low_speed_rad_s, high_speed_rad_s, exponent):
+    """Rotor speed that produces a thrust with C_T(ω) = C_T0·(clip(ω)/ω0)^a [rad/s].
+
+    T(ω) = T0·(ω/ω0)^(2+a) between ω_lo and ω_hi (T0 = C_T0·ρ·n0²·D⁴, the thrust at
+    ω0, eq 3.5), so ω = ω0·(T/T0)^(1/(2+a)) exactly; below ω_lo and above ω_hi C_T is
+    constant and ω = ω_e·sqrt(T/T_e) with T_e the thrust at the end ω_e. Exact inverse of
+    :func:`thrust` at C_T0·:func:`speed_trend_factor`.
+    """
+    t0 = thrust(thrust_coeff, air_density_kg_m3, reference_speed_rad_s, diameter_m)
+    p = 2.0 + exponent
+    t_lo = t0 * (low_speed_rad_s / reference_speed_rad_s) ** p
+    t_hi = t0 * (high_speed_rad_s / reference_speed_rad_s) ** p
+    middle = reference_speed_rad_s * (thrust_n / t0) ** (1.0 / p)
+    low = low_speed_rad_s * np.sqrt(thrust_n / t_lo)
+    high = high_speed_rad_s * np.sqrt(thrust_n / t_hi)
+    return np.where(thrust_n > t_hi, high, np.where(thrust_n < t_lo, low, middle))
