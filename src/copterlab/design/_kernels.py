@@ -112,6 +112,11 @@ hover_thrust_per_mass = _inline(_twins.hover_thrust_per_mass)
 drag_coefficient = _inline(_drag.drag_coefficient)
 forward_speed = _inline(_drag.forward_speed, drag_coefficient=drag_coefficient)
 full_throttle_speed = _inline(_powertrain.full_throttle_speed)
+# The fitted model's speed trend (physics.propeller, physics.powertrain; np.where on scalars)
+speed_trend_factor = _inline(_propeller.speed_trend_factor)
+speed_for_thrust_trend = _inline(_propeller.speed_for_thrust_trend, np=_NP_SCALAR,
+                                 thrust=thrust)
+full_throttle_speed_trend = _inline(_powertrain.full_throttle_speed_trend, np=_NP_SCALAR)
 lift_ratio = _inline(_performance.lift_ratio)
 payload_mass = _inline(_performance.payload_mass, np=_NP_SCALAR)
 max_pitch = _inline(_performance.max_pitch, np=_NP_SCALAR)
@@ -125,10 +130,17 @@ full_throttle_speed_table = _jit.full_throttle_speed_table
 # Named structures of the kernels (namedtuples: numba unboxes each into a struct; the
 # read-only tables are built once per rotor count by copterlab.design.search).
 
-Propellers = namedtuple("Propellers", "d ct cm wk mk mass cost airframe_mass area")
+Propellers = namedtuple("Propellers", "d ct cm wk mk mass cost airframe_mass area trend",
+                        defaults=(None,))
 """Per propeller (loop order): diameter [m], constant C_T, C_M [-], ω per √T [rad/s/√N]
 (``speed_per_root_thrust``), M per T [m] (``torque_per_thrust``), mass [kg], cost [USD],
-airframe mass [kg] and frontal area [m²] of the n-rotor frame it sizes."""
+airframe mass [kg] and frontal area [m²] of the n-rotor frame it sizes; ``trend``: the
+speed trend (:class:`PropTrend`, :func:`propeller_trend`), None when no propeller has one
+(numba then prunes its branches: the constant-coefficient code path)."""
+PropTrend = namedtuple("PropTrend", "w0 wlo whi at am ct cm")
+"""Per propeller (loop order) the fitted model's speed trend C(ω) = C0·(clip(ω, ω_lo,
+ω_hi)/ω0)^a: ω0, ω_lo, ω_hi [rad/s] (0 for a propeller without a trend: it takes the
+constant-coefficient arithmetic), a_T, a_M [-], C_T0, C_M0 [-]."""
 Motors = namedtuple("Motors", "ke kt ikt im0 rm wmax mass cost")
 """Per motor: K_E [V·s/rad], K_T [N·m/A], 1/K_T, I_m0 [A], R_m [Ω], ω_max [rad/s], mass,
 cost."""
@@ -198,14 +210,37 @@ def _table_value(speed_rad_s, tab_speed, tab_value, count):
 
 
 @numba.njit(inline="always")
-def _rotor_at_thrust(thrust_n, rot, rho, tables):
+def _trend_coefficient(w, r, trend, thrust_side):
+    """C_T(ω) (``thrust_side``) or C_M(ω) of a propeller with a speed trend [-]."""
+    if thrust_side:
+        return trend.ct[r] * speed_trend_factor(w, trend.w0[r], trend.wlo[r], trend.whi[r],
+                                                trend.at[r])
+    return trend.cm[r] * speed_trend_factor(w, trend.w0[r], trend.wlo[r], trend.whi[r],
+                                            trend.am[r])
+
+
+@numba.njit(inline="always")
+def _trend_rotor_at_thrust(thrust_n, r, d, rho, trend):
+    """Speed [rad/s] and torque [N·m] for a thrust with the speed trend: the closed-form
+    inverse of T = C_T0·(ω/ω0)^a_T·ρ·n²·D⁴ (eq 3.5), then M = C_M(ω)·ρ·n²·D⁵ (eq 3.5)."""
+    w = speed_for_thrust_trend(thrust_n, trend.ct[r], rho, d, trend.w0[r], trend.wlo[r],
+                               trend.whi[r], trend.at[r])
+    return w, torque(_trend_coefficient(w, r, trend, False), rho, w, d)
+
+
+@numba.njit(inline="always")
+def _rotor_at_thrust(thrust_n, rot, rho, tables, trend):
     """Speed [rad/s] and torque [N·m] of propeller ``rot`` producing ``thrust_n``.
 
-    A constant propeller (``tables`` None, or its table ``count`` ≤ 1): eq 3.5 inverted
-    with its per-propeller constants, ω = sqrt(T)·wk, M = T·mk (the twins' forms,
-    :mod:`copterlab.design._twins`); a tabulated one: the first root of T = C_T(ω)·ρ·n²·D⁴
-    (eq 3.5) and M = C_M(ω)·ρ·n²·D⁵ (eq 3.5) at it.
+    A constant propeller (``tables`` None, or its table ``count`` ≤ 1, and no speed trend):
+    eq 3.5 inverted with its per-propeller constants, ω = sqrt(T)·wk, M = T·mk (the twins'
+    forms, :mod:`copterlab.design._twins`); one with a speed trend (``trend``,
+    :class:`PropTrend`): :func:`_trend_rotor_at_thrust`; a tabulated one: the first root of
+    T = C_T(ω)·ρ·n²·D⁴ (eq 3.5) and M = C_M(ω)·ρ·n²·D⁵ (eq 3.5) at it.
     """
+    if trend is not None:  # pruned at compile time when no propeller has a trend
+        if trend.w0[rot.r] > 0.0:
+            return _trend_rotor_at_thrust(thrust_n, rot.r, rot.d, rho, trend)
     if tables is None:
         return (speed_for_thrust_factor(thrust_n, rot.wk),  # eq 3.5
                 torque_for_thrust_factor(thrust_n, rot.mk))  # eq 3.5
@@ -257,18 +292,27 @@ def electric_chain_arrays(speed, torque, motor, esc, iub, rotors, other_current_
 
 
 @numba.njit(inline="always")
-def _hover_chain(thrust_n, rot, drive, supply, env, tables):
+def _hover_chain(thrust_n, rot, drive, supply, env, tables, trend):
     """The hover chain of step 1 at a thrust per rotor: ω, M, I_m, σ, I_e, I_b."""
-    w, m = _rotor_at_thrust(thrust_n, rot, env.rho, tables)
+    w, m = _rotor_at_thrust(thrust_n, rot, env.rho, tables, trend)
     im, um, sig, ie, ib = _electric_chain(w, m, drive, supply, env)
     return w, m, im, sig, ie, ib
 
 
 @numba.njit(inline="always")
-def _full_throttle_at(ub, re, r, d, cm, drive, rho, tables):
+def _full_throttle_at(ub, re, r, d, cm, drive, rho, tables, trend):
     """The full-throttle chain of step 2 for propeller ``r`` (diameter ``d``, constant C_M
     ``cm``): speed [rad/s], torque [N·m] and motor current [A] at σ = 1; the closed-form root
-    of U_b = U_m + I_m·R_e for a constant propeller, the table root with C_M(ω) otherwise."""
+    of U_b = U_m + I_m·R_e for a constant propeller, Newton steps from it with the speed
+    trend's C_M(ω) (``physics.powertrain.full_throttle_speed_trend``), the table root with
+    C_M(ω) otherwise."""
+    if trend is not None:
+        if trend.w0[r] > 0.0:
+            w = full_throttle_speed_trend(ub, trend.cm[r], rho, d, drive.ke, drive.kt,
+                                          drive.im0, drive.rm, re, trend.w0[r], trend.wlo[r],
+                                          trend.whi[r], trend.am[r])
+            m = torque(_trend_coefficient(w, r, trend, False), rho, w, d)  # eq 3.5
+            return w, m, motor_current(m, drive.kt, drive.im0)  # eq 3.12
     if tables is None:
         count = 1
     else:
@@ -282,8 +326,12 @@ def _full_throttle_at(ub, re, r, d, cm, drive, rho, tables):
 
 
 @numba.njit(inline="always")
-def _max_thrust(w_f, r, d, ct, rho, tables):
-    """T_max = C_T(ω_f)·ρ·n_f²·D⁴ [N] (eq 3.5) and the propeller's table size (1: constant)."""
+def _max_thrust(w_f, r, d, ct, rho, tables, trend):
+    """T_max = C_T(ω_f)·ρ·n_f²·D⁴ [N] (eq 3.5) and the propeller's table size (1: constant
+    or with a speed trend)."""
+    if trend is not None:
+        if trend.w0[r] > 0.0:
+            return thrust(_trend_coefficient(w_f, r, trend, True), rho, w_f, d), 1
     if tables is None:
         return thrust(ct, rho, w_f, d), 1
     count = tables[0][r]
@@ -293,12 +341,12 @@ def _max_thrust(w_f, r, d, ct, rho, tables):
 
 
 @numba.njit(inline="always")
-def _distance_at(k, rot, mass, drive, supply, env, tables):
+def _distance_at(k, rot, mass, drive, supply, env, tables, trend):
     """Flight distance Z(θ_k) = V(θ_k)·t(θ_k) [m] (step 4): the hover chain at the thrust
     m·g/(n·cos θ_k), V of eq 3.33 and t of eq 3.18."""
     theta = k * env.step
     t_rotor = mass * env.g / (env.n * math.cos(theta))
-    ib = _hover_chain(t_rotor, rot, drive, supply, env, tables)[5]
+    ib = _hover_chain(t_rotor, rot, drive, supply, env, tables, trend)[5]
     v = forward_speed(theta, mass, env.rho, rot.area, env.g, env.cd1, env.cd2)  # eq 3.33
     return v * endurance(supply.cb, ib, env.bmcf)  # eq 3.18
 
@@ -318,7 +366,30 @@ def _descends(k, speed_shape, sec, sqrt_sec, w_h, m_h, drive, supply, env):
 
 
 @numba.njit(inline="always")
-def _argmax_scan(kmax, rot, mass, drive, supply, env, tables):
+def _descends_trend(k, speed_shape, sec, t_h, rot, drive, supply, env, trend):
+    """:func:`_descends` for a propeller with a speed trend, whose ω is not ∝ sqrt(sec θ):
+    the battery current at θ_k from the hover chain at the thrust T_h·sec θ_k (exact)."""
+    w0, m0 = _trend_rotor_at_thrust(t_h * sec[k], rot.r, rot.d, env.rho, trend)
+    w1, m1 = _trend_rotor_at_thrust(t_h * sec[k + 1], rot.r, rot.d, env.rho, trend)
+    i0 = _electric_chain(w0, m0, drive, supply, env)[4]
+    i1 = _electric_chain(w1, m1, drive, supply, env)[4]
+    return speed_shape[k] * i1 >= speed_shape[k + 1] * i0
+
+
+@numba.njit(inline="always")
+def _descends_at(k, speed_shape, sec, sqrt_sec, w_h, m_h, mass, rot, drive, supply, env,
+                 trend):
+    """The bisection's test Z(θ_k) ≥ Z(θ_{k+1}): :func:`_descends_trend` for a propeller
+    with a speed trend (hover thrust m·(g/n), as in the check loop), else :func:`_descends`."""
+    if trend is not None:
+        if trend.w0[rot.r] > 0.0:
+            return _descends_trend(k, speed_shape, sec, hover_thrust(mass, env.hover_per_mass),
+                                   rot, drive, supply, env, trend)
+    return _descends(k, speed_shape, sec, sqrt_sec, w_h, m_h, drive, supply, env)
+
+
+@numba.njit(inline="always")
+def _argmax_scan(kmax, rot, mass, drive, supply, env, tables, trend):
     """Reference: first maximiser of Z over k = 0..kmax by a linear scan.
 
     The only search for a tabulated propeller: the scaling ω ∝ sqrt(sec θ) behind the
@@ -327,7 +398,7 @@ def _argmax_scan(kmax, rot, mass, drive, supply, env, tables):
     best_k = 0
     best_z = -1.0
     for k in range(kmax + 1):
-        z = _distance_at(k, rot, mass, drive, supply, env, tables)
+        z = _distance_at(k, rot, mass, drive, supply, env, tables, trend)
         if z > best_z:
             best_z = z
             best_k = k
@@ -393,24 +464,25 @@ def _bracket(t_max, mass, count, env):
 
 
 @numba.njit(inline="always")
-def _distance_angle(theta_max, lo, count, rot, mass, drive, supply, env, tables):
+def _distance_angle(theta_max, lo, count, rot, mass, drive, supply, env, tables, trend):
     """θ_Z of step 4 as a grid index, and whether V and cos θ_Z are computed exactly (else
     read from the grid): the bisection's answer ``lo``, or the linear scan (the θ method
     "scan", beyond the grid, or a tabulated propeller, whose ω is not ∝ sqrt(sec θ))."""
     kmax = grid_last_index(theta_max, env.step)
     if env.theta_method == Theta.SCAN or kmax > env.kmax_table or count > 1:
-        kz = _argmax_scan(kmax, rot, mass, drive, supply, env, tables)
+        kz = _argmax_scan(kmax, rot, mass, drive, supply, env, tables, trend)
     else:
         kz = lo
     return kz, env.theta_method == Theta.SCAN or kz > env.kmax_table or count > 1
 
 
 @numba.njit(inline="always")
-def _distance_checks(cos_z, speed_z, rot, mass, drive, supply, env, tables):
+def _distance_checks(cos_z, speed_z, rot, mass, drive, supply, env, tables, trend):
     """The survivor checks at θ_Z (thrust m·g/(n·cos θ_Z)) and Z_max: (failed check or
     PASSED, Z_max); ``speed_z`` is V(θ_Z) [m/s] (eq 3.33)."""
     t_z = mass * env.g / (env.n * cos_z)
-    w_z, m_z, im_z, sig_z, ie_z, ib_z = _hover_chain(t_z, rot, drive, supply, env, tables)
+    w_z, m_z, im_z, sig_z, ie_z, ib_z = _hover_chain(t_z, rot, drive, supply, env, tables,
+                                                     trend)
     if not w_z <= drive.wmax:  # eq 3.43
         return Check.DISTANCE_SPEED, 0.0
     if not ie_z <= supply.iemax:  # eq 3.44
@@ -519,7 +591,7 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
     """
     env = _environment(settings, parts.grid)
     n = env.n
-    p_d, p_ct, p_cm, p_wk, p_mk, p_mass, p_cost, p_af_mass, p_area = parts.prop
+    p_d, p_ct, p_cm, p_wk, p_mk, p_mass, p_cost, p_af_mass, p_area, trend = parts.prop
     m_ke, m_kt, m_ikt, m_im0, m_rm, m_wmax, m_mass, m_cost = parts.motor
     e_re, e_ksw, e_imax, e_mass, e_cost = parts.esc
     b_cb, b_ub, b_iub, b_ibmax, b_mass, b_cost = parts.battery
@@ -590,7 +662,7 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
                 for r in range(r_lo, r_hi):
                     s_w[r], s_m[r], s_im[r] = _full_throttle_at(supply.ub, supply.re, r,
                                                                 p_d[r], p_cm[r], drive,
-                                                                env.rho, tables)
+                                                                env.rho, tables, trend)
                 f_w = s_w
                 f_m = s_m
                 f_im = s_im
@@ -600,7 +672,8 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
                                   env.battery_in_factor, env.mass_factor)  # eq 3.19
                 w_h, m_h, im_h, sig_h, ie_h, ib_h = _hover_chain(
                     hover_thrust(mass, env.hover_per_mass),
-                    _Rotor(r, p_d[r], p_wk[r], p_mk[r], p_area[r]), drive, supply, env, tables)
+                    _Rotor(r, p_d[r], p_wk[r], p_mk[r], p_area[r]), drive, supply, env, tables,
+                    trend)
                 # at σ = 1 the ESC draws (1 + k_sw)·I_m (I_m in thesis mode, k_sw = 0), eq 3.16
                 ib_f = battery_current(esc_input_current_with_switching(1.0, f_im[r],
                                                                         supply.ksw),
@@ -625,7 +698,8 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
             # Survivors, phase 1: T_max, θ_max and the bisection bracket of each.
             for s in range(n_surv):
                 r = survivors[s]
-                a_tmax[s], count = _max_thrust(f_w[r], r, p_d[r], p_ct[r], env.rho, tables)
+                a_tmax[s], count = _max_thrust(f_w[r], r, p_d[r], p_ct[r], env.rho, tables,
+                                               trend)
                 a_can[s], a_theta[s], a_hi[s] = _bracket(a_tmax[s], v_mass[r], count, env)
                 a_lo[s] = 0
             # Phase 2: the θ bisections of all survivors in lockstep (independent chains):
@@ -638,8 +712,9 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
                     hi = a_hi[s]
                     mid = (lo + hi) >> 1
                     r = survivors[s]
-                    desc = _descends(mid, speed_shape, sec, sqrt_sec, v_wh[r], v_mh[r], drive,
-                                     supply, env)
+                    desc = _descends_at(mid, speed_shape, sec, sqrt_sec, v_wh[r], v_mh[r],
+                                        v_mass[r], _Rotor(r, p_d[r], p_wk[r], p_mk[r],
+                                                          p_area[r]), drive, supply, env, trend)
                     go = lo < hi
                     a_hi[s] = mid if go and desc else hi
                     a_lo[s] = mid + 1 if go and not desc else lo
@@ -669,7 +744,7 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
                 if theta_max > 0.0:
                     count = 1 if tables is None else max(tables[0][r], 1)
                     kz, exact = _distance_angle(theta_max, a_lo[s], count, rot, mass, drive,
-                                                supply, env, tables)
+                                                supply, env, tables, trend)
                     theta_z = kz * env.step
                     if exact:
                         cos_z = math.cos(theta_z)
@@ -679,7 +754,7 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
                         cos_z = cos_grid[kz]
                         v_z = speed_shape[kz] * math.sqrt(mass * env.g / (env.rho * rot.area))
                     code, z_max = _distance_checks(cos_z, v_z, rot, mass, drive, supply, env,
-                                                   tables)
+                                                   tables, trend)
                     if code != PASSED:
                         counts[code] += 1
                         continue
@@ -733,7 +808,8 @@ def full_throttle_table(group_voltage, group_resistance, prop, motor, rho, table
                                motor.rm[k], motor.wmax[k], motor.mass[k])
                 for r in range(npr):
                     wf, mf, cf = _full_throttle_at(group_voltage[a], group_resistance[e], r,
-                                                   prop.d[r], prop.cm[r], drive, rho, tables)
+                                                   prop.d[r], prop.cm[r], drive, rho, tables,
+                                                   prop.trend)
                     w[a, e, k, r] = wf
                     t[a, e, k, r] = mf
                     c[a, e, k, r] = cf
@@ -893,4 +969,77 @@ def table_values(speed_rad_s, row, count, speed, values):
     for i in range(speed_rad_s.shape[0]):
         q = row[i]
         out[i] = table_coefficient(speed_rad_s[i], speed[q], values[q], count[q])
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# The fitted model's speed trend: the per-propeller structure, and element-wise chain
+# functions for one-build evaluation (the same inlined functions as the search kernel, so
+# that both agree to the last bit).
+
+
+def propeller_trend(trend_rows, diameter_m, thrust_coeff, torque_coeff):
+    """:class:`PropTrend` of propellers (numpy, once per search or evaluation), or None when
+    none has a trend.
+
+    Parameters
+    ----------
+    trend_rows : ndarray, shape (n, 5), or None
+        Per propeller (a_T, a_M, X0, X_lo, X_hi) (``PackedCoefficients.trend``; a row of
+        zeros: no trend).
+    diameter_m, thrust_coeff, torque_coeff : ndarray, shape (n,)
+        D [m], C_T0 and C_M0 [-].
+    """
+    if trend_rows is None:
+        return None
+    t = np.asarray(trend_rows, float)
+    has = (t[:, 0] != 0.0) | (t[:, 1] != 0.0)
+    if not has.any():
+        return None
+    d = np.asarray(diameter_m, float)
+    w0, wlo, whi = _propeller.trend_speeds(d, np.where(has, t[:, 2], 1.0), t[:, 3], t[:, 4])
+    zero = np.zeros_like(d)
+
+    def c(a):
+        return np.ascontiguousarray(a, dtype=float)
+
+    return PropTrend(c(np.where(has, w0, 0.0)), c(np.where(has, wlo, zero)),
+                     c(np.where(has, whi, zero)), c(t[:, 0]), c(t[:, 1]), c(thrust_coeff),
+                     c(torque_coeff))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def trend_rotor_arrays(thrust_n, rho, trend, diameter_m):
+    """:func:`_trend_rotor_at_thrust` element-wise (``trend`` a :class:`PropTrend` of
+    element arrays, every element with a trend): speed [rad/s] and torque [N·m]."""
+    n = thrust_n.shape[0]
+    w = np.empty(n)
+    m = np.empty(n)
+    for q in range(n):
+        w[q], m[q] = _trend_rotor_at_thrust(thrust_n[q], q, diameter_m[q], rho, trend)
+    return w, m
+
+
+@numba.njit(cache=True, error_model="numpy")
+def trend_full_throttle_arrays(ub, re, rho, trend, diameter_m, ke, kt, im0, rm):
+    """:func:`_full_throttle_at` element-wise for elements with a speed trend: speed
+    [rad/s], torque [N·m] and motor current [A]."""
+    n = ub.shape[0]
+    out = np.empty((3, n))
+    for q in range(n):
+        drive = _Drive(ke[q], kt[q], 0.0, im0[q], rm[q], 0.0, 0.0)
+        out[0, q], out[1, q], out[2, q] = _full_throttle_at(ub[q], re[q], q, diameter_m[q],
+                                                            trend.cm[q], drive, rho, None,
+                                                            trend)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def trend_coefficient_arrays(speed_rad_s, trend):
+    """C_T(ω) and C_M(ω) [-] of elements with a speed trend (:func:`_trend_coefficient`)."""
+    n = speed_rad_s.shape[0]
+    out = np.empty((2, n))
+    for q in range(n):
+        out[0, q] = _trend_coefficient(speed_rad_s[q], q, trend, True)
+        out[1, q] = _trend_coefficient(speed_rad_s[q], q, trend, False)
     return out

@@ -190,6 +190,17 @@ class PowertrainParameters:
         return mask if mask.any() else None
 
     @property
+    def trend_sets(self) -> np.ndarray | None:
+        """Boolean array (batch shape): the sets whose propeller has the fitted model's speed
+        trend (``PackedCoefficients.trend``); None when no set has one."""
+        c = self.coefficients
+        if c is None or self.coefficient_row is None or c.trend is None:
+            return None
+        t = c.trend[self.coefficient_row]
+        mask = ((t[..., 0] != 0.0) | (t[..., 1] != 0.0)) & (c.count[self.coefficient_row] <= 1)
+        return mask if mask.any() else None
+
+    @property
     def coefficient_source(self) -> np.ndarray:
         """Where each set's C_T, C_M come from (``"formula"``, ``"refit"``,
         ``"measured"``), batch shape."""
@@ -518,6 +529,18 @@ def _table_elements(params: PowertrainParameters, shape, mask, *arrays):
                                               dtype=float) for a in arrays]
 
 
+def _trend_elements(params: PowertrainParameters, shape, mask, *arrays):
+    """The speed-trend sets of a broadcast ``shape``: flat index, their
+    :class:`~copterlab.design._kernels.PropTrend` (element arrays, computed as the search
+    computes it per propeller) and ``arrays`` at those sets, as contiguous 1-D arrays."""
+    from copterlab.design._kernels import propeller_trend
+
+    where, rows, (d, ct, cm, *rest) = _table_elements(
+        params, shape, mask, params.diameter_m, params.thrust_coeff, params.torque_coeff,
+        *arrays)
+    return where, propeller_trend(params.coefficients.trend[rows], d, ct, cm), d, rest
+
+
 def _put(base, shape, where, values) -> np.ndarray:
     """``base`` broadcast to ``shape`` with the flat positions ``where`` set to ``values``."""
     out = np.array(np.broadcast_to(base, shape), dtype=float)
@@ -527,12 +550,30 @@ def _put(base, shape, where, values) -> np.ndarray:
 
 def coefficients_at(params: PowertrainParameters, speed_rad_s) -> tuple[np.ndarray, np.ndarray]:
     """C_T and C_M [-] of every set at rotor speeds broadcasting against the batch: the
-    constants, or the measured table interpolated linearly in ω (clamped at its ends)."""
+    constants, C0 times the speed trend's factor (the fitted model), or the measured table
+    interpolated linearly in ω (clamped at its ends)."""
     mask = params.table_sets
+    trend = params.trend_sets
+    if trend is not None:
+        from copterlab.design._kernels import trend_coefficient_arrays
+
+        shape = np.broadcast_shapes(np.shape(speed_rad_s), params.shape)
+        where, elements, _, (speed,) = _trend_elements(params, shape, trend, speed_rad_s)
+        ct, cm = trend_coefficient_arrays(speed, elements)
+        if mask is None:
+            base = (params.thrust_coeff, params.torque_coeff)
+        else:
+            base = _table_coefficients_at(params, speed_rad_s, mask)
+        return _put(base[0], shape, where, ct), _put(base[1], shape, where, cm)
     if mask is None:
         shape = np.broadcast_shapes(np.shape(speed_rad_s), params.shape)
         return (np.broadcast_to(params.thrust_coeff, shape),
                 np.broadcast_to(params.torque_coeff, shape))
+    return _table_coefficients_at(params, speed_rad_s, mask)
+
+
+def _table_coefficients_at(params: PowertrainParameters, speed_rad_s, mask):
+    """:func:`coefficients_at` with measured tables at the sets ``mask``."""
     from copterlab.design._kernels import table_values
 
     c = params.coefficients
@@ -578,7 +619,18 @@ def operating_point(params: PowertrainParameters, thrust_n, options: DesignOptio
         thrust_coeff, torque_coeff = coefficients_at(p, speed)
         torque = _put(torque, speed.shape, where,
                       _propeller.torque(torque_coeff.reshape(-1)[where], rho, w, d))
-    else:
+    trend = p.trend_sets
+    if trend is not None:
+        # the fitted model's speed trend: the closed-form root of T = C_T0·(ω/ω0)^a·ρ·n²·D⁴
+        from copterlab.design._kernels import trend_rotor_arrays
+
+        speed = np.array(speed, dtype=float)
+        torque = np.array(np.broadcast_to(torque, speed.shape), dtype=float)
+        where, elements, d, (thrust,) = _trend_elements(p, speed.shape, trend, thrust_n)
+        w, m = trend_rotor_arrays(thrust, rho, elements, d)
+        speed = _put(speed, speed.shape, where, w)
+        torque = _put(torque, speed.shape, where, m)
+    if mask is None or trend is not None:
         thrust_coeff, torque_coeff = coefficients_at(p, speed)
     # the electric chain of the search kernel (eq 3.12, eq 3.13, eq 3.14, eq 3.15, eq 3.16;
     # I_e = (σ + k_sw)·I_m with the ESC's switching loss, k_sw = 0 in thesis mode),
@@ -656,6 +708,19 @@ def full_throttle(params: PowertrainParameters, options: DesignOptions) -> FullT
         ub, d, ke, kt, im0, rm, re = args
         w = table_full_throttle_speeds(ub, rho, d, ke, kt, im0, rm, re, rows, c.count,
                                        c.speed_rad_s, c.torque_coeff)
+        speed = _put(speed, speed.shape, where, w)
+    trend = p.trend_sets
+    if trend is not None:
+        # the fitted model's speed trend: Newton steps from the constant-coefficient root
+        from copterlab.design._kernels import trend_full_throttle_arrays
+
+        speed = np.array(speed, dtype=float)
+        where, elements, d, args = _trend_elements(
+            p, speed.shape, trend, p.battery_voltage_v, p.esc_resistance_ohm,
+            p.back_emf_constant_v_s_rad, p.torque_constant_nm_a, p.no_load_current_a,
+            p.motor_resistance_ohm)
+        ub, re, ke, kt, im0, rm = args
+        w = trend_full_throttle_arrays(ub, re, rho, elements, d, ke, kt, im0, rm)[0]
         speed = _put(speed, speed.shape, where, w)
     thrust_coeff, torque_coeff = coefficients_at(p, speed)
     torque = _propeller.torque(torque_coeff, rho, speed, p.diameter_m)

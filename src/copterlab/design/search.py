@@ -417,7 +417,8 @@ def _packed_in_loop_order(catalog, options: DesignOptions):
         order = np.argsort(np.asarray(catalog.propellers.index), kind="stable")
         packed = dataclasses.replace(packed, **{
             name: getattr(packed, name)[order] for name in
-            ("ids", "count", "speed_rad_s", "thrust_coeff", "torque_coeff", "source")})
+            ("ids", "count", "speed_rad_s", "thrust_coeff", "torque_coeff", "source", "trend")
+            if getattr(packed, name) is not None})
     if packed.count.max(initial=1) <= 1:
         return packed, None
     tables = (np.ascontiguousarray(packed.count, np.int64),
@@ -456,6 +457,10 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
         _twins.speed_per_root_thrust(prop["ct"], options.air_density_kg_m3, d), float)
     prop["mk"] = np.ascontiguousarray(_twins.torque_per_thrust(prop["ct"], prop["cm"], d),
                                       float)
+    # the fitted model's speed trend per propeller (None: none has one), as evaluate has it
+    from copterlab.design._kernels import propeller_trend
+
+    prop["trend"] = propeller_trend(packed.trend, d, prop["ct"], prop["cm"])
     kv = _column(m, "kv_rpm_per_v", "motors")
     im0 = _column(m, "no_load_current_a", "motors")
     um0 = _column(m, "no_load_voltage_v", "motors")
@@ -574,7 +579,7 @@ def _propellers(prop, airframe_mass=None, area=None):
     d = prop["d"]
     return Propellers(d, prop["ct"], prop["cm"], prop["wk"], prop["mk"], prop["mass"],
                       prop["cost"], d if airframe_mass is None else airframe_mass,
-                      d if area is None else area)
+                      d if area is None else area, prop.get("trend"))
 
 
 def _motors(mot):

@@ -217,7 +217,8 @@ def build_bands(catalog, builds, options: DesignOptions | None = None,
         packed.speed_rad_s[np.repeat(rows, n_samples)],
         packed.thrust_coeff[np.repeat(rows, n_samples)] * ct_factor.reshape(-1, 1),
         packed.torque_coeff[np.repeat(rows, n_samples)] * cm_factor.reshape(-1, 1),
-        packed.source[np.repeat(rows, n_samples)])
+        packed.source[np.repeat(rows, n_samples)],
+        None if packed.trend is None else packed.trend[np.repeat(rows, n_samples)])
     params = PowertrainParameters.from_tables(
         prop, mot, rows_of("esc", 1), bat,
         np.broadcast_to(check_rotors(ids[:, 4])[:, None], shape), options,

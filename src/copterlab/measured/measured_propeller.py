@@ -87,7 +87,12 @@ class ConstantPropeller:
     torque_coeff : float
         C_M [-] (M = C_M·ρ·n²·D⁵).
     source : str
-        Where the coefficients come from (``"formula"``, ``"refit"``, ``"calibration"``).
+        Where the coefficients come from (``"formula"``, ``"refit"``, ``"calibration"``,
+        ``"fitted"``, ``"fitted-series"``).
+    trend : tuple of float
+        The speed trend (a_T, a_M, X0, X_lo, X_hi) of the fitted model
+        (``physics.constants.FittedPropellerConstants``): C(ω) = C·(clip(n·D²)/X0)^a,
+        ``thrust_coeff`` and ``torque_coeff`` being C0 at X0; () (default): constant.
     """
 
     name: str
@@ -97,15 +102,34 @@ class ConstantPropeller:
     thrust_coeff: float
     torque_coeff: float
     source: str = "formula"
+    trend: tuple = ()
 
     is_constant = True
+    """No table (``thrust_coeff``, ``torque_coeff`` are numbers; with a ``trend`` they
+    still change with speed, see :attr:`has_speed_trend`)."""
+
+    @property
+    def has_speed_trend(self) -> bool:
+        """Whether C_T or C_M changes with speed (a trend with a nonzero exponent)."""
+        return bool(self.trend) and (self.trend[0] != 0.0 or self.trend[1] != 0.0)
+
+    def trend_speeds(self) -> tuple[float, float, float]:
+        """ω0, ω_lo, ω_hi of the trend [rad/s] (``physics.propeller.trend_speeds``)."""
+        return prop.trend_speeds(self.diameter_m, *self.trend[2:5])
 
     def thrust_coeff_at(self, speed_rad_s):
-        """C_T at a speed [-] (constant; broadcast to the shape of ``speed_rad_s``)."""
+        """C_T at a speed [-] (broadcast to the shape of ``speed_rad_s``): constant, or
+        C_T0·``physics.propeller.speed_trend_factor`` with a trend."""
+        if self.has_speed_trend:
+            return (self.thrust_coeff * prop.speed_trend_factor(
+                np.asarray(speed_rad_s, float), *self.trend_speeds(), self.trend[0]))[()]
         return np.full(np.shape(speed_rad_s), self.thrust_coeff, dtype=float)[()]
 
     def torque_coeff_at(self, speed_rad_s):
-        """C_M at a speed [-] (constant; broadcast to the shape of ``speed_rad_s``)."""
+        """C_M at a speed [-] (as :meth:`thrust_coeff_at`)."""
+        if self.has_speed_trend:
+            return (self.torque_coeff * prop.speed_trend_factor(
+                np.asarray(speed_rad_s, float), *self.trend_speeds(), self.trend[1]))[()]
         return np.full(np.shape(speed_rad_s), self.torque_coeff, dtype=float)[()]
 
 
@@ -265,7 +289,17 @@ def fitted_propeller(diameter_m: float, pitch_m: float, blades: int,
         name, float(diameter_m), float(pitch_m), int(blades),
         float(prop.fitted_thrust_coefficient(diameter_m, pitch_m, blades, c, s)),
         float(prop.fitted_torque_coefficient(diameter_m, pitch_m, blades, c, s)),
-        "fitted-series" if known else "fitted")
+        "fitted-series" if known else "fitted", fitted_trend(c))
+
+
+def fitted_trend(constants: FittedPropellerConstants | None = None) -> tuple:
+    """The speed trend (a_T, a_M, X0, X_lo, X_hi) of the fitted model
+    (:attr:`ConstantPropeller.trend`); () when both exponents are 0."""
+    c = constants if constants is not None else FittedPropellerConstants()
+    if c.thrust_speed_exponent == 0.0 and c.torque_speed_exponent == 0.0:
+        return ()
+    return (float(c.thrust_speed_exponent), float(c.torque_speed_exponent),
+            float(c.reference_nd2_m2_s), float(c.nd2_min_m2_s), float(c.nd2_max_m2_s))
 
 
 def _refit_constants() -> PropellerConstants:
@@ -421,6 +455,10 @@ def speed_for_thrust(thrust_n, propeller, air_density_kg_m3):
     """
     thrust_n = np.asarray(thrust_n, dtype=float)
     d = propeller.diameter_m
+    if getattr(propeller, "has_speed_trend", False):
+        return np.asarray(prop.speed_for_thrust_trend(
+            thrust_n, propeller.thrust_coeff, air_density_kg_m3, d, *propeller.trend_speeds(),
+            propeller.trend[0]), float)[()]
     if propeller.is_constant:
         return prop.speed_for_thrust(thrust_n, propeller.thrust_coeff, air_density_kg_m3, d)
     speed, ct = propeller.speed_rad_s, propeller.thrust_coeff
@@ -541,6 +579,10 @@ class PackedCoefficients:
     count : ndarray of int64, shape (n,)
     speed_rad_s, thrust_coeff, torque_coeff : ndarray of float64, shape (n, k_max)
     source : ndarray of str, shape (n,)
+    trend : ndarray of float64, shape (n, 5), or None
+        Per row the speed trend (a_T, a_M, X0, X_lo, X_hi) of a constant propeller
+        (:attr:`ConstantPropeller.trend`; its coefficients are then C0), zeros for a row
+        without one; None: no row has one.
     """
 
     ids: np.ndarray
@@ -549,6 +591,7 @@ class PackedCoefficients:
     thrust_coeff: np.ndarray
     torque_coeff: np.ndarray
     source: np.ndarray
+    trend: np.ndarray | None = None
 
 
 def pack_coefficients(propellers, model: PropellerModelName = "auto",
@@ -588,7 +631,13 @@ def pack_coefficients(propellers, model: PropellerModelName = "auto",
             speed[j, :c], ct[j, :c], cm[j, :c] = m.speed_rad_s, m.thrust_coeff, m.torque_coeff
             speed[j, c:], ct[j, c:], cm[j, c:] = speed[j, c - 1], ct[j, c - 1], cm[j, c - 1]
     source = np.array(["measured" if not m.is_constant else m.source for m in models])
-    return PackedCoefficients(ids, count, speed, ct, cm, source)
+    trend = None
+    if any(m.is_constant and m.has_speed_trend for m in models):
+        trend = np.zeros((ids.size, 5))
+        for j, m in enumerate(models):
+            if m.is_constant and m.has_speed_trend:
+                trend[j] = m.trend
+    return PackedCoefficients(ids, count, speed, ct, cm, source, trend)
 
 
 packed_coefficient = table_coefficient
@@ -640,4 +689,4 @@ def design_coefficients(catalog, options, propeller_ids=None) -> PackedCoefficie
                               np.where(model_rows, packed.thrust_coeff * ct_factor,
                                        packed.thrust_coeff),
                               np.where(model_rows, packed.torque_coeff * cm_factor,
-                                       packed.torque_coeff), packed.source)
+                                       packed.torque_coeff), packed.source, packed.trend)
