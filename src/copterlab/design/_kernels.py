@@ -558,6 +558,15 @@ def _requirement_met(x, op, limit):
 @numba.njit(cache=True, error_model="numpy", nogil=True)
 def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_stop,
                   row_start):
+    """:func:`_search_blocks` with the propellers' speed trend (``parts.prop.trend``) as an
+    argument of its own, so that numba prunes the trend's branches when it is None."""
+    return _search_blocks(settings, parts, results, tables, mp_ok, parts.prop.trend,
+                          block_start, block_stop, row_start)
+
+
+@numba.njit(cache=True, error_model="numpy", nogil=True)
+def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, block_stop,
+                   row_start):
     """Evaluate every set of the (battery, ESC) blocks ``block_start ≤ b < block_stop``.
 
     Block b is battery ``b // n_esc``, ESC ``b % n_esc`` (0-based); inside a block the motors
@@ -591,7 +600,7 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
     """
     env = _environment(settings, parts.grid)
     n = env.n
-    p_d, p_ct, p_cm, p_wk, p_mk, p_mass, p_cost, p_af_mass, p_area, trend = parts.prop
+    p_d, p_ct, p_cm, p_wk, p_mk, p_mass, p_cost, p_af_mass, p_area = parts.prop[:9]
     m_ke, m_kt, m_ikt, m_im0, m_rm, m_wmax, m_mass, m_cost = parts.motor
     e_re, e_ksw, e_imax, e_mass, e_cost = parts.esc
     b_cb, b_ub, b_iub, b_ibmax, b_mass, b_cost = parts.battery
@@ -790,6 +799,13 @@ def search_blocks(settings, parts, results, tables, mp_ok, block_start, block_st
 
 @numba.njit(cache=True, error_model="numpy")
 def full_throttle_table(group_voltage, group_resistance, prop, motor, rho, tables):
+    """:func:`_full_throttle_table` with ``prop.trend`` as an argument (pruned when None)."""
+    return _full_throttle_table(group_voltage, group_resistance, prop, motor, rho, tables,
+                                prop.trend)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _full_throttle_table(group_voltage, group_resistance, prop, motor, rho, tables, trend):
     """Full-throttle speed, torque and motor current (step 2) for every battery voltage
     group × ESC resistance group × motor × propeller: they do not depend on the masses, so
     sets that share U_b and R_e share them (arrays of shape (n_ub, n_re, n_motor, n_prop)).
@@ -809,7 +825,7 @@ def full_throttle_table(group_voltage, group_resistance, prop, motor, rho, table
                 for r in range(npr):
                     wf, mf, cf = _full_throttle_at(group_voltage[a], group_resistance[e], r,
                                                    prop.d[r], prop.cm[r], drive, rho, tables,
-                                                   prop.trend)
+                                                   trend)
                     w[a, e, k, r] = wf
                     t[a, e, k, r] = mf
                     c[a, e, k, r] = cf

@@ -378,14 +378,19 @@ class BenchValidation:
 def speed_at_thrust(thrust_n, propeller, air_density_kg_m3: float = SEA_LEVEL_AIR_DENSITY):
     """Rotor speed at which the propeller model gives a thrust [rad/s].
 
-    Constant C_T: ω = 2π·sqrt(T/(C_T·ρ·D⁴)) (eq 3.5 inverted). A C_T(ω) table: the root of
-    C_T(ω)·ρ·(ω/2π)²·D⁴ = T by bisection (to rounding) from that start.
+    Constant C_T: ω = 2π·sqrt(T/(C_T·ρ·D⁴)) (eq 3.5 inverted); the fitted model's speed
+    trend: its closed form (``physics.propeller.speed_for_thrust_trend``). A C_T(ω) table:
+    the root of C_T(ω)·ρ·(ω/2π)²·D⁴ = T by bisection (to rounding) from that start.
     """
     from copterlab.physics import propeller as prop
     from copterlab.physics.propeller import TWO_PI
 
     t = np.asarray(thrust_n, dtype=float)
     d = propeller.diameter_m
+    if getattr(propeller, "has_speed_trend", False):  # the fitted model's trend: closed form
+        return np.asarray(prop.speed_for_thrust_trend(
+            np.maximum(t, 0.0), propeller.thrust_coeff, air_density_kg_m3, d,
+            *propeller.trend_speeds(), propeller.trend[0]), float)
     if propeller.is_constant:
         return TWO_PI * np.sqrt(np.maximum(t, 0.0) / (propeller.thrust_coeff * air_density_kg_m3
                                                         * d**4))

@@ -292,6 +292,30 @@ def fitted_propeller(diameter_m: float, pitch_m: float, blades: int,
         "fitted-series" if known else "fitted", fitted_trend(c))
 
 
+TREND_TABLE_POINTS = 64
+"""Points of :func:`trend_table` (geometric in ω from ω_lo to ω_hi: linear interpolation
+between them reproduces the power law within 6e-5 relative for |a| ≤ 0.11)."""
+
+
+def trend_table(diameter_m: float, thrust_coeff: float, torque_coeff: float, trend,
+                points: int = TREND_TABLE_POINTS):
+    """The speed trend of a fitted propeller as a C(ω) table, for the consumers that take
+    speed-dependent coefficients as tables (the mission energy model, the flight plant,
+    SITL): speeds geometric from ω_lo to ω_hi (beyond them the trend is constant, as the
+    table's clamped ends), C_T0 and C_M0 times :func:`copterlab.physics.propeller.
+    speed_trend_factor` there.
+
+    Returns
+    -------
+    (speed_rad_s, thrust_coeff, torque_coeff) : three tuples of float
+    """
+    w0, w_lo, w_hi = prop.trend_speeds(float(diameter_m), *trend[2:5])
+    w = np.geomspace(w_lo, w_hi, points)
+    ct = thrust_coeff * prop.speed_trend_factor(w, w0, w_lo, w_hi, trend[0])
+    cm = torque_coeff * prop.speed_trend_factor(w, w0, w_lo, w_hi, trend[1])
+    return tuple(map(float, w)), tuple(map(float, ct)), tuple(map(float, cm))
+
+
 def fitted_trend(constants: FittedPropellerConstants | None = None) -> tuple:
     """The speed trend (a_T, a_M, X0, X_lo, X_hi) of the fitted model
     (:attr:`ConstantPropeller.trend`); () when both exponents are 0."""

@@ -26,7 +26,7 @@ from copterlab.physics import motor as mot
 from copterlab.physics import propeller as prop
 from copterlab.physics.coefficient_table import full_throttle_speed_table
 from copterlab.physics.constants import SEA_LEVEL_AIR_DENSITY
-from copterlab.physics.powertrain import full_throttle_speed
+from copterlab.physics.powertrain import full_throttle_speed, full_throttle_speed_trend
 from copterlab.units import RPM
 
 
@@ -214,6 +214,11 @@ def speed_at_esc_voltage(esc_voltage_v, propeller, motor: MotorConstants,
                                    motor.torque_constant_nm_a, motor.no_load_current_a,
                                    motor.resistance_ohm, esc_resistance_ohm)
 
+    if getattr(propeller, "has_speed_trend", False):  # Newton steps with C_M(ω)
+        return np.asarray(full_throttle_speed_trend(
+            u, propeller.torque_coeff, air_density_kg_m3, propeller.diameter_m, k,
+            motor.torque_constant_nm_a, motor.no_load_current_a, motor.resistance_ohm,
+            esc_resistance_ohm, *propeller.trend_speeds(), propeller.trend[1]))[()]
     if propeller.is_constant:
         return np.asarray(solve(propeller.torque_coeff))[()]
     table_speed, cm = propeller.speed_rad_s, propeller.torque_coeff

@@ -718,7 +718,8 @@ def fit_static_model(data, propeller_ids=None, exclude_doubtful: bool = True,
 def fitted_points(data, constants: FittedPropellerConstants | None = None,
                   offsets: PropellerSeriesOffsets | None = None):
     """The fitted model's C_T and C_M at every UIUC test point (C0 of the propeller times
-    the speed trend's factor at the point's speed), pooled, or with the series offsets ``offsets`` (series from :func:`uiuc_series`).
+    the speed trend's factor at the point's speed), pooled, or with the series offsets
+    ``offsets`` (series from :func:`uiuc_series`).
 
     Returns
     -------

@@ -319,6 +319,14 @@ def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: i
         table = (tuple(float(x) for x in packed.speed_rad_s[0, :count]),
                  tuple(float(x) for x in packed.thrust_coeff[0, :count]),
                  tuple(float(x) for x in packed.torque_coeff[0, :count]))
+    elif packed.trend is not None and (packed.trend[0, 0] != 0.0 or packed.trend[0, 1] != 0.0):
+        # the fitted model's speed trend, as a dense C(ω) table (measured_propeller.
+        # trend_table: the power law within 6e-5) for the plant, SITL and the mission
+        from copterlab.measured.measured_propeller import trend_table
+
+        table = trend_table(D, float(packed.thrust_coeff[0, 0]),
+                            float(packed.torque_coeff[0, 0]), tuple(packed.trend[0]))
+        count = len(table[0])
     motor_args = (_f(p.back_emf_constant_v_s_rad), _f(p.torque_constant_nm_a),
                   _f(p.no_load_current_a), _f(p.motor_resistance_ohm), _f(p.esc_resistance_ohm))
     if table is None:

@@ -61,12 +61,14 @@ def full_throttle_speed_trend(battery_voltage_v, torque_coeff, air_density_kg_m3
     # constant-coefficient roots (cancellation-free form of full_throttle_speed)
     root_lo = 2.0 * drive / (ke + np.sqrt(ke * ke + 4.0 * q_lo * drive))
     root_hi = 2.0 * drive / (ke + np.sqrt(ke * ke + 4.0 * q_hi * drive))
-    w = 2.0 * drive / (ke + np.sqrt(ke * ke + 4.0 * q0 * drive))
-    w = np.maximum(w, 1e-300)  # a stopped rotor: no 0**b below
+    # Newton from the C_M0 root; a stopped rotor (drive 0, answer 0) iterates on drive 1
+    # instead, so that 0**b (b < 0) is never formed
+    moving = np.where(drive > 0.0, drive, 1.0)
+    w = 2.0 * moving / (ke + np.sqrt(ke * ke + 4.0 * q0 * moving))
     p = 2.0 + exponent
     for _ in range(FULL_THROTTLE_NEWTON_STEPS):
         s = q0 * (w / reference_speed_rad_s) ** exponent * w
-        w = w - (ke * w + s * w - drive) / (ke + p * s)
+        w = w - (ke * w + s * w - moving) / (ke + p * s)
     g_hi = ke * w_hi + q_hi * w_hi * w_hi - drive
     g_lo = ke * w_lo + q_lo * w_lo * w_lo - drive
     w = np.where(g_hi < 0.0, root_hi, np.where(g_lo > 0.0, root_lo, w))
