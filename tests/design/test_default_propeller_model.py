@@ -19,10 +19,15 @@ from copterlab.design.evaluate import evaluate_build
 from copterlab.design.options import DesignOptions, propeller_model_options
 from copterlab.design.search import search
 from copterlab.errors import CopterlabError
-from copterlab.measured.measured_propeller import MeasuredPropeller, design_coefficients
+from copterlab.measured.measured_propeller import (
+    MeasuredPropeller,
+    design_coefficients,
+    fitted_propeller,
+)
 from copterlab.measured.propeller_fit import UIUC_REFIT_CONSTANTS
 from copterlab.physics import propeller as prop
 from copterlab.physics.constants import PropellerConstants
+from copterlab.units import RPM
 
 THESIS = load_catalog()
 BUILD = (32, 1, 37, 20, 4)
@@ -66,8 +71,13 @@ def test_default_evaluation_uses_the_fitted_model():
     perf = evaluate_build(THESIS, *BUILD)
     d, h, b = _geometry(20)
     assert perf.propeller_coefficients == "fitted"
-    assert perf.hover_thrust_coeff == prop.fitted_thrust_coefficient(d, h, b)
-    assert perf.hover_torque_coeff == prop.fitted_torque_coefficient(d, h, b)
+    # C0 of the fitted model carried to the hover speed by its speed trend
+    model = fitted_propeller(d, h, b)
+    assert model.thrust_coeff == prop.fitted_thrust_coefficient(d, h, b)
+    w = perf.hover_speed_rpm * RPM
+    assert perf.hover_thrust_coeff == pytest.approx(model.thrust_coeff_at(w), rel=1e-12)
+    assert perf.hover_torque_coeff == pytest.approx(model.torque_coeff_at(w), rel=1e-12)
+    assert perf.hover_thrust_coeff != model.thrust_coeff
     fitted = evaluate_build(THESIS, *BUILD, DesignOptions(propeller_coefficients="fitted"))
     assert fitted.metrics_dict() == perf.metrics_dict()
     # the formula over-predicts: the default build lifts less than the formula says

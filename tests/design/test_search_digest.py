@@ -6,6 +6,10 @@ admissible row the kernel writes (float64 bytes, in kernel order), the row indic
 rejection counts, all 13 picks and best_criterion, the top 20 by P and the Pareto front, for
 the thesis and market catalogs in default, thesis and formula mode and a catalog with
 speed-dependent propeller tables (the table code paths). Tolerance: none (bit for bit).
+
+The three default-mode digests were re-recorded when the fitted model took its speed trend
+(issue 10: C = C0·(n·D²/X0)^a, refitted constants; docs/measured-data.md, "The speed trend
+in the default model"); the thesis- and formula-mode digests did not change.
 """
 
 import importlib.util
@@ -20,12 +24,12 @@ _spec.loader.exec_module(search_digest)
 
 RECORDED = {
     "thesis-thesis": "8c84f801c65e36a84f5d4068754db6f92ebd0285c68ebfae99c27c92f7148e84",
-    "thesis-default": "d93ff4ecfed59f5d0c718e5621844f5d95d52b637ab99383e7bc244c7e6507d4",
+    "thesis-default": "c08c3297c4acfcde623b49c3517a3273fbd31885f29255a77197f5be7a38c254",
     "thesis-formula": "7247f4e9d0190a6bbfeb329dc37aa9fc8317c9cc7db975da438a8ec48b12ea77",
-    "market-default": "0e460c7da873712ec1886fd294eeb4d4c1bffcd698afc6a13fdc63b2de8e0ec3",
+    "market-default": "6047fb7c017bd929f6b4b2eedf58d418538d9a67d08e14a55dcda7ebeaab8c5d",
     "market-thesis": "bb8f2a3dcaada9b8ad7466062ca34b16ec289a3c2e19028b8782e3cd021f0a32",
     "market-formula": "e8d87c6422a03e11ffc82054ceda8c6303fd60f937a97dbfabd1ad6f6852f951",
-    "tables-default": "c768bc5acabfb451b37307b280b705d3aad50f973003d9b6748fe7327bedd963",
+    "tables-default": "7c997bfb4fb22a96e1d5fbb794791918b46fd69f2ef5d5f064982238cd95e8bb",
     "tables-thesis": "8f363511f11362b127d0ad783dc3495c63c8b6ff2f4126c2c96bb434827f5083",
 }
 

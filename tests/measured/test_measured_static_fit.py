@@ -18,7 +18,9 @@ from copterlab.measured.propeller_fit import (
     UIUC_FITTED_CONSTANTS,
     fit_static_model,
     fitted_errors,
+    fitted_points,
     leave_one_out_errors,
+    point_trend_factors,
 )
 from copterlab.measured.uiuc import read_uiuc
 from copterlab.physics import propeller as prop
@@ -84,8 +86,11 @@ def test_fit_recovers_constants_of_model_generated_data(uiuc):
                    torque_pitch_ratio_curvature=0.1, torque_blade_exponent=1.3)
     pts = uiuc.points.copy()
     d, h, b = pts["diameter_m"], pts["pitch_m"], pts["blades"].astype(float)
-    pts["thrust_coeff"] = prop.fitted_thrust_coefficient(d, h, b, true)
-    pts["torque_coeff"] = prop.fitted_torque_coefficient(d, h, b, true)
+    # with the speed trend at every point (its exponents, X0 and range are the shipped
+    # ones: X0 and the range are the plausible points' median and extremes)
+    ft, fm = point_trend_factors(pts, true)
+    pts["thrust_coeff"] = prop.fitted_thrust_coefficient(d, h, b, true) * ft
+    pts["torque_coeff"] = prop.fitted_torque_coefficient(d, h, b, true) * fm
     fake = type(uiuc)(uiuc.source, pts, uiuc.propellers)
     got = fit_static_model(fake).constants
     for f in fields(FittedPropellerConstants):
@@ -103,8 +108,8 @@ def test_leave_one_out_holds_the_propeller_out(uiuc, lopo):
     e = lopo["fitted"].propellers
     for pid in (plausible[0], plausible[100], props.index[props["blades"] == 4][0]):
         c = fit_static_model(uiuc, propeller_ids=plausible[plausible != pid]).constants
-        row = props.loc[pid]
-        ct = prop.fitted_thrust_coefficient(row.diameter_m, row.pitch_m, row.blades, c)
+        # the model's mean over the propeller's points (C0 times the trend at each speed)
+        ct = fitted_points(uiuc, c)[0][uiuc.points["propeller"].to_numpy() == pid].mean()
         assert e.loc[pid, "model_thrust_coeff"] == pytest.approx(ct, rel=1e-12)
     # out of sample is worse than in sample (the fit is not just memorising)
     ins = fitted_errors(uiuc, UIUC_FITTED_CONSTANTS).propellers

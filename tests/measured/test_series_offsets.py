@@ -30,6 +30,7 @@ from copterlab.measured.propeller_fit import (
     fit_series_offsets,
     fit_static_model,
     leave_one_out_errors,
+    point_trend_factors,
     restrict,
     series_known,
     uiuc_series,
@@ -80,7 +81,10 @@ def test_offset_is_the_mean_residual_of_the_series(uiuc):
     c = fit_static_model(uiuc).constants
     props = uiuc.propellers[~uiuc.propellers["doubtful"]]
     sf = props[props["family"] == "apcsf"]
-    mean = uiuc.points.groupby("propeller")["thrust_coeff"].mean().loc[sf.index]
+    # the measured C_T divided by the speed trend's factor, averaged per propeller (C_T0)
+    pts = uiuc.points
+    c0 = pts["thrust_coeff"].to_numpy() / point_trend_factors(pts, c)[0]
+    mean = pd.Series(c0, index=pts["propeller"]).groupby(level=0).mean().loc[sf.index]
     pooled = prop.fitted_thrust_coefficient(sf["diameter_m"], sf["pitch_m"], sf["blades"], c)
     expected = float(np.mean(np.log(mean.to_numpy() / np.asarray(pooled))))
     assert PropellerSeriesOffsets().as_dict()["apc-sf"]["thrust_log_offset"] == pytest.approx(
@@ -126,8 +130,9 @@ def test_leave_one_out_keeps_the_held_out_propeller_out_of_its_offset(uiuc, lopo
         o = fit_series_offsets(uiuc, c, train)
         row = props.loc[pid]
         series = UIUC_FAMILY_SERIES[row.family]
-        ct = prop.fitted_thrust_coefficient(row.diameter_m, row.pitch_m, row.blades, c,
-                                            series, o)
+        pts = uiuc.points[uiuc.points["propeller"] == pid]
+        ct = (prop.fitted_thrust_coefficient(row.diameter_m, row.pitch_m, row.blades, c,
+                                             series, o) * point_trend_factors(pts, c)[0]).mean()
         assert e.loc[pid, "model_thrust_coeff"] == pytest.approx(ct, rel=1e-12)
     # corrupting a held-out propeller's own measurements leaves its prediction unchanged
     pid = sf[0]

@@ -56,35 +56,64 @@ def test_uiuc_trend(shared_data_dir):
     assert np.exp(t.median_log_nd2) == pytest.approx(3.65, abs=0.01)
 
 
-def test_trend_explains_the_spec_sheet_misfit_on_the_kde_sweep(shared_data_dir):
-    # The fitted static model at the UIUC median condition, carried to the sweep's speeds
-    # by the UIUC trend, with the KDE2814XF-775 spec sheet at 11.1 V: speed at thrust
-    # 3.3 % -> 0.5 %, current at thrust 9.7 % -> 3.4 % (median). The default model does not
-    # apply the trend yet (docs/measured-data.md, "speed dependence").
+def _kde_errors(sweep, propeller):
     from copterlab.design.bench import validate_sweep
-    from copterlab.measured.measured_propeller import MeasuredPropeller
     from copterlab.measured.operating import MotorConstants
-    from copterlab.measured.thrust_stand import read_thrust_stand
     from copterlab.physics import motor as mot
-    from copterlab.physics import propeller as prop
-    from copterlab.units import INCH
 
-    t = speed_trend(read_uiuc(shared_data_dir / "measured" / "uiuc_static_propellers.csv"))
-    sweep = read_thrust_stand(shared_data_dir / "measured" /
-                              "thrust_stand_KDE2814XF-775_10x3.3_3S.txt")
-    d, h = 10 * INCH, 3.3 * INCH
-    ct0 = float(prop.fitted_thrust_coefficient(d, h, 2))
-    cm0 = float(prop.fitted_torque_coefficient(d, h, 2))
     spec = MotorConstants(float(mot.back_emf_constant(775.0, 0.5, 10.0, 0.069)), 0.5, 0.069,
                           "KDE2814XF-775 spec sheet")
-    w = np.linspace(100.0, 1200.0, 45)
-    errors = {}
-    for label, (ft, fm) in (("static", (np.ones_like(w), np.ones_like(w))),
-                            ("trend", t.correction(w, d))):
-        table = MeasuredPropeller.from_samples(label, d, h, 2, w, ct0 * ft, cm0 * fm, "test")
-        errors[label] = validate_sweep(sweep, spec, table, 11.1).errors()
-    static, trend = errors["static"], errors["trend"]
-    assert static["current_at_thrust"]["median"] == pytest.approx(0.097, abs=0.005)
-    assert static["speed_at_thrust"]["median"] == pytest.approx(0.033, abs=0.003)
-    assert trend["current_at_thrust"]["median"] < 0.05
-    assert trend["speed_at_thrust"]["median"] < 0.01
+    return validate_sweep(sweep, spec, propeller, 11.1).errors()
+
+
+def _kde_sweep(shared_data_dir):
+    from copterlab.measured.thrust_stand import read_thrust_stand
+
+    return read_thrust_stand(shared_data_dir / "measured" /
+                             "thrust_stand_KDE2814XF-775_10x3.3_3S.txt")
+
+
+def test_default_model_meets_the_spec_sheet_target_on_the_kde_sweep(shared_data_dir):
+    # Issue 10's "done when": from the KDE2814XF-775 spec sheet alone (Kv 775, Io 0.5 A at
+    # 10 V, Rm 69 mOhm) and the default (fitted, shipped constants, speed trend) model of
+    # the 10x3.3 in two-blade propeller, at 11.1 V: current and speed at thrust within 8 %
+    # median. Measured: 2.9 % and 1.3 % (docs/measured-data.md); the tolerance below is
+    # the figure +-0.3 points, the target is the bound.
+    from copterlab.measured.measured_propeller import fitted_propeller
+    from copterlab.units import INCH
+
+    model = fitted_propeller(10 * INCH, 3.3 * INCH, 2)
+    assert model.has_speed_trend
+    e = _kde_errors(_kde_sweep(shared_data_dir), model)
+    assert e["current_at_thrust"]["median"] <= 0.08
+    assert e["speed_at_thrust"]["median"] <= 0.08
+    assert e["current_at_thrust"]["median"] == pytest.approx(0.029, abs=0.003)
+    assert e["speed_at_thrust"]["median"] == pytest.approx(0.013, abs=0.003)
+
+
+def test_trend_explains_the_spec_sheet_misfit_on_the_kde_sweep(shared_data_dir):
+    # The speed-independent fit (the first release's default) misses the current at thrust
+    # by 9.7 % and the speed by 3.3 % (median) with the same spec sheet: the trend is what
+    # closes the gap (static C_T 4.9 % low against the sweep's, which runs at n·D² ≈ 8.6
+    # m²/s, 2.4 times the UIUC median).
+    from dataclasses import replace
+
+    from copterlab.measured.measured_propeller import fitted_propeller
+    from copterlab.measured.propeller_fit import fit_static_model
+    from copterlab.units import INCH
+
+    uiuc = read_uiuc(shared_data_dir / "measured" / "uiuc_static_propellers.csv")
+    static = fit_static_model(uiuc, with_speed_trend=False).constants
+    assert static.thrust_speed_exponent == 0.0 and static.torque_speed_exponent == 0.0
+    sweep = _kde_sweep(shared_data_dir)
+    e = _kde_errors(sweep, fitted_propeller(10 * INCH, 3.3 * INCH, 2, static))
+    assert e["current_at_thrust"]["median"] == pytest.approx(0.097, abs=0.003)
+    assert e["speed_at_thrust"]["median"] == pytest.approx(0.033, abs=0.003)
+    # the trend alone (the static constants, the shipped exponents): most of the gain
+    trend = fit_static_model(uiuc).constants
+    carried = replace(static, **{k: getattr(trend, k) for k in (
+        "thrust_speed_exponent", "torque_speed_exponent", "reference_nd2_m2_s",
+        "nd2_min_m2_s", "nd2_max_m2_s")})
+    t = _kde_errors(sweep, fitted_propeller(10 * INCH, 3.3 * INCH, 2, carried))
+    assert t["current_at_thrust"]["median"] < 0.05
+    assert t["speed_at_thrust"]["median"] < 0.02
