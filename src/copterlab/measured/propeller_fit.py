@@ -651,7 +651,9 @@ def fit_static_model(data, propeller_ids=None, exclude_doubtful: bool = True,
     one observation, its mean C_T0 and C_M0 (the measured coefficients divided by the
     trend's factors) over its test points (the error metric of :class:`PropellerErrors` is
     per propeller), every propeller weighted the same; without the trend, its mean measured
-    C_T and C_M (the speed-independent model). ln C_T and ln C_M are each fitted by
+    C_T and C_M (the speed-independent model; also for data with fewer than two propellers
+    tested at two speeds, where the trend is not identifiable: the constants then have
+    exponents 0). ln C_T and ln C_M are each fitted by
     ordinary least squares in the five terms 1, x, x², ln(B/2), ln(D/0.254 m) with
     x = ln(H/D); the clamping range of H/D and D is the range of the propellers fitted.
 
@@ -685,7 +687,8 @@ def fit_static_model(data, propeller_ids=None, exclude_doubtful: bool = True,
             raise MeasuredDataError(f"{data.source}, line {line}: the static fit needs "
                                     f"positive measured {label} at every point")
     trend = dict(STATIC_TREND_OFF)
-    if with_speed_trend:
+    groups = pts.groupby("propeller")["speed_rpm"].nunique()
+    if with_speed_trend and int((groups >= 2).sum()) >= 2:
         t = _speed_trend_of(pts, data.source)
         nd2 = pts["speed_rpm"].to_numpy(float) / 60.0 * pts["diameter_m"].to_numpy(float) ** 2
         trend = {"thrust_speed_exponent": t.thrust_slope,
