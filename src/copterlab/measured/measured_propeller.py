@@ -292,9 +292,9 @@ def fitted_propeller(diameter_m: float, pitch_m: float, blades: int,
         "fitted-series" if known else "fitted", fitted_trend(c))
 
 
-TREND_TABLE_POINTS = 64
+TREND_TABLE_POINTS = 256
 """Points of :func:`trend_table` (geometric in ω from ω_lo to ω_hi: linear interpolation
-between them reproduces the power law within 6e-5 relative for |a| ≤ 0.11)."""
+between them reproduces the power law within 4e-6 relative for |a| ≤ 0.11)."""
 
 
 def trend_table(diameter_m: float, thrust_coeff: float, torque_coeff: float, trend,

@@ -321,7 +321,7 @@ def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: i
                  tuple(float(x) for x in packed.torque_coeff[0, :count]))
     elif packed.trend is not None and (packed.trend[0, 0] != 0.0 or packed.trend[0, 1] != 0.0):
         # the fitted model's speed trend, as a dense C(ω) table (measured_propeller.
-        # trend_table: the power law within 6e-5) for the plant, SITL and the mission
+        # trend_table: the power law within 4e-6) for the plant, SITL and the mission
         from copterlab.measured.measured_propeller import trend_table
 
         table = trend_table(D, float(packed.thrust_coeff[0, 0]),
