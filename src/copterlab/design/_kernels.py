@@ -13,7 +13,12 @@ chain (:func:`_hover_chain` = :func:`_rotor_at_thrust` + :func:`_electric_chain`
 the full-throttle chain (:func:`_full_throttle_at`, step 2) and the flight-distance chain
 (:func:`_distance_at`, :func:`_descends`, step 4). They use the design model's
 division-free forms (the twins of :mod:`copterlab.design._twins`) with per-component
-constants computed once, with numpy, by the search and by evaluate alike.
+constants computed once, with numpy, by the search and by evaluate alike. A propeller of
+the fitted model carries its speed trend C = C0·(clip(ω)/ω0)^a (:class:`PropTrend`,
+``Propellers.trend``): the chains take its closed-form hover speed and Newton full-throttle
+root (``physics.propeller.speed_for_thrust_trend``, ``physics.powertrain.
+full_throttle_speed_trend``) where ω0 > 0, the constant-coefficient arithmetic otherwise;
+with no trend at all (``trend`` None) numba prunes those branches, as it prunes ``tables``.
 
 The search kernel :func:`search_blocks` takes its tables as a few named structures
 (:class:`Settings`, :class:`Parts`, :class:`Results`; namedtuples, which numba passes as
