@@ -30,12 +30,12 @@ SMALL = _subset(batteries=[32, 12, 28], escs=[1, 6, 37], motors=[37, 41, 3, 17],
                 propellers=[20, 3, 19, 27])
 
 
-def _zero_trend(trend_rows, d, ct, cm):
+def _zero_trend(trend_rows, d, ct, cm, rho):
     """A PropTrend whose every row has no trend (ω0 = 0): the kernels compiled with the
     trend's branches, every propeller on the constant path."""
     z = np.zeros(len(d))
     return K.PropTrend(z, z, z, z, z, np.ascontiguousarray(ct, float),
-                       np.ascontiguousarray(cm, float))
+                       np.ascontiguousarray(cm, float), z, z, z, z, z, z, 0.5, 1.0)
 
 
 def _digest(result):
@@ -68,7 +68,9 @@ def test_full_throttle_table_mixed_rows():
     w0, wlo, whi = (np.array([0.0, x]) for x in (2 * np.pi * 3.66 / d[1]**2,
                                                   2 * np.pi * 0.2 / d[1]**2,
                                                   2 * np.pi * 19.0 / d[1]**2))
-    trend = K.PropTrend(w0, wlo, whi, np.array([0.0, 0.1]), np.array([0.0, -0.05]), ct, cm)
+    trend = K.propeller_trend(np.array([[0.0] * 5, [0.1, -0.05, 3.66, 0.2, 19.0]]), d, ct, cm,
+                              1.225)
+    assert trend.w0[1] == pytest.approx(w0[1]) and trend.whi[1] == pytest.approx(whi[1])
     mixed = plain._replace(trend=trend)
     motor = K.Motors(*(np.array([x]) for x in (0.0123, 0.0123, 1 / 0.0123, 0.5, 0.069,
                                                3000.0, 0.1, 1.0)))

@@ -84,3 +84,18 @@ def test_stopped_rotor():
     w = pt.full_throttle_speed_trend(0.01, CM0, RHO, D, ke, ke, 0.5, 0.069, 0.0, W0, WLO, WHI,
                                      C.torque_speed_exponent)
     assert w == 0.0
+
+
+def test_design_twin_of_the_hover_inversion():
+    # the design model's division-free twin (design/_twins.py, one log and two exp per
+    # call) against the plain forms: same ω and M to rel 1e-13 in all three pieces
+    from copterlab.design import _twins
+
+    at, am = C.thrust_speed_exponent, C.torque_speed_exponent
+    consts = _twins.trend_hover_constants(CT0, CM0, RHO, D, W0, WLO, WHI, at, am)
+    for w in np.geomspace(WLO / 5, WHI * 5, 200):
+        t = prop.thrust(CT0 * prop.speed_trend_factor(w, W0, WLO, WHI, at), RHO, w, D)
+        m = prop.torque(CM0 * prop.speed_trend_factor(w, W0, WLO, WHI, am), RHO, w, D)
+        tw, tm = _twins.rotor_for_thrust_trend(t, W0, WLO, WHI, *consts, 1 / (2 + at),
+                                               (2 + am) / (2 + at))
+        assert tw == pytest.approx(w, rel=1e-13) and tm == pytest.approx(m, rel=1e-13)

@@ -61,6 +61,7 @@ from copterlab.design._layout import (
     Opt,
     Theta,
 )
+from copterlab.errors import CopterlabError
 from copterlab.physics import airframe as _airframe
 from copterlab.physics import battery as _battery
 from copterlab.physics import drag as _drag
@@ -119,9 +120,8 @@ forward_speed = _inline(_drag.forward_speed, drag_coefficient=drag_coefficient)
 full_throttle_speed = _inline(_powertrain.full_throttle_speed)
 # The fitted model's speed trend (physics.propeller, physics.powertrain; np.where on scalars)
 speed_trend_factor = _inline(_propeller.speed_trend_factor)
-speed_for_thrust_trend = _inline(_propeller.speed_for_thrust_trend, np=_NP_SCALAR,
-                                 thrust=thrust)
 full_throttle_speed_trend = _inline(_powertrain.full_throttle_speed_trend, np=_NP_SCALAR)
+rotor_for_thrust_trend = _inline(_twins.rotor_for_thrust_trend)
 lift_ratio = _inline(_performance.lift_ratio)
 payload_mass = _inline(_performance.payload_mass, np=_NP_SCALAR)
 max_pitch = _inline(_performance.max_pitch, np=_NP_SCALAR)
@@ -142,10 +142,13 @@ Propellers = namedtuple("Propellers", "d ct cm wk mk mass cost airframe_mass are
 airframe mass [kg] and frontal area [m²] of the n-rotor frame it sizes; ``trend``: the
 speed trend (:class:`PropTrend`, :func:`propeller_trend`), None when no propeller has one
 (numba then prunes its branches: the constant-coefficient code path)."""
-PropTrend = namedtuple("PropTrend", "w0 wlo whi at am ct cm")
+PropTrend = namedtuple("PropTrend", "w0 wlo whi at am ct cm it0 itlo ithi m0 mlo mhi "
+                                    "speed_exp torque_exp")
 """Per propeller (loop order) the fitted model's speed trend C(ω) = C0·(clip(ω, ω_lo,
 ω_hi)/ω0)^a: ω0, ω_lo, ω_hi [rad/s] (0 for a propeller without a trend: it takes the
-constant-coefficient arithmetic), a_T, a_M [-], C_T0, C_M0 [-]."""
+constant-coefficient arithmetic), a_T, a_M [-], C_T0, C_M0 [-], the hover twin's constants
+1/T0, 1/T_lo, 1/T_hi [1/N], M0, M_lo, M_hi [N·m] (``_twins.trend_hover_constants``); and,
+one for all propellers (one fitted model), 1/(2 + a_T) and (2 + a_M)/(2 + a_T) [-]."""
 Motors = namedtuple("Motors", "ke kt ikt im0 rm wmax mass cost")
 """Per motor: K_E [V·s/rad], K_T [N·m/A], 1/K_T, I_m0 [A], R_m [Ω], ω_max [rad/s], mass,
 cost."""
@@ -227,10 +230,13 @@ def _trend_coefficient(w, r, trend, thrust_side):
 @numba.njit(inline="always")
 def _trend_rotor_at_thrust(thrust_n, r, d, rho, trend):
     """Speed [rad/s] and torque [N·m] for a thrust with the speed trend: the closed-form
-    inverse of T = C_T0·(ω/ω0)^a_T·ρ·n²·D⁴ (eq 3.5), then M = C_M(ω)·ρ·n²·D⁵ (eq 3.5)."""
-    w = speed_for_thrust_trend(thrust_n, trend.ct[r], rho, d, trend.w0[r], trend.wlo[r],
-                               trend.whi[r], trend.at[r])
-    return w, torque(_trend_coefficient(w, r, trend, False), rho, w, d)
+    inverse of T = C_T0·(ω/ω0)^a_T·ρ·n²·D⁴ (eq 3.5) and M = C_M(ω)·ρ·n²·D⁵ (eq 3.5) at it, in
+    the twin's form (``_twins.rotor_for_thrust_trend``; ``d`` and ``rho`` are in its
+    per-propeller constants)."""
+    return rotor_for_thrust_trend(thrust_n, trend.w0[r], trend.wlo[r], trend.whi[r],
+                                  trend.it0[r], trend.itlo[r], trend.ithi[r], trend.m0[r],
+                                  trend.mlo[r], trend.mhi[r], trend.speed_exp,
+                                  trend.torque_exp)
 
 
 @numba.njit(inline="always")
@@ -371,26 +377,53 @@ def _descends(k, speed_shape, sec, sqrt_sec, w_h, m_h, drive, supply, env):
 
 
 @numba.njit(inline="always")
-def _descends_trend(k, speed_shape, sec, t_h, rot, drive, supply, env, trend):
+def _descends_trend(k, speed_shape, sec, sqrt_sec, trend_grid, w_h, m_h, t_h, rot, drive,
+                    supply, env, trend):
     """:func:`_descends` for a propeller with a speed trend, whose ω is not ∝ sqrt(sec θ):
-    the battery current at θ_k from the hover chain at the thrust T_h·sec θ_k (exact)."""
-    w0, m0 = _trend_rotor_at_thrust(t_h * sec[k], rot.r, rot.d, env.rho, trend)
-    w1, m1 = _trend_rotor_at_thrust(t_h * sec[k + 1], rot.r, rot.d, env.rho, trend)
+    T = T_h·sec θ in one piece of the clamped law scales ω and M exactly, by sec θ^(1/(2+a_T))
+    and sec θ^((2+a_M)/(2+a_T)) between ω_lo and ω_hi (``trend_grid``), by sqrt(sec θ) and
+    sec θ beyond them (constant coefficients); a pair that straddles ω_lo or ω_hi takes the
+    hover chain at T_h·sec θ."""
+    r = rot.r
+    t1 = t_h * sec[k + 1]
+    if t_h * trend.ithi[r] > 1.0 or t1 * trend.itlo[r] < 1.0:  # both beyond one end
+        return _descends(k, speed_shape, sec, sqrt_sec, w_h, m_h, drive, supply, env)
+    if t_h * trend.itlo[r] >= 1.0 and t1 * trend.ithi[r] <= 1.0:  # both in the power law
+        return _descends(k, speed_shape, trend_grid[1], trend_grid[0], w_h, m_h, drive,
+                         supply, env)
+    w0, m0 = _trend_rotor_at_thrust(t_h * sec[k], r, rot.d, env.rho, trend)
+    w1, m1 = _trend_rotor_at_thrust(t1, r, rot.d, env.rho, trend)
     i0 = _electric_chain(w0, m0, drive, supply, env)[4]
     i1 = _electric_chain(w1, m1, drive, supply, env)[4]
     return speed_shape[k] * i1 >= speed_shape[k + 1] * i0
 
 
 @numba.njit(inline="always")
-def _descends_at(k, speed_shape, sec, sqrt_sec, w_h, m_h, mass, rot, drive, supply, env,
-                 trend):
+def _descends_at(k, speed_shape, sec, sqrt_sec, trend_grid, w_h, m_h, mass, rot, drive,
+                 supply, env, trend):
     """The bisection's test Z(θ_k) ≥ Z(θ_{k+1}): :func:`_descends_trend` for a propeller
     with a speed trend (hover thrust m·(g/n), as in the check loop), else :func:`_descends`."""
     if trend is not None:
         if trend.w0[rot.r] > 0.0:
-            return _descends_trend(k, speed_shape, sec, hover_thrust(mass, env.hover_per_mass),
-                                   rot, drive, supply, env, trend)
+            return _descends_trend(k, speed_shape, sec, sqrt_sec, trend_grid, w_h, m_h,
+                                   hover_thrust(mass, env.hover_per_mass), rot, drive, supply,
+                                   env, trend)
     return _descends(k, speed_shape, sec, sqrt_sec, w_h, m_h, drive, supply, env)
+
+
+@numba.njit(inline="always")
+def _trend_grid(sec, trend):
+    """sec θ_k^(1/(2+a_T)) and sec θ_k^((2+a_M)/(2+a_T)) over the θ grid (the power law's
+    scaling of ω and M with T ∝ sec θ; ``sec`` itself when no propeller has a trend)."""
+    if trend is None:
+        return sec, sec
+    n = sec.shape[0]
+    sw = np.empty(n)
+    sm = np.empty(n)
+    for k in range(n):
+        sw[k] = sec[k] ** trend.speed_exp
+        sm[k] = sec[k] ** trend.torque_exp
+    return sw, sm
 
 
 @numba.njit(inline="always")
@@ -611,6 +644,7 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
     b_cb, b_ub, b_iub, b_ibmax, b_mass, b_cost = parts.battery
     pair_start, pair_motor, be_ok, bm_ok, mp_range = parts.pairs
     speed_shape, sec, sqrt_sec, cos_grid = parts.grid
+    trend_grid = _trend_grid(sec, trend)
     ft_battery_group, ft_esc_group, ft_speed, ft_torque, ft_current = parts.full
     counts, best_value, best_index, best_rows, rows, row_index = results
     cons_metric, cons_op, cons_value = settings.cons_metric, settings.cons_op, \
@@ -726,9 +760,10 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                     hi = a_hi[s]
                     mid = (lo + hi) >> 1
                     r = survivors[s]
-                    desc = _descends_at(mid, speed_shape, sec, sqrt_sec, v_wh[r], v_mh[r],
-                                        v_mass[r], _Rotor(r, p_d[r], p_wk[r], p_mk[r],
-                                                          p_area[r]), drive, supply, env, trend)
+                    desc = _descends_at(mid, speed_shape, sec, sqrt_sec, trend_grid, v_wh[r],
+                                        v_mh[r], v_mass[r], _Rotor(r, p_d[r], p_wk[r], p_mk[r],
+                                                                   p_area[r]), drive, supply,
+                                        env, trend)
                     go = lo < hi
                     a_hi[s] = mid if go and desc else hi
                     a_lo[s] = mid + 1 if go and not desc else lo
@@ -999,7 +1034,7 @@ def table_values(speed_rad_s, row, count, speed, values):
 # that both agree to the last bit).
 
 
-def propeller_trend(trend_rows, diameter_m, thrust_coeff, torque_coeff):
+def propeller_trend(trend_rows, diameter_m, thrust_coeff, torque_coeff, air_density_kg_m3):
     """:class:`PropTrend` of propellers (numpy, once per search or evaluation), or None when
     none has a trend.
 
@@ -1010,6 +1045,8 @@ def propeller_trend(trend_rows, diameter_m, thrust_coeff, torque_coeff):
         zeros: no trend).
     diameter_m, thrust_coeff, torque_coeff : ndarray, shape (n,)
         D [m], C_T0 and C_M0 [-].
+    air_density_kg_m3 : float
+        ρ [kg/m³] (in the hover twin's constants).
     """
     if trend_rows is None:
         return None
@@ -1024,9 +1061,20 @@ def propeller_trend(trend_rows, diameter_m, thrust_coeff, torque_coeff):
     def c(a):
         return np.ascontiguousarray(a, dtype=float)
 
-    return PropTrend(c(np.where(has, w0, 0.0)), c(np.where(has, wlo, zero)),
-                     c(np.where(has, whi, zero)), c(t[:, 0]), c(t[:, 1]), c(thrust_coeff),
-                     c(torque_coeff))
+    exponents = np.unique(t[has, :2], axis=0)
+    if len(exponents) > 1:
+        raise CopterlabError(f"the propellers' speed trends have {len(exponents)} different "
+                             f"exponent pairs; the design search takes one (a_T, a_M)")
+    a_t, a_m = (float(x) for x in exponents[0])
+    ct = c(thrust_coeff)
+    cm = c(torque_coeff)
+    w0, wlo, whi = (c(np.where(has, x, zero)) for x in (w0, wlo, whi))
+    safe = [np.where(has, x, 1.0) for x in (w0, wlo, whi)]
+    hover = _twins.trend_hover_constants(np.where(has, ct, 1.0), np.where(has, cm, 1.0),
+                                         air_density_kg_m3, d, *safe, t[:, 0], t[:, 1])
+    return PropTrend(w0, wlo, whi, c(t[:, 0]), c(t[:, 1]), ct, cm,
+                     *(c(np.where(has, x, 0.0)) for x in hover),
+                     1.0 / (2.0 + a_t), (2.0 + a_m) / (2.0 + a_t))
 
 
 @numba.njit(cache=True, error_model="numpy")

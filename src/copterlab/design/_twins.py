@@ -31,6 +31,8 @@ The division-free forms are the main speed gain of the search (docs/search.md,
 The flight simulator and the mission use the plain forms; only the design model uses these.
 """
 
+import math
+
 import numpy as np
 
 TWO_PI = 2.0 * np.pi
@@ -90,3 +92,54 @@ def hover_thrust_per_mass(gravity_m_s2, rotors):
 def hover_thrust(mass_kg, thrust_per_mass_n_kg):
     """Thrust per rotor in hover, T_h = m·(g/n) [N] (step 1; the twin of m·g/n)."""
     return mass_kg * thrust_per_mass_n_kg
+
+
+# --- the fitted model's speed trend (issue 10) ------------------------------------------
+# C(ω) = C0·(clip(ω, ω_lo, ω_hi)/ω0)^a: T(ω) and M(ω) are power laws in each piece, so the
+# hover speed and torque follow from the thrust with per-propeller constants (the thrust and
+# torque at ω0, ω_lo and ω_hi) and one log and two exp, instead of the pow and the clamped
+# factor of the plain forms (physics.propeller.speed_for_thrust_trend, then
+# torque(C_M(ω))). Same equations, another rounding (tests/design/test_speed_trend_chain.py:
+# rel 1e-13).
+
+
+def trend_hover_constants(thrust_coeff, torque_coeff, air_density_kg_m3, diameter_m,
+                          reference_speed_rad_s, low_speed_rad_s, high_speed_rad_s,
+                          thrust_exponent, torque_exponent):
+    """Per propeller, once: 1/T0, 1/T_lo, 1/T_hi [1/N] and M0, M_lo, M_hi [N·m], the
+    thrust and torque of the trend at ω0, ω_lo, ω_hi (eq 3.5 with C(ω)), for
+    :func:`rotor_for_thrust_trend`."""
+    from copterlab.physics import propeller as prop
+
+    speeds = (reference_speed_rad_s, low_speed_rad_s, high_speed_rad_s)
+    out = []
+    for w in speeds:
+        f = prop.speed_trend_factor(w, *speeds, thrust_exponent)
+        out.append(1.0 / prop.thrust(thrust_coeff * f, air_density_kg_m3, w, diameter_m))
+    for w in speeds:
+        f = prop.speed_trend_factor(w, *speeds, torque_exponent)
+        out.append(prop.torque(torque_coeff * f, air_density_kg_m3, w, diameter_m))
+    return tuple(out)
+
+
+def rotor_for_thrust_trend(thrust_n, reference_speed_rad_s, low_speed_rad_s,
+                           high_speed_rad_s, inverse_reference_thrust, inverse_low_thrust,
+                           inverse_high_thrust, reference_torque, low_torque, high_torque,
+                           speed_exponent, torque_exponent):
+    """Rotor speed [rad/s] and torque [N·m] at a thrust with the speed trend (scalars).
+
+    Between ω_lo and ω_hi T = T0·(ω/ω0)^(2+a_T) and M = M0·(ω/ω0)^(2+a_M), so with
+    x = T/T0: ω = ω0·x^(1/(2+a_T)) and M = M0·x^((2+a_M)/(2+a_T)) (``speed_exponent``,
+    ``torque_exponent``); beyond ω_hi (below ω_lo) the coefficients are constant:
+    ω = ω_e·sqrt(T/T_e), M = M_e·T/T_e at the end e (eq 3.5). The twin of
+    ``physics.propeller.speed_for_thrust_trend`` and ``torque(C_M(ω))``.
+    """
+    x = thrust_n * inverse_high_thrust
+    if x > 1.0:
+        return high_speed_rad_s * math.sqrt(x), high_torque * x
+    x = thrust_n * inverse_low_thrust
+    if x < 1.0:
+        return low_speed_rad_s * math.sqrt(x), low_torque * x
+    lx = math.log(thrust_n * inverse_reference_thrust)
+    return (reference_speed_rad_s * math.exp(lx * speed_exponent),
+            reference_torque * math.exp(lx * torque_exponent))

@@ -538,7 +538,8 @@ def _trend_elements(params: PowertrainParameters, shape, mask, *arrays):
     where, rows, (d, ct, cm, *rest) = _table_elements(
         params, shape, mask, params.diameter_m, params.thrust_coeff, params.torque_coeff,
         *arrays)
-    return where, propeller_trend(params.coefficients.trend[rows], d, ct, cm), d, rest
+    return (where, propeller_trend(params.coefficients.trend[rows], d, ct, cm,
+                                   params.air_density_kg_m3), d, rest)
 
 
 def _put(base, shape, where, values) -> np.ndarray:

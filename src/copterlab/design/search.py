@@ -460,7 +460,8 @@ def _prepare(catalog, options: DesignOptions) -> _Prepared:
     # the fitted model's speed trend per propeller (None: none has one), as evaluate has it
     from copterlab.design._kernels import propeller_trend
 
-    prop["trend"] = propeller_trend(packed.trend, d, prop["ct"], prop["cm"])
+    prop["trend"] = propeller_trend(packed.trend, d, prop["ct"], prop["cm"],
+                                    options.air_density_kg_m3)
     kv = _column(m, "kv_rpm_per_v", "motors")
     im0 = _column(m, "no_load_current_a", "motors")
     um0 = _column(m, "no_load_voltage_v", "motors")

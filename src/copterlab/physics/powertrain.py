@@ -29,7 +29,7 @@ def full_throttle_speed(battery_voltage_v, torque_coeff, air_density_kg_m3, diam
                           + np.sqrt(back_emf_constant_v_s_rad**2 + 4.0 * quadratic * drive))
 
 
-FULL_THROTTLE_NEWTON_STEPS = 6
+FULL_THROTTLE_NEWTON_STEPS = 4
 """Newton steps of :func:`full_throttle_speed_trend` from the constant-coefficient root
 (quadratic convergence from a start a few % off: ~1e-16 relative after 4; tested against a
 bisection)."""
