@@ -24,12 +24,12 @@ _spec.loader.exec_module(search_digest)
 
 RECORDED = {
     "thesis-thesis": "8c84f801c65e36a84f5d4068754db6f92ebd0285c68ebfae99c27c92f7148e84",
-    "thesis-default": "c08c3297c4acfcde623b49c3517a3273fbd31885f29255a77197f5be7a38c254",
+    "thesis-default": "b6835071185651d75295e04b7291f63ecac4d3eab4c013e7d87496d231ce511a",
     "thesis-formula": "7247f4e9d0190a6bbfeb329dc37aa9fc8317c9cc7db975da438a8ec48b12ea77",
-    "market-default": "6047fb7c017bd929f6b4b2eedf58d418538d9a67d08e14a55dcda7ebeaab8c5d",
+    "market-default": "1789f2e0111e4cdd5df4b69f6838a869656a9e7e98ab914cae150d6a7960459f",
     "market-thesis": "bb8f2a3dcaada9b8ad7466062ca34b16ec289a3c2e19028b8782e3cd021f0a32",
     "market-formula": "e8d87c6422a03e11ffc82054ceda8c6303fd60f937a97dbfabd1ad6f6852f951",
-    "tables-default": "7c997bfb4fb22a96e1d5fbb794791918b46fd69f2ef5d5f064982238cd95e8bb",
+    "tables-default": "578b7e65254686e57c4f21bd52fd50f4fea1b1640655d2e7066edede2adea334",
     "tables-thesis": "8f363511f11362b127d0ad783dc3495c63c8b6ff2f4126c2c96bb434827f5083",
 }
 
