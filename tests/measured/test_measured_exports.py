@@ -353,18 +353,31 @@ def test_bench_uses_the_esc_switching_loss(tmp_path):
 
 def test_validate_bench_defaults_to_the_fitted_fallback(tmp_path):
     # a propeller without a measured table is predicted with the default mode's model (the
-    # fitted static model), as bench and the design commands do — not the thesis formula
+    # fitted model with its speed trend), as bench and the design commands do — not the
+    # thesis formula
     from copterlab.catalog import load_catalog
     from copterlab.design.bench import validate_sweep_catalog
-    from copterlab.physics.propeller import fitted_thrust_coefficient
+    from copterlab.physics.constants import FittedPropellerConstants
+    from copterlab.physics.propeller import (
+        fitted_thrust_coefficient,
+        speed_trend_factor,
+        thrust,
+        trend_speeds,
+    )
 
     catalog = load_catalog()
     sweep = truth_sweep()
     v = validate_sweep_catalog(sweep, catalog, 37, 20, supply_voltage_v=12.0)
     assert v.propeller_model == "fitted"
     p = catalog.propellers.loc[20]
-    ct = float(fitted_thrust_coefficient(p["diameter_m"], p["pitch_m"], p["blades"]))
-    # the speed at the measured thrust is the fitted model's inverse, ω = 2π·√(T/(ρD⁴C_T))
-    row = v.points[v.used].iloc[-1]
-    expected_rpm = 60.0 * np.sqrt(row["thrust_n"] / (1.225 * p["diameter_m"] ** 4 * ct))
-    assert row["speed_at_thrust_rpm"] == pytest.approx(expected_rpm, rel=1e-9)
+    c = FittedPropellerConstants()
+    ct0 = float(fitted_thrust_coefficient(p["diameter_m"], p["pitch_m"], p["blades"]))
+    speeds = trend_speeds(p["diameter_m"], c.reference_nd2_m2_s, c.nd2_min_m2_s,
+                          c.nd2_max_m2_s)
+    # the speed at each measured thrust solves eq 3.5 with C_T(ω) = C_T0·(clip(ω)/ω0)^a_T
+    # (the thesis formula would be 60 % off; the speed-independent fit about 3 %)
+    for _, row in v.points[v.used].iterrows():
+        w = row["speed_at_thrust_rpm"] * 2 * np.pi / 60
+        ct = ct0 * speed_trend_factor(w, *speeds, c.thrust_speed_exponent)
+        assert float(thrust(ct, 1.225, w, p["diameter_m"])) == pytest.approx(
+            row["thrust_n"], rel=1e-9)

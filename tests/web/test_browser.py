@@ -119,7 +119,21 @@ def test_search_progress_then_pareto_click_loads_the_set(page):
     points = page.locator("#chart-pareto circle.point")
     assert points.count() > 3
     shot(page, "search")
-    target = points.nth(points.count() // 2)
+    # the middle-most point that no other point covers (a real click lands on the topmost)
+    page.locator("#chart-pareto").scroll_into_view_if_needed()
+    index = page.evaluate("""() => {
+        const pts = [...document.querySelectorAll('#chart-pareto circle.point')];
+        const order = pts.map((_, i) => i)
+            .sort((a, b) => Math.abs(a - pts.length / 2) - Math.abs(b - pts.length / 2));
+        for (const i of order) {
+            const r = pts[i].getBoundingClientRect();
+            if (document.elementFromPoint(r.x + r.width / 2, r.y + r.height / 2) === pts[i])
+                return i;
+        }
+        return -1;
+    }""")
+    assert index >= 0, "every Pareto point is covered by another"
+    target = points.nth(index)
     n, ids = target.get_attribute("data-set").split(":")
     target.click()
     wait_for_build(page, ",".join([n, ids]))

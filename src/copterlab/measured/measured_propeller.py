@@ -298,12 +298,14 @@ between them reproduces the power law within 4e-6 relative for |a| ≤ 0.11)."""
 
 
 def trend_table(diameter_m: float, thrust_coeff: float, torque_coeff: float, trend,
-                points: int = TREND_TABLE_POINTS):
+                points: int = TREND_TABLE_POINTS, through_speeds_rad_s=()):
     """The speed trend of a fitted propeller as a C(ω) table, for the consumers that take
     speed-dependent coefficients as tables (the mission energy model, the flight plant,
     SITL): speeds geometric from ω_lo to ω_hi (beyond them the trend is constant, as the
     table's clamped ends), C_T0 and C_M0 times :func:`copterlab.physics.propeller.
-    speed_trend_factor` there.
+    speed_trend_factor` there. ``through_speeds_rad_s`` are added as nodes (those between
+    ω_lo and ω_hi), so that the table is the law itself there (the design's hover speed:
+    the plant then hovers at the design's ω_h, not within the interpolation's 4e-6 of it).
 
     Returns
     -------
@@ -311,6 +313,10 @@ def trend_table(diameter_m: float, thrust_coeff: float, torque_coeff: float, tre
     """
     w0, w_lo, w_hi = prop.trend_speeds(float(diameter_m), *trend[2:5])
     w = np.geomspace(w_lo, w_hi, points)
+    extra = np.asarray(through_speeds_rad_s, dtype=float).ravel()
+    extra = extra[(extra > w_lo) & (extra < w_hi)]
+    if extra.size:
+        w = np.unique(np.concatenate([w, extra]))
     ct = thrust_coeff * prop.speed_trend_factor(w, w0, w_lo, w_hi, trend[0])
     cm = torque_coeff * prop.speed_trend_factor(w, w0, w_lo, w_hi, trend[1])
     return tuple(map(float, w)), tuple(map(float, ct)), tuple(map(float, cm))

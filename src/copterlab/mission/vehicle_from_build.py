@@ -33,7 +33,7 @@ from copterlab.mission.flight_adapter import RotorCoefficientTable, Vehicle
 from copterlab.physics import propeller as _propeller
 from copterlab.physics.coefficient_table import full_throttle_speed_table, table_coefficient
 from copterlab.physics.powertrain import full_throttle_speed
-from copterlab.units import MINUTE
+from copterlab.units import MINUTE, RPM
 
 THESIS_BEST_QUAD = (32, 1, 37, 20)
 """The thesis's best quadrotor by the criterion P (battery, ESC, motor, propeller)."""
@@ -325,7 +325,8 @@ def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: i
         from copterlab.measured.measured_propeller import trend_table
 
         table = trend_table(D, float(packed.thrust_coeff[0, 0]),
-                            float(packed.torque_coeff[0, 0]), tuple(packed.trend[0]))
+                            float(packed.torque_coeff[0, 0]), tuple(packed.trend[0]),
+                            through_speeds_rad_s=(design.hover_speed_rpm * RPM,))
         count = len(table[0])
     motor_args = (_f(p.back_emf_constant_v_s_rad), _f(p.torque_constant_nm_a),
                   _f(p.no_load_current_a), _f(p.motor_resistance_ohm), _f(p.esc_resistance_ohm))
