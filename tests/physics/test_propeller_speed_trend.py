@@ -64,7 +64,7 @@ def test_newton_root_against_bisection(kv, b):
     ke = 60 / (2 * np.pi * kv)
     for u in (3.7, 11.1, 22.2, 50.0):
         for rm in (0.02, 0.2):
-            args = (u, CM0, RHO, D, ke, ke, 0.5, rm, 0.01, W0, WLO, WHI, b)
+            args = (u, CM0, RHO, D, ke, ke, 0.5, rm, 0.01, (W0, WLO, WHI, b))
             w = float(pt.full_throttle_speed_trend(*args))
             ref = _bisect_full_throttle(u, CM0, ke, ke, 0.5, rm, 0.01, b)
             assert w == pytest.approx(ref, rel=1e-12)
@@ -74,15 +74,15 @@ def test_newton_root_with_exponent_zero_is_the_closed_form():
     # b = 0: the constant-coefficient quadratic's root (Newton leaves it, to rounding)
     ke = 60 / (2 * np.pi * 775)
     args = (11.1, CM0, RHO, D, ke, ke, 0.5, 0.069, 0.0)
-    w = pt.full_throttle_speed_trend(*args, W0, WLO, WHI, 0.0)
+    w = pt.full_throttle_speed_trend(*args, (W0, WLO, WHI, 0.0))
     assert w == pytest.approx(pt.full_throttle_speed(*args), rel=1e-15)
 
 
 def test_stopped_rotor():
     # supply below the no-load loss: 0, no NaN (0**b with b < 0 never formed)
     ke = 60 / (2 * np.pi * 775)
-    w = pt.full_throttle_speed_trend(0.01, CM0, RHO, D, ke, ke, 0.5, 0.069, 0.0, W0, WLO, WHI,
-                                     C.torque_speed_exponent)
+    w = pt.full_throttle_speed_trend(0.01, CM0, RHO, D, ke, ke, 0.5, 0.069, 0.0,
+                                     (W0, WLO, WHI, C.torque_speed_exponent))
     assert w == 0.0
 
 

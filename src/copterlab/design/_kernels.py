@@ -332,8 +332,8 @@ def _full_throttle_at(ub, re, r, d, cm, drive, rho, tables, trend):
     if trend is not None:
         if trend.w0[r] > 0.0:
             w = full_throttle_speed_trend(ub, trend.cm[r], rho, d, drive.ke, drive.kt,
-                                          drive.im0, drive.rm, re, trend.w0[r], trend.wlo[r],
-                                          trend.whi[r], trend.am[r])
+                                          drive.im0, drive.rm, re,
+                                          (trend.w0[r], trend.wlo[r], trend.whi[r], trend.am[r]))
             m = torque(_trend_coefficient(w, r, trend, False), rho, w, d)  # eq 3.5
             return w, m, motor_current(m, drive.kt, drive.im0)  # eq 3.12
     if tables is None:
@@ -389,13 +389,14 @@ def _descends(k, speed_shape, sec, sqrt_sec, w_h, m_h, drive, supply, env):
 
 
 @numba.njit(inline="always")
-def _descends_trend(k, speed_shape, sec, sqrt_sec, trend_grid, w_h, m_h, t_h, rot, drive,
-                    supply, env, trend):
+def _descends_trend(k, theta, w_h, m_h, t_h, rot, drive, supply, env, trend):
     """:func:`_descends` for a propeller with a speed trend, whose ω is not ∝ sqrt(sec θ):
     T = T_h·sec θ in one piece of the clamped law scales ω and M exactly, by sec θ^(1/(2+a_T))
     and sec θ^((2+a_M)/(2+a_T)) between ω_lo and ω_hi (``trend_grid``), by sqrt(sec θ) and
     sec θ beyond them (constant coefficients); a pair that straddles ω_lo or ω_hi takes the
-    hover chain at T_h·sec θ."""
+    hover chain at T_h·sec θ. ``theta`` is the grid's (u_k, sec θ_k, sqrt(sec θ_k),
+    :func:`_trend_grid`)."""
+    speed_shape, sec, sqrt_sec, trend_grid = theta
     r = rot.r
     t1 = t_h * sec[k + 1]
     if t_h * trend.ithi[r] > 1.0 or t1 * trend.itlo[r] < 1.0:  # both beyond one end
@@ -411,15 +412,15 @@ def _descends_trend(k, speed_shape, sec, sqrt_sec, trend_grid, w_h, m_h, t_h, ro
 
 
 @numba.njit(inline="always")
-def _descends_at(k, speed_shape, sec, sqrt_sec, trend_grid, w_h, m_h, mass, rot, drive,
-                 supply, env, trend):
+def _descends_at(k, theta, w_h, m_h, mass, rot, drive, supply, env, trend):
     """The bisection's test Z(θ_k) ≥ Z(θ_{k+1}): :func:`_descends_trend` for a propeller
-    with a speed trend (hover thrust m·(g/n), as in the check loop), else :func:`_descends`."""
+    with a speed trend (hover thrust m·(g/n), as in the check loop), else :func:`_descends`
+    (``theta`` as :func:`_descends_trend`'s)."""
     if trend is not None:
         if trend.w0[rot.r] > 0.0:
-            return _descends_trend(k, speed_shape, sec, sqrt_sec, trend_grid, w_h, m_h,
-                                   hover_thrust(mass, env.hover_per_mass), rot, drive, supply,
-                                   env, trend)
+            return _descends_trend(k, theta, w_h, m_h, hover_thrust(mass, env.hover_per_mass),
+                                   rot, drive, supply, env, trend)
+    speed_shape, sec, sqrt_sec, _ = theta
     return _descends(k, speed_shape, sec, sqrt_sec, w_h, m_h, drive, supply, env)
 
 
@@ -673,7 +674,7 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
     b_cb, b_ub, b_iub, b_ibmax, b_mass, b_cost = parts.battery
     pair_start, pair_motor, be_ok, bm_ok, mp_range = parts.pairs
     speed_shape, sec, sqrt_sec, cos_grid = parts.grid
-    trend_grid = _trend_grid(sec, trend)
+    theta = (speed_shape, sec, sqrt_sec, _trend_grid(sec, trend))
     ft_battery_group, ft_esc_group, ft_speed, ft_torque, ft_current = parts.full
     counts, best_value, best_index, best_rows, rows, terms, row_index = results
     cons_metric, cons_op, cons_value = settings.cons_metric, settings.cons_op, \
@@ -791,10 +792,9 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                     hi = a_hi[s]
                     mid = (lo + hi) >> 1
                     r = survivors[s]
-                    desc = _descends_at(mid, speed_shape, sec, sqrt_sec, trend_grid, v_wh[r],
-                                        v_mh[r], v_mass[r], _Rotor(r, p_d[r], p_wk[r], p_mk[r],
-                                                                   p_area[r]), drive, supply,
-                                        env, trend)
+                    desc = _descends_at(mid, theta, v_wh[r], v_mh[r], v_mass[r],
+                                        _Rotor(r, p_d[r], p_wk[r], p_mk[r], p_area[r]), drive,
+                                        supply, env, trend)
                     go = lo < hi
                     a_hi[s] = mid if go and desc else hi
                     a_lo[s] = mid + 1 if go and not desc else lo

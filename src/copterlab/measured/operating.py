@@ -218,7 +218,7 @@ def speed_at_esc_voltage(esc_voltage_v, propeller, motor: MotorConstants,
         return np.asarray(full_throttle_speed_trend(
             u, propeller.torque_coeff, air_density_kg_m3, propeller.diameter_m, k,
             motor.torque_constant_nm_a, motor.no_load_current_a, motor.resistance_ohm,
-            esc_resistance_ohm, *propeller.trend_speeds(), propeller.trend[1]))[()]
+            esc_resistance_ohm, (*propeller.trend_speeds(), propeller.trend[1])))[()]
     if propeller.is_constant:
         return np.asarray(solve(propeller.torque_coeff))[()]
     table_speed, cm = propeller.speed_rad_s, propeller.torque_coeff

@@ -38,9 +38,11 @@ bisection)."""
 def full_throttle_speed_trend(battery_voltage_v, torque_coeff, air_density_kg_m3, diameter_m,
                               back_emf_constant_v_s_rad, torque_constant_nm_a,
                               no_load_current_a, motor_resistance_ohm, esc_resistance_ohm,
-                              reference_speed_rad_s, low_speed_rad_s, high_speed_rad_s,
-                              exponent):
+                              torque_law):
     """Rotor speed at full throttle [rad/s] with C_M(ω) = C_M0·(clip(ω, ω_lo, ω_hi)/ω0)^b.
+
+    ``torque_law`` is the speed law of C_M: the tuple (ω0, ω_lo, ω_hi [rad/s], b); the
+    other arguments are :func:`full_throttle_speed`'s.
 
     The root of g(ω) = K_E·ω + (R_m + R_e)·M(ω)/K_T + (R_m + R_e)·I_m0 − U_b, with
     M(ω) = C_M(ω)·ρ·(ω/2π)²·D⁵ (eq 3.5), increasing in ω. When the root lies beyond ω_hi
@@ -49,6 +51,7 @@ def full_throttle_speed_trend(battery_voltage_v, torque_coeff, air_density_kg_m3
     :data:`FULL_THROTTLE_NEWTON_STEPS` Newton steps from the constant-coefficient root
     (C_M0) converge to it. Zero when the supply cannot overcome the no-load loss.
     """
+    reference_speed_rad_s, low_speed_rad_s, high_speed_rad_s, exponent = torque_law
     r = motor_resistance_ohm + esc_resistance_ohm
     q0 = (r * torque_coeff * air_density_kg_m3 * diameter_m**5
           / (TWO_PI * TWO_PI * torque_constant_nm_a))
