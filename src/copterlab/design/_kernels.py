@@ -1096,11 +1096,12 @@ def propeller_trend(trend_rows, diameter_m, thrust_coeff, torque_coeff, air_dens
     def c(a):
         return np.ascontiguousarray(a, dtype=float)
 
-    exponents = np.unique(t[has, :2], axis=0)
-    if len(exponents) > 1:
-        raise CopterlabError(f"the propellers' speed trends have {len(exponents)} different "
-                             f"exponent pairs; the design search takes one (a_T, a_M)")
-    a_t, a_m = (float(x) for x in exponents[0])
+    pairs = t[has, :2]
+    a_t, a_m = (float(x) for x in pairs[0])
+    if not ((pairs[:, 0] == a_t) & (pairs[:, 1] == a_m)).all():  # O(n); unique sorts
+        raise CopterlabError(f"the propellers' speed trends have "
+                             f"{len(np.unique(pairs, axis=0))} different exponent pairs; the "
+                             f"design search takes one (a_T, a_M)")
     ct = c(thrust_coeff)
     cm = c(torque_coeff)
     w0, wlo, whi = (c(np.where(has, x, zero)) for x in (w0, wlo, whi))
