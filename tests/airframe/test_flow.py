@@ -2,14 +2,14 @@
 build and its flight (docs/airframe.md, "Mass and inertia flow on")."""
 
 import numpy as np
-import pandas as pd
 import pytest
 
 pytest.importorskip("manifold3d", reason="the generated frame needs the 'frame' extra")
 pytest.importorskip("trimesh", reason="the generated frame needs the 'frame' extra")
 
+from catalog_subset import thesis_subset  # noqa: E402
 from copterlab.airframe.mass import frame_mass_kg  # noqa: E402
-from copterlab.catalog import Catalog, load_catalog  # noqa: E402
+from copterlab.catalog import load_catalog  # noqa: E402
 from copterlab.design.evaluate import evaluate_build  # noqa: E402
 from copterlab.design.options import DesignOptions  # noqa: E402
 from copterlab.errors import CopterlabError  # noqa: E402
@@ -37,20 +37,10 @@ def test_evaluation_takes_the_generated_mass():
     assert gen.frontal_area_m2 == formula.frontal_area_m2  # eqs 3.10-3.11 either way
 
 
-def _subset(batteries, escs, motors, propellers):
-    def take(df, ids):
-        out = df.loc[list(ids)].reset_index(drop=True)
-        out.index = pd.RangeIndex(1, len(out) + 1, name="id")
-        return out
-    return Catalog(propellers=take(THESIS.propellers, propellers),
-                   motors=take(THESIS.motors, motors), escs=take(THESIS.escs, escs),
-                   batteries=take(THESIS.batteries, batteries), source="test subset")
-
-
 def test_search_and_evaluation_agree_with_the_generated_frame():
     from copterlab.design.search import CRITERION, search
 
-    cat = _subset([30, 32], [1], [36, 37], [18, 20, 30])
+    cat = thesis_subset([30, 32], [1], [36, 37], [18, 20, 30])
     result = search(cat, rotors=[4], options=GENERATED, pareto=None)
     pick = result.rotors[4].best[CRITERION]
     ref = evaluate_build(cat, pick.battery, pick.esc, pick.motor, pick.propeller, 4,

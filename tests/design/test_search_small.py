@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from catalog_subset import thesis_subset
 from copterlab.catalog import Catalog, load_catalog
 from copterlab.design.evaluate import evaluate_sets
 from copterlab.design.options import DesignOptions, SearchExecution
@@ -29,21 +30,10 @@ THESIS = load_catalog()
 REL = 1e-9
 
 
-def _subset(batteries, escs, motors, propellers):
-    """A catalog of thesis rows (ids renumbered 1..n in the order given; repeats allowed)."""
-    def take(df, ids):
-        out = df.loc[list(ids)].reset_index(drop=True)
-        out.index = pd.RangeIndex(1, len(out) + 1, name="id")
-        return out
-    return Catalog(propellers=take(THESIS.propellers, propellers),
-                   motors=take(THESIS.motors, motors), escs=take(THESIS.escs, escs),
-                   batteries=take(THESIS.batteries, batteries), source="test subset")
-
-
 # Thesis components around the published picks; battery 32 appears twice (ids 1 and 3) and
 # propeller 3 twice (ids 2 and 5), so every objective has exact ties to break.
-SMALL = _subset(batteries=[32, 12, 32, 28], escs=[1, 6, 37], motors=[37, 41, 3, 17, 14],
-                propellers=[20, 3, 19, 27, 3])
+SMALL = thesis_subset(batteries=[32, 12, 32, 28], escs=[1, 6, 37],
+                      motors=[37, 41, 3, 17, 14], propellers=[20, 3, 19, 27, 3])
 
 
 def _brute(catalog, n, options):
@@ -126,7 +116,7 @@ def test_ties_go_to_the_first_set_in_loop_order():
     # propellers (1, 2): every set ties with 15 others; each objective must pick id 1 of
     # every component (hand reasoning: strictly better replaces, the loop visits battery,
     # then ESC, motor, propeller in ascending id).
-    cat = _subset(batteries=[32, 32], escs=[1, 1], motors=[37, 37], propellers=[20, 20])
+    cat = thesis_subset(batteries=[32, 32], escs=[1, 1], motors=[37, 37], propellers=[20, 20])
     r = search(cat, rotors=[4], options=DesignOptions.thesis(), pareto=None).rotors[4]
     assert r.feasible_sets == 16
     for name in OBJECTIVES + (CRITERION,):
@@ -166,7 +156,7 @@ def test_row_order_of_the_tables_does_not_matter(tmp_path):
     (((10, 10), (5, 5), (3, 4), (1, 2)), (1, 1, 1, 2)),  # motor before propeller
 ])
 def test_tie_order_battery_then_esc_then_motor_then_propeller(costs, expected):
-    cat = _subset(batteries=[32, 32], escs=[1, 1], motors=[37, 37], propellers=[20, 20])
+    cat = thesis_subset(batteries=[32, 32], escs=[1, 1], motors=[37, 37], propellers=[20, 20])
     tables = []
     for df, c in zip((cat.batteries, cat.escs, cat.motors, cat.propellers), costs, strict=True):
         df = df.copy()
@@ -184,7 +174,7 @@ def test_cheaper_copy_wins_cost_objectives_by_hand():
     # Battery 32 twice, the second copy 1 USD cheaper: everything but cost is equal, so the
     # cost-based objectives (min cost, per-cost ratios, and P through its cost term) pick
     # battery 2, every other objective ties and keeps battery 1.
-    cat = _subset(batteries=[32, 32], escs=[1], motors=[37], propellers=[20])
+    cat = thesis_subset(batteries=[32, 32], escs=[1], motors=[37], propellers=[20])
     b = cat.batteries.copy()
     b.loc[2, "cost_usd"] -= 1.0
     cat = Catalog(cat.propellers, cat.motors, cat.escs, b, "cheaper copy")

@@ -4,10 +4,10 @@ search and one-build evaluation agree on a trend propeller (docs/measured-data.m
 speed trend in the default model")."""
 
 import numpy as np
-import pandas as pd
 import pytest
 
-from copterlab.catalog import Catalog, load_catalog
+from catalog_subset import thesis_subset
+from copterlab.catalog import load_catalog
 from copterlab.design import _kernels as K
 from copterlab.design.evaluate import evaluate_build
 from copterlab.design.options import DesignOptions
@@ -16,17 +16,7 @@ from copterlab.design.search import search
 THESIS = load_catalog()
 
 
-def _subset(batteries, escs, motors, propellers):
-    def take(df, ids):
-        out = df.loc[list(ids)].reset_index(drop=True)
-        out.index = pd.RangeIndex(1, len(out) + 1, name="id")
-        return out
-    return Catalog(propellers=take(THESIS.propellers, propellers),
-                   motors=take(THESIS.motors, motors), escs=take(THESIS.escs, escs),
-                   batteries=take(THESIS.batteries, batteries), source="test subset")
-
-
-SMALL = _subset(batteries=[32, 12, 28], escs=[1, 6, 37], motors=[37, 41, 3, 17],
+SMALL = thesis_subset(batteries=[32, 12, 28], escs=[1, 6, 37], motors=[37, 41, 3, 17],
                 propellers=[20, 3, 19, 27])
 
 

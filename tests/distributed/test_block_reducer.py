@@ -5,9 +5,9 @@ against one-build evaluation in tests/design). Ties are decided by the linear in
 merge in reverse order must still pick the first set in loop order."""
 
 import numpy as np
-import pandas as pd
 import pytest
 
+from catalog_subset import thesis_subset  # noqa: E402
 from copterlab.catalog import Catalog, load_catalog
 from copterlab.design.distributed import task_ranges
 from copterlab.design.options import DesignOptions
@@ -22,16 +22,6 @@ from copterlab.design.search import (
 )
 
 THESIS = load_catalog()
-
-
-def _subset(batteries, escs, motors, propellers, costs=None):
-    def take(df, ids):
-        out = df.loc[list(ids)].reset_index(drop=True)
-        out.index = pd.RangeIndex(1, len(out) + 1, name="id")
-        return out
-    return Catalog(propellers=take(THESIS.propellers, propellers),
-                   motors=take(THESIS.motors, motors), escs=take(THESIS.escs, escs),
-                   batteries=take(THESIS.batteries, batteries), source="test subset")
 
 
 def _merged(plan, ranges, order):
@@ -71,7 +61,7 @@ def test_ranges_merged_in_any_order_equal_search_on_the_thesis_catalog(mode):
 def test_exact_ties_merged_in_reverse_go_to_the_first_set_in_loop_order():
     # every component twice (identical rows): each set ties with 15 others, and the ranges
     # are merged last block first; every pick and the top 4 must stay those of search()
-    cat = _subset(batteries=[32, 32], escs=[1, 1], motors=[37, 37], propellers=[20, 20])
+    cat = thesis_subset(batteries=[32, 32], escs=[1, 1], motors=[37, 37], propellers=[20, 20])
     kwargs = dict(top=4, top_by="max_distance", pareto=None)
     ref = search(cat, rotors=[4], options=DesignOptions.thesis(), **kwargs).rotors[4]
     plan = SearchPlan(cat, (4,), DesignOptions.thesis(), SearchQuery(**kwargs))
