@@ -154,6 +154,12 @@ PropTrend = namedtuple("PropTrend", "w0 wlo whi at am ct cm it0 itlo ithi m0 mlo
 constant-coefficient arithmetic), a_T, a_M [-], C_T0, C_M0 [-], the hover twin's constants
 1/T0, 1/T_lo, 1/T_hi [1/N], M0, M_lo, M_hi [N·m] (``_twins.trend_hover_constants``); and,
 one for all propellers (one fitted model), 1/(2 + a_T) and (2 + a_M)/(2 + a_T) [-]."""
+TrendRow = namedtuple("TrendRow", PropTrend._fields)
+"""One propeller's :class:`PropTrend` as scalars (:func:`_trend_row`): what the chains
+read. The chains take scalars only, because an array handed down through the inlined
+chain functions and their branches is reference-counted at every use: with the trend's 13
+arrays that was an atomic increment and decrement per field per set, 54 % of the market
+search's time."""
 Motors = namedtuple("Motors", "ke kt ikt im0 rm wmax mass cost")
 """Per motor: K_E [V·s/rad], K_T [N·m/A], 1/K_T, I_m0 [A], R_m [Ω], ω_max [rad/s], mass,
 cost."""
@@ -169,9 +175,10 @@ ThetaGrid = namedtuple("ThetaGrid", "speed_shape sec sqrt_sec cos")
 """The pitch grid θ_k = k·step below π/2: u_k = forward_speed(θ_k, 1, 1, 1, 1), sec θ_k,
 sqrt(sec θ_k), cos θ_k."""
 FullThrottleTable = namedtuple("FullThrottleTable",
-                               "battery_group esc_group speed torque current")
-"""Full throttle per (U_b group, R_e group, motor, propeller) (:func:`full_throttle_table`);
-``battery_group`` −1: not tabulated, computed per set."""
+                               "battery_group esc_group speed torque current thrust")
+"""Full throttle per (U_b group, R_e group, motor, propeller) (:func:`full_throttle_table`):
+speed, torque, motor current and T_max; ``battery_group`` −1: not tabulated, computed per
+set."""
 Parts = namedtuple("Parts", "prop motor esc battery pairs grid full")
 """Everything read-only the search kernel reads."""
 Settings = namedtuple("Settings", "rotors thesis_mode battery_in_factor theta_method "
@@ -230,40 +237,50 @@ def _table_value(speed_rad_s, tab_speed, tab_value, count):
 
 
 @numba.njit(inline="always")
-def _trend_coefficient(w, r, trend, thrust_side):
-    """C_T(ω) (``thrust_side``) or C_M(ω) of a propeller with a speed trend [-]."""
-    if thrust_side:
-        return trend.ct[r] * speed_trend_factor(w, trend.w0[r], trend.wlo[r], trend.whi[r],
-                                                trend.at[r])
-    return trend.cm[r] * speed_trend_factor(w, trend.w0[r], trend.wlo[r], trend.whi[r],
-                                            trend.am[r])
+def _trend_row(trend, r):
+    """Propeller ``r``'s :class:`TrendRow`; with no trend at all (``trend`` None, pruned at
+    compile time) a row of zeros, whose ω0 = 0 folds every trend branch away (the
+    constant-coefficient code path, as before the trend)."""
+    if trend is None:
+        return TrendRow(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        0.0)
+    return TrendRow(trend.w0[r], trend.wlo[r], trend.whi[r], trend.at[r], trend.am[r],
+                    trend.ct[r], trend.cm[r], trend.it0[r], trend.itlo[r], trend.ithi[r],
+                    trend.m0[r], trend.mlo[r], trend.mhi[r], trend.speed_exp,
+                    trend.torque_exp)
 
 
 @numba.njit(inline="always")
-def _trend_rotor_at_thrust(thrust_n, r, d, rho, trend):
+def _trend_coefficient(w, tr, thrust_side):
+    """C_T(ω) (``thrust_side``) or C_M(ω) of a propeller with a speed trend [-] (``tr`` its
+    :class:`TrendRow`)."""
+    if thrust_side:
+        return tr.ct * speed_trend_factor(w, tr.w0, tr.wlo, tr.whi, tr.at)
+    return tr.cm * speed_trend_factor(w, tr.w0, tr.wlo, tr.whi, tr.am)
+
+
+@numba.njit(inline="always")
+def _trend_rotor_at_thrust(thrust_n, tr):
     """Speed [rad/s] and torque [N·m] for a thrust with the speed trend: the closed-form
     inverse of T = C_T0·(ω/ω0)^a_T·ρ·n²·D⁴ (eq 3.5) and M = C_M(ω)·ρ·n²·D⁵ (eq 3.5) at it, in
-    the twin's form (``_twins.rotor_for_thrust_trend``; ``d`` and ``rho`` are in its
-    per-propeller constants)."""
-    return rotor_for_thrust_trend(thrust_n, trend.w0[r], trend.wlo[r], trend.whi[r],
-                                  trend.it0[r], trend.itlo[r], trend.ithi[r], trend.m0[r],
-                                  trend.mlo[r], trend.mhi[r], trend.speed_exp,
-                                  trend.torque_exp)
+    the twin's form (``_twins.rotor_for_thrust_trend``; D and ρ are in its per-propeller
+    constants)."""
+    return rotor_for_thrust_trend(thrust_n, tr.w0, tr.wlo, tr.whi, tr.it0, tr.itlo, tr.ithi,
+                                  tr.m0, tr.mlo, tr.mhi, tr.speed_exp, tr.torque_exp)
 
 
 @numba.njit(inline="always")
-def _rotor_at_thrust(thrust_n, rot, rho, tables, trend):
+def _rotor_at_thrust(thrust_n, rot, rho, tables, tr):
     """Speed [rad/s] and torque [N·m] of propeller ``rot`` producing ``thrust_n``.
 
     A constant propeller (``tables`` None, or its table ``count`` ≤ 1, and no speed trend):
     eq 3.5 inverted with its per-propeller constants, ω = sqrt(T)·wk, M = T·mk (the twins'
-    forms, :mod:`copterlab.design._twins`); one with a speed trend (``trend``,
-    :class:`PropTrend`): :func:`_trend_rotor_at_thrust`; a tabulated one: the first root of
-    T = C_T(ω)·ρ·n²·D⁴ (eq 3.5) and M = C_M(ω)·ρ·n²·D⁵ (eq 3.5) at it.
+    forms, :mod:`copterlab.design._twins`); one with a speed trend (``tr``, its
+    :class:`TrendRow`, ω0 > 0): :func:`_trend_rotor_at_thrust`; a tabulated one: the first
+    root of T = C_T(ω)·ρ·n²·D⁴ (eq 3.5) and M = C_M(ω)·ρ·n²·D⁵ (eq 3.5) at it.
     """
-    if trend is not None:  # pruned at compile time when no propeller has a trend
-        if trend.w0[rot.r] > 0.0:
-            return _trend_rotor_at_thrust(thrust_n, rot.r, rot.d, rho, trend)
+    if tr.w0 > 0.0:  # folded away when no propeller has a trend (:func:`_trend_row`)
+        return _trend_rotor_at_thrust(thrust_n, tr)
     if tables is None:
         return (speed_for_thrust_factor(thrust_n, rot.wk),  # eq 3.5
                 torque_for_thrust_factor(thrust_n, rot.mk))  # eq 3.5
@@ -315,27 +332,25 @@ def electric_chain_arrays(speed, torque, motor, esc, iub, rotors, other_current_
 
 
 @numba.njit(inline="always")
-def _hover_chain(thrust_n, rot, drive, supply, env, tables, trend):
+def _hover_chain(thrust_n, rot, drive, supply, env, tables, tr):
     """The hover chain of step 1 at a thrust per rotor: ω, M, I_m, σ, I_e, I_b."""
-    w, m = _rotor_at_thrust(thrust_n, rot, env.rho, tables, trend)
+    w, m = _rotor_at_thrust(thrust_n, rot, env.rho, tables, tr)
     im, um, sig, ie, ib = _electric_chain(w, m, drive, supply, env)
     return w, m, im, sig, ie, ib
 
 
 @numba.njit(inline="always")
-def _full_throttle_at(ub, re, r, d, cm, drive, rho, tables, trend):
+def _full_throttle_at(ub, re, r, d, cm, drive, rho, tables, tr):
     """The full-throttle chain of step 2 for propeller ``r`` (diameter ``d``, constant C_M
     ``cm``): speed [rad/s], torque [N·m] and motor current [A] at σ = 1; the closed-form root
     of U_b = U_m + I_m·R_e for a constant propeller, Newton steps from it with the speed
     trend's C_M(ω) (``physics.powertrain.full_throttle_speed_trend``), the table root with
     C_M(ω) otherwise."""
-    if trend is not None:
-        if trend.w0[r] > 0.0:
-            w = full_throttle_speed_trend(ub, trend.cm[r], rho, d, drive.ke, drive.kt,
-                                          drive.im0, drive.rm, re,
-                                          (trend.w0[r], trend.wlo[r], trend.whi[r], trend.am[r]))
-            m = torque(_trend_coefficient(w, r, trend, False), rho, w, d)  # eq 3.5
-            return w, m, motor_current(m, drive.kt, drive.im0)  # eq 3.12
+    if tr.w0 > 0.0:
+        w = full_throttle_speed_trend(ub, tr.cm, rho, d, drive.ke, drive.kt, drive.im0,
+                                      drive.rm, re, (tr.w0, tr.wlo, tr.whi, tr.am))
+        m = torque(_trend_coefficient(w, tr, False), rho, w, d)  # eq 3.5
+        return w, m, motor_current(m, drive.kt, drive.im0)  # eq 3.12
     if tables is None:
         count = 1
     else:
@@ -349,98 +364,197 @@ def _full_throttle_at(ub, re, r, d, cm, drive, rho, tables, trend):
 
 
 @numba.njit(inline="always")
-def _max_thrust(w_f, r, d, ct, rho, tables, trend):
-    """T_max = C_T(ω_f)·ρ·n_f²·D⁴ [N] (eq 3.5) and the propeller's table size (1: constant
-    or with a speed trend)."""
-    if trend is not None:
-        if trend.w0[r] > 0.0:
-            return thrust(_trend_coefficient(w_f, r, trend, True), rho, w_f, d), 1
+def _max_thrust(w_f, r, d, ct, rho, tables, tr):
+    """T_max = C_T(ω_f)·ρ·n_f²·D⁴ [N] (eq 3.5), with the speed trend's or the table's C_T
+    where the propeller has one."""
+    if tr.w0 > 0.0:
+        return thrust(_trend_coefficient(w_f, tr, True), rho, w_f, d)
     if tables is None:
-        return thrust(ct, rho, w_f, d), 1
+        return thrust(ct, rho, w_f, d)
     count = tables[0][r]
     if count > 1:
-        return thrust(_table_value(w_f, tables[1][r], tables[2][r], count), rho, w_f, d), count
-    return thrust(ct, rho, w_f, d), 1
+        return thrust(_table_value(w_f, tables[1][r], tables[2][r], count), rho, w_f, d)
+    return thrust(ct, rho, w_f, d)
 
 
 @numba.njit(inline="always")
-def _distance_at(k, rot, mass, drive, supply, env, tables, trend):
+def _full_throttle_and_thrust(ub, re, r, d, ct, cm, drive, rho, tables, tr):
+    """:func:`_full_throttle_at` (speed, torque, motor current) and T_max at its speed
+    (:func:`_max_thrust`): step 2, which does not depend on the masses."""
+    w, m, im = _full_throttle_at(ub, re, r, d, cm, drive, rho, tables, tr)
+    return w, m, im, _max_thrust(w, r, d, ct, rho, tables, tr)
+
+
+@numba.njit(inline="always")
+def _table_count(r, tables):
+    """Propeller ``r``'s coefficient-table size (1: constant coefficients, with or without a
+    speed trend; > 1: the exact table roots and the linear θ scan)."""
+    if tables is None:
+        return 1
+    return max(tables[0][r], 1)
+
+
+@numba.njit(inline="always")
+def _distance_at(k, rot, mass, drive, supply, env, tables, tr):
     """Flight distance Z(θ_k) = V(θ_k)·t(θ_k) [m] (step 4): the hover chain at the thrust
     m·g/(n·cos θ_k), V of eq 3.33 and t of eq 3.18."""
     theta = k * env.step
     t_rotor = mass * env.g / (env.n * math.cos(theta))
-    ib = _hover_chain(t_rotor, rot, drive, supply, env, tables, trend)[5]
+    ib = _hover_chain(t_rotor, rot, drive, supply, env, tables, tr)[5]
     v = forward_speed(theta, mass, env.rho, rot.area, env.g, env.cd1, env.cd2)  # eq 3.33
     return v * endurance(supply.cb, ib, env.bmcf)  # eq 3.18
 
 
 @numba.njit(inline="always")
-def _descends(k, speed_shape, sec, sqrt_sec, w_h, m_h, drive, supply, env):
+def _descends(u0, u1, speed_scale0, speed_scale1, torque_scale0, torque_scale1, w_h, m_h,
+              drive, supply, env):
     """Z(θ_k) ≥ Z(θ_{k+1}) for one set, as u_k·I_b(k+1) ≥ u_{k+1}·I_b(k) (no division).
 
-    The battery current at θ_k from the hover state by the exact scaling T ∝ sec θ:
-    ω = ω_h·sqrt(sec θ_k), M = M_h·sec θ_k (eq 3.5: T ∝ ω², M ∝ ω²), then the electric
-    chain. Z(θ_k) ∝ u_k / I_b(θ_k): u_k = forward_speed(θ_k, 1, 1, 1, 1) (``speed_shape``;
-    V(θ) = sqrt(m·g/(ρ·S))·u(θ), eq 3.33) and t ∝ 1/I_b (eq 3.18).
+    The battery current at θ_k from the hover state by an exact scaling of T ∝ sec θ:
+    ω = ω_h·``speed_scale``, M = M_h·``torque_scale`` (:func:`_scaled_descends`),
+    then the electric chain. Z(θ_k) ∝ u_k / I_b(θ_k): u_k = forward_speed(θ_k, 1, 1, 1, 1)
+    (V(θ) = sqrt(m·g/(ρ·S))·u(θ), eq 3.33) and t ∝ 1/I_b (eq 3.18).
     """
-    i0 = _electric_chain(w_h * sqrt_sec[k], m_h * sec[k], drive, supply, env)[4]
-    i1 = _electric_chain(w_h * sqrt_sec[k + 1], m_h * sec[k + 1], drive, supply, env)[4]
-    return speed_shape[k] * i1 >= speed_shape[k + 1] * i0
+    i0 = _electric_chain(w_h * speed_scale0, m_h * torque_scale0, drive, supply, env)[4]
+    i1 = _electric_chain(w_h * speed_scale1, m_h * torque_scale1, drive, supply, env)[4]
+    return u0 * i1 >= u1 * i0
 
 
 @numba.njit(inline="always")
-def _descends_trend(k, theta, w_h, m_h, t_h, rot, drive, supply, env, trend):
-    """:func:`_descends` for a propeller with a speed trend, whose ω is not ∝ sqrt(sec θ):
-    T = T_h·sec θ in one piece of the clamped law scales ω and M exactly, by sec θ^(1/(2+a_T))
-    and sec θ^((2+a_M)/(2+a_T)) between ω_lo and ω_hi (``trend_grid``), by sqrt(sec θ) and
-    sec θ beyond them (constant coefficients); a pair that straddles ω_lo or ω_hi takes the
-    hover chain at T_h·sec θ. ``theta`` is the grid's (u_k, sec θ_k, sqrt(sec θ_k),
-    :func:`_trend_grid`)."""
-    speed_shape, sec, sqrt_sec, trend_grid = theta
-    r = rot.r
+def _scaled_descends(k, piece, scales, w_h, m_h, drive, supply, env):
+    """:func:`_descends` with the grid's scalings of one piece (:data:`SCALE_CONSTANT` or
+    :data:`SCALE_POWER_LAW`: a row of the tables, indexed, no branch). ``scales`` is the
+    grid's (u, sqrt(sec θ), sec θ, :func:`_scaling_tables`) arrays."""
+    u, _, _, (speed, torque) = scales
+    return _descends(u[k], u[k + 1], speed[piece, k], speed[piece, k + 1], torque[piece, k],
+                     torque[piece, k + 1], w_h, m_h, drive, supply, env)
+
+
+@numba.njit(inline="always")
+def _descends_trend(k, scales, w_h, m_h, t_h, drive, supply, env, tr):
+    """:func:`_descends` for a propeller with a speed trend whose bisection bracket straddles
+    ω_lo or ω_hi, step by step: a pair of thrusts T_h·sec θ in one piece of the clamped law
+    takes that piece's exact scaling (:func:`_scaled_descends`), a pair that straddles an
+    end the hover chain at T_h·sec θ (``scales`` as :func:`_scaled_descends`'s)."""
+    u, _, sec, _ = scales
     t1 = t_h * sec[k + 1]
-    if t_h * trend.ithi[r] > 1.0 or t1 * trend.itlo[r] < 1.0:  # both beyond one end
-        return _descends(k, speed_shape, sec, sqrt_sec, w_h, m_h, drive, supply, env)
-    if t_h * trend.itlo[r] >= 1.0 and t1 * trend.ithi[r] <= 1.0:  # both in the power law
-        return _descends(k, speed_shape, trend_grid[1], trend_grid[0], w_h, m_h, drive,
-                         supply, env)
-    w0, m0 = _trend_rotor_at_thrust(t_h * sec[k], r, rot.d, env.rho, trend)
-    w1, m1 = _trend_rotor_at_thrust(t1, r, rot.d, env.rho, trend)
+    piece = _scaling_piece(t_h, t1, tr)
+    if piece != SCALE_EXACT:
+        return _scaled_descends(k, piece, scales, w_h, m_h, drive, supply, env)
+    w0, m0 = _trend_rotor_at_thrust(t_h * sec[k], tr)
+    w1, m1 = _trend_rotor_at_thrust(t1, tr)
     i0 = _electric_chain(w0, m0, drive, supply, env)[4]
     i1 = _electric_chain(w1, m1, drive, supply, env)[4]
-    return speed_shape[k] * i1 >= speed_shape[k + 1] * i0
+    return u[k] * i1 >= u[k + 1] * i0
+
+
+SCALE_CONSTANT = 0
+"""Constant coefficients: from the hover state ω ∝ sqrt(sec θ), M ∝ sec θ (eq 3.5)."""
+SCALE_POWER_LAW = 1
+"""The speed trend's power law: ω ∝ sec θ^(1/(2+a_T)), M ∝ sec θ^((2+a_M)/(2+a_T))."""
+SCALE_EXACT = 2
+"""No one scaling: the thrusts straddle ω_lo or ω_hi (:func:`_descends_trend`)."""
 
 
 @numba.njit(inline="always")
-def _descends_at(k, theta, w_h, m_h, mass, rot, drive, supply, env, trend):
-    """The bisection's test Z(θ_k) ≥ Z(θ_{k+1}): :func:`_descends_trend` for a propeller
-    with a speed trend (hover thrust m·(g/n), as in the check loop), else :func:`_descends`
-    (``theta`` as :func:`_descends_trend`'s)."""
-    if trend is not None:
-        if trend.w0[rot.r] > 0.0:
-            return _descends_trend(k, theta, w_h, m_h, hover_thrust(mass, env.hover_per_mass),
-                                   rot, drive, supply, env, trend)
-    speed_shape, sec, sqrt_sec, _ = theta
-    return _descends(k, speed_shape, sec, sqrt_sec, w_h, m_h, drive, supply, env)
-
-
-@numba.njit(inline="always")
-def _trend_grid(sec, trend):
-    """sec θ_k^(1/(2+a_T)) and sec θ_k^((2+a_M)/(2+a_T)) over the θ grid (the power law's
-    scaling of ω and M with T ∝ sec θ; ``sec`` itself when no propeller has a trend)."""
-    if trend is None:
-        return sec, sec
+def _scaling_tables(sec, sqrt_sec, trend):
+    """The exact scalings of ω and M from the hover state when T = T_h·sec θ_k, over the θ
+    grid: (speed, torque) arrays of shape (2, K), row :data:`SCALE_CONSTANT` (sqrt(sec θ_k),
+    sec θ_k) and row :data:`SCALE_POWER_LAW` (sec θ_k^(1/(2+a_T)), sec θ_k^((2+a_M)/(2+a_T));
+    a copy of row 0 when no propeller has a trend)."""
     n = sec.shape[0]
-    sw = np.empty(n)
-    sm = np.empty(n)
+    speed = np.empty((2, n))
+    torque = np.empty((2, n))
     for k in range(n):
-        sw[k] = sec[k] ** trend.speed_exp
-        sm[k] = sec[k] ** trend.torque_exp
-    return sw, sm
+        speed[SCALE_CONSTANT, k] = speed[SCALE_POWER_LAW, k] = sqrt_sec[k]
+        torque[SCALE_CONSTANT, k] = torque[SCALE_POWER_LAW, k] = sec[k]
+    if trend is not None:
+        for k in range(n):
+            speed[SCALE_POWER_LAW, k] = sec[k] ** trend.speed_exp
+            torque[SCALE_POWER_LAW, k] = sec[k] ** trend.torque_exp
+    return speed, torque
 
 
 @numba.njit(inline="always")
-def _argmax_scan(kmax, rot, mass, drive, supply, env, tables, trend):
+def _scaling_piece(t_low, t_high, tr):
+    """Which exact scaling holds for every thrust in [``t_low``, ``t_high``] [N] (the
+    products with 1/T_lo, 1/T_hi are monotonic in floating point, so a test at the ends
+    holds inside): :data:`SCALE_CONSTANT` without a trend or beyond one end of the clamp,
+    :data:`SCALE_POWER_LAW` between the ends, else :data:`SCALE_EXACT`."""
+    if tr.w0 > 0.0:
+        if t_low * tr.ithi > 1.0 or t_high * tr.itlo < 1.0:  # all beyond one end
+            return SCALE_CONSTANT
+        if t_low * tr.itlo >= 1.0 and t_high * tr.ithi <= 1.0:  # all in the power law
+            return SCALE_POWER_LAW
+        return SCALE_EXACT
+    return SCALE_CONSTANT
+
+
+@numba.njit(inline="always")
+def _bisect_scaled(n_surv, survivors, brackets, scales, hover, drive, supply, env, trend):
+    """The θ bisections of all survivors whose bracket takes one exact scaling, in lockstep
+    (independent chains, a loop without branches). Z is unimodal on the grid (tested against
+    the linear scan on every thesis set), so "Z(k) ≥ Z(k+1)" is false before its first
+    maximiser and true from it on. ``brackets`` (lo, hi, piece) per survivor, updated in
+    place; ``scales`` as :func:`_scaled_descends`'s; ``hover`` (ω_h, M_h) per propeller.
+    With no trend at all (``trend`` None, pruned) every bracket is :data:`SCALE_CONSTANT`
+    and reads the grid's sqrt(sec θ) and sec θ directly: a loop that vectorises, where the
+    row index of the trend's tables would not."""
+    lo_s, hi_s, piece_s = brackets
+    w_h, m_h = hover
+    while True:
+        active = 0
+        for s in range(n_surv):
+            lo = lo_s[s]
+            hi = hi_s[s]
+            mid = (lo + hi) >> 1
+            r = survivors[s]
+            if trend is None:
+                u, root, sec, _ = scales
+                desc = _descends(u[mid], u[mid + 1], root[mid], root[mid + 1], sec[mid],
+                                 sec[mid + 1], w_h[r], m_h[r], drive, supply, env)
+                go = lo < hi
+            else:
+                piece = piece_s[s]
+                desc = _scaled_descends(mid, min(piece, SCALE_POWER_LAW), scales, w_h[r],
+                                        m_h[r], drive, supply, env)
+                go = lo < hi and piece != SCALE_EXACT  # SCALE_EXACT: computed, not used
+            hi_s[s] = mid if go and desc else hi
+            lo_s[s] = mid + 1 if go and not desc else lo
+            active += go
+        if active == 0:
+            return
+
+
+@numba.njit(inline="always")
+def _bisect_exact(n_surv, survivors, brackets, scales, hover, drive, supply, env, trend):
+    """The θ bisections of the survivors whose bracket straddles ω_lo or ω_hi
+    (:data:`SCALE_EXACT`, rare), in lockstep, with :func:`_descends_trend`; ``hover`` is
+    (ω_h, M_h, mass) per propeller, the rest as :func:`_bisect_scaled`'s."""
+    lo_s, hi_s, piece_s = brackets
+    w_h, m_h, mass = hover
+    while True:
+        active = 0
+        for s in range(n_surv):
+            if piece_s[s] != SCALE_EXACT:
+                continue
+            lo = lo_s[s]
+            hi = hi_s[s]
+            mid = (lo + hi) >> 1
+            r = survivors[s]
+            desc = _descends_trend(mid, scales, w_h[r], m_h[r],
+                                   hover_thrust(mass[r], env.hover_per_mass), drive, supply,
+                                   env, _trend_row(trend, r))
+            go = lo < hi
+            hi_s[s] = mid if go and desc else hi
+            lo_s[s] = mid + 1 if go and not desc else lo
+            active += go
+        if active == 0:
+            return
+
+
+@numba.njit(inline="always")
+def _argmax_scan(kmax, rot, mass, drive, supply, env, tables, tr):
     """Reference: first maximiser of Z over k = 0..kmax by a linear scan.
 
     The only search for a tabulated propeller: the scaling ω ∝ sqrt(sec θ) behind the
@@ -449,7 +563,7 @@ def _argmax_scan(kmax, rot, mass, drive, supply, env, tables, trend):
     best_k = 0
     best_z = -1.0
     for k in range(kmax + 1):
-        z = _distance_at(k, rot, mass, drive, supply, env, tables, trend)
+        z = _distance_at(k, rot, mass, drive, supply, env, tables, tr)
         if z > best_z:
             best_z = z
             best_k = k
@@ -522,25 +636,25 @@ def _bracket(t_max, mass, count, env):
 
 
 @numba.njit(inline="always")
-def _distance_angle(theta_max, lo, count, rot, mass, drive, supply, env, tables, trend):
+def _distance_angle(theta_max, lo, count, rot, mass, drive, supply, env, tables, tr):
     """θ_Z of step 4 as a grid index, and whether V and cos θ_Z are computed exactly (else
     read from the grid): the bisection's answer ``lo``, or the linear scan (the θ method
     "scan", beyond the grid, or a tabulated propeller, whose ω is not ∝ sqrt(sec θ))."""
     kmax = grid_last_index(theta_max, env.step)
     if env.theta_method == Theta.SCAN or kmax > env.kmax_table or count > 1:
-        kz = _argmax_scan(kmax, rot, mass, drive, supply, env, tables, trend)
+        kz = _argmax_scan(kmax, rot, mass, drive, supply, env, tables, tr)
     else:
         kz = lo
     return kz, env.theta_method == Theta.SCAN or kz > env.kmax_table or count > 1
 
 
 @numba.njit(inline="always")
-def _distance_checks(cos_z, speed_z, rot, mass, drive, supply, env, tables, trend):
+def _distance_checks(cos_z, speed_z, rot, mass, drive, supply, env, tables, tr):
     """The survivor checks at θ_Z (thrust m·g/(n·cos θ_Z)) and Z_max: (failed check or
     PASSED, Z_max); ``speed_z`` is V(θ_Z) [m/s] (eq 3.33)."""
     t_z = mass * env.g / (env.n * cos_z)
     w_z, m_z, im_z, sig_z, ie_z, ib_z = _hover_chain(t_z, rot, drive, supply, env, tables,
-                                                     trend)
+                                                     tr)
     if not w_z <= drive.wmax:  # eq 3.43
         return Check.DISTANCE_SPEED, 0.0
     if not ie_z <= supply.iemax:  # eq 3.44
@@ -674,8 +788,8 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
     b_cb, b_ub, b_iub, b_ibmax, b_mass, b_cost = parts.battery
     pair_start, pair_motor, be_ok, bm_ok, mp_range = parts.pairs
     speed_shape, sec, sqrt_sec, cos_grid = parts.grid
-    theta = (speed_shape, sec, sqrt_sec, _trend_grid(sec, trend))
-    ft_battery_group, ft_esc_group, ft_speed, ft_torque, ft_current = parts.full
+    scales = (speed_shape, sqrt_sec, sec, _scaling_tables(sec, sqrt_sec, trend))
+    ft_battery_group, ft_esc_group, ft_speed, ft_torque, ft_current, ft_thrust = parts.full
     counts, best_value, best_index, best_rows, rows, terms, row_index = results
     cons_metric, cons_op, cons_value = settings.cons_metric, settings.cons_op, \
         settings.cons_value
@@ -688,14 +802,15 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
     v_code = np.empty(n_prop, dtype=np.int64)
     survivors = np.empty(n_prop, dtype=np.int64)
     hist = np.zeros(N_CHECKS + 1, dtype=np.int64)
-    v_mass, v_wh, v_mh, v_sigh, v_ibh, s_w, s_m, s_im, a_tmax, a_theta = (
+    v_mass, v_wh, v_mh, v_sigh, v_ibh, s_w, s_m, s_im, s_t, a_tmax, a_theta = (
         np.empty(n_prop), np.empty(n_prop), np.empty(n_prop), np.empty(n_prop),
         np.empty(n_prop), np.empty(n_prop), np.empty(n_prop), np.empty(n_prop),
-        np.empty(n_prop), np.empty(n_prop))
+        np.empty(n_prop), np.empty(n_prop), np.empty(n_prop))
     obj = np.empty(N_OBJECTIVES)
     a_can = np.empty(n_prop, dtype=np.bool_)
     a_lo = np.empty(n_prop, dtype=np.int64)
     a_hi = np.empty(n_prop, dtype=np.int64)
+    a_piece = np.empty(n_prop, dtype=np.int64)
     written = row_start
     b = block_start
     while b < block_stop:
@@ -737,14 +852,16 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 f_w = ft_speed[tab_i, tab_j, k]
                 f_m = ft_torque[tab_i, tab_j, k]
                 f_im = ft_current[tab_i, tab_j, k]
+                f_t = ft_thrust[tab_i, tab_j, k]
             else:
                 for r in range(r_lo, r_hi):
-                    s_w[r], s_m[r], s_im[r] = _full_throttle_at(supply.ub, supply.re, r,
-                                                                p_d[r], p_cm[r], drive,
-                                                                env.rho, tables, trend)
+                    s_w[r], s_m[r], s_im[r], s_t[r] = _full_throttle_and_thrust(
+                        supply.ub, supply.re, r, p_d[r], p_ct[r], p_cm[r], drive, env.rho,
+                        tables, _trend_row(trend, r))
                 f_w = s_w
                 f_m = s_m
                 f_im = s_im
+                f_t = s_t
             # The "set" checks of every propeller, branch-free so that the loop vectorises.
             for r in range(r_lo, r_hi):
                 mass = total_mass(p_af_mass[r], supply.mb, p_mass[r], drive.mm, supply.me, n,
@@ -752,7 +869,7 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 w_h, m_h, im_h, sig_h, ie_h, ib_h = _hover_chain(
                     hover_thrust(mass, env.hover_per_mass),
                     _Rotor(r, p_d[r], p_wk[r], p_mk[r], p_area[r]), drive, supply, env, tables,
-                    trend)
+                    _trend_row(trend, r))
                 # at σ = 1 the ESC draws (1 + k_sw)·I_m (I_m in thesis mode, k_sw = 0), eq 3.16
                 ib_f = battery_current(esc_input_current_with_switching(1.0, f_im[r],
                                                                         supply.ksw),
@@ -775,38 +892,33 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 hist[code] += 1
                 survivors[n_surv] = r
                 n_surv += code == PASSED
-            # Survivors, phase 1: T_max, θ_max and the bisection bracket of each.
+            # Survivors, phase 1: T_max, θ_max, the bisection bracket of each and the scaling
+            # of the hover state that holds over it.
+            n_exact = 0
             for s in range(n_surv):
                 r = survivors[s]
-                a_tmax[s], count = _max_thrust(f_w[r], r, p_d[r], p_ct[r], env.rho, tables,
-                                               trend)
-                a_can[s], a_theta[s], a_hi[s] = _bracket(a_tmax[s], v_mass[r], count, env)
+                a_tmax[s] = f_t[r]
+                a_can[s], a_theta[s], a_hi[s] = _bracket(a_tmax[s], v_mass[r],
+                                                         _table_count(r, tables), env)
                 a_lo[s] = 0
-            # Phase 2: the θ bisections of all survivors in lockstep (independent chains):
-            # Z is unimodal on the grid (tested against the linear scan on every thesis
-            # set), so "Z(k) ≥ Z(k+1)" is false before its first maximiser, true from it on.
-            while env.kmax_table >= 0:
-                active = 0
-                for s in range(n_surv):
-                    lo = a_lo[s]
-                    hi = a_hi[s]
-                    mid = (lo + hi) >> 1
-                    r = survivors[s]
-                    desc = _descends_at(mid, theta, v_wh[r], v_mh[r], v_mass[r],
-                                        _Rotor(r, p_d[r], p_wk[r], p_mk[r], p_area[r]), drive,
-                                        supply, env, trend)
-                    go = lo < hi
-                    a_hi[s] = mid if go and desc else hi
-                    a_lo[s] = mid + 1 if go and not desc else lo
-                    active += go
-                if active == 0:
-                    break
+                t_h = hover_thrust(v_mass[r], env.hover_per_mass)
+                a_piece[s] = _scaling_piece(t_h, t_h * sec[a_hi[s]], _trend_row(trend, r))
+                n_exact += a_piece[s] == SCALE_EXACT
+            # Phase 2: the θ bisections (:func:`_bisect_scaled`, :func:`_bisect_exact`).
+            if env.kmax_table >= 0:
+                brackets = (a_lo, a_hi, a_piece)
+                _bisect_scaled(n_surv, survivors, brackets, scales, (v_wh, v_mh), drive,
+                               supply, env, trend)
+                if n_exact > 0:
+                    _bisect_exact(n_surv, survivors, brackets, scales, (v_wh, v_mh, v_mass),
+                                  drive, supply, env, trend)
             # Phase 3: payload, V_max, the distance and its checks; the feasible sets' rows.
             for s in range(n_surv):
                 r = survivors[s]
                 mass = v_mass[r]
                 t_max = a_tmax[s]
                 rot = _Rotor(r, p_d[r], p_wk[r], p_mk[r], p_area[r])
+                tr = _trend_row(trend, r)
                 ib_f = battery_current(esc_input_current_with_switching(1.0, f_im[r],
                                                                         supply.ksw),
                                        n, env.i_other)  # as in the check loop
@@ -822,9 +934,9 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                     continue
                 theta_z = z_max = 0.0  # grid {0}: the distance checks are the hover checks
                 if theta_max > 0.0:
-                    count = 1 if tables is None else max(tables[0][r], 1)
+                    count = _table_count(r, tables)
                     kz, exact = _distance_angle(theta_max, a_lo[s], count, rot, mass, drive,
-                                                supply, env, tables, trend)
+                                                supply, env, tables, tr)
                     theta_z = kz * env.step
                     if exact:
                         cos_z = math.cos(theta_z)
@@ -834,7 +946,7 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                         cos_z = cos_grid[kz]
                         v_z = speed_shape[kz] * math.sqrt(mass * env.g / (env.rho * rot.area))
                     code, z_max = _distance_checks(cos_z, v_z, rot, mass, drive, supply, env,
-                                                   tables, trend)
+                                                   tables, tr)
                     if code != PASSED:
                         counts[code] += 1
                         continue
@@ -881,10 +993,11 @@ def full_throttle_table(group_voltage, group_resistance, prop, motor, rho, table
 
 @numba.njit(cache=True, error_model="numpy")
 def _full_throttle_table(group_voltage, group_resistance, prop, motor, rho, tables, trend):
-    """Full-throttle speed, torque and motor current (step 2) for every battery voltage
-    group × ESC resistance group × motor × propeller: they do not depend on the masses, so
-    sets that share U_b and R_e share them (arrays of shape (n_ub, n_re, n_motor, n_prop)).
-    ``prop`` needs ``d`` and ``cm`` only; ``tables`` as in :func:`search_blocks`."""
+    """Full-throttle speed, torque, motor current and thrust T_max (step 2) for every battery
+    voltage group × ESC resistance group × motor × propeller: they do not depend on the
+    masses, so sets that share U_b and R_e share them (arrays of shape (n_ub, n_re, n_motor,
+    n_prop)). ``prop`` needs ``d``, ``ct`` and ``cm`` only; ``tables`` as in
+    :func:`search_blocks`."""
     nu = group_voltage.shape[0]
     ne = group_resistance.shape[0]
     nm = motor.ke.shape[0]
@@ -892,19 +1005,18 @@ def _full_throttle_table(group_voltage, group_resistance, prop, motor, rho, tabl
     w = np.empty((nu, ne, nm, npr))
     t = np.empty((nu, ne, nm, npr))
     c = np.empty((nu, ne, nm, npr))
+    f = np.empty((nu, ne, nm, npr))
     for a in range(nu):
         for e in range(ne):
             for k in range(nm):
                 drive = _Drive(motor.ke[k], motor.kt[k], motor.ikt[k], motor.im0[k],
                                motor.rm[k], motor.wmax[k], motor.mass[k])
                 for r in range(npr):
-                    wf, mf, cf = _full_throttle_at(group_voltage[a], group_resistance[e], r,
-                                                   prop.d[r], prop.cm[r], drive, rho, tables,
-                                                   trend)
-                    w[a, e, k, r] = wf
-                    t[a, e, k, r] = mf
-                    c[a, e, k, r] = cf
-    return w, t, c
+                    w[a, e, k, r], t[a, e, k, r], c[a, e, k, r], f[a, e, k, r] = \
+                        _full_throttle_and_thrust(group_voltage[a], group_resistance[e], r,
+                                                  prop.d[r], prop.ct[r], prop.cm[r], drive,
+                                                  rho, tables, _trend_row(trend, r))
+    return w, t, c, f
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -1121,7 +1233,7 @@ def trend_rotor_arrays(thrust_n, rho, trend, diameter_m):
     w = np.empty(n)
     m = np.empty(n)
     for q in range(n):
-        w[q], m[q] = _trend_rotor_at_thrust(thrust_n[q], q, diameter_m[q], rho, trend)
+        w[q], m[q] = _trend_rotor_at_thrust(thrust_n[q], _trend_row(trend, q))
     return w, m
 
 
@@ -1135,7 +1247,7 @@ def trend_full_throttle_arrays(ub, re, rho, trend, diameter_m, ke, kt, im0, rm):
         drive = _Drive(ke[q], kt[q], 0.0, im0[q], rm[q], 0.0, 0.0)
         out[0, q], out[1, q], out[2, q] = _full_throttle_at(ub[q], re[q], q, diameter_m[q],
                                                             trend.cm[q], drive, rho, None,
-                                                            trend)
+                                                            _trend_row(trend, q))
     return out
 
 
@@ -1145,6 +1257,7 @@ def trend_coefficient_arrays(speed_rad_s, trend):
     n = speed_rad_s.shape[0]
     out = np.empty((2, n))
     for q in range(n):
-        out[0, q] = _trend_coefficient(speed_rad_s[q], q, trend, True)
-        out[1, q] = _trend_coefficient(speed_rad_s[q], q, trend, False)
+        tr = _trend_row(trend, q)
+        out[0, q] = _trend_coefficient(speed_rad_s[q], tr, True)
+        out[1, q] = _trend_coefficient(speed_rad_s[q], tr, False)
     return out

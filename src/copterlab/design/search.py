@@ -562,7 +562,8 @@ FULL_THROTTLE_TABLE_ENTRIES = 1 << 22
 
 
 def _full_throttle_tables(prop, mot, esc, bat, rho, tables=None):
-    """Full throttle does not depend on the masses: tabulate it per (U_b, R_e) group."""
+    """Full throttle (speed, torque, motor current, T_max) does not depend on the masses:
+    tabulate it per (U_b, R_e) group."""
     from copterlab.design._kernels import full_throttle_table
 
     voltages, battery_group = np.unique(bat["ub"], return_inverse=True)
@@ -571,11 +572,12 @@ def _full_throttle_tables(prop, mot, esc, bat, rho, tables=None):
     if entries > FULL_THROTTLE_TABLE_ENTRIES:
         empty = np.zeros((1, 1, 1, 1))
         return (np.full(len(bat["ub"]), -1, dtype=np.int64),
-                np.full(len(esc["re"]), -1, dtype=np.int64), empty, empty, empty)
-    w, t, c = full_throttle_table(voltages, resistances, _propellers(prop), _motors(mot), rho,
-                                  tables)
+                np.full(len(esc["re"]), -1, dtype=np.int64), empty, empty, empty, empty)
+    speed, torque, current, thrust = full_throttle_table(voltages, resistances,
+                                                         _propellers(prop), _motors(mot), rho,
+                                                         tables)
     return (battery_group.astype(np.int64).ravel(), esc_group.astype(np.int64).ravel(),
-            w, t, c)
+            speed, torque, current, thrust)
 
 
 def _propellers(prop, airframe_mass=None, area=None):
