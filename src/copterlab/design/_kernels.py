@@ -17,8 +17,12 @@ constants computed once, with numpy, by the search and by evaluate alike. A prop
 the fitted model carries its speed trend C = C0·(clip(ω)/ω0)^a (:class:`PropTrend`,
 ``Propellers.trend``): the chains take its closed-form hover speed and Newton full-throttle
 root (``physics.propeller.speed_for_thrust_trend``, ``physics.powertrain.
-full_throttle_speed_trend``) where ω0 > 0, the constant-coefficient arithmetic otherwise;
-with no trend at all (``trend`` None) numba prunes those branches, as it prunes ``tables``.
+full_throttle_speed_trend``) where ω0 > 0, the constant-coefficient arithmetic otherwise.
+The chains read a propeller's trend as scalars (:class:`TrendRow`, :func:`_trend_row`), never
+as arrays: numba reference-counts an array at every use that it cannot pair up across
+branches, and with the trend's 13 arrays in the chains that was half the market search's
+time. With no trend at all (``trend`` None) the row is a constant of zeros and LLVM folds
+the trend branches away: the constant-coefficient code path, bit for bit.
 
 The search kernel :func:`search_blocks` takes its tables as a few named structures
 (:class:`Settings`, :class:`Parts`, :class:`Results`; namedtuples, which numba passes as

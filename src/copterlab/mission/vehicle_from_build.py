@@ -269,6 +269,52 @@ def _f(x) -> float:
     return float(np.asarray(x).reshape(-1)[0])
 
 
+def _build_inertia(catalog, build, rotors, layout, options, airframe_mass_kg, diameter_m,
+                   mass_kg):
+    """The inertia of a build (:class:`InertiaEstimate`): the generated frame's
+    (``options.frame == "generated"``) or the estimate from the arm length and the mass split
+    of the design's total mass (program model or eq 3.19); ``build`` is (battery, ESC,
+    motor, propeller)."""
+    battery, esc, motor, propeller = build
+    cat = catalog
+    mf = options.airframe_constants.mass_factor
+    m_p = float(cat.propellers.loc[int(propeller), "mass_kg"])
+    m_m = float(cat.motors.loc[int(motor), "mass_kg"])
+    m_e = float(cat.escs.loc[int(esc), "mass_kg"])
+    m_b = float(cat.batteries.loc[int(battery), "mass_kg"])
+    m_af = airframe_mass_kg
+    m_rotor = mf * (m_m + m_p)
+    m_centre = (mf if options.battery_in_factor else 1.0) * m_b + mf * rotors * m_e
+    from copterlab.physics.airframe import arm_length
+
+    ac = options.airframe_constants
+    if options.frame == "generated":  # the parametric frame's geometry (docs/airframe.md)
+        from copterlab.airframe.build import frame_for_build
+        from copterlab.airframe.geometry import FrameSpec
+
+        fb = frame_for_build(cat, battery, esc, motor, propeller, rotors, options,
+                             FrameSpec(layout=layout))
+        R = fb.geometry.arm_length_m
+        width = fb.geometry.arm_section["width_m"]
+        J = tuple(float(x) for x in np.diag(fb.vehicle.inertia_kg_m2))
+        inertia = InertiaEstimate(J, m_rotor, m_centre, m_af, R, width,
+                                  fb.geometry.arm_section["height_m"], int(rotors),
+                                  "generated")
+        if not math.isclose(fb.vehicle.mass_kg, mass_kg, rel_tol=1e-6):
+            raise CopterlabError("internal: the generated frame's assembly does not add up "
+                                 "to the design mass")  # pragma: no cover
+    else:
+        R = _f(arm_length(diameter_m, rotors, ac))
+        width = ac.arm_width_ratio * diameter_m
+        J = inertia_estimate(rotors, R, width, ac.arm_thickness_m, m_af, m_rotor, layout)
+        inertia = InertiaEstimate(J, m_rotor, m_centre, m_af, R, width, ac.arm_thickness_m,
+                                  int(rotors))
+    if not math.isclose(inertia.total_mass_kg, mass_kg, rel_tol=1e-9):
+        raise CopterlabError("internal: the inertia mass split does not add up to the design "
+                             "mass")  # pragma: no cover
+    return inertia
+
+
 def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: int,
                        rotors: int = 4, options: DesignOptions | None = None, *,
                        motor_time_constant_s: float = 0.09, layout: str = "x") -> BuildVehicle:
@@ -342,44 +388,10 @@ def vehicle_from_build(catalog, battery: int, esc: int, motor: int, propeller: i
                                                  np.asarray(table[0]), np.asarray(table[2]),
                                                  count))
     w_max = min(w_full, _f(p.motor_max_speed_rad_s))
-    # masses: same split as the design's total mass (program model or eq 3.19)
-    cat = catalog
-    mf = options.airframe_constants.mass_factor
-    m_p = float(cat.propellers.loc[int(propeller), "mass_kg"])
-    m_m = float(cat.motors.loc[int(motor), "mass_kg"])
-    m_e = float(cat.escs.loc[int(esc), "mass_kg"])
-    m_b = float(cat.batteries.loc[int(battery), "mass_kg"])
-    m_af = _f(p.airframe_mass_kg)
-    m_rotor = mf * (m_m + m_p)
-    m_centre = (mf if options.battery_in_factor else 1.0) * m_b + mf * rotors * m_e
     mass = _f(p.mass_kg)
-    from copterlab.physics.airframe import arm_length
-
-    ac = options.airframe_constants
-    if options.frame == "generated":  # the parametric frame's geometry (docs/airframe.md)
-        from copterlab.airframe.build import frame_for_build
-        from copterlab.airframe.geometry import FrameSpec
-
-        fb = frame_for_build(cat, battery, esc, motor, propeller, rotors, options,
-                             FrameSpec(layout=layout))
-        R = fb.geometry.arm_length_m
-        width = fb.geometry.arm_section["width_m"]
-        J = tuple(float(x) for x in np.diag(fb.vehicle.inertia_kg_m2))
-        inertia = InertiaEstimate(J, m_rotor, m_centre, m_af, R, width,
-                                  fb.geometry.arm_section["height_m"], int(rotors),
-                                  "generated")
-        if not math.isclose(fb.vehicle.mass_kg, mass, rel_tol=1e-6):
-            raise CopterlabError("internal: the generated frame's assembly does not add up "
-                                 "to the design mass")  # pragma: no cover
-    else:
-        R = _f(arm_length(D, rotors, ac))
-        width = ac.arm_width_ratio * D
-        J = inertia_estimate(rotors, R, width, ac.arm_thickness_m, m_af, m_rotor, layout)
-        inertia = InertiaEstimate(J, m_rotor, m_centre, m_af, R, width, ac.arm_thickness_m,
-                                  int(rotors))
-    if not math.isclose(inertia.total_mass_kg, mass, rel_tol=1e-9):
-        raise CopterlabError("internal: the inertia mass split does not add up to the design "
-                             "mass")  # pragma: no cover
+    inertia = _build_inertia(catalog, (battery, esc, motor, propeller), rotors, layout, options,
+                             _f(p.airframe_mass_kg), D, mass)
+    R, J = inertia.arm_length_m, inertia.inertia_kg_m2
     weight = mass * options.gravity_m_s2
     if rotor_table is not None:
         # nominal (controller) constants: the table at the design hover speed
