@@ -866,14 +866,22 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 f_m = s_m
                 f_im = s_im
                 f_t = s_t
-            # The "set" checks of every propeller, branch-free so that the loop vectorises.
+            # The hover speed and torque of every propeller, then the "set" checks: two
+            # loops, so that the second is branch-free and vectorises even when the first
+            # calls libm (the speed trend's log and exp); the first does not store the mass
+            # (with a third store LLVM's run-time alias checks stop its vectorisation).
             for r in range(r_lo, r_hi):
                 mass = total_mass(p_af_mass[r], supply.mb, p_mass[r], drive.mm, supply.me, n,
                                   env.battery_in_factor, env.mass_factor)  # eq 3.19
-                w_h, m_h, im_h, sig_h, ie_h, ib_h = _hover_chain(
+                v_wh[r], v_mh[r] = _rotor_at_thrust(
                     hover_thrust(mass, env.hover_per_mass),
-                    _Rotor(r, p_d[r], p_wk[r], p_mk[r], p_area[r]), drive, supply, env, tables,
+                    _Rotor(r, p_d[r], p_wk[r], p_mk[r], p_area[r]), env.rho, tables,
                     _trend_row(trend, r))
+            for r in range(r_lo, r_hi):
+                mass = total_mass(p_af_mass[r], supply.mb, p_mass[r], drive.mm, supply.me, n,
+                                  env.battery_in_factor, env.mass_factor)  # eq 3.19
+                w_h = v_wh[r]
+                im_h, um_h, sig_h, ie_h, ib_h = _electric_chain(w_h, v_mh[r], drive, supply, env)
                 # at σ = 1 the ESC draws (1 + k_sw)·I_m (I_m in thesis mode, k_sw = 0), eq 3.16
                 ib_f = battery_current(esc_input_current_with_switching(1.0, f_im[r],
                                                                         supply.ksw),
@@ -885,8 +893,6 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                         code = Check.PROPELLER_MOTOR_SIZE
                 v_code[r] = code
                 v_mass[r] = mass
-                v_wh[r] = w_h
-                v_mh[r] = m_h
                 v_sigh[r] = sig_h
                 v_ibh[r] = ib_h
             # Count rejections by check and compact the survivors, without branches.
