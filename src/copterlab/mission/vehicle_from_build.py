@@ -276,13 +276,11 @@ def _build_inertia(catalog, build, rotors, layout, options, airframe_mass_kg, di
     of the design's total mass (program model or eq 3.19); ``build`` is (battery, ESC,
     motor, propeller)."""
     battery, esc, motor, propeller = build
-    cat = catalog
     mf = options.airframe_constants.mass_factor
-    m_p = float(cat.propellers.loc[int(propeller), "mass_kg"])
-    m_m = float(cat.motors.loc[int(motor), "mass_kg"])
-    m_e = float(cat.escs.loc[int(esc), "mass_kg"])
-    m_b = float(cat.batteries.loc[int(battery), "mass_kg"])
-    m_af = airframe_mass_kg
+    m_p = float(catalog.propellers.loc[int(propeller), "mass_kg"])
+    m_m = float(catalog.motors.loc[int(motor), "mass_kg"])
+    m_e = float(catalog.escs.loc[int(esc), "mass_kg"])
+    m_b = float(catalog.batteries.loc[int(battery), "mass_kg"])
     m_rotor = mf * (m_m + m_p)
     m_centre = (mf if options.battery_in_factor else 1.0) * m_b + mf * rotors * m_e
     from copterlab.physics.airframe import arm_length
@@ -292,12 +290,12 @@ def _build_inertia(catalog, build, rotors, layout, options, airframe_mass_kg, di
         from copterlab.airframe.build import frame_for_build
         from copterlab.airframe.geometry import FrameSpec
 
-        fb = frame_for_build(cat, battery, esc, motor, propeller, rotors, options,
+        fb = frame_for_build(catalog, battery, esc, motor, propeller, rotors, options,
                              FrameSpec(layout=layout))
         R = fb.geometry.arm_length_m
         width = fb.geometry.arm_section["width_m"]
         J = tuple(float(x) for x in np.diag(fb.vehicle.inertia_kg_m2))
-        inertia = InertiaEstimate(J, m_rotor, m_centre, m_af, R, width,
+        inertia = InertiaEstimate(J, m_rotor, m_centre, airframe_mass_kg, R, width,
                                   fb.geometry.arm_section["height_m"], int(rotors),
                                   "generated")
         if not math.isclose(fb.vehicle.mass_kg, mass_kg, rel_tol=1e-6):
@@ -306,9 +304,10 @@ def _build_inertia(catalog, build, rotors, layout, options, airframe_mass_kg, di
     else:
         R = _f(arm_length(diameter_m, rotors, ac))
         width = ac.arm_width_ratio * diameter_m
-        J = inertia_estimate(rotors, R, width, ac.arm_thickness_m, m_af, m_rotor, layout)
-        inertia = InertiaEstimate(J, m_rotor, m_centre, m_af, R, width, ac.arm_thickness_m,
-                                  int(rotors))
+        J = inertia_estimate(rotors, R, width, ac.arm_thickness_m, airframe_mass_kg, m_rotor,
+                             layout)
+        inertia = InertiaEstimate(J, m_rotor, m_centre, airframe_mass_kg, R, width,
+                                  ac.arm_thickness_m, int(rotors))
     if not math.isclose(inertia.total_mass_kg, mass_kg, rel_tol=1e-9):
         raise CopterlabError("internal: the inertia mass split does not add up to the design "
                              "mass")  # pragma: no cover
