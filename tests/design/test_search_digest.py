@@ -10,6 +10,14 @@ speed-dependent propeller tables (the table code paths). Tolerance: none (bit fo
 The three default-mode digests were re-recorded when the fitted model took its speed trend
 (issue 10: C = C0·(n·D²/X0)^a, refitted constants; docs/measured-data.md, "The speed trend
 in the default model"); the thesis- and formula-mode digests did not change.
+
+All eight were re-recorded in session 7 (issue 10, the market search's speed), for two
+deliberate changes of the arithmetic, each the same equation with another rounding:
+V_max at θ_max from the lift ratio without trigonometric functions
+(``physics.drag.forward_speed_at_max_pitch``: every mode), and the speed trend's hover
+inversion with the vectorisable log and exp of ``copterlab.vector_math`` and θ_Z's rotor
+state scaled from the hover state as in the bisection (the default modes). The counts per
+check did not change in any case.
 """
 
 import importlib.util
@@ -23,14 +31,14 @@ search_digest = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(search_digest)
 
 RECORDED = {
-    "thesis-thesis": "8c84f801c65e36a84f5d4068754db6f92ebd0285c68ebfae99c27c92f7148e84",
-    "thesis-default": "b6835071185651d75295e04b7291f63ecac4d3eab4c013e7d87496d231ce511a",
-    "thesis-formula": "7247f4e9d0190a6bbfeb329dc37aa9fc8317c9cc7db975da438a8ec48b12ea77",
-    "market-default": "1789f2e0111e4cdd5df4b69f6838a869656a9e7e98ab914cae150d6a7960459f",
-    "market-thesis": "bb8f2a3dcaada9b8ad7466062ca34b16ec289a3c2e19028b8782e3cd021f0a32",
-    "market-formula": "e8d87c6422a03e11ffc82054ceda8c6303fd60f937a97dbfabd1ad6f6852f951",
-    "tables-default": "578b7e65254686e57c4f21bd52fd50f4fea1b1640655d2e7066edede2adea334",
-    "tables-thesis": "8f363511f11362b127d0ad783dc3495c63c8b6ff2f4126c2c96bb434827f5083",
+    "thesis-thesis": "eff82ab29398840b45a4885d8c5ce9541a341c7e83443e60491caeb63c8e533c",
+    "thesis-default": "04b04a7210ebf6f987de25b2c340432f539fc41d35030c2e3adc3dbcbd5ffe4f",
+    "thesis-formula": "55ed7c6b1094b6d1a086c9d5a70fd034382a2466dbc0671e7ba0d4f33b86f4dc",
+    "market-default": "f45567630d29a944104d038c83bec0c67304e7e94e8e4eb9d347dda79dfbbc0a",
+    "market-thesis": "2a90cd4bcf22964a094c8604ae60363171b35b4882b99bee09725bcfe46def5a",
+    "market-formula": "0a90de92cf096531e1605102568c7b9ca67431f15e8cdcf50d8152e34a91aa7d",
+    "tables-default": "ac3082b7eec07a282bef60f04ece416db263fb58532124d7e0aafeaf6069401a",
+    "tables-thesis": "e18a37d02139567157388dfe20880864cecc354be4fd1cdde05ed3327e6baefb",
 }
 
 

@@ -124,8 +124,12 @@ endurance = _inline(_battery.endurance)
 total_mass = _inline(_airframe.total_mass)
 hover_thrust = _inline(_twins.hover_thrust)
 hover_thrust_per_mass = _inline(_twins.hover_thrust_per_mass)
-drag_coefficient = _inline(_drag.drag_coefficient)
+drag_coefficient_sin_cos = _inline(_drag.drag_coefficient_sin_cos)
+drag_coefficient = _inline(_drag.drag_coefficient,
+                           drag_coefficient_sin_cos=drag_coefficient_sin_cos)
 forward_speed = _inline(_drag.forward_speed, drag_coefficient=drag_coefficient)
+forward_speed_at_max_pitch = _inline(_drag.forward_speed_at_max_pitch, np=_NP_SCALAR,
+                                     drag_coefficient_sin_cos=drag_coefficient_sin_cos)
 full_throttle_speed = _inline(_powertrain.full_throttle_speed)
 # The fitted model's speed trend (physics.propeller, physics.powertrain; np.where on scalars)
 speed_trend_factor = _inline(_propeller.speed_trend_factor)
@@ -430,8 +434,9 @@ def _scaled_descends(k, piece, scales, w_h, m_h, drive, supply, env):
     :data:`SCALE_POWER_LAW`: a row of the tables, indexed, no branch). ``scales`` is the
     grid's (u, sqrt(sec θ), sec θ, :func:`_scaling_tables`) arrays."""
     u, _, _, (speed, torque) = scales
-    return _descends(u[k], u[k + 1], speed[piece, k], speed[piece, k + 1], torque[piece, k],
-                     torque[piece, k + 1], w_h, m_h, drive, supply, env)
+    q = _scaling_index(piece, k, u.shape[0])
+    return _descends(u[k], u[k + 1], speed[q], speed[q + 1], torque[q], torque[q + 1], w_h,
+                     m_h, drive, supply, env)
 
 
 @numba.njit(inline="always")
@@ -463,20 +468,29 @@ SCALE_EXACT = 2
 @numba.njit(inline="always")
 def _scaling_tables(sec, sqrt_sec, trend):
     """The exact scalings of ω and M from the hover state when T = T_h·sec θ_k, over the θ
-    grid: (speed, torque) arrays of shape (2, K), row :data:`SCALE_CONSTANT` (sqrt(sec θ_k),
-    sec θ_k) and row :data:`SCALE_POWER_LAW` (sec θ_k^(1/(2+a_T)), sec θ_k^((2+a_M)/(2+a_T));
-    a copy of row 0 when no propeller has a trend)."""
+    grid of K angles: (speed, torque) arrays of 2·K, piece p's scaling at θ_k at p·K + k
+    (:func:`_scaling_index`; one flat array, because the lockstep bisection's loop
+    vectorises with one-dimensional indices and does not with two): piece
+    :data:`SCALE_CONSTANT` (sqrt(sec θ_k), sec θ_k) and :data:`SCALE_POWER_LAW`
+    (sec θ_k^(1/(2+a_T)), sec θ_k^((2+a_M)/(2+a_T)); a copy of the first when no propeller
+    has a trend)."""
     n = sec.shape[0]
-    speed = np.empty((2, n))
-    torque = np.empty((2, n))
+    speed = np.empty(2 * n)
+    torque = np.empty(2 * n)
     for k in range(n):
-        speed[SCALE_CONSTANT, k] = speed[SCALE_POWER_LAW, k] = sqrt_sec[k]
-        torque[SCALE_CONSTANT, k] = torque[SCALE_POWER_LAW, k] = sec[k]
+        speed[k] = speed[n + k] = sqrt_sec[k]
+        torque[k] = torque[n + k] = sec[k]
     if trend is not None:
         for k in range(n):
-            speed[SCALE_POWER_LAW, k] = sec[k] ** trend.speed_exp
-            torque[SCALE_POWER_LAW, k] = sec[k] ** trend.torque_exp
+            speed[_scaling_index(SCALE_POWER_LAW, k, n)] = sec[k] ** trend.speed_exp
+            torque[_scaling_index(SCALE_POWER_LAW, k, n)] = sec[k] ** trend.torque_exp
     return speed, torque
+
+
+@numba.njit(inline="always")
+def _scaling_index(piece, k, grid_size):
+    """Where piece ``piece``'s scaling at θ_k is in the :func:`_scaling_tables` arrays."""
+    return piece * grid_size + k
 
 
 @numba.njit(inline="always")
@@ -495,12 +509,13 @@ def _scaling_piece(t_low, t_high, tr):
 
 
 @numba.njit(inline="always")
-def _bisect_scaled(n_surv, survivors, brackets, scales, hover, drive, supply, env, trend):
+def _bisect_scaled(n_surv, brackets, scales, hover, drive, supply, env, trend):
     """The θ bisections of all survivors whose bracket takes one exact scaling, in lockstep
     (independent chains, a loop without branches). Z is unimodal on the grid (tested against
     the linear scan on every thesis set), so "Z(k) ≥ Z(k+1)" is false before its first
     maximiser and true from it on. ``brackets`` (lo, hi, piece) per survivor, updated in
-    place; ``scales`` as :func:`_scaled_descends`'s; ``hover`` (ω_h, M_h) per propeller.
+    place; ``scales`` as :func:`_scaled_descends`'s; ``hover`` (ω_h, M_h) per survivor (copied
+    from the propellers' arrays once, so that the rounds read them without a gather).
     With no trend at all (``trend`` None, pruned) every bracket is :data:`SCALE_CONSTANT`
     and reads the grid's sqrt(sec θ) and sec θ directly: a loop that vectorises, where the
     row index of the trend's tables would not."""
@@ -512,16 +527,15 @@ def _bisect_scaled(n_surv, survivors, brackets, scales, hover, drive, supply, en
             lo = lo_s[s]
             hi = hi_s[s]
             mid = (lo + hi) >> 1
-            r = survivors[s]
             if trend is None:
                 u, root, sec, _ = scales
                 desc = _descends(u[mid], u[mid + 1], root[mid], root[mid + 1], sec[mid],
-                                 sec[mid + 1], w_h[r], m_h[r], drive, supply, env)
+                                 sec[mid + 1], w_h[s], m_h[s], drive, supply, env)
                 go = lo < hi
             else:
                 piece = piece_s[s]
-                desc = _scaled_descends(mid, min(piece, SCALE_POWER_LAW), scales, w_h[r],
-                                        m_h[r], drive, supply, env)
+                desc = _scaled_descends(mid, min(piece, SCALE_POWER_LAW), scales, w_h[s],
+                                        m_h[s], drive, supply, env)
                 go = lo < hi and piece != SCALE_EXACT  # SCALE_EXACT: computed, not used
             hi_s[s] = mid if go and desc else hi
             lo_s[s] = mid + 1 if go and not desc else lo
@@ -631,12 +645,13 @@ def _set_check(st):
 @numba.njit(inline="always")
 def _bracket(t_max, mass, count, env):
     """Survivors, phase 1 for one set: whether it can hover, θ_max (eq 3.27) and the top of
-    its θ bisection bracket (0: the linear scan decides)."""
-    can = lift_ratio(t_max, env.n, mass, env.g) > 1.0
+    its θ bisection bracket (0: the linear scan decides), and the lift ratio n·T_max/(m·g)."""
+    ratio = lift_ratio(t_max, env.n, mass, env.g)
+    can = ratio > 1.0
     theta_max = max_pitch(t_max, env.n, mass, env.g) if can else 0.0  # eq 3.27
     kmax = grid_last_index(theta_max, env.step) if theta_max > 0.0 else 0
     fast = not (env.theta_method == Theta.SCAN or kmax > env.kmax_table or count > 1)
-    return can, theta_max, kmax if fast else 0
+    return can, theta_max, kmax if fast else 0, ratio
 
 
 @numba.njit(inline="always")
@@ -657,8 +672,14 @@ def _distance_checks(cos_z, speed_z, rot, mass, drive, supply, env, tables, tr):
     """The survivor checks at θ_Z (thrust m·g/(n·cos θ_Z)) and Z_max: (failed check or
     PASSED, Z_max); ``speed_z`` is V(θ_Z) [m/s] (eq 3.33)."""
     t_z = mass * env.g / (env.n * cos_z)
-    w_z, m_z, im_z, sig_z, ie_z, ib_z = _hover_chain(t_z, rot, drive, supply, env, tables,
-                                                     tr)
+    w_z, m_z = _rotor_at_thrust(t_z, rot, env.rho, tables, tr)
+    return _distance_verdict(w_z, m_z, speed_z, drive, supply, env)
+
+
+@numba.njit(inline="always")
+def _distance_verdict(w_z, m_z, speed_z, drive, supply, env):
+    """:func:`_distance_checks` from the rotor's speed [rad/s] and torque [N·m] at θ_Z."""
+    im_z, um_z, sig_z, ie_z, ib_z = _electric_chain(w_z, m_z, drive, supply, env)
     if not w_z <= drive.wmax:  # eq 3.43
         return Check.DISTANCE_SPEED, 0.0
     if not ie_z <= supply.iemax:  # eq 3.44
@@ -792,7 +813,8 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
     b_cb, b_ub, b_iub, b_ibmax, b_mass, b_cost = parts.battery
     pair_start, pair_motor, be_ok, bm_ok, mp_range = parts.pairs
     speed_shape, sec, sqrt_sec, cos_grid = parts.grid
-    scales = (speed_shape, sqrt_sec, sec, _scaling_tables(sec, sqrt_sec, trend))
+    scale_speed, scale_torque = _scaling_tables(sec, sqrt_sec, trend)
+    scales = (speed_shape, sqrt_sec, sec, (scale_speed, scale_torque))
     ft_battery_group, ft_esc_group, ft_speed, ft_torque, ft_current, ft_thrust = parts.full
     counts, best_value, best_index, best_rows, rows, terms, row_index = results
     cons_metric, cons_op, cons_value = settings.cons_metric, settings.cons_op, \
@@ -806,15 +828,17 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
     v_code = np.empty(n_prop, dtype=np.int64)
     survivors = np.empty(n_prop, dtype=np.int64)
     hist = np.zeros(N_CHECKS + 1, dtype=np.int64)
-    v_mass, v_wh, v_mh, v_sigh, v_ibh, s_w, s_m, s_im, s_t, a_tmax, a_theta = (
+    v_mass, v_wh, v_mh, v_sigh, v_ibh, s_w, s_m, s_im, s_t, a_tmax, a_theta, a_ratio = (
         np.empty(n_prop), np.empty(n_prop), np.empty(n_prop), np.empty(n_prop),
         np.empty(n_prop), np.empty(n_prop), np.empty(n_prop), np.empty(n_prop),
-        np.empty(n_prop), np.empty(n_prop), np.empty(n_prop))
+        np.empty(n_prop), np.empty(n_prop), np.empty(n_prop), np.empty(n_prop))
     obj = np.empty(N_OBJECTIVES)
     a_can = np.empty(n_prop, dtype=np.bool_)
     a_lo = np.empty(n_prop, dtype=np.int64)
     a_hi = np.empty(n_prop, dtype=np.int64)
     a_piece = np.empty(n_prop, dtype=np.int64)
+    a_wh = np.empty(n_prop)
+    a_mh = np.empty(n_prop)
     written = row_start
     b = block_start
     while b < block_stop:
@@ -888,6 +912,12 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                                        n, env.i_other)
                 code = _set_check(_CheckState(w_h, ie_h, ib_h, sig_h, f_w[r], f_im[r], ib_f,
                                               p_d[r], drive.wmax, supply.iemax, supply.ibmax))
+                # A set that passes them but whose full-throttle lift does not carry it is
+                # counted here, not among the survivors (their phases would skip it), except
+                # in thesis mode, where it is feasible with no payload (as _bracket decides).
+                cannot_hover = not lift_ratio(f_t[r], n, mass, env.g) > 1.0
+                if code == PASSED and cannot_hover and not env.thesis_mode:
+                    code = Check.CANNOT_HOVER
                 if mp_ok is not None:
                     if not mp_ok[k, r]:
                         code = Check.PROPELLER_MOTOR_SIZE
@@ -908,8 +938,10 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
             for s in range(n_surv):
                 r = survivors[s]
                 a_tmax[s] = f_t[r]
-                a_can[s], a_theta[s], a_hi[s] = _bracket(a_tmax[s], v_mass[r],
-                                                         _table_count(r, tables), env)
+                a_wh[s] = v_wh[r]
+                a_mh[s] = v_mh[r]
+                a_can[s], a_theta[s], a_hi[s], a_ratio[s] = _bracket(
+                    a_tmax[s], v_mass[r], _table_count(r, tables), env)
                 a_lo[s] = 0
                 t_h = hover_thrust(v_mass[r], env.hover_per_mass)
                 a_piece[s] = _scaling_piece(t_h, t_h * sec[a_hi[s]], _trend_row(trend, r))
@@ -917,8 +949,8 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
             # Phase 2: the θ bisections (:func:`_bisect_scaled`, :func:`_bisect_exact`).
             if env.kmax_table >= 0:
                 brackets = (a_lo, a_hi, a_piece)
-                _bisect_scaled(n_surv, survivors, brackets, scales, (v_wh, v_mh), drive,
-                               supply, env, trend)
+                _bisect_scaled(n_surv, brackets, scales, (a_wh, a_mh), drive, supply, env,
+                               trend)
                 if n_exact > 0:
                     _bisect_exact(n_surv, survivors, brackets, scales, (v_wh, v_mh, v_mass),
                                   drive, supply, env, trend)
@@ -935,13 +967,10 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 if a_can[s]:
                     payload = payload_mass(t_max, n, mass, env.g)  # eq 3.26
                     theta_max = a_theta[s]
-                    v_max = forward_speed(theta_max, mass, env.rho, rot.area, env.g, env.cd1,
-                                          env.cd2)  # eq 3.33
-                elif env.thesis_mode:
+                    v_max = forward_speed_at_max_pitch(a_ratio[s], mass, env.rho, rot.area,
+                                                       env.g, env.cd1, env.cd2)  # eq 3.33
+                else:  # thesis mode only (the check loop counted the others)
                     payload = theta_max = v_max = 0.0
-                else:
-                    counts[Check.CANNOT_HOVER] += 1
-                    continue
                 theta_z = z_max = 0.0  # grid {0}: the distance checks are the hover checks
                 if theta_max > 0.0:
                     count = _table_count(r, tables)
@@ -955,8 +984,18 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                     else:  # V(θ_k) = u_k·sqrt(m·g/(ρ·S)), u_k = forward_speed(θ_k, 1, 1, 1, 1)
                         cos_z = cos_grid[kz]
                         v_z = speed_shape[kz] * math.sqrt(mass * env.g / (env.rho * rot.area))
-                    code, z_max = _distance_checks(cos_z, v_z, rot, mass, drive, supply, env,
-                                                   tables, tr)
+                    piece = a_piece[s]
+                    if tr.w0 > 0.0 and not exact and piece != SCALE_EXACT:
+                        # a propeller with a speed trend: the bisection's exact scaling from
+                        # the hover state over the bracket (θ_Z is in it), instead of the
+                        # chain's log and exp (without a trend the chain is a sqrt)
+                        code, z_max = _distance_verdict(
+                            v_wh[r] * scale_speed[_scaling_index(piece, kz, sec.shape[0])],
+                            v_mh[r] * scale_torque[_scaling_index(piece, kz, sec.shape[0])],
+                            v_z, drive, supply, env)
+                    else:
+                        code, z_max = _distance_checks(cos_z, v_z, rot, mass, drive, supply,
+                                                       env, tables, tr)
                     if code != PASSED:
                         counts[code] += 1
                         continue

@@ -35,6 +35,8 @@ import math
 
 import numpy as np
 
+from copterlab.vector_math import exp, log
+
 TWO_PI = 2.0 * np.pi
 
 
@@ -100,7 +102,7 @@ def hover_thrust(mass_kg, thrust_per_mass_n_kg):
 # torque at ω0, ω_lo and ω_hi) and one log and two exp, instead of the pow and the clamped
 # factor of the plain forms (physics.propeller.speed_for_thrust_trend, then
 # torque(C_M(ω))). Same equations, another rounding (tests/design/test_speed_trend_chain.py:
-# rel 1e-13).
+# rel 1e-13; the log and exp of copterlab.vector_math are within 3 and 2 ulp of libm's).
 
 
 def trend_hover_constants(thrust_coeff, torque_coeff, air_density_kg_m3, diameter_m,
@@ -133,13 +135,19 @@ def rotor_for_thrust_trend(thrust_n, reference_speed_rad_s, low_speed_rad_s,
     ``torque_exponent``); beyond ω_hi (below ω_lo) the coefficients are constant:
     ω = ω_e·sqrt(T/T_e), M = M_e·T/T_e at the end e (eq 3.5). The twin of
     ``physics.propeller.speed_for_thrust_trend`` and ``torque(C_M(ω))``.
+
+    Every piece is computed and the one that holds selected, without a branch, with the
+    vectorisable log and exp of :mod:`copterlab.vector_math`: the search's loop over the
+    sets calls this for every visited set, and so it vectorises.
     """
-    x = thrust_n * inverse_high_thrust
-    if x > 1.0:
-        return high_speed_rad_s * math.sqrt(x), high_torque * x
-    x = thrust_n * inverse_low_thrust
-    if x < 1.0:
-        return low_speed_rad_s * math.sqrt(x), low_torque * x
-    lx = math.log(thrust_n * inverse_reference_thrust)
-    return (reference_speed_rad_s * math.exp(lx * speed_exponent),
-            reference_torque * math.exp(lx * torque_exponent))
+    x_high = thrust_n * inverse_high_thrust
+    x_low = thrust_n * inverse_low_thrust
+    lx = log(thrust_n * inverse_reference_thrust)
+    w_law = reference_speed_rad_s * exp(lx * speed_exponent)
+    m_law = reference_torque * exp(lx * torque_exponent)
+    w_high, m_high = high_speed_rad_s * math.sqrt(x_high), high_torque * x_high
+    w_low, m_low = low_speed_rad_s * math.sqrt(x_low), low_torque * x_low
+    beyond = x_high > 1.0
+    below = x_low < 1.0
+    return (w_high if beyond else (w_low if below else w_law),
+            m_high if beyond else (m_low if below else m_law))

@@ -766,11 +766,11 @@ def manoeuvre(params: PowertrainParameters, max_thrust_n, options: DesignOptions
     p = params
     g = options.gravity_m_s2
     ratio = _performance.lift_ratio(max_thrust_n, p.rotors, p.mass_kg, g)
-    can = ratio > 1.0
     payload = _performance.payload_mass(max_thrust_n, p.rotors, p.mass_kg, g)
     pitch = _performance.max_pitch(max_thrust_n, p.rotors, p.mass_kg, g)
-    speed = _speed(params, pitch, options)
-    speed = np.where(can, speed, 0.0)
+    dc = options.drag_constants
+    speed = _drag.forward_speed_at_max_pitch(ratio, p.mass_kg, p.air_density_kg_m3,
+                                             p.frontal_area_m2, g, dc.level, dc.tilted)
     return Manoeuvre(lift_ratio=ratio, payload_kg=payload, max_pitch_rad=pitch,
                      max_speed_m_s=speed)
 
