@@ -5,8 +5,9 @@ The kernels call the shared physics functions of :mod:`copterlab.physics`, compi
 physics function that calls another physics function (``forward_speed`` calls
 ``drag_coefficient``) is compiled from its own code object with its global names bound to
 the compiled versions of its callees. A physics function that uses ``np.where``
-(``payload_mass``, ``max_pitch``) is compiled with its ``np`` bound to numpy's namespace
-with a scalar ``where`` (:func:`_scalar_numpy`), so that a scalar call gives a float.
+(``payload_mass``, ``max_pitch_from_lift_ratio``) is compiled with its ``np`` bound to
+numpy's namespace with a scalar ``where`` (:func:`_scalar_numpy`), so that a scalar call
+gives a float.
 
 The chains are each written once and composed from small inlined functions: the hover
 chain (:func:`_hover_chain` = :func:`_rotor_at_thrust` + :func:`_electric_chain`, step 1),
@@ -137,7 +138,7 @@ full_throttle_speed_trend = _inline(_powertrain.full_throttle_speed_trend, np=_N
 rotor_for_thrust_trend = _inline(_twins.rotor_for_thrust_trend)
 lift_ratio = _inline(_performance.lift_ratio)
 payload_mass = _inline(_performance.payload_mass, np=_NP_SCALAR)
-max_pitch = _inline(_performance.max_pitch, np=_NP_SCALAR)
+max_pitch_from_lift_ratio = _inline(_performance.max_pitch_from_lift_ratio, np=_NP_SCALAR)
 # Tabulated propeller coefficients (copterlab.physics.coefficient_table, compiled once in
 # copterlab.jit): interpolation and the steady speeds as exact roots.
 table_coefficient = _jit.table_coefficient
@@ -511,14 +512,16 @@ def _scaling_piece(t_low, t_high, tr):
 @numba.njit(inline="always")
 def _bisect_scaled(n_surv, brackets, scales, hover, drive, supply, env, trend):
     """The θ bisections of all survivors whose bracket takes one exact scaling, in lockstep
-    (independent chains, a loop without branches). Z is unimodal on the grid (tested against
-    the linear scan on every thesis set), so "Z(k) ≥ Z(k+1)" is false before its first
-    maximiser and true from it on. ``brackets`` (lo, hi, piece) per survivor, updated in
-    place; ``scales`` as :func:`_scaled_descends`'s; ``hover`` (ω_h, M_h) per survivor (copied
-    from the propellers' arrays once, so that the rounds read them without a gather).
+    (independent chains, so that the processor overlaps them). Z is unimodal on the grid
+    (tested against the linear scan on every thesis set), so "Z(k) ≥ Z(k+1)" is false
+    before its first maximiser and true from it on. ``brackets`` (lo, hi, piece) per
+    survivor, updated in place; ``scales`` as :func:`_scaled_descends`'s; ``hover``
+    (ω_h, M_h) per survivor (copied from the propellers' arrays once, so that the rounds do
+    not read them through the survivors' indices).
     With no trend at all (``trend`` None, pruned) every bracket is :data:`SCALE_CONSTANT`
-    and reads the grid's sqrt(sec θ) and sec θ directly: a loop that vectorises, where the
-    row index of the trend's tables would not."""
+    and reads the grid's sqrt(sec θ) and sec θ directly. The loop does not vectorise (its
+    loads are indexed by each survivor's bracket: LLVM does not gather on this target), so
+    a finished survivor is skipped rather than computed and discarded."""
     lo_s, hi_s, piece_s = brackets
     w_h, m_h = hover
     while True:
@@ -526,20 +529,19 @@ def _bisect_scaled(n_surv, brackets, scales, hover, drive, supply, env, trend):
         for s in range(n_surv):
             lo = lo_s[s]
             hi = hi_s[s]
+            if lo >= hi or (trend is not None and piece_s[s] == SCALE_EXACT):
+                continue  # done, or not for this loop (the loop does not vectorise anyway)
             mid = (lo + hi) >> 1
             if trend is None:
                 u, root, sec, _ = scales
                 desc = _descends(u[mid], u[mid + 1], root[mid], root[mid + 1], sec[mid],
                                  sec[mid + 1], w_h[s], m_h[s], drive, supply, env)
-                go = lo < hi
             else:
-                piece = piece_s[s]
-                desc = _scaled_descends(mid, min(piece, SCALE_POWER_LAW), scales, w_h[s],
-                                        m_h[s], drive, supply, env)
-                go = lo < hi and piece != SCALE_EXACT  # SCALE_EXACT: computed, not used
-            hi_s[s] = mid if go and desc else hi
-            lo_s[s] = mid + 1 if go and not desc else lo
-            active += go
+                desc = _scaled_descends(mid, piece_s[s], scales, w_h[s], m_h[s], drive,
+                                        supply, env)
+            hi_s[s] = mid if desc else hi
+            lo_s[s] = lo if desc else mid + 1
+            active += 1
         if active == 0:
             return
 
@@ -548,7 +550,8 @@ def _bisect_scaled(n_surv, brackets, scales, hover, drive, supply, env, trend):
 def _bisect_exact(n_surv, survivors, brackets, scales, hover, drive, supply, env, trend):
     """The θ bisections of the survivors whose bracket straddles ω_lo or ω_hi
     (:data:`SCALE_EXACT`, rare), in lockstep, with :func:`_descends_trend`; ``hover`` is
-    (ω_h, M_h, mass) per propeller, the rest as :func:`_bisect_scaled`'s."""
+    (ω_h, M_h, mass) per survivor (``survivors`` gives each one's propeller), the rest as
+    :func:`_bisect_scaled`'s."""
     lo_s, hi_s, piece_s = brackets
     w_h, m_h, mass = hover
     while True:
@@ -560,8 +563,8 @@ def _bisect_exact(n_surv, survivors, brackets, scales, hover, drive, supply, env
             hi = hi_s[s]
             mid = (lo + hi) >> 1
             r = survivors[s]
-            desc = _descends_trend(mid, scales, w_h[r], m_h[r],
-                                   hover_thrust(mass[r], env.hover_per_mass), drive, supply,
+            desc = _descends_trend(mid, scales, w_h[s], m_h[s],
+                                   hover_thrust(mass[s], env.hover_per_mass), drive, supply,
                                    env, _trend_row(trend, r))
             go = lo < hi
             hi_s[s] = mid if go and desc else hi
@@ -645,21 +648,22 @@ def _set_check(st):
 @numba.njit(inline="always")
 def _bracket(t_max, mass, count, env):
     """Survivors, phase 1 for one set: whether it can hover, θ_max (eq 3.27) and the top of
-    its θ bisection bracket (0: the linear scan decides), and the lift ratio n·T_max/(m·g)."""
+    its θ bisection bracket (0: the linear scan decides), the lift ratio n·T_max/(m·g) and
+    the index K of the last grid angle ≤ θ_max."""
     ratio = lift_ratio(t_max, env.n, mass, env.g)
     can = ratio > 1.0
-    theta_max = max_pitch(t_max, env.n, mass, env.g) if can else 0.0  # eq 3.27
+    theta_max = max_pitch_from_lift_ratio(ratio) if can else 0.0  # eq 3.27
     kmax = grid_last_index(theta_max, env.step) if theta_max > 0.0 else 0
     fast = not (env.theta_method == Theta.SCAN or kmax > env.kmax_table or count > 1)
-    return can, theta_max, kmax if fast else 0, ratio
+    return can, theta_max, kmax if fast else 0, ratio, kmax
 
 
 @numba.njit(inline="always")
-def _distance_angle(theta_max, lo, count, rot, mass, drive, supply, env, tables, tr):
+def _distance_angle(kmax, lo, count, rot, mass, drive, supply, env, tables, tr):
     """θ_Z of step 4 as a grid index, and whether V and cos θ_Z are computed exactly (else
     read from the grid): the bisection's answer ``lo``, or the linear scan (the θ method
-    "scan", beyond the grid, or a tabulated propeller, whose ω is not ∝ sqrt(sec θ))."""
-    kmax = grid_last_index(theta_max, env.step)
+    "scan", beyond the grid, or a tabulated propeller, whose ω is not ∝ sqrt(sec θ)) over
+    the grid angles 0 … ``kmax`` (the last ≤ θ_max, :func:`grid_last_index`)."""
     if env.theta_method == Theta.SCAN or kmax > env.kmax_table or count > 1:
         kz = _argmax_scan(kmax, rot, mass, drive, supply, env, tables, tr)
     else:
@@ -828,14 +832,15 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
     v_code = np.empty(n_prop, dtype=np.int64)
     survivors = np.empty(n_prop, dtype=np.int64)
     hist = np.zeros(N_CHECKS + 1, dtype=np.int64)
-    v_mass, v_wh, v_mh, v_sigh, v_ibh, s_w, s_m, s_im, s_t, a_tmax, a_theta, a_ratio = (
+    v_wh, v_mh, s_w, s_m, s_im, s_t, a_tmax, a_theta, a_ratio, a_mass = (
         np.empty(n_prop), np.empty(n_prop), np.empty(n_prop), np.empty(n_prop),
         np.empty(n_prop), np.empty(n_prop), np.empty(n_prop), np.empty(n_prop),
-        np.empty(n_prop), np.empty(n_prop), np.empty(n_prop), np.empty(n_prop))
+        np.empty(n_prop), np.empty(n_prop))
     obj = np.empty(N_OBJECTIVES)
     a_can = np.empty(n_prop, dtype=np.bool_)
     a_lo = np.empty(n_prop, dtype=np.int64)
     a_hi = np.empty(n_prop, dtype=np.int64)
+    a_kmax = np.empty(n_prop, dtype=np.int64)
     a_piece = np.empty(n_prop, dtype=np.int64)
     a_wh = np.empty(n_prop)
     a_mh = np.empty(n_prop)
@@ -871,6 +876,11 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 r_lo = mp_range[k, 0]
                 r_hi = mp_range[k, 1]
                 counts[Check.PROPELLER_MOTOR_SIZE] += n_prop - (r_hi - r_lo)
+            # The loops over the propellers index with unsigned integers: a signed index
+            # carries numba's negative-index wrap-around, and a vectorised loop then gathers
+            # its lanes one by one instead of loading them together.
+            u_lo = np.uint64(r_lo)
+            u_hi = np.uint64(r_hi)
             drive = _Drive(m_ke[k], m_kt[k], m_ikt[k], m_im0[k], m_rm[k], m_wmax[k], m_mass[k])
             set_cost_km = base_cost + n * m_cost[k]
             index_base = ((i * n_esc + j) * n_motor + k) * n_prop
@@ -882,7 +892,7 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 f_im = ft_current[tab_i, tab_j, k]
                 f_t = ft_thrust[tab_i, tab_j, k]
             else:
-                for r in range(r_lo, r_hi):
+                for r in range(u_lo, u_hi):
                     s_w[r], s_m[r], s_im[r], s_t[r] = _full_throttle_and_thrust(
                         supply.ub, supply.re, r, p_d[r], p_ct[r], p_cm[r], drive, env.rho,
                         tables, _trend_row(trend, r))
@@ -891,17 +901,18 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 f_im = s_im
                 f_t = s_t
             # The hover speed and torque of every propeller, then the "set" checks: two
-            # loops, so that the second is branch-free and vectorises even when the first
-            # calls libm (the speed trend's log and exp); the first does not store the mass
-            # (with a third store LLVM's run-time alias checks stop its vectorisation).
-            for r in range(r_lo, r_hi):
+            # loops that vectorise, each with few stores (with more, the run-time alias
+            # checks LLVM would need exceed its limit and the loop stays scalar). The
+            # survivors' mass and hover currents are computed again below, from the same
+            # inputs by the same functions.
+            for r in range(u_lo, u_hi):
                 mass = total_mass(p_af_mass[r], supply.mb, p_mass[r], drive.mm, supply.me, n,
                                   env.battery_in_factor, env.mass_factor)  # eq 3.19
                 v_wh[r], v_mh[r] = _rotor_at_thrust(
                     hover_thrust(mass, env.hover_per_mass),
                     _Rotor(r, p_d[r], p_wk[r], p_mk[r], p_area[r]), env.rho, tables,
                     _trend_row(trend, r))
-            for r in range(r_lo, r_hi):
+            for r in range(u_lo, u_hi):
                 mass = total_mass(p_af_mass[r], supply.mb, p_mass[r], drive.mm, supply.me, n,
                                   env.battery_in_factor, env.mass_factor)  # eq 3.19
                 w_h = v_wh[r]
@@ -921,10 +932,7 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 if mp_ok is not None:
                     if not mp_ok[k, r]:
                         code = Check.PROPELLER_MOTOR_SIZE
-                v_code[r] = code
-                v_mass[r] = mass
-                v_sigh[r] = sig_h
-                v_ibh[r] = ib_h
+                v_code[r] = code  # the only store: with more, LLVM does not vectorise it
             # Count rejections by check and compact the survivors, without branches.
             n_surv = 0
             for r in range(r_lo, r_hi):
@@ -940,10 +948,12 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 a_tmax[s] = f_t[r]
                 a_wh[s] = v_wh[r]
                 a_mh[s] = v_mh[r]
-                a_can[s], a_theta[s], a_hi[s], a_ratio[s] = _bracket(
-                    a_tmax[s], v_mass[r], _table_count(r, tables), env)
+                a_mass[s] = total_mass(p_af_mass[r], supply.mb, p_mass[r], drive.mm, supply.me,
+                                       n, env.battery_in_factor, env.mass_factor)  # eq 3.19
+                a_can[s], a_theta[s], a_hi[s], a_ratio[s], a_kmax[s] = _bracket(
+                    a_tmax[s], a_mass[s], _table_count(r, tables), env)
                 a_lo[s] = 0
-                t_h = hover_thrust(v_mass[r], env.hover_per_mass)
+                t_h = hover_thrust(a_mass[s], env.hover_per_mass)
                 a_piece[s] = _scaling_piece(t_h, t_h * sec[a_hi[s]], _trend_row(trend, r))
                 n_exact += a_piece[s] == SCALE_EXACT
             # Phase 2: the θ bisections (:func:`_bisect_scaled`, :func:`_bisect_exact`).
@@ -952,13 +962,16 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 _bisect_scaled(n_surv, brackets, scales, (a_wh, a_mh), drive, supply, env,
                                trend)
                 if n_exact > 0:
-                    _bisect_exact(n_surv, survivors, brackets, scales, (v_wh, v_mh, v_mass),
+                    _bisect_exact(n_surv, survivors, brackets, scales, (a_wh, a_mh, a_mass),
                                   drive, supply, env, trend)
             # Phase 3: payload, V_max, the distance and its checks; the feasible sets' rows.
             for s in range(n_surv):
                 r = survivors[s]
-                mass = v_mass[r]
+                mass = a_mass[s]
                 t_max = a_tmax[s]
+                w_h = a_wh[s]
+                m_h = a_mh[s]
+                sig_h, ib_h = _electric_chain(w_h, m_h, drive, supply, env)[2::2]
                 rot = _Rotor(r, p_d[r], p_wk[r], p_mk[r], p_area[r])
                 tr = _trend_row(trend, r)
                 ib_f = battery_current(esc_input_current_with_switching(1.0, f_im[r],
@@ -974,7 +987,7 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 theta_z = z_max = 0.0  # grid {0}: the distance checks are the hover checks
                 if theta_max > 0.0:
                     count = _table_count(r, tables)
-                    kz, exact = _distance_angle(theta_max, a_lo[s], count, rot, mass, drive,
+                    kz, exact = _distance_angle(a_kmax[s], a_lo[s], count, rot, mass, drive,
                                                 supply, env, tables, tr)
                     theta_z = kz * env.step
                     if exact:
@@ -990,8 +1003,8 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                         # the hover state over the bracket (θ_Z is in it), instead of the
                         # chain's log and exp (without a trend the chain is a sqrt)
                         code, z_max = _distance_verdict(
-                            v_wh[r] * scale_speed[_scaling_index(piece, kz, sec.shape[0])],
-                            v_mh[r] * scale_torque[_scaling_index(piece, kz, sec.shape[0])],
+                            w_h * scale_speed[_scaling_index(piece, kz, sec.shape[0])],
+                            m_h * scale_torque[_scaling_index(piece, kz, sec.shape[0])],
                             v_z, drive, supply, env)
                     else:
                         code, z_max = _distance_checks(cos_z, v_z, rot, mass, drive, supply,
@@ -1001,9 +1014,9 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                         continue
                 counts[FEASIBLE] += 1
                 _set_metrics(metric, _SetState(
-                    n, supply.ub, v_wh[r], v_mh[r], v_sigh[r], v_ibh[r], f_w[r], f_m[r], ib_f,
+                    n, supply.ub, w_h, m_h, sig_h, ib_h, f_w[r], f_m[r], ib_f,
                     t_max, payload, theta_max, v_max, z_max, theta_z,
-                    endurance(supply.cb, v_ibh[r], env.bmcf) / MINUTE,  # eq 3.18
+                    endurance(supply.cb, ib_h, env.bmcf) / MINUTE,  # eq 3.18
                     mass, set_cost_km + n * p_cost[r]))
                 ok = True
                 for c in range(cons_metric.shape[0]):

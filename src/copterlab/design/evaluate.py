@@ -767,7 +767,7 @@ def manoeuvre(params: PowertrainParameters, max_thrust_n, options: DesignOptions
     g = options.gravity_m_s2
     ratio = _performance.lift_ratio(max_thrust_n, p.rotors, p.mass_kg, g)
     payload = _performance.payload_mass(max_thrust_n, p.rotors, p.mass_kg, g)
-    pitch = _performance.max_pitch(max_thrust_n, p.rotors, p.mass_kg, g)
+    pitch = _performance.max_pitch_from_lift_ratio(ratio)
     dc = options.drag_constants
     speed = _drag.forward_speed_at_max_pitch(ratio, p.mass_kg, p.air_density_kg_m3,
                                              p.frontal_area_m2, g, dc.level, dc.tilted)

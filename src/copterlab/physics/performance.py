@@ -44,6 +44,12 @@ def max_pitch(max_thrust_n, rotors, mass_kg, gravity_m_s2):
 
     Parameters as for :func:`lift_ratio`.
     """
-    ratio = rotors * max_thrust_n / (mass_kg * gravity_m_s2)  # lift_ratio, inlined for numba
-    can = ratio > 1.0
-    return np.where(can, np.arccos(1.0 / np.where(can, ratio, 1.0)), 0.0)
+    # lift_ratio, inlined for numba
+    return max_pitch_from_lift_ratio(rotors * max_thrust_n / (mass_kg * gravity_m_s2))
+
+
+def max_pitch_from_lift_ratio(lift_ratio):
+    """θ_max = acos(1/L) where the lift ratio L = n·T_max/(m·g) > 1, else 0 [rad]
+    (eq 3.27; :func:`max_pitch` from its ratio)."""
+    can = lift_ratio > 1.0
+    return np.where(can, np.arccos(1.0 / np.where(can, lift_ratio, 1.0)), 0.0)
