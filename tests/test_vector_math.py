@@ -66,3 +66,30 @@ def test_exp_log_round_trip(y):
     x = _exp_all(np.array([y]))[0]
     assert x == pytest.approx(math.exp(y), rel=4.5e-16)
     assert _log_all(np.array([x]))[0] == pytest.approx(y, rel=1e-15, abs=1e-15)
+
+
+@numba.njit
+def _acos_all(x):
+    out = np.empty_like(x)
+    for q in range(x.shape[0]):
+        out[q] = vector_math.acos(x[q])
+    return out
+
+
+def test_acos_within_2_ulp():
+    rng = np.random.default_rng(13)
+    x = np.concatenate([rng.uniform(-1.0, 1.0, 200_000),
+                        1.0 - 10.0 ** rng.uniform(-16, 0, 50_000),
+                        -1.0 + 10.0 ** rng.uniform(-16, 0, 20_000),
+                        0.5 + rng.uniform(-1e-6, 1e-6, 10_000),
+                        10.0 ** rng.uniform(-300, 0, 10_000), [0.0, -0.0, 0.5, -0.5, 1.0, -1.0]])
+    reference = np.array([math.acos(v) for v in x])
+    value = _acos_all(x)
+    exact_zero = reference == 0.0
+    assert (value[exact_zero] == 0.0).all()
+    assert _ulps(value[~exact_zero], reference[~exact_zero]).max() <= 2.0
+
+
+def test_acos_outside_its_domain_is_nan():
+    x = np.array([1.0 + 2.3e-16, -1.0 - 2.3e-16, 2.0, math.inf, math.nan])
+    assert np.isnan(_acos_all(x)).all()

@@ -1,4 +1,4 @@
-"""exp and log in plain arithmetic, for numba loops that must vectorise.
+"""exp, log and acos in plain arithmetic, for numba loops that must vectorise.
 
 numba calls libm's scalar ``exp`` and ``log`` (this numba has no vector math library, no
 SVML), and a loop with a call in it does not vectorise. The design search's check loop
@@ -11,9 +11,9 @@ They are slower than libm when a loop does not vectorise (a degree-13 polynomial
 dependency chain), so only code whose loops vectorise binds them; the search and one-build
 evaluation compile the same function with them, so they agree bit for bit.
 
-Accuracy (``tests/test_vector_math.py``, against ``math.exp`` and ``math.log``, which are
-correctly rounded or nearly): :func:`exp` within 2 ulp, :func:`log` within 3 ulp, far below
-every model error in copterlab.
+Accuracy (``tests/test_vector_math.py``, against ``math.exp``, ``math.log`` and
+``math.acos``, which are correctly rounded or nearly): :func:`exp` within 2 ulp, :func:`log`
+within 3 ulp, :func:`acos` within 2 ulp, far below every model error in copterlab.
 
 - :func:`exp`: Cody-Waite reduction y = k·ln 2 + r with |r| ≤ ln 2 / 2, a degree-13 Taylor
   polynomial of e^r (truncation below 1e-17), and 2^k added into the exponent bits. For
@@ -23,6 +23,10 @@ every model error in copterlab.
   |f| ≤ 0.172, by its odd series to f^25 (truncation below 1e-19), plus e·ln 2 in two parts.
   Subnormal x are scaled by 2^54 first. 0 gives −inf, +inf gives +inf, x < 0 and NaN give
   NaN (as libm).
+- :func:`acos`: for |x| ≤ ½, π/2 − asin|x|; beyond, 2·asin(sqrt((1 − |x|)/2)) (1 − |x| is
+  exact there); asin y = y + y·z·P(z), z = y² ≤ ¼, P the Maclaurin series of (asin y − y)/y³
+  to z^23 (truncation below 1e-17); x < 0 by π − acos|x|, π and π/2 in two parts. |x| > 1
+  and NaN give NaN.
 """
 
 from __future__ import annotations
@@ -46,6 +50,26 @@ _SQRT_HALF_BITS = 0x3FE6A09E667F3BCD
 _EXP_LIMIT = 708.0
 _SMALLEST_NORMAL = 2.2250738585072014e-308
 _TWO_54 = 18014398509481984.0
+_HALF_PI_HI = 1.5707963267948966
+_HALF_PI_LO = 6.123233995736766e-17
+"""π/2 − _HALF_PI_HI."""
+_PI_HI = 3.141592653589793
+_PI_LO = 1.2246467991473532e-16
+"""π − _PI_HI."""
+
+
+def _asin_series(terms):
+    """The Maclaurin coefficients of (asin y − y)/y³ in z = y²: c_n = (2n)!/(4^n·(n!)²·(2n+1)),
+    n = 1 … ``terms``, highest first (for Horner's rule), each the float nearest the exact
+    fraction."""
+    from fractions import Fraction
+
+    c = [Fraction(math.factorial(2 * n), 4**n * math.factorial(n) ** 2 * (2 * n + 1))
+         for n in range(1, terms + 1)]
+    return tuple(float(v) for v in reversed(c))
+
+
+_ASIN_SERIES = _asin_series(24)
 
 
 @intrinsic
@@ -127,3 +151,42 @@ def log(x):
     value = math.inf if x == math.inf else value
     value = -math.inf if x == 0.0 else value
     return math.nan if not x >= 0.0 else value
+
+
+@numba.njit(inline="always")
+def acos(x):
+    """arccos x [rad] (float64; see the module docstring for the accuracy)."""
+    a = abs(x)
+    outer = a > 0.5
+    z = 0.5 * (1.0 - a) if outer else a * a
+    y = math.sqrt(z) if outer else a
+    c = _ASIN_SERIES  # Horner's rule written out: a loop here would stop vectorisation
+    p = c[0]
+    p = p * z + c[1]
+    p = p * z + c[2]
+    p = p * z + c[3]
+    p = p * z + c[4]
+    p = p * z + c[5]
+    p = p * z + c[6]
+    p = p * z + c[7]
+    p = p * z + c[8]
+    p = p * z + c[9]
+    p = p * z + c[10]
+    p = p * z + c[11]
+    p = p * z + c[12]
+    p = p * z + c[13]
+    p = p * z + c[14]
+    p = p * z + c[15]
+    p = p * z + c[16]
+    p = p * z + c[17]
+    p = p * z + c[18]
+    p = p * z + c[19]
+    p = p * z + c[20]
+    p = p * z + c[21]
+    p = p * z + c[22]
+    p = p * z + c[23]
+    asin_y = y + y * z * p
+    inner_value = (_HALF_PI_HI - asin_y) + _HALF_PI_LO
+    value = 2.0 * asin_y if outer else inner_value
+    value = (_PI_HI - value) + _PI_LO if x < 0.0 else value
+    return value if a <= 1.0 else math.nan

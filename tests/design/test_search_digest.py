@@ -11,13 +11,14 @@ The three default-mode digests were re-recorded when the fitted model took its s
 (issue 10: C = C0·(n·D²/X0)^a, refitted constants; docs/measured-data.md, "The speed trend
 in the default model"); the thesis- and formula-mode digests did not change.
 
-All eight were re-recorded in session 7 (issue 10, the market search's speed), for two
+All eight were re-recorded in session 7 (issue 10, the market search's speed), for three
 deliberate changes of the arithmetic, each the same equation with another rounding:
 V_max at θ_max from the lift ratio without trigonometric functions
-(``physics.drag.forward_speed_at_max_pitch``: every mode), and the speed trend's hover
-inversion with the vectorisable log and exp of ``copterlab.vector_math`` and θ_Z's rotor
-state scaled from the hover state as in the bisection (the default modes). The counts per
-check did not change in any case.
+(``physics.drag.forward_speed_at_max_pitch``) and θ_max with the vectorisable arccos of
+``copterlab.vector_math`` (every mode); the speed trend's hover inversion with its
+vectorisable log and exp, and θ_Z's rotor state scaled from the hover state as in the
+bisection (the default modes). The counts per check did not change in any case
+(tests/design/test_search_counts.py).
 """
 
 import importlib.util
@@ -31,14 +32,14 @@ search_digest = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(search_digest)
 
 RECORDED = {
-    "thesis-thesis": "eff82ab29398840b45a4885d8c5ce9541a341c7e83443e60491caeb63c8e533c",
-    "thesis-default": "04b04a7210ebf6f987de25b2c340432f539fc41d35030c2e3adc3dbcbd5ffe4f",
-    "thesis-formula": "55ed7c6b1094b6d1a086c9d5a70fd034382a2466dbc0671e7ba0d4f33b86f4dc",
-    "market-default": "f45567630d29a944104d038c83bec0c67304e7e94e8e4eb9d347dda79dfbbc0a",
-    "market-thesis": "2a90cd4bcf22964a094c8604ae60363171b35b4882b99bee09725bcfe46def5a",
-    "market-formula": "0a90de92cf096531e1605102568c7b9ca67431f15e8cdcf50d8152e34a91aa7d",
-    "tables-default": "ac3082b7eec07a282bef60f04ece416db263fb58532124d7e0aafeaf6069401a",
-    "tables-thesis": "e18a37d02139567157388dfe20880864cecc354be4fd1cdde05ed3327e6baefb",
+    "thesis-thesis": "25f986f127ed407ecdb0ad5536ecabd733276e2dfdb318e7e2129166df888f5c",
+    "thesis-default": "ff14d4ffc56b7c832cdffbbb4d4dfc49595ea858ccc765345bdb13df817cbe33",
+    "thesis-formula": "681beb9d9305afb09ba6690d382cd7a789aab5522742ecc2a008353666c3aa82",
+    "market-default": "2e2bdaeb0c3891251af4fd488182574ddaef5abcf079e3b49327d72f77dde953",
+    "market-thesis": "452c3389a9b3dc2b33cd4b082379096464f93a1b222b15230624efe1cd32faec",
+    "market-formula": "95b0d281d1a7bf1655c953ec75d00b8bbf5ab14cb62e69ae7685690415e6f284",
+    "tables-default": "2691a293506825f3b24ef007a301d1540962f375d21a9c8d39cca3d7042eca31",
+    "tables-thesis": "8c21a2f8de9d851f0f6545c6027711ae1f29b32ec03fb4aff32abb927970e919",
 }
 
 

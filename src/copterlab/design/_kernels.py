@@ -52,6 +52,7 @@ import numba
 import numpy as np
 
 from copterlab import jit as _jit
+from copterlab import vector_math as _vector_math
 from copterlab.design import _twins
 from copterlab.design._layout import (
     CRITERION_COLUMNS,
@@ -93,8 +94,9 @@ def _select(condition, x, y):
     return x if condition else y
 
 
-def _scalar_numpy():
-    """numpy's namespace with ``where`` on scalars, for the physics functions that use it.
+def _scalar_numpy(**names):
+    """numpy's namespace with ``where`` on scalars, for the physics functions that use it
+    (and ``names`` in place of numpy's own).
 
     numba's ``np.where`` on three scalars returns a 0-d array (a heap allocation per call);
     the kernels call those functions on scalars only, so their ``np`` is bound to this
@@ -104,10 +106,14 @@ def _scalar_numpy():
     module = types.ModuleType("copterlab_scalar_numpy")
     module.__dict__.update({k: v for k, v in vars(np).items() if not k.startswith("__")})
     module.where = _select
+    module.__dict__.update(names)
     return module
 
 
 _NP_SCALAR = _scalar_numpy()
+_NP_SCALAR_VECTORISABLE = _scalar_numpy(arccos=_vector_math.acos)
+"""As ``_NP_SCALAR`` with the branch-free arccos of :mod:`copterlab.vector_math`, for a
+function whose loop must vectorise (θ_max of every survivor)."""
 
 speed_for_thrust_factor = _inline(_twins.speed_for_thrust_factor)
 torque_for_thrust_factor = _inline(_twins.torque_for_thrust_factor)
@@ -138,7 +144,8 @@ full_throttle_speed_trend = _inline(_powertrain.full_throttle_speed_trend, np=_N
 rotor_for_thrust_trend = _inline(_twins.rotor_for_thrust_trend)
 lift_ratio = _inline(_performance.lift_ratio)
 payload_mass = _inline(_performance.payload_mass, np=_NP_SCALAR)
-max_pitch_from_lift_ratio = _inline(_performance.max_pitch_from_lift_ratio, np=_NP_SCALAR)
+max_pitch_from_lift_ratio = _inline(_performance.max_pitch_from_lift_ratio,
+                                    np=_NP_SCALAR_VECTORISABLE)
 # Tabulated propeller coefficients (copterlab.physics.coefficient_table, compiled once in
 # copterlab.jit): interpolation and the steady speeds as exact roots.
 table_coefficient = _jit.table_coefficient
@@ -593,13 +600,14 @@ def _argmax_scan(kmax, rot, mass, drive, supply, env, tables, tr):
 
 @numba.njit(inline="always")
 def grid_last_index(theta_max, step):
-    """K = floor(θ_max/step) computed robustly (semantics step 4)."""
-    if theta_max <= 0.0:
-        return 0
-    kk = int(math.floor(theta_max / step + 1e-12))
-    while kk > 0 and kk * step > theta_max:
-        kk -= 1
-    return kk
+    """K = floor(θ_max/step), the index of the last grid angle K·step ≤ θ_max, robust to
+    rounding (semantics step 4): floor(θ_max/step + 1e-12), less one if that angle is beyond
+    θ_max. One step back is always enough (the slack and the quotient's rounding are far
+    below one step for θ_max ≤ π/2 and step ≥ 1e-4 rad), so there is no loop and no branch:
+    a loop over the survivors that computes it vectorises."""
+    kk = int(math.floor(max(theta_max, 0.0) / step + 1e-12))
+    kk = kk - 1 if (kk > 0) & (kk * step > theta_max) else kk
+    return kk if theta_max > 0.0 else 0
 
 
 # --------------------------------------------------------------------------------------
@@ -646,16 +654,21 @@ def _set_check(st):
 
 
 @numba.njit(inline="always")
-def _bracket(t_max, mass, count, env):
-    """Survivors, phase 1 for one set: whether it can hover, θ_max (eq 3.27) and the top of
-    its θ bisection bracket (0: the linear scan decides), the lift ratio n·T_max/(m·g) and
-    the index K of the last grid angle ≤ θ_max."""
+def _pitch_limits(t_max, mass, env):
+    """Survivors, phase 1 for one set, branch-free (the loop over the survivors vectorises):
+    the lift ratio L = n·T_max/(m·g) (> 1: it can hover), θ_max (eq 3.27) and the index K of
+    the last grid angle ≤ θ_max."""
     ratio = lift_ratio(t_max, env.n, mass, env.g)
-    can = ratio > 1.0
-    theta_max = max_pitch_from_lift_ratio(ratio) if can else 0.0  # eq 3.27
-    kmax = grid_last_index(theta_max, env.step) if theta_max > 0.0 else 0
+    theta_max = max_pitch_from_lift_ratio(ratio)  # eq 3.27; 0 where L ≤ 1
+    return ratio, theta_max, grid_last_index(theta_max, env.step)
+
+
+@numba.njit(inline="always")
+def _bracket_top(kmax, count, env):
+    """The top of a survivor's θ bisection bracket: K, or 0 when the linear scan decides
+    (the θ method "scan", beyond the grid, or a tabulated propeller)."""
     fast = not (env.theta_method == Theta.SCAN or kmax > env.kmax_table or count > 1)
-    return can, theta_max, kmax if fast else 0, ratio, kmax
+    return kmax if fast else 0
 
 
 @numba.njit(inline="always")
@@ -837,7 +850,6 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
         np.empty(n_prop), np.empty(n_prop), np.empty(n_prop), np.empty(n_prop),
         np.empty(n_prop), np.empty(n_prop))
     obj = np.empty(N_OBJECTIVES)
-    a_can = np.empty(n_prop, dtype=np.bool_)
     a_lo = np.empty(n_prop, dtype=np.int64)
     a_hi = np.empty(n_prop, dtype=np.int64)
     a_kmax = np.empty(n_prop, dtype=np.int64)
@@ -933,25 +945,31 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                     if not mp_ok[k, r]:
                         code = Check.PROPELLER_MOTOR_SIZE
                 v_code[r] = code  # the only store: with more, LLVM does not vectorise it
-            # Count rejections by check and compact the survivors, without branches.
+            # Count rejections by check and compact the survivors, without branches, with
+            # what the survivors' loops read (T_max, the hover state, the mass), so that
+            # they read it in order.
             n_surv = 0
             for r in range(r_lo, r_hi):
                 code = v_code[r]
                 hist[code] += 1
                 survivors[n_surv] = r
+                a_tmax[n_surv] = f_t[r]
+                a_wh[n_surv] = v_wh[r]
+                a_mh[n_surv] = v_mh[r]
+                a_mass[n_surv] = total_mass(p_af_mass[r], supply.mb, p_mass[r], drive.mm,
+                                            supply.me, n, env.battery_in_factor,
+                                            env.mass_factor)  # eq 3.19
                 n_surv += code == PASSED
-            # Survivors, phase 1: T_max, θ_max, the bisection bracket of each and the scaling
-            # of the hover state that holds over it.
+            # Survivors, phase 1: θ_max and K (a loop that vectorises), then the bisection
+            # bracket of each and the scaling of the hover state that holds over it.
+            for s in range(n_surv):
+                a_theta[s] = _pitch_limits(a_tmax[s], a_mass[s], env)[1]
             n_exact = 0
             for s in range(n_surv):
                 r = survivors[s]
-                a_tmax[s] = f_t[r]
-                a_wh[s] = v_wh[r]
-                a_mh[s] = v_mh[r]
-                a_mass[s] = total_mass(p_af_mass[r], supply.mb, p_mass[r], drive.mm, supply.me,
-                                       n, env.battery_in_factor, env.mass_factor)  # eq 3.19
-                a_can[s], a_theta[s], a_hi[s], a_ratio[s], a_kmax[s] = _bracket(
-                    a_tmax[s], a_mass[s], _table_count(r, tables), env)
+                a_ratio[s] = lift_ratio(a_tmax[s], n, a_mass[s], env.g)
+                a_kmax[s] = grid_last_index(a_theta[s], env.step)
+                a_hi[s] = _bracket_top(a_kmax[s], _table_count(r, tables), env)
                 a_lo[s] = 0
                 t_h = hover_thrust(a_mass[s], env.hover_per_mass)
                 a_piece[s] = _scaling_piece(t_h, t_h * sec[a_hi[s]], _trend_row(trend, r))
@@ -977,7 +995,7 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                 ib_f = battery_current(esc_input_current_with_switching(1.0, f_im[r],
                                                                         supply.ksw),
                                        n, env.i_other)  # as in the check loop
-                if a_can[s]:
+                if a_ratio[s] > 1.0:  # it can hover
                     payload = payload_mass(t_max, n, mass, env.g)  # eq 3.26
                     theta_max = a_theta[s]
                     v_max = forward_speed_at_max_pitch(a_ratio[s], mass, env.rho, rot.area,
@@ -1322,4 +1340,15 @@ def trend_coefficient_arrays(speed_rad_s, trend):
         tr = _trend_row(trend, q)
         out[0, q] = _trend_coefficient(speed_rad_s[q], tr, True)
         out[1, q] = _trend_coefficient(speed_rad_s[q], tr, False)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def max_pitch_arrays(lift_ratio_values):
+    """θ_max (eq 3.27) of each lift ratio, by the search's own compiled function (the
+    branch-free arccos of :mod:`copterlab.vector_math`), for one-build evaluation, so that
+    the two agree bit for bit."""
+    out = np.empty_like(lift_ratio_values)
+    for q in range(lift_ratio_values.shape[0]):
+        out[q] = max_pitch_from_lift_ratio(lift_ratio_values[q])
     return out

@@ -767,7 +767,10 @@ def manoeuvre(params: PowertrainParameters, max_thrust_n, options: DesignOptions
     g = options.gravity_m_s2
     ratio = _performance.lift_ratio(max_thrust_n, p.rotors, p.mass_kg, g)
     payload = _performance.payload_mass(max_thrust_n, p.rotors, p.mass_kg, g)
-    pitch = _performance.max_pitch_from_lift_ratio(ratio)
+    from copterlab.design._kernels import max_pitch_arrays  # numba: imported on first use
+
+    ratio_values = np.asarray(ratio, dtype=float)
+    pitch = max_pitch_arrays(ratio_values.reshape(-1)).reshape(ratio_values.shape)
     dc = options.drag_constants
     speed = _drag.forward_speed_at_max_pitch(ratio, p.mass_kg, p.air_density_kg_m3,
                                              p.frontal_area_m2, g, dc.level, dc.tilted)
