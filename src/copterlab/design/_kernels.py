@@ -36,6 +36,16 @@ inlined function on scalars: :func:`_set_check`, :func:`_bracket`, :func:`_dista
 metric columns, objectives and the option vector are the declared layouts of
 :mod:`copterlab.design._layout` (``IntEnum`` members are integer constants in numba).
 
+Vectorisation (docs/search.md, "Market catalog"): the loops over the propellers of one
+(battery, ESC, motor) block and the survivors' θ_max loop are written so that LLVM
+vectorises them: no libm call (the speed trend's hover inversion and θ_max take the
+branch-free exp, log and arccos of :mod:`copterlab.vector_math`; one-build evaluation calls
+the same compiled functions, :func:`trend_rotor_arrays` and :func:`max_pitch_arrays`), no
+branch (selects), unsigned indices (numba's wrap-around of a signed index turns every load
+into a gather), and few stores each (beyond LLVM's limit on run-time alias checks a loop
+stays scalar). The other survivor loops read arrays in survivor order, copied by the
+compaction.
+
 No ``fastmath`` flag: the checks compare with non-strict limits (≤), and a flag that moves
 a value by an ulp could put a set exactly on a limit on the other side of it than
 :mod:`copterlab.design.evaluate` puts it. ``error_model="numpy"`` (x/0 gives ±inf or NaN

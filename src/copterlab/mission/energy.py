@@ -43,6 +43,7 @@ import numpy as np
 
 from copterlab.errors import CopterlabError
 from copterlab.jit import full_throttle_speed_table, open_circuit_voltage, table_coefficient
+from copterlab.jit import inline as _inline
 from copterlab.physics import battery as _battery
 from copterlab.physics import coefficient_table as _table
 from copterlab.physics import drag as _drag
@@ -69,7 +70,9 @@ nb_esc_input_current_with_switching = _jit(_esc.esc_input_current_with_switching
 nb_battery_current = _jit(_battery.battery_current)
 nb_terminal_voltage = _jit(_battery.terminal_voltage)
 nb_full_throttle_speed = _jit(_powertrain.full_throttle_speed)
-nb_drag_coefficient = _jit(_drag.drag_coefficient)
+nb_drag_coefficient_sin_cos = _jit(_drag.drag_coefficient_sin_cos)
+nb_drag_coefficient = _inline(_drag.drag_coefficient,
+                              drag_coefficient_sin_cos=nb_drag_coefficient_sin_cos)
 
 # Energy parameter vector layout; a propeller table of k points follows from E_TABLE_START:
 # k speeds [rad/s], k values of C_T, k values of C_M.
