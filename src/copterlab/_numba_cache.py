@@ -64,9 +64,10 @@ KERNELS = {
 """Per command, the (subpackage, ``module.function``) of the kernels whose compilation
 takes the time of a first run."""
 
-FIRST_RUN_S = {"design": 10, "fly": 25, "montecarlo": 45, "mission": 15, "sitl": 25}
+FIRST_RUN_S = {"design": 30, "fly": 25, "montecarlo": 45, "mission": 15, "sitl": 25}
 """Rough first-run compile times per command [s] (issue 11: montecarlo 45 s, fly 26 s,
-sitl 23 s, mission 12 s on a 2-core machine), for the notice only."""
+sitl 23 s, mission 12 s on a 2-core machine; session 7: design 33 s), for the notice
+only."""
 
 
 def cold_kernels(command: str) -> bool:

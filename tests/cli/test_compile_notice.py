@@ -40,3 +40,26 @@ def test_fly_prints_the_notice_on_a_terminal_only_when_cold(monkeypatch, cold, t
     assert r.exit_code == 0, r.output
     assert ("compiling kernels (once, ~25 s)" in r.stderr) is (cold and terminal)
     assert "compiling" not in r.stdout
+
+
+@pytest.mark.parametrize("cold", [True, False])
+def test_design_prints_the_notice_when_cold(monkeypatch, cold):
+    # the README's first command: a cold cache compiles the search kernel (33 s measured)
+    from copterlab.cli import _help
+
+    monkeypatch.setattr(_numba_cache, "cold_kernels", lambda command: cold)
+    monkeypatch.setattr(_help, "_stderr_is_terminal", lambda: True)
+    r = CliRunner().invoke(app, ["design", "--rotors", "4"])
+    assert r.exit_code == 0, r.output
+    assert ("compiling kernels (once, ~30 s)" in r.stderr) is cold
+    assert "compiling" not in r.stdout
+
+
+def test_design_with_a_bad_catalog_prints_one_line_and_no_notice(monkeypatch, tmp_path):
+    from copterlab.cli import _help
+
+    monkeypatch.setattr(_numba_cache, "cold_kernels", lambda command: True)
+    monkeypatch.setattr(_help, "_stderr_is_terminal", lambda: True)
+    r = CliRunner().invoke(app, ["design", "--catalog", str(tmp_path / "missing")])
+    assert r.exit_code != 0
+    assert "compiling" not in r.stderr

@@ -374,6 +374,7 @@ def design(o: DesignCommandOptions) -> int | None:
     from rich.markup import escape
 
     from copterlab.catalog import load_catalog
+    from copterlab.cli._help import compile_notice
     from copterlab.design.options import SearchExecution
     from copterlab.design.search import search
 
@@ -387,6 +388,7 @@ def design(o: DesignCommandOptions) -> int | None:
             raise CopterlabError("--parquet needs --out DIR")
         nominal, options, corner_model = _search_options(o)
         cat = load_catalog(o.catalog)
+        compile_notice("design")  # after the catalog: a bad file is still one line
         if o.packs != 1:
             from copterlab.catalog.packs import parallel_packs
 
