@@ -10,20 +10,23 @@ import pytest
 from copterlab import vector_math
 
 
-@numba.njit
-def _exp_all(y):
-    out = np.empty_like(y)
-    for q in range(y.shape[0]):
-        out[q] = vector_math.exp(y[q])
-    return out
+def _elementwise(fn):
+    """``fn`` applied to every element of a 1-D array, in a compiled loop (as the search
+    kernel calls it)."""
+
+    @numba.njit
+    def apply(x):
+        out = np.empty_like(x)
+        for q in range(x.shape[0]):
+            out[q] = fn(x[q])
+        return out
+
+    return apply
 
 
-@numba.njit
-def _log_all(x):
-    out = np.empty_like(x)
-    for q in range(x.shape[0]):
-        out[q] = vector_math.log(x[q])
-    return out
+_exp_all = _elementwise(vector_math.exp)
+_log_all = _elementwise(vector_math.log)
+_acos_all = _elementwise(vector_math.acos)
 
 
 def _ulps(value, reference):
@@ -66,14 +69,6 @@ def test_exp_log_round_trip(y):
     x = _exp_all(np.array([y]))[0]
     assert x == pytest.approx(math.exp(y), rel=4.5e-16)
     assert _log_all(np.array([x]))[0] == pytest.approx(y, rel=1e-15, abs=1e-15)
-
-
-@numba.njit
-def _acos_all(x):
-    out = np.empty_like(x)
-    for q in range(x.shape[0]):
-        out[q] = vector_math.acos(x[q])
-    return out
 
 
 def test_acos_within_2_ulp():

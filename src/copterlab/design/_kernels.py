@@ -31,7 +31,7 @@ structs) and unpacks them once per call. Its loops (blocks, motors, the branch-f
 checks over the propellers, the compaction of the survivors, their θ brackets, the lockstep
 θ bisection, the survivor checks and records) stay in its body, by exception to the
 150-line rule (see the comment above it); every formula and check it applies is a small
-inlined function on scalars: :func:`_set_check`, :func:`_bracket`, :func:`_distance_angle`,
+inlined function on scalars: :func:`_set_check`, :func:`_max_pitch`, :func:`_distance_angle`,
 :func:`_distance_checks`, :func:`_set_metrics`, :func:`_set_objectives`. Check slots,
 metric columns, objectives and the option vector are the declared layouts of
 :mod:`copterlab.design._layout` (``IntEnum`` members are integer constants in numba).
@@ -664,13 +664,10 @@ def _set_check(st):
 
 
 @numba.njit(inline="always")
-def _pitch_limits(t_max, mass, env):
-    """Survivors, phase 1 for one set, branch-free (the loop over the survivors vectorises):
-    the lift ratio L = n·T_max/(m·g) (> 1: it can hover), θ_max (eq 3.27) and the index K of
-    the last grid angle ≤ θ_max."""
-    ratio = lift_ratio(t_max, env.n, mass, env.g)
-    theta_max = max_pitch_from_lift_ratio(ratio)  # eq 3.27; 0 where L ≤ 1
-    return ratio, theta_max, grid_last_index(theta_max, env.step)
+def _max_pitch(t_max, mass, env):
+    """θ_max of one set [rad] (eq 3.27; 0 where it cannot hover), branch-free, so that the
+    loop over the survivors that computes it vectorises."""
+    return max_pitch_from_lift_ratio(lift_ratio(t_max, env.n, mass, env.g))
 
 
 @numba.njit(inline="always")
@@ -947,7 +944,7 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                                               p_d[r], drive.wmax, supply.iemax, supply.ibmax))
                 # A set that passes them but whose full-throttle lift does not carry it is
                 # counted here, not among the survivors (their phases would skip it), except
-                # in thesis mode, where it is feasible with no payload (as _bracket decides).
+                # in thesis mode, where it is feasible with no payload (phase 3).
                 cannot_hover = not lift_ratio(f_t[r], n, mass, env.g) > 1.0
                 if code == PASSED and cannot_hover and not env.thesis_mode:
                     code = Check.CANNOT_HOVER
@@ -970,10 +967,11 @@ def _search_blocks(settings, parts, results, tables, mp_ok, trend, block_start, 
                                             supply.me, n, env.battery_in_factor,
                                             env.mass_factor)  # eq 3.19
                 n_surv += code == PASSED
-            # Survivors, phase 1: θ_max and K (a loop that vectorises), then the bisection
-            # bracket of each and the scaling of the hover state that holds over it.
+            # Survivors, phase 1: θ_max (a loop that vectorises: it stores nothing else,
+            # so the lift ratio and K are computed again in the next loop), then the
+            # bisection bracket of each and the scaling of the hover state over it.
             for s in range(n_surv):
-                a_theta[s] = _pitch_limits(a_tmax[s], a_mass[s], env)[1]
+                a_theta[s] = _max_pitch(a_tmax[s], a_mass[s], env)
             n_exact = 0
             for s in range(n_surv):
                 r = survivors[s]
